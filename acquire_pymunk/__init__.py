@@ -1,0 +1,31 @@
+"""acquire_pymunk: acQuire-macros on a Pymunk-backed robot foraging world.
+
+The world is a scenario (:func:`load_scenario`, :func:`n_room_scenario`) simulated by one of two
+backends (:func:`make_simulator`): ``pymunk`` or the ``analytic`` reference.
+"""
+
+from acquire_pymunk.backends import Backend, Simulator, make_simulator
+from acquire_pymunk.dynamics import DynamicsParams, RobotState
+from acquire_pymunk.errors import ConfigError, ScenarioError
+from acquire_pymunk.scenario import (
+    Scenario,
+    bundled_scenarios,
+    load_scenario,
+    n_room_scenario,
+)
+
+__all__ = [
+    "Backend",
+    "ConfigError",
+    "DynamicsParams",
+    "RobotState",
+    "Scenario",
+    "ScenarioError",
+    "Simulator",
+    "bundled_scenarios",
+    "load_scenario",
+    "make_simulator",
+    "n_room_scenario",
+]
+
+__version__ = "0.1.0"
