@@ -1,0 +1,139 @@
+"""The ``acquire-pymunk`` command line.
+
+Subcommands:
+    scenario list | show | new   inspect, check and generate scenario files
+    validate                     compare the Pymunk backend with the analytic dynamics
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from collections.abc import Sequence
+from pathlib import Path
+
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.scenario import (
+    bundled_scenarios,
+    load_scenario,
+    n_room_scenario,
+)
+
+__all__ = ["build_parser", "main"]
+
+log = logging.getLogger("acquire_pymunk")
+
+
+def _cmd_scenario_list(args: argparse.Namespace) -> int:
+    for name in bundled_scenarios():
+        if args.names:
+            print(name)
+        else:
+            s = load_scenario(name)
+            print(f"{name:<14} {s.n_rooms} rooms, {s.n_doors} doors  {s.description}")
+    return 0
+
+
+def _cmd_scenario_show(args: argparse.Namespace) -> int:
+    scenario = load_scenario(args.scenario)
+    print(scenario.summary())
+    if args.picture:
+        from acquire_pymunk.render import world_figure
+
+        path = Path(args.picture)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        world_figure(scenario).savefig(path)
+        print(f"map written to {path}")
+    return 0
+
+
+def _cmd_scenario_new(args: argparse.Namespace) -> int:
+    scenario = n_room_scenario(
+        args.rooms,
+        args.layout,
+        room_size=args.room_size,
+        door_width=args.door_width,
+        name=args.name or Path(args.output).stem,
+    )
+    path = Path(args.output)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    scenario.save(path)
+    load_scenario(path)  # what we write must read back
+    print(f"wrote {path}: {scenario.n_rooms} rooms, {scenario.n_doors} doors ({args.layout})")
+    return 0
+
+
+def _cmd_validate(args: argparse.Namespace) -> int:
+    from acquire_pymunk.validate import ValidationReport, compare_backends
+
+    names = args.scenarios or bundled_scenarios()
+    scenarios = [load_scenario(n) for n in names]  # fail on a bad file before any rollout
+    print(ValidationReport.header())
+    failed = 0
+    for scenario in scenarios:
+        report = compare_backends(
+            scenario, rollouts=args.rollouts, steps=args.steps, seed=args.seed
+        )
+        print(report.row(), flush=True)
+        failed += not report.ok
+    if failed:
+        print(f"{failed} scenario(s) FAILED validation", file=sys.stderr)
+        return 1
+    print("all scenarios: zero collision-decision mismatches, free motion exact")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``acquire-pymunk``."""
+    parser = argparse.ArgumentParser(
+        prog="acquire-pymunk",
+        description="acQuire-macros on a Pymunk-backed robot foraging world.",
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    sub = parser.add_subparsers(dest="command", required=True)
+
+    sc = sub.add_parser("scenario", help="list, show and generate scenario files")
+    scs = sc.add_subparsers(dest="scenario_command", required=True)
+    p = scs.add_parser("list", help="the bundled scenarios")
+    p.add_argument("--names", action="store_true", help="print only the names")
+    p.set_defaults(func=_cmd_scenario_list)
+    p = scs.add_parser("show", help="validate a scenario, print a summary, draw its map")
+    p.add_argument("scenario", help="bundled name or path to a .toml file")
+    p.add_argument("--picture", metavar="FILE.png", help="save a map of the world")
+    p.set_defaults(func=_cmd_scenario_show)
+    p = scs.add_parser("new", help="write an n-room scenario file")
+    p.add_argument("--rooms", type=int, required=True, help="number of rooms (>= 2)")
+    p.add_argument("--layout", choices=["row", "grid"], default="row")
+    p.add_argument("--room-size", type=float, default=10.0, help="room side in feet")
+    p.add_argument("--door-width", type=float, default=3.0, help="door width in feet")
+    p.add_argument("--name", help="scenario name (default: the file's stem)")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.toml")
+    p.set_defaults(func=_cmd_scenario_new)
+
+    p = sub.add_parser("validate", help="check the Pymunk backend against the analytic dynamics")
+    p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="default: all bundled")
+    p.add_argument("--rollouts", type=int, default=20)
+    p.add_argument("--steps", type=int, default=5000)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_validate)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the command line; return the exit status."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    logging.basicConfig(
+        level=logging.INFO if args.verbose else logging.WARNING,
+        format="%(asctime)s %(levelname)s %(message)s",
+    )
+    try:
+        return int(args.func(args))
+    except ConfigError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

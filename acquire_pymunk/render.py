@@ -1,0 +1,103 @@
+"""Matplotlib drawings of worlds (Agg canvas, no pyplot state). Imported only by those who draw.
+
+Every function takes data and returns or fills a :class:`matplotlib.figure.Figure`.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+from acquire_pymunk.dynamics import RobotState
+from acquire_pymunk.scenario import Scenario
+
+__all__ = ["draw_robot", "draw_world", "new_figure", "world_figure"]
+
+WALL_COLOUR = "#222222"
+DOOR_COLOUR = "#2a9d8f"
+FOOD_COLOUR = "#e76f51"
+ROBOT_COLOUR = "#264653"
+
+
+def new_figure(scenario: Scenario, width_in: float = 6.0, dpi: int = 100) -> tuple[Figure, Axes]:
+    """A figure with one axes sized to the world's aspect ratio, on an Agg canvas."""
+    x0, y0, x1, y1 = scenario.bounds
+    aspect = (y1 - y0 + 2.0) / (x1 - x0 + 2.0)
+    fig = Figure(figsize=(width_in, max(2.0, width_in * aspect)), dpi=dpi, layout="constrained")
+    FigureCanvasAgg(fig)
+    ax = fig.add_subplot()
+    ax.set_aspect("equal")
+    ax.set_xlim(x0 - 0.5, x1 + 0.5)
+    ax.set_ylim(y0 - 0.5, y1 + 0.5)
+    ax.set_xlabel("x (ft)")
+    ax.set_ylabel("y (ft)")
+    return fig, ax
+
+
+def draw_world(ax: Axes, scenario: Scenario, *, labels: bool = True, food: bool = True) -> None:
+    """Draw walls, doorways (dashed), room names and the first food position onto ``ax``."""
+    for w in scenario.walls:
+        ax.plot([w.x0, w.x1], [w.y0, w.y1], color=WALL_COLOUR, lw=2.5, solid_capstyle="butt")
+    for op in scenario.door_openings:
+        lo, hi = op.span
+        if op.orientation == "vertical":
+            xs, ys = [op.coordinate, op.coordinate], [lo, hi]
+        else:
+            xs, ys = [lo, hi], [op.coordinate, op.coordinate]
+        ax.plot(xs, ys, color=DOOR_COLOUR, lw=2.0, ls=(0, (2, 2)))
+    if labels:
+        for room in scenario.rooms:
+            ax.text(
+                room.min[0] + 0.4,
+                room.max[1] - 0.4,
+                room.name,
+                ha="left",
+                va="top",
+                fontsize=11,
+                color="#666666",
+                fontweight="bold",
+            )
+    if food:
+        fx, fy = scenario.food.start
+        ax.plot([fx], [fy], "o", color=FOOD_COLOUR, ms=8, label="food")
+
+
+def draw_robot(
+    ax: Axes,
+    scenario: Scenario,
+    state: RobotState,
+    sonar: Sequence[float] | np.ndarray | None = None,
+) -> None:
+    """Draw the robot's disk and heading and, if given, its sonar rays (readings in feet)."""
+    from matplotlib.patches import Circle
+
+    r = scenario.robot.radius
+    ax.add_patch(Circle((state.x, state.y), r, fc=ROBOT_COLOUR, ec="white", lw=1.0, zorder=5))
+    hx, hy = state.x + r * math.cos(state.theta), state.y + r * math.sin(state.theta)
+    ax.plot([state.x, hx], [state.y, hy], color="white", lw=2.0, zorder=6)
+    if sonar is not None:
+        for bearing, dist in zip(scenario.sensors.sonar_bearings, sonar, strict=True):
+            a = state.theta + bearing
+            ax.plot(
+                [state.x, state.x + dist * math.cos(a)],
+                [state.y, state.y + dist * math.sin(a)],
+                color=ROBOT_COLOUR,
+                lw=0.8,
+                alpha=0.6,
+                zorder=4,
+            )
+
+
+def world_figure(scenario: Scenario, width_in: float = 6.0) -> Figure:
+    """A map of the world with the robot at its start pose."""
+    fig, ax = new_figure(scenario, width_in)
+    draw_world(ax, scenario)
+    x, y = scenario.robot.start
+    draw_robot(ax, scenario, RobotState(x, y, scenario.robot.heading, 0.0, 0.0))
+    ax.set_title(scenario.name)
+    return fig
