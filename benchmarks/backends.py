@@ -42,7 +42,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=50_000)
     parser.add_argument("--repeats", type=int, default=3)
     args = parser.parse_args()
-    print(f"{'scenario':<14} {'analytic steps/s':>17} {'pymunk steps/s':>15} {'pymunk/analytic':>16}")
+    print(
+        f"{'scenario':<14} {'analytic steps/s':>17} {'pymunk steps/s':>15} {'pymunk/analytic':>16}"
+    )
     for name in bundled_scenarios():
         a = steps_per_second(name, "analytic", args.steps, args.repeats)
         p = steps_per_second(name, "pymunk", args.steps, args.repeats)
