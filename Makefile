@@ -28,7 +28,9 @@ demo: $(VENV)/.installed
 	$(BIN)/acquire-pymunk validate --rollouts 4 --steps 2000
 	mkdir -p $(OUT)
 	for s in $$($(BIN)/acquire-pymunk scenario list --names); do \
-	  $(BIN)/acquire-pymunk scenario show $$s --picture $(OUT)/$$s.png || exit 1; done
+	  $(BIN)/acquire-pymunk scenario show $$s --picture $(OUT)/map_$$s.png || exit 1; \
+	  $(BIN)/acquire-pymunk simulate $$s --policy forward --steps 3000 --out $(OUT)/path_$$s.png || exit 1; \
+	done
 	@echo "demo figures written to $(OUT)/"
 
 lint: $(VENV)/.installed-test

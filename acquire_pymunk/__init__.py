@@ -6,6 +6,7 @@ backends (:func:`make_simulator`): ``pymunk`` or the ``analytic`` reference.
 
 from acquire_pymunk.backends import Backend, Simulator, make_simulator
 from acquire_pymunk.dynamics import DynamicsParams, RobotState
+from acquire_pymunk.env import ENV_ID, ForagingEnv, register_envs
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.scenario import (
     Scenario,
@@ -15,9 +16,11 @@ from acquire_pymunk.scenario import (
 )
 
 __all__ = [
+    "ENV_ID",
     "Backend",
     "ConfigError",
     "DynamicsParams",
+    "ForagingEnv",
     "RobotState",
     "Scenario",
     "ScenarioError",
@@ -29,3 +32,5 @@ __all__ = [
 ]
 
 __version__ = "0.1.0"
+
+register_envs()

@@ -3,6 +3,7 @@
 Subcommands:
     scenario list | show | new   inspect, check and generate scenario files
     validate                     compare the Pymunk backend with the analytic dynamics
+    simulate                     roll out a simple policy and save a picture or animation
 """
 
 from __future__ import annotations
@@ -84,6 +85,25 @@ def _cmd_validate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.simulate import rollout, save_animation, save_trajectory
+
+    out = Path(args.out)
+    if out.suffix.lower() not in (".png", ".gif", ".mp4"):
+        raise ConfigError("--out", str(out), "must end in .png, .gif or .mp4")
+    env = ForagingEnv(args.scenario, backend=args.backend)
+    traj = rollout(env, args.policy, args.steps, args.seed)
+    title = f"{env.scenario.name}: {args.policy} policy, {args.backend}, {args.steps} steps"
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if out.suffix.lower() == ".png":
+        save_trajectory(env, traj, out, title)
+    else:
+        save_animation(env, traj, out, title, max_frames=args.frames)
+    print(f"{len(traj.eaten_at)} food eaten in {args.steps} steps; wrote {out}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     parser = argparse.ArgumentParser(
@@ -117,6 +137,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=int, default=5000)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_cmd_validate)
+
+    p = sub.add_parser("simulate", help="roll out a simple policy and save a picture or animation")
+    p.add_argument("scenario", help="bundled name or path to a .toml file")
+    p.add_argument("--backend", choices=["pymunk", "analytic"], default="pymunk")
+    p.add_argument("--policy", choices=["random", "forward"], default="forward")
+    p.add_argument("--steps", type=int, default=2000)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--frames", type=int, default=300, help="most frames in an animation")
+    p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
+    p.set_defaults(func=_cmd_simulate)
     return parser
 
 

@@ -106,6 +106,9 @@ def ray_segment_distance(
 ) -> float:
     """Distance along the ray from ``(px, py)`` at ``angle`` (radians) to ``seg``; ``inf`` on a miss.
 
+    A segment parallel to the ray, even one lying on it, is a miss: the reading is then the limit of
+    the readings from rays just to either side, and it is what Chipmunk's segment query returns.
+
     >>> ray_segment_distance(5.0, 5.0, 0.0, Segment(10.0, 0.0, 10.0, 10.0))
     5.0
     """

@@ -16,7 +16,14 @@ from matplotlib.figure import Figure
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.scenario import Scenario
 
-__all__ = ["draw_robot", "draw_world", "new_figure", "world_figure"]
+__all__ = [
+    "WorldRenderer",
+    "draw_robot",
+    "draw_world",
+    "new_figure",
+    "trajectory_figure",
+    "world_figure",
+]
 
 WALL_COLOUR = "#222222"
 DOOR_COLOUR = "#2a9d8f"
@@ -100,4 +107,106 @@ def world_figure(scenario: Scenario, width_in: float = 6.0) -> Figure:
     x, y = scenario.robot.start
     draw_robot(ax, scenario, RobotState(x, y, scenario.robot.heading, 0.0, 0.0))
     ax.set_title(scenario.name)
+    return fig
+
+
+class WorldRenderer:
+    """Draws frames of one world quickly: the static map once, the moving parts per frame.
+
+    Args:
+        scenario: the world.
+        width_in: figure width in inches.
+        dpi: dots per inch of the frames.
+    """
+
+    def __init__(self, scenario: Scenario, width_in: float = 6.0, dpi: int = 80) -> None:
+        from matplotlib.patches import Circle
+
+        self.scenario = scenario
+        self.fig, self.ax = new_figure(scenario, width_in, dpi)
+        draw_world(self.ax, scenario, food=False)
+        r = scenario.robot.radius
+        self._body = Circle((0.0, 0.0), r, fc=ROBOT_COLOUR, ec="white", lw=1.0, zorder=5)
+        self.ax.add_patch(self._body)
+        (self._heading,) = self.ax.plot([], [], color="white", lw=2.0, zorder=6)
+        self._rays = [
+            self.ax.plot([], [], color=ROBOT_COLOUR, lw=0.8, alpha=0.6, zorder=4)[0]
+            for _ in scenario.sensors.sonar_bearings
+        ]
+        (self._food,) = self.ax.plot([], [], "o", color=FOOD_COLOUR, ms=8, zorder=3)
+        self._food_ring = Circle(
+            (0.0, 0.0), scenario.food.eat_radius, fc="none", ec=FOOD_COLOUR, lw=0.8, ls=":"
+        )
+        self.ax.add_patch(self._food_ring)
+        self._title = self.ax.set_title(scenario.name)
+
+    def draw(
+        self,
+        state: RobotState,
+        food: tuple[float, float],
+        sonar: Sequence[float] | np.ndarray,
+        title: str | None = None,
+    ) -> np.ndarray:
+        """Render one frame and return it as an ``(H, W, 3)`` uint8 array."""
+        self.update(state, food, sonar, title)
+        canvas = self.fig.canvas
+        canvas.draw()
+        return np.asarray(canvas.buffer_rgba())[..., :3].copy()
+
+    def update(
+        self,
+        state: RobotState,
+        food: tuple[float, float],
+        sonar: Sequence[float] | np.ndarray,
+        title: str | None = None,
+    ) -> None:
+        """Move the robot, its sonar rays and the food without rendering."""
+        x, y, theta = state.x, state.y, state.theta
+        r = self.scenario.robot.radius
+        self._body.center = (x, y)
+        self._heading.set_data([x, x + r * math.cos(theta)], [y, y + r * math.sin(theta)])
+        for line, bearing, dist in zip(
+            self._rays, self.scenario.sensors.sonar_bearings, sonar, strict=True
+        ):
+            a = theta + bearing
+            line.set_data([x, x + dist * math.cos(a)], [y, y + dist * math.sin(a)])
+        self._food.set_data([food[0]], [food[1]])
+        self._food_ring.center = food
+        if title is not None:
+            self._title.set_text(title)
+
+
+def trajectory_figure(
+    scenario: Scenario,
+    xs: np.ndarray,
+    ys: np.ndarray,
+    eaten_at: np.ndarray | None = None,
+    title: str | None = None,
+    width_in: float = 7.0,
+) -> Figure:
+    """The robot's path coloured by time, with the places where it ate marked.
+
+    Args:
+        scenario: the world.
+        xs: x of the robot's centre per step, feet.
+        ys: y per step.
+        eaten_at: indices of the steps on which food was eaten.
+        title: figure title.
+        width_in: figure width in inches.
+    """
+    from matplotlib.collections import LineCollection
+
+    fig, ax = new_figure(scenario, width_in)
+    draw_world(ax, scenario, food=False)
+    points = np.column_stack([xs, ys])
+    segments = np.stack([points[:-1], points[1:]], axis=1)
+    lines = LineCollection(segments, cmap="viridis", lw=1.2, zorder=3)
+    lines.set_array(np.arange(len(segments)))
+    ax.add_collection(lines)
+    fig.colorbar(lines, ax=ax, label="step", shrink=0.8)
+    if eaten_at is not None and len(eaten_at):
+        ax.plot(xs[eaten_at], ys[eaten_at], "*", color=FOOD_COLOUR, ms=10, zorder=4, label="ate")
+        ax.legend(loc="upper right", fontsize=8)
+    ax.plot([xs[0]], [ys[0]], "s", color=ROBOT_COLOUR, ms=6, zorder=4)
+    ax.set_title(title or scenario.name)
     return fig

@@ -1,0 +1,178 @@
+"""``ForagingEnv``: the thin Gymnasium adapter over the foraging task and a backend.
+
+The task is continuing: ``terminated`` is always ``False``, and only a ``TimeLimit`` wrapper (if the user
+adds one) truncates. The registered id is ``acquire_pymunk/Foraging-v0``:
+
+>>> import gymnasium as gym
+>>> import acquire_pymunk
+>>> env = gym.make("acquire_pymunk/Foraging-v0", backend="analytic")
+>>> obs, info = env.reset(seed=0)
+>>> obs.shape, info["room"], env.unwrapped.observation_names[-2:]
+((22,), 0, ('speed', 'angular_velocity'))
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, ClassVar, SupportsFloat
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from acquire_pymunk.backends import Backend, make_simulator, start_state
+from acquire_pymunk.dynamics import RobotState
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.scenario import Scenario, load_scenario
+from acquire_pymunk.task import ForagingTask, observation_bounds
+
+__all__ = ["ENV_ID", "ForagingEnv", "register_envs"]
+
+ENV_ID = "acquire_pymunk/Foraging-v0"
+
+_STATE_KEYS = ("x", "y", "theta", "v", "omega")
+
+
+class ForagingEnv(gym.Env[np.ndarray, np.int64]):
+    """The continuous robot foraging task as a Gymnasium environment.
+
+    Args:
+        scenario: a scenario, or the bundled name / path of one.
+        backend: ``"pymunk"`` or ``"analytic"``.
+        render_mode: ``None`` or ``"rgb_array"`` (matplotlib's Agg canvas).
+
+    ``reset(options=...)`` accepts ``{"state": {"x", "y", "theta", "v", "omega"}, "food": [x, y]}``;
+    ``x`` and ``y`` are required in ``state``, the rest default to the start heading and rest.
+    Every ``info`` holds ``state`` (a dict of the five state entries), ``food`` (x, y), ``room``,
+    ``collided`` and ``ate``.
+    """
+
+    metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        scenario: Scenario | str = "two_rooms",
+        backend: Backend | str = Backend.PYMUNK,
+        render_mode: str | None = None,
+    ) -> None:
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ConfigError(
+                "render_mode",
+                render_mode,
+                f"must be None or one of {self.metadata['render_modes']}",
+            )
+        self.scenario = load_scenario(scenario)
+        self.sim = make_simulator(self.scenario, backend)  # validates the backend name
+        self.backend = Backend(backend)
+        self.task = ForagingTask(self.sim)
+        self.render_mode = render_mode
+        self.action_space = spaces.Discrete(self.scenario.dynamics.n_actions)
+        low, high = observation_bounds(self.scenario)
+        self.observation_space = spaces.Box(low, high, dtype=np.float64)
+        self._renderer: Any = None
+        self._last_collided = False
+        self._last_ate = False
+
+    @property
+    def observation_names(self) -> tuple[str, ...]:
+        """Names of the observation entries, in order."""
+        return self.task.names
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start the robot (and food) afresh; see the class docstring for ``options``."""
+        super().reset(seed=seed)
+        state, food = self._parse_options(options)
+        obs = self.task.reset(self.np_random, state, food)
+        self._last_collided = self._last_ate = False
+        return obs.copy(), self._info()
+
+    def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
+        """One step of the continuing task; ``terminated`` is always ``False``."""
+        a = int(action)
+        if not 0 <= a < self.action_space.n or a != action:
+            raise ConfigError("action", action, f"must be an integer in [0, {self.action_space.n})")
+        out = self.task.step(a)
+        self._last_collided, self._last_ate = out.collided, out.ate
+        obs = self.task.observe()
+        return obs.copy(), out.reward, False, False, self._info()
+
+    def render(self) -> np.ndarray | None:
+        """An RGB image of the world, robot, sonar rays and food (``render_mode="rgb_array"``)."""
+        if self.render_mode is None:
+            gym.logger.warn("render() called with render_mode=None; pass render_mode='rgb_array'")
+            return None
+        if self._renderer is None:
+            from acquire_pymunk.render import WorldRenderer
+
+            self._renderer = WorldRenderer(self.scenario)
+        sonar = self.task.obs[: len(self.scenario.sensors.sonar_bearings_deg)]
+        return self._renderer.draw(self.sim.state, self.task.food, sonar)
+
+    def close(self) -> None:
+        """Release the renderer."""
+        self._renderer = None
+
+    # ---- helpers ---------------------------------------------------------------------------
+    def _info(self) -> dict[str, Any]:
+        s = self.sim.state
+        return {
+            "state": {"x": s.x, "y": s.y, "theta": s.theta, "v": s.v, "omega": s.omega},
+            "food": self.task.food,
+            "room": self.task.room,
+            "collided": self._last_collided,
+            "ate": self._last_ate,
+        }
+
+    def _parse_options(
+        self, options: dict[str, Any] | None
+    ) -> tuple[RobotState | None, tuple[float, float] | None]:
+        if not options:
+            return None, None
+        if not isinstance(options, dict):
+            raise ConfigError("options", options, "must be a dict")
+        unknown = set(options) - {"state", "food"}
+        if unknown:
+            raise ConfigError(
+                f"options.{sorted(unknown)[0]}", options[sorted(unknown)[0]], "unknown option"
+            )
+        state = None
+        if options.get("state") is not None:
+            raw = options["state"]
+            if not isinstance(raw, dict):
+                raise ConfigError("options.state", raw, f"must be a dict with keys {_STATE_KEYS}")
+            bad = set(raw) - set(_STATE_KEYS)
+            if bad:
+                raise ConfigError(f"options.state.{sorted(bad)[0]}", raw, "unknown state key")
+            for key in ("x", "y"):
+                if key not in raw:
+                    raise ConfigError(f"options.state.{key}", None, "is required")
+            default = start_state(self.scenario)
+            values = []
+            for key in _STATE_KEYS:
+                value = raw.get(key, getattr(default, key) if key == "theta" else 0.0)
+                if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
+                    raise ConfigError(f"options.state.{key}", value, "must be a number")
+                values.append(float(value))
+            state = RobotState(*values)
+        food = None
+        if options.get("food") is not None:
+            raw = options["food"]
+            if not isinstance(raw, list | tuple | np.ndarray) or len(raw) != 2:
+                raise ConfigError("options.food", raw, "must be [x, y]")
+            food = (float(raw[0]), float(raw[1]))
+            if not all(math.isfinite(v) for v in food):
+                raise ConfigError("options.food", raw, "must be finite")
+        return state, food
+
+
+def register_envs() -> None:
+    """Register ``acquire_pymunk/Foraging-v0`` (no time limit: the task is continuing)."""
+    if ENV_ID not in gym.registry:
+        gym.register(
+            id=ENV_ID,
+            entry_point="acquire_pymunk.env:ForagingEnv",
+            kwargs={"scenario": "two_rooms", "backend": "pymunk"},
+            max_episode_steps=None,
+        )
