@@ -8,6 +8,15 @@ from acquire_pymunk.backends import Backend, Simulator, make_simulator
 from acquire_pymunk.dynamics import DynamicsParams, RobotState
 from acquire_pymunk.env import ENV_ID, ForagingEnv, register_envs
 from acquire_pymunk.errors import ConfigError, ScenarioError
+from acquire_pymunk.learning import (
+    DoorwayMacroAgent,
+    LearningConfig,
+    MacroQAgent,
+    PrimitiveQAgent,
+    RunRecord,
+    ScriptedForager,
+    run_agent,
+)
 from acquire_pymunk.scenario import (
     Scenario,
     bundled_scenarios,
@@ -19,16 +28,23 @@ __all__ = [
     "ENV_ID",
     "Backend",
     "ConfigError",
+    "DoorwayMacroAgent",
     "DynamicsParams",
     "ForagingEnv",
+    "LearningConfig",
+    "MacroQAgent",
+    "PrimitiveQAgent",
     "RobotState",
+    "RunRecord",
     "Scenario",
     "ScenarioError",
+    "ScriptedForager",
     "Simulator",
     "bundled_scenarios",
     "load_scenario",
     "make_simulator",
     "n_room_scenario",
+    "run_agent",
 ]
 
 __version__ = "0.1.0"

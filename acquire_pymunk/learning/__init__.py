@@ -1,0 +1,43 @@
+"""The learning stack: tile coding, linear action values, macros as options, agents, the run loop."""
+
+from acquire_pymunk.learning.agents import (
+    Agent,
+    DoorwayMacroAgent,
+    LearningConfig,
+    MacroQAgent,
+    PrimitiveQAgent,
+    ScriptedForager,
+    doorway_subgoals,
+)
+from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.run import RunRecord, run_agent
+from acquire_pymunk.learning.tiles import (
+    FeatureSpec,
+    TileCoder,
+    TilingSpec,
+    macro_features,
+    paper_features,
+)
+from acquire_pymunk.learning.values import ActionValues
+
+__all__ = [
+    "ActionValues",
+    "Agent",
+    "DoorwayMacroAgent",
+    "DoorwaySubgoal",
+    "FeatureSpec",
+    "LearningConfig",
+    "MacroBank",
+    "MacroQAgent",
+    "MacroRecord",
+    "PrimitiveQAgent",
+    "RunRecord",
+    "ScriptedForager",
+    "Subgoal",
+    "TileCoder",
+    "TilingSpec",
+    "doorway_subgoals",
+    "macro_features",
+    "paper_features",
+    "run_agent",
+]

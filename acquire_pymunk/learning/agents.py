@@ -1,0 +1,414 @@
+"""Agents for the continuing foraging task, behind one interface (``seed``, ``start``, ``step``).
+
+- :class:`MacroQAgent`: Macro Q-learning (McGovern, Sutton & Fagg 1997; the paper's eq. 1) over the
+  paper's tile coding, with a given set of macros;
+- :class:`PrimitiveQAgent`: the same learner with primitives only (the paper's baseline);
+- :class:`DoorwayMacroAgent`: with one hand-coded "go to the doorway" macro per room;
+- :class:`ScriptedForager`: a hand-written controller with no learning (the ceiling on plots).
+
+One step of :class:`MacroQAgent`, on arriving in ``s'`` with reward ``r`` after primitive ``a`` in
+``s`` (all targets use the weights as they were before this step's updates):
+
+1. the primitive: ``Q(s, a) += α/n [r + γ max_b Q(s', b) − Q(s, a)]``, the max over primitives and
+   the macros available in ``s'`` (also while a macro runs);
+2. every macro's own values, off-policy: ``Q_m(s, a) += α_m/n_m [ρ_m + γ (1 − ρ_m) max_c Q_m(s', c)
+   − Q_m(s, a)]`` with ``ρ_m = 1`` if ``s'`` is in ``m``'s subgoal;
+3. if the running macro ``m`` (started in ``s_t``, now ``n`` steps old) reached its subgoal or timed
+   out: ``Q(s_t, m) += α/n [Σ γ^i r_{t+1+i} + γ^n max_b Q(s', b) − Q(s_t, m)]``;
+4. the next action: the running macro's greedy primitive, or ε-greedy over primitives and available
+   macros (ties broken at random); a chosen macro starts in ``s'``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, paper_features
+from acquire_pymunk.learning.values import ActionValues
+from acquire_pymunk.scenario import Scenario
+
+__all__ = [
+    "Agent",
+    "DoorwayMacroAgent",
+    "LearningConfig",
+    "MacroQAgent",
+    "PrimitiveQAgent",
+    "ScriptedForager",
+    "doorway_subgoals",
+]
+
+
+@dataclass(frozen=True)
+class LearningConfig:
+    """Parameters of Macro Q-learning (SPEC §6 defaults)."""
+
+    alpha: float = 0.05
+    """Effective step size of the main values, split over the active tilings (α/n per weight)."""
+    gamma: float = 0.99
+    """Discount per primitive step."""
+    epsilon: float = 0.1
+    """Probability of a uniformly random choice among primitives and available macros."""
+    initial_value: float = 1.0
+    """Q(s, a) before learning, for primitives and for new macros' main values. The paper starts
+    at 0, but then a tile-coded learner stalls (one action's first positive value generalises
+    everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
+    untried action looks better than a tried one) yet below the value of a good policy (≈ 3)."""
+    macro_alpha: float = 0.05
+    """Effective step size of the macros' own values."""
+    macro_timeout: int = 100
+    """A running macro ends after this many primitive steps."""
+    macro_off_policy: bool = True
+    """Every macro learns from every primitive transition (else only the running one)."""
+    doorway_radius: float = 1.0
+    """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros."""
+
+    def __post_init__(self) -> None:
+        checks = {
+            "alpha": (0.0, 1.0, False),
+            "gamma": (0.0, 1.0, True),
+            "epsilon": (0.0, 1.0, True),
+            "macro_alpha": (0.0, 1.0, False),
+        }
+        for name, (lo, hi, lo_ok) in checks.items():
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ConfigError(name, v, "must be a finite number")
+            if not ((lo <= v if lo_ok else lo < v) and v <= hi):
+                raise ConfigError(name, v, f"must lie in {'[' if lo_ok else '('}{lo}, {hi}]")
+        v = self.initial_value
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ConfigError("initial_value", v, "must be a finite number")
+        t = self.macro_timeout
+        if isinstance(t, bool) or not isinstance(t, int) or t < 1:
+            raise ConfigError("macro_timeout", t, "must be an integer >= 1")
+        if not isinstance(self.macro_off_policy, bool):
+            raise ConfigError("macro_off_policy", self.macro_off_policy, "must be true or false")
+        if not isinstance(self.doorway_radius, int | float) or self.doorway_radius <= 0:
+            raise ConfigError("doorway_radius", self.doorway_radius, "must be positive")
+
+    @classmethod
+    def field_names(cls) -> tuple[str, ...]:
+        """Names of the parameters."""
+        return tuple(f.name for f in fields(cls))
+
+
+@runtime_checkable
+class Agent(Protocol):
+    """The continuing-task interface every agent implements."""
+
+    macros: list[MacroRecord]
+    """Records of the agent's macros (empty for agents without)."""
+    running_macro: int
+    """Index of the macro that chose the last action, or -1."""
+
+    def seed(self, seed: np.random.SeedSequence) -> None:
+        """Reset the agent's random generator."""
+        ...
+
+    def start(self, obs: np.ndarray) -> int:
+        """First action, from the first observation."""
+        ...
+
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """Learn from the reward and new observation; return the next primitive action."""
+        ...
+
+
+def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) -> list[Subgoal]:
+    """One "reach the doorway of this room" subgoal per room (the hand-coded macros)."""
+    return [
+        DoorwaySubgoal(
+            room=r,
+            radius=radius,
+            room_index=names.index("room"),
+            door_distance_index=names.index("door_distance"),
+            name=f"doorway-{room.name}",
+        )
+        for r, room in enumerate(scenario.rooms)
+    ]
+
+
+class MacroQAgent:
+    """Macro Q-learning over tile-coded features with a set of macros (see the module docstring).
+
+    Args:
+        scenario: the world (for the default feature sets).
+        names: the observation's entry names.
+        n_primitives: number of primitive actions.
+        config: learning parameters.
+        subgoals: the macros to start with.
+        features: the main tile coding (default: the paper's Table 2).
+        macro_features_spec: the macros' own tile coding (default: :func:`macro_features`).
+        seed: seeds the agent's generator (ε-greedy draws and tie-breaking).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        names: tuple[str, ...],
+        n_primitives: int,
+        config: LearningConfig | None = None,
+        subgoals: list[Subgoal] | tuple[Subgoal, ...] = (),
+        features: FeatureSpec | None = None,
+        macro_features_spec: FeatureSpec | None = None,
+        seed: int | np.random.SeedSequence = 0,
+    ) -> None:
+        self.config = config or LearningConfig()
+        self.names = tuple(names)
+        self.n_primitives = n_primitives
+        sonar_names = scenario.sensors.sonar_names
+        self.coder = TileCoder(
+            self.names, features or paper_features(sonar_names, scenario.n_rooms)
+        )
+        self.macro_coder = TileCoder(
+            self.names, macro_features_spec or macro_features(sonar_names, scenario.n_rooms)
+        )
+        self.q = ActionValues(
+            self.coder.size, n_primitives, self.coder.n_active, self.config.initial_value
+        )
+        self.bank = MacroBank(self.macro_coder.size, n_primitives, self.macro_coder.n_active)
+        self._step = self.config.alpha / self.coder.n_active
+        self._macro_step = self.config.macro_alpha / self.macro_coder.n_active
+        self.t = 0
+        self.running_macro = -1
+        self._rng = np.random.default_rng(seed)
+        self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
+        self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)
+        self._action = 0
+        self._macro_phi = self._phi
+        self._macro_return = 0.0
+        self._macro_age = 0
+        for g in subgoals:
+            self.add_macro(g)
+
+    # ---- macros ------------------------------------------------------------------------------
+    @property
+    def macros(self) -> list[MacroRecord]:
+        """Records of the current macros, in column order."""
+        return self.bank.records
+
+    @property
+    def n_macros(self) -> int:
+        """Number of macros."""
+        return len(self.bank)
+
+    def add_macro(self, subgoal: Subgoal) -> int:
+        """Add a macro: own values all zero, main values like the primitives' (SPEC §6)."""
+        self.q.add_action()
+        return self.bank.add(subgoal, created_at=self.t)
+
+    def remove_macro(self, index: int) -> None:
+        """Drop a macro and its column of main values (a running one is stopped first)."""
+        if self.running_macro == index:
+            self.running_macro = -1
+        elif self.running_macro > index:
+            self.running_macro -= 1
+        self.q.w = np.delete(self.q.w, self.n_primitives + index, axis=1)
+        self.bank.remove(index)
+
+    # ---- the interface -------------------------------------------------------------------------
+    def seed(self, seed: np.random.SeedSequence | int) -> None:
+        """Reset the agent's random generator."""
+        self._rng = np.random.default_rng(seed)
+
+    def start(self, obs: np.ndarray) -> int:
+        """Choose the first action."""
+        self._phi = self.coder.indices(obs)
+        self._phi_m = self.macro_coder.indices(obs)
+        self.running_macro = -1
+        q = self.q.values(self._phi)
+        available = self.bank.available(obs) if self.n_macros else None
+        qm = self.bank.values(self._phi_m) if self.n_macros else None
+        self._action = self._choose(q, available, qm)
+        return self._action
+
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """Learn from ``(s, a, r, s')`` and return the next primitive action."""
+        cfg = self.config
+        self.t += 1
+        phi2 = self.coder.indices(obs)
+        q2 = self.q.values(phi2)
+        n_p = self.n_primitives
+        a = self._action
+        if self.n_macros:
+            available = self.bank.available(obs)
+            reached = self.bank.reached(obs)
+            best_next = max(q2[:n_p].max(), q2[n_p:][available].max(initial=-np.inf))
+        else:
+            available = reached = None
+            best_next = q2.max()
+        # 1. the primitive taken
+        current = self.q.value(self._phi, a)
+        self.q.update(self._phi, a, self._step * (reward + cfg.gamma * best_next - current))
+        qm2 = None
+        if self.n_macros:
+            phi2_m = self.macro_coder.indices(obs)
+            qm2 = self.bank.values(phi2_m)
+            # 2. the macros' own values
+            if cfg.macro_off_policy:
+                which: np.ndarray | slice = slice(None)
+            else:
+                which = np.array([self.running_macro] if self.running_macro >= 0 else [], int)
+            self.bank.learn(self._phi_m, a, reached, qm2, self._macro_step, cfg.gamma, which)
+            # 3. the running macro
+            if self.running_macro >= 0:
+                m = self.running_macro
+                self._macro_return += cfg.gamma**self._macro_age * reward
+                self._macro_age += 1
+                done = bool(reached[m])
+                if done or self._macro_age >= cfg.macro_timeout:
+                    col = n_p + m
+                    current = self.q.value(self._macro_phi, col)
+                    target = self._macro_return + cfg.gamma**self._macro_age * best_next
+                    self.q.update(self._macro_phi, col, self._step * (target - current))
+                    self.bank.records[m].successes += done
+                    self.running_macro = -1
+            self._phi_m = phi2_m
+        self._phi = phi2
+        # 4. the next action
+        if self.running_macro >= 0:
+            self._action = self._greedy(qm2[self.running_macro])
+        else:
+            self._action = self._choose(q2, available, qm2)
+        return self._action
+
+    # ---- choosing ------------------------------------------------------------------------------
+    def _greedy(self, values: np.ndarray) -> int:
+        best = np.flatnonzero(values == values.max())
+        return int(best[0] if len(best) == 1 else best[self._rng.integers(len(best))])
+
+    def _choose(self, q: np.ndarray, available: np.ndarray | None, qm: np.ndarray | None) -> int:
+        """Pick a column (:meth:`_select`) and turn it into a primitive (:meth:`_take`)."""
+        return self._take(self._select(q, available), qm)
+
+    def _select(self, q: np.ndarray, available: np.ndarray | None) -> int:
+        """ε-greedy over primitives and available macros; returns a column of the main values."""
+        n_p = self.n_primitives
+        if available is not None and available.any():
+            options = np.concatenate([np.arange(n_p), n_p + np.flatnonzero(available)])
+        else:
+            options = np.arange(n_p)
+        if self._rng.random() < self.config.epsilon:
+            return int(options[self._rng.integers(len(options))])
+        return int(options[self._greedy(q[options])])
+
+    def _take(self, col: int, qm: np.ndarray | None) -> int:
+        """The primitive for column ``col``: itself, or the first action of a macro started now."""
+        n_p = self.n_primitives
+        if col < n_p:
+            return col
+        m = col - n_p
+        self.running_macro = m
+        self._macro_phi = self._phi
+        self._macro_return = 0.0
+        self._macro_age = 0
+        self.bank.records[m].executions += 1
+        assert qm is not None
+        return self._greedy(qm[m])
+
+
+class PrimitiveQAgent(MacroQAgent):
+    """Q-learning over the same features with primitive actions only (the paper's baseline)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        names: tuple[str, ...],
+        n_primitives: int,
+        config: LearningConfig | None = None,
+        features: FeatureSpec | None = None,
+        seed: int | np.random.SeedSequence = 0,
+    ) -> None:
+        super().__init__(scenario, names, n_primitives, config, (), features, None, seed)
+
+
+class DoorwayMacroAgent(MacroQAgent):
+    """Macro Q-learning with one hand-coded doorway macro per room (the earlier macro work)."""
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        names: tuple[str, ...],
+        n_primitives: int,
+        config: LearningConfig | None = None,
+        features: FeatureSpec | None = None,
+        macro_features_spec: FeatureSpec | None = None,
+        seed: int | np.random.SeedSequence = 0,
+    ) -> None:
+        config = config or LearningConfig()
+        subgoals = doorway_subgoals(scenario, tuple(names), config.doorway_radius)
+        super().__init__(
+            scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
+        )
+
+
+@dataclass
+class ScriptedForager:
+    """Steer to the food when it is in the robot's room, else to the nearest doorway; no learning.
+
+    A proportional controller on the bearing: it turns until the target is ahead, then accelerates
+    to a cruising speed that drops when the target is off to the side or a wall is close ahead.
+
+    Args:
+        names: the observation's entry names.
+        turn_gain: desired angular velocity per radian of bearing error.
+        cruise_speed: speed when the target is straight ahead, ft/step.
+    """
+
+    names: tuple[str, ...]
+    turn_gain: float = 0.5
+    cruise_speed: float = 0.45
+    macros: list[MacroRecord] = field(default_factory=list)
+    running_macro: int = -1
+
+    def __post_init__(self) -> None:
+        n = self.names
+        self._i = {k: n.index(k) for k in (
+            "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
+            "angular_velocity", "sonar_0", "food_distance", "food_eaten_in_room",
+        )}  # fmt: skip
+        self._angular = np.array([0.0, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15])
+        self._angular_actions = np.array([0, 7, 8, 9, 10, 11, 12])
+
+    def seed(self, seed: np.random.SeedSequence | int) -> None:
+        """Nothing to seed: the controller is deterministic."""
+
+    def start(self, obs: np.ndarray) -> int:
+        """First action."""
+        return self._act(obs)
+
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """Next action (no learning)."""
+        return self._act(obs)
+
+    def _act(self, obs: np.ndarray) -> int:
+        i = self._i
+        if obs[i["food_visible"]] > 0.5 and obs[i["food_eaten_in_room"]] < 0.5:
+            bearing = obs[i["food_bearing"]]
+        else:  # the food is in another room (maybe visible through the wall): the doorway first
+            bearing = obs[i["door_bearing"]]
+        omega, v = obs[i["angular_velocity"]], obs[i["speed"]]
+        if abs(bearing) > 2.5 and omega != 0.0:  # behind: keep turning the way we already turn
+            bearing = math.copysign(abs(bearing), omega)
+        want_omega = float(np.clip(self.turn_gain * bearing, -0.35, 0.35))
+        # the angular acceleration whose next θ̇ comes closest to the one wanted
+        next_omega = 0.9 * omega + self._angular
+        k = int(np.argmin(np.abs(next_omega - want_omega)))
+        turn_error = abs(next_omega[k] - want_omega)
+        want_v = self.cruise_speed * max(0.0, math.cos(bearing)) ** 4
+        if obs[i["sonar_0"]] < 1.2:
+            want_v = min(want_v, 0.1)
+        if turn_error > 0.02 or abs(bearing) > 0.6:
+            return int(self._angular_actions[k])
+        dv = want_v - 0.9 * v
+        if dv > 0.025:
+            return 4 if dv < 0.075 else (5 if dv < 0.125 else 6)
+        if dv < -0.025:
+            return 3 if dv > -0.075 else (2 if dv > -0.125 else 1)
+        return 0

@@ -1,0 +1,138 @@
+"""Macro-actions as options: a subgoal over the observation and the macro's own action values.
+
+A macro is available where its subgoal does not hold (and inside its initiation set, for the
+hand-coded doorway macros); it runs its own greedy policy over primitives, gets a pseudo-reward of +1
+on reaching the subgoal, and ends there or after ``timeout`` steps (SPEC §6). All macros share one
+smaller tile coding; their weights are stacked ``(macros, features, primitives)`` so that every
+macro learns off-policy from every primitive transition in one vectorised update.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+__all__ = ["DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal"]
+
+
+@runtime_checkable
+class Subgoal(Protocol):
+    """A region of sensory space a macro tries to reach."""
+
+    name: str
+
+    def reached(self, obs: np.ndarray) -> bool:
+        """Whether the observation lies in the subgoal region."""
+        ...
+
+    def available(self, obs: np.ndarray) -> bool:
+        """Whether the macro may start here (at least: the subgoal does not hold)."""
+        ...
+
+
+@dataclass(frozen=True)
+class DoorwaySubgoal:
+    """Reach the doorway of room ``room``: ``door_distance ≤ radius`` while in that room.
+
+    The macro may start anywhere in that room outside the doorway region, as in the earlier
+    hand-coded macro work (one "go to the doorway" macro per room).
+    """
+
+    room: int
+    radius: float
+    room_index: int
+    """Position of ``room`` in the observation."""
+    door_distance_index: int
+    """Position of ``door_distance`` in the observation."""
+    name: str = ""
+
+    def reached(self, obs: np.ndarray) -> bool:
+        """In the room and within ``radius`` of its nearest doorway's centre."""
+        return obs[self.room_index] == self.room and obs[self.door_distance_index] <= self.radius
+
+    def available(self, obs: np.ndarray) -> bool:
+        """In the room, outside the doorway region."""
+        return obs[self.room_index] == self.room and obs[self.door_distance_index] > self.radius
+
+
+@dataclass
+class MacroRecord:
+    """What an experiment keeps of a macro."""
+
+    name: str
+    created_at: int
+    """Agent step at which the macro was created (0 for given macros)."""
+    executions: int = 0
+    """Times the macro was started."""
+    successes: int = 0
+    """Times it ended by reaching its subgoal."""
+    extra: dict = field(default_factory=dict)
+
+
+class MacroBank:
+    """The macros' own action values, stacked for vectorised off-policy learning.
+
+    Args:
+        size: number of features of the macros' tile coding.
+        n_primitives: number of primitive actions.
+        n_active: active features per state of that coding.
+    """
+
+    def __init__(self, size: int, n_primitives: int, n_active: int) -> None:
+        self.size = size
+        self.n_primitives = n_primitives
+        self.n_active = n_active
+        self.w = np.zeros((0, size, n_primitives))
+        self.subgoals: list[Subgoal] = []
+        self.records: list[MacroRecord] = []
+
+    def __len__(self) -> int:
+        return len(self.subgoals)
+
+    def add(self, subgoal: Subgoal, created_at: int = 0) -> int:
+        """Add a macro with all-zero values; return its index."""
+        self.w = np.concatenate([self.w, np.zeros((1, self.size, self.n_primitives))], axis=0)
+        self.subgoals.append(subgoal)
+        self.records.append(MacroRecord(subgoal.name, created_at))
+        return len(self.subgoals) - 1
+
+    def remove(self, index: int) -> None:
+        """Drop a macro (its record goes with it; callers keep what they need first)."""
+        self.w = np.delete(self.w, index, axis=0)
+        del self.subgoals[index]
+        del self.records[index]
+
+    def reached(self, obs: np.ndarray) -> np.ndarray:
+        """Per macro, whether its subgoal holds."""
+        return np.fromiter((g.reached(obs) for g in self.subgoals), bool, len(self.subgoals))
+
+    def available(self, obs: np.ndarray) -> np.ndarray:
+        """Per macro, whether it may start here."""
+        return np.fromiter((g.available(obs) for g in self.subgoals), bool, len(self.subgoals))
+
+    def values(self, idx: np.ndarray) -> np.ndarray:
+        """``(macros, primitives)`` values in the state with active features ``idx``."""
+        return self.w[:, idx, :].sum(axis=1)
+
+    def learn(
+        self,
+        idx: np.ndarray,
+        action: int,
+        reached_next: np.ndarray,
+        values_next: np.ndarray,
+        step: float,
+        gamma: float,
+        which: np.ndarray | slice = slice(None),
+    ) -> None:
+        """One-step Q-learning of every (or ``which``) macro on the transition ``(s, a, s')``.
+
+        The pseudo-reward is 1 where the subgoal is reached in ``s'``, which is then terminal.
+        """
+        target = np.where(reached_next, 1.0, gamma * values_next.max(axis=1))[which]
+        w = self.w[which]
+        current = w[:, idx, action].sum(axis=1)
+        w[:, idx, action] += (step * (target - current))[:, None]
+        if not isinstance(which, slice):
+            self.w[which] = w

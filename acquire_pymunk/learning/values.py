@@ -1,0 +1,66 @@
+"""Linear action values over tile-coded features: one weight column per action.
+
+Weights are stored ``(features, actions)`` so the values of every action in a state are the sum of
+``n_active`` contiguous rows. New actions (macros) are new columns, added while learning.
+
+>>> q = ActionValues(size=6, n_actions=2, n_active=2, initial_value=1.0)
+>>> idx = np.array([0, 4])
+>>> q.values(idx).tolist()
+[1.0, 1.0]
+>>> q.update(idx, 1, 0.25); q.values(idx).tolist()
+[1.0, 1.5]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = ["ActionValues"]
+
+
+class ActionValues:
+    """``Q(s, a) = Σ_i w[φ_i(s), a]`` over the active features ``φ(s)``.
+
+    Args:
+        size: number of features.
+        n_actions: number of columns to start with.
+        n_active: active features per state (to spread ``initial_value`` over them).
+        initial_value: ``Q(s, a)`` of every state and action before learning.
+        dtype: weight dtype.
+    """
+
+    def __init__(
+        self,
+        size: int,
+        n_actions: int,
+        n_active: int,
+        initial_value: float = 0.0,
+        dtype: type = np.float64,
+    ) -> None:
+        self.n_active = n_active
+        self.initial_value = float(initial_value)
+        self.w = np.full((size, n_actions), self.initial_value / n_active, dtype=dtype)
+
+    @property
+    def n_actions(self) -> int:
+        """Number of columns."""
+        return self.w.shape[1]
+
+    def values(self, idx: np.ndarray) -> np.ndarray:
+        """Values of every action in the state with active features ``idx``."""
+        return self.w[idx].sum(axis=0)
+
+    def value(self, idx: np.ndarray, action: int) -> float:
+        """Value of one action."""
+        return float(self.w[idx, action].sum())
+
+    def update(self, idx: np.ndarray, action: int, step: float) -> None:
+        """Add ``step`` to each active weight of ``action`` (the TD error times the step size)."""
+        self.w[idx, action] += step
+
+    def add_action(self, initial_value: float | None = None) -> int:
+        """Append a column whose values start at ``initial_value`` (default: the primitives')."""
+        v = self.initial_value if initial_value is None else float(initial_value)
+        column = np.full((self.w.shape[0], 1), v / self.n_active, dtype=self.w.dtype)
+        self.w = np.concatenate([self.w, column], axis=1)
+        return self.w.shape[1] - 1

@@ -1,0 +1,132 @@
+"""Agents and the run loop: the shared interface, records, determinism, and evidence of learning."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk import ConfigError, ForagingEnv, LearningConfig, run_agent
+from acquire_pymunk.learning import Agent, DoorwaySubgoal, doorway_subgoals
+
+
+class RandomAgent:
+    """Uniform random primitives (the yardstick)."""
+
+    macros: list = []  # noqa: RUF012
+    running_macro = -1
+
+    def seed(self, seed):
+        self._rng = np.random.default_rng(seed)
+
+    def start(self, obs):
+        return int(self._rng.integers(13))
+
+    def step(self, reward, obs):
+        return int(self._rng.integers(13))
+
+
+def agents_for(env):
+    s, names = env.scenario, env.observation_names
+    return {
+        "primitive": ap.PrimitiveQAgent(s, names, 13),
+        "doorway": ap.DoorwayMacroAgent(s, names, 13),
+        "scripted": ap.ScriptedForager(names),
+    }
+
+
+def test_every_agent_has_the_interface():
+    env = ForagingEnv()
+    for agent in agents_for(env).values():
+        assert isinstance(agent, Agent)
+
+
+def test_doorway_agent_has_one_macro_per_room():
+    env = ForagingEnv("four_rooms")
+    agent = ap.DoorwayMacroAgent(env.scenario, env.observation_names, 13)
+    assert [m.name for m in agent.macros] == ["doorway-A", "doorway-B", "doorway-C", "doorway-D"]
+    assert agent.q.n_actions == 13 + 4
+
+
+def test_doorway_subgoal_holds_at_the_door_of_its_room():
+    env = ForagingEnv()
+    g = doorway_subgoals(env.scenario, env.observation_names, 1.0)[0]
+    assert isinstance(g, DoorwaySubgoal)
+    at_door, _ = env.reset(options={"state": {"x": 9.5, "y": 5.0}})
+    far, _ = env.reset(options={"state": {"x": 3.0, "y": 5.0}})
+    other_room, _ = env.reset(options={"state": {"x": 10.5, "y": 5.0, "theta": 0.0}})
+    assert g.reached(at_door) and not g.available(at_door)
+    assert not g.reached(far) and g.available(far)
+    assert not g.reached(other_room) and not g.available(other_room)
+
+
+def test_run_records_rewards_and_macros(backend):
+    env = ForagingEnv(backend=backend)
+    agent = ap.DoorwayMacroAgent(env.scenario, env.observation_names, 13)
+    rec = run_agent(env, agent, 3000, seed=1)
+    assert rec.rewards.shape == (3000,) and rec.rewards.dtype == np.uint8
+    assert rec.running_macro.shape == (3000,)
+    assert set(np.unique(rec.running_macro)) <= {-1, 0, 1}
+    ran = rec.running_macro >= 0
+    assert ran.any()  # ε-greedy with ties picks macros too
+    assert sum(m.executions for m in rec.macros) >= 1
+    assert rec.reward_per(1000).shape == (3,)
+
+
+def test_same_seed_same_run_and_other_seeds_differ():
+    def run(seed):
+        env = ForagingEnv(backend="analytic")
+        agent = ap.PrimitiveQAgent(
+            env.scenario, env.observation_names, 13, LearningConfig(initial_value=1.0)
+        )
+        return run_agent(env, agent, 4000, seed=seed, record_positions=True)
+
+    a, b, c = run(7), run(7), run(8)
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.rewards, b.rewards)
+    assert not np.array_equal(a.positions, c.positions)
+
+
+def test_scripted_forager_eats_often():
+    env = ForagingEnv(backend="analytic")
+    rec = run_agent(env, ap.ScriptedForager(env.observation_names), 10_000, seed=0)
+    assert rec.total_reward > 200  # ~2,750 per 100k steps on two_rooms
+
+
+def test_run_agent_rejects_bad_step_counts():
+    env = ForagingEnv()
+    with pytest.raises(ConfigError, match="steps"):
+        run_agent(env, ap.ScriptedForager(env.observation_names), 0)
+
+
+@pytest.mark.parametrize(
+    "kwargs,field",
+    [
+        ({"alpha": 0.0}, "alpha"),
+        ({"gamma": 1.5}, "gamma"),
+        ({"epsilon": -0.1}, "epsilon"),
+        ({"macro_timeout": 0}, "macro_timeout"),
+        ({"initial_value": float("nan")}, "initial_value"),
+        ({"macro_off_policy": "yes"}, "macro_off_policy"),
+    ],
+)
+def test_bad_learning_config_names_the_field(kwargs, field):
+    with pytest.raises(ConfigError) as err:
+        LearningConfig(**kwargs)
+    assert err.value.field == field
+
+
+def test_a_primitive_learner_beats_a_random_policy():
+    """Evidence of learning in seconds: 30k steps on two_rooms with a larger step size.
+
+    Measured with these seeds: the learner eats 37 and 50, the random policy 6 and 8.
+    """
+    learned = random = 0.0
+    for seed in (0, 1):
+        env = ForagingEnv("two_rooms", backend="analytic")
+        config = LearningConfig(alpha=0.2, initial_value=1.0)
+        agent = ap.PrimitiveQAgent(env.scenario, env.observation_names, 13, config)
+        learned += run_agent(env, agent, 30_000, seed=seed).total_reward
+        random += run_agent(env, RandomAgent(), 30_000, seed=seed).total_reward
+    assert learned >= 3 * random
+    assert learned >= 60

@@ -1,0 +1,168 @@
+"""Macro Q-learning against updates computed by hand (paper eq. 1, SPEC §6).
+
+A tiny world: the observation is ``(x, y)`` with x ∈ {0, 1, 2} and y ∈ {0, 1}, one tiling per
+variable (features x and 3 + y), two primitives, α = 0.5 (0.25 per weight), γ = 0.9. The agent's
+choices are scripted so that every number below can be checked on paper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pytest
+
+from acquire_pymunk import load_scenario
+from acquire_pymunk.learning import FeatureSpec, LearningConfig, MacroQAgent, TilingSpec
+
+NAMES = ("x", "y")
+SPEC = FeatureSpec(
+    (TilingSpec("x", ("x",), (1,), memory=3), TilingSpec("y", ("y",), (1,), memory=2)),
+    discrete={"x": 3, "y": 2},
+)
+GAMMA = 0.9
+
+
+@dataclass(frozen=True)
+class ReachX:
+    """Subgoal: x == target."""
+
+    target: int
+    name: str = "x==2"
+
+    def reached(self, obs):
+        return obs[0] == self.target
+
+    def available(self, obs):
+        return obs[0] != self.target
+
+
+def make_agent(subgoals=(), **cfg) -> MacroQAgent:
+    base = {"alpha": 0.5, "gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0}
+    config = LearningConfig(**{**base, **cfg})
+    return MacroQAgent(
+        load_scenario("two_rooms"), NAMES, 2, config, list(subgoals), SPEC, SPEC, seed=0
+    )
+
+
+def script(agent: MacroQAgent, columns: list[int]) -> None:
+    """Make the agent's ε-greedy choices follow ``columns``."""
+    it = iter(columns)
+    agent._select = lambda q, available: next(it)
+
+
+def s(x, y):
+    return np.array([float(x), float(y)])
+
+
+def test_one_step_q_learning_by_hand():
+    agent = make_agent()
+    script(agent, [1, 1, 0])
+    assert agent.start(s(0, 0)) == 1
+    assert agent.step(1.0, s(1, 1)) == 1
+    # Q(s0, 1) = 0 -> target 1 + 0.9 * 0: each of features 0 and 3 gains 0.25
+    np.testing.assert_allclose(agent.q.w[:, 1], [0.25, 0, 0, 0.25, 0])
+    assert agent.step(0.0, s(0, 0)) == 0
+    # Q(s1, 1) = 0 -> target 0 + 0.9 * max Q(s0, .) = 0.9 * 0.5 = 0.45: features 1 and 4 gain 0.1125
+    np.testing.assert_allclose(agent.q.w[:, 1], [0.25, 0.1125, 0, 0.25, 0.1125])
+    np.testing.assert_allclose(agent.q.w[:, 0], 0.0)
+
+
+def test_initial_value_is_spread_over_the_active_tilings():
+    agent = make_agent(initial_value=2.0)
+    np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(1, 0))), [2.0, 2.0])
+    agent.add_macro(ReachX(2))
+    np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(1, 0))), [2.0, 2.0, 2.0])
+    assert np.all(agent.bank.w == 0.0)  # a macro's own values start at zero
+
+
+def test_a_macro_spanning_three_steps_by_hand():
+    agent = make_agent([ReachX(2)])
+    agent.bank.w[0, :, 0] = 0.05  # the macro prefers primitive 0 everywhere: Q_m(s, 0) = 0.1
+    script(agent, [2, 1])  # start the macro (column 2), then primitive 1 once it is over
+    assert agent.start(s(0, 0)) == 0 and agent.running_macro == 0
+    # step 1: r = 0, s1 = (1, 0); the macro's own value Q_m(s0, 0) = 0.1 -> 0.9 * 0.1 = 0.09
+    assert agent.step(0.0, s(1, 0)) == 0
+    assert agent.bank.w[0, 0, 0] == pytest.approx(0.05 - 0.25 * 0.01)
+    # step 2: r = 1, s2 = (1, 1); primitive 0 in s1: 0 -> 1 (features 1, 3 gain 0.25)
+    assert agent.step(1.0, s(1, 1)) == 0
+    np.testing.assert_allclose(agent.q.w[:, 0], [0, 0.25, 0, 0.25, 0])
+    # step 3: r = 0, s3 = (2, 1) reaches the subgoal; the macro ends
+    assert agent.step(0.0, s(2, 1)) == 1
+    assert agent.running_macro == -1
+    # primitive 0 in s2 = (1, 1): Q = 0.25 + 0 -> target 0 + 0.9 * max Q(s3, .) = 0
+    np.testing.assert_allclose(agent.q.w[:, 0], [0, 0.1875, 0, 0.25, -0.0625])
+    # eq. 1: Q(s0, m) = 0 -> r1 + γ r2 + γ² r3 + γ³ max Q(s3, .) = 0 + 0.9 + 0 + 0 = 0.9
+    np.testing.assert_allclose(agent.q.w[:, 2], [0.225, 0, 0, 0.225, 0])
+    # the macro's own value of its last step: Q_m(s2, 0) = 0.048125 + 0.05 -> pseudo-reward 1
+    assert agent.bank.w[0, 1, 0] == pytest.approx(0.048125 + 0.25 * (1 - 0.098125))
+    assert agent.bank.w[0, 4, 0] == pytest.approx(0.05 + 0.25 * (1 - 0.098125))
+    record = agent.macros[0]
+    assert (record.executions, record.successes) == (1, 1)
+
+
+def test_a_macro_that_times_out_bootstraps_with_gamma_to_the_n():
+    agent = make_agent([ReachX(2)], macro_timeout=2, initial_value=0.0)
+    agent.q.w[1, 1] = 0.5  # Q((1, y), 1) = 0.5: the value the macro's end bootstraps on
+    agent.bank.w[0, :, 0] = 0.05
+    script(agent, [2, 0])
+    agent.start(s(0, 0))
+    agent.step(1.0, s(1, 0))
+    agent.step(1.0, s(1, 1))  # second step: timeout, subgoal not reached
+    assert agent.running_macro == -1
+    # R = 1 + 0.9 * 1 = 1.9; bootstrap 0.9² * max Q(s2, .) = 0.81 * 0.5 (primitive 1 at (1, 1))
+    target = 1.9 + 0.81 * 0.5
+    np.testing.assert_allclose(agent.q.w[[0, 3], 2], [0.25 * target] * 2)
+    assert (agent.macros[0].executions, agent.macros[0].successes) == (1, 0)
+
+
+def test_macros_learn_off_policy_from_primitive_steps():
+    agent = make_agent([ReachX(2)])
+    script(agent, [0, 0])
+    agent.start(s(1, 0))
+    agent.step(0.0, s(2, 0))  # a primitive reached the macro's subgoal
+    # Q_m((1, 0), 0): 0 -> pseudo-reward 1 (terminal): features 1 and 3 gain 0.25
+    np.testing.assert_allclose(agent.bank.w[0, :, 0], [0, 0.25, 0, 0.25, 0])
+
+
+def test_on_policy_macros_learn_only_while_running():
+    agent = make_agent([ReachX(2)], macro_off_policy=False)
+    script(agent, [0, 0])
+    agent.start(s(1, 0))
+    agent.step(0.0, s(2, 0))
+    assert np.all(agent.bank.w == 0.0)
+
+
+def test_a_macro_is_not_available_where_its_subgoal_holds():
+    agent = make_agent([ReachX(2)], epsilon=1.0)
+    agent.seed(np.random.SeedSequence(1))
+    agent.start(s(2, 0))
+    chosen = set()
+    for _ in range(300):
+        chosen.add(agent.step(0.0, s(2, 0)))
+        assert agent.running_macro == -1  # never started in its own subgoal
+    assert chosen == {0, 1}
+
+
+def test_epsilon_one_explores_primitives_and_macros_uniformly():
+    agent = make_agent([ReachX(2)], epsilon=1.0)
+    agent.seed(np.random.SeedSequence(3))
+    q = np.zeros(3)
+    picks = np.bincount([agent._select(q, np.array([True])) for _ in range(3000)], minlength=3)
+    assert np.all(np.abs(picks / 3000 - 1 / 3) < 0.04)
+
+
+def test_greedy_ties_are_broken_at_random():
+    agent = make_agent()
+    agent.seed(np.random.SeedSequence(5))
+    picks = {agent._select(np.array([1.0, 1.0]), None) for _ in range(100)}
+    assert picks == {0, 1}
+    assert {agent._select(np.array([1.0, 2.0]), None) for _ in range(50)} == {1}
+
+
+def test_removing_a_macro_drops_its_column():
+    agent = make_agent([ReachX(2), ReachX(1, name="x==1")])
+    agent.q.w[:, 3] = 7.0
+    agent.remove_macro(0)
+    assert agent.q.n_actions == 3 and np.all(agent.q.w[:, 2] == 7.0)
+    assert [m.name for m in agent.macros] == ["x==1"]

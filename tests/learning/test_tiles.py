@@ -1,0 +1,168 @@
+"""The tile coder: active-feature count, stability, generalisation, clipping, hashing."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from acquire_pymunk import ConfigError, ForagingEnv, load_scenario
+from acquire_pymunk.learning import FeatureSpec, TileCoder, TilingSpec, paper_features
+
+TWO = load_scenario("two_rooms")
+NAMES = ForagingEnv(TWO).observation_names
+
+
+@pytest.fixture(scope="module")
+def paper() -> TileCoder:
+    return TileCoder(NAMES, paper_features(TWO.sensors.sonar_names, TWO.n_rooms))
+
+
+@pytest.fixture(scope="module")
+def observations() -> np.ndarray:
+    """Real observations from a roaming rollout (the distribution the coder sees)."""
+    env = ForagingEnv(TWO, backend="analytic")
+    obs, _ = env.reset(seed=0)
+    rng = np.random.default_rng(0)
+    probs = np.array([1] * 4 + [3] * 3 + [1] * 6) / 19
+    out = [obs]
+    for a in rng.choice(13, size=4000, p=probs):
+        out.append(env.step(a)[0])
+    return np.array(out)
+
+
+def test_paper_table_2_sizes(paper):
+    spec = paper.spec
+    assert [t.memory for t in spec.tilings] == [172_800, 180_000] + [81_000] * 8
+    assert paper.n_active == 10
+    assert paper.size == 172_800 + 180_000 + 8 * 81_000
+    assert set(spec.tilings[0].variables) == {
+        "room", "door_distance", "door_bearing", "sonar_0", "sonar_30", "sonar_-30", "speed",
+        "angular_velocity", "food_eaten_in_room",
+    }  # fmt: skip
+    assert set(spec.tilings[1].variables) == {
+        *TWO.sensors.sonar_names, "room", "speed", "angular_velocity", "food_eaten_in_room",
+    }  # fmt: skip
+    for k, t in enumerate(spec.tilings[2:]):
+        assert set(t.variables) == {
+            f"food_slice_{k}",
+            "speed",
+            "angular_velocity",
+            *TWO.sensors.sonar_names,
+        }
+
+
+def test_exactly_one_active_feature_per_tiling(paper, observations):
+    bases = np.cumsum([0] + [t.memory for t in paper.spec.tilings])
+    for obs in observations[::10]:
+        idx = paper.indices(obs)
+        assert idx.shape == (10,)
+        assert np.all((idx >= bases[:-1]) & (idx < bases[1:]))  # each inside its own memory
+
+
+def test_equal_inputs_give_equal_features(paper, observations):
+    for obs in observations[::50]:
+        np.testing.assert_array_equal(paper.indices(obs), paper.indices(obs.copy()))
+
+
+def test_features_are_the_same_in_another_process(paper, observations):
+    obs = observations[123]
+    code = (
+        "import numpy as np, acquire_pymunk as ap\n"
+        "from acquire_pymunk.learning import TileCoder, paper_features\n"
+        "s = ap.load_scenario('two_rooms')\n"
+        "c = TileCoder(ap.ForagingEnv(s).observation_names,"
+        " paper_features(s.sensors.sonar_names, s.n_rooms))\n"
+        f"print(c.indices(np.array({obs.tolist()})).tolist())\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == str(paper.indices(obs).tolist())
+
+
+def test_near_inputs_share_most_tiles_and_far_ones_few(paper, observations):
+    env = ForagingEnv(TWO)
+    span = env.observation_space.high - env.observation_space.low
+    discrete = [NAMES.index("room"), NAMES.index("food_eaten_in_room")]
+    rng = np.random.default_rng(1)
+    near, far = [], []
+    for a in observations[::5]:
+        b = a + rng.uniform(-0.01, 0.01, size=a.shape) * span  # 1% of every range
+        b[discrete] = a[discrete]
+        c = observations[rng.integers(len(observations))]
+        near.append(np.sum(paper.indices(a) == paper.indices(b)))
+        far.append(np.sum(paper.indices(a) == paper.indices(c)))
+    assert np.mean(near) >= 8.5  # measured 9.2
+    assert np.mean(far) <= 2.0  # measured 0.8
+
+
+def test_ranges_clip():
+    spec = FeatureSpec((TilingSpec("t", ("a",), (4,), memory=100),), ranges={"a": (0.0, 1.0)})
+    coder = TileCoder(("a",), spec)
+    assert coder.indices(np.array([5.0]))[0] == coder.indices(np.array([1.0]))[0]
+    assert coder.indices(np.array([-3.0]))[0] == coder.indices(np.array([0.0]))[0]
+    inside = {int(coder.indices(np.array([x]))[0]) for x in np.linspace(0, 1, 101)}
+    assert len(inside) == 5  # 4 tiles displaced by an offset: 5 coordinates
+
+
+def test_discrete_variables_get_one_tile_per_value():
+    spec = FeatureSpec((TilingSpec("t", ("room",), (1,), memory=10),), discrete={"room": 4})
+    coder = TileCoder(("room",), spec)
+    assert [int(coder.indices(np.array([float(r)]))[0]) for r in range(4)] == [0, 1, 2, 3]
+
+
+def test_exact_tilings_have_no_collisions():
+    spec = FeatureSpec(
+        (TilingSpec("t", ("a", "b"), (9, 9), memory=100),), ranges={"a": (0, 1), "b": (0, 1)}
+    )
+    coder = TileCoder(("a", "b"), spec)
+    seen = {}
+    for a in np.linspace(0, 1, 60):
+        for b in np.linspace(0, 1, 60):
+            coords = tuple(coder.coordinates(np.array([a, b]))[0])
+            idx = int(coder.indices(np.array([a, b]))[0])
+            assert seen.setdefault(idx, coords) == coords
+
+
+def test_hashing_spreads_over_the_memory():
+    spec = FeatureSpec(
+        (TilingSpec("t", ("a", "b", "c"), (30, 30, 30), memory=997),),
+        ranges={k: (0.0, 1.0) for k in "abc"},
+    )
+    coder = TileCoder(("a", "b", "c"), spec)
+    rng = np.random.default_rng(0)
+    codes: dict[tuple, int] = {}
+    for x in rng.random((60_000, 3)):
+        codes[tuple(coder.coordinates(x)[0])] = int(coder.indices(x)[0])
+    counts = np.bincount(list(codes.values()), minlength=997)
+    # ~25 distinct codes per bucket: as even as a random assignment (chi-square within 5 sigma)
+    expected = counts.mean()
+    chi2 = np.sum((counts - expected) ** 2 / expected)
+    assert counts.min() > 0
+    assert chi2 < 996 + 5 * np.sqrt(2 * 996)
+
+
+@pytest.mark.parametrize(
+    "make,field",
+    [
+        (lambda: TilingSpec("t", ("a",), (2, 2), 10), "tilings.t.resolutions"),
+        (lambda: TilingSpec("t", ("a",), (0,), 10), "tilings.t.resolutions"),
+        (lambda: TilingSpec("t", ("a",), (2,), 0), "tilings.t.memory"),
+        (lambda: FeatureSpec((TilingSpec("t", ("a",), (2,), 10),)), "tilings.t.variables"),
+        (
+            lambda: FeatureSpec((TilingSpec("t", ("a",), (2,), 10),), ranges={"a": (1.0, 0.0)}),
+            "ranges.a",
+        ),
+        (
+            lambda: TileCoder(
+                ("b",), FeatureSpec((TilingSpec("t", ("a",), (2,), 10),), ranges={"a": (0, 1)})
+            ),
+            "tilings.t.variables",
+        ),
+    ],
+)
+def test_bad_specs_name_the_field(make, field):
+    with pytest.raises(ConfigError) as err:
+        make()
+    assert err.value.field == field
