@@ -59,14 +59,16 @@ class LearningConfig:
     at 0, but then a tile-coded learner stalls (one action's first positive value generalises
     everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
     untried action looks better than a tried one) yet below the value of a good policy (≈ 3)."""
-    macro_alpha: float = 0.05
-    """Effective step size of the macros' own values."""
+    macro_alpha: float = 0.2
+    """Effective step size of the macros' own values (the paper gives none; 0.2 learnt the doorway
+    macros' policies fastest of 0.05 and 0.2)."""
     macro_timeout: int = 100
     """A running macro ends after this many primitive steps."""
     macro_off_policy: bool = True
     """Every macro learns from every primitive transition (else only the running one)."""
-    doorway_radius: float = 1.0
-    """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros."""
+    doorway_radius: float = 1.5
+    """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
+    (half the paper's 3 ft opening)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -223,13 +225,24 @@ class MacroQAgent:
         self._phi_m = self.macro_coder.indices(obs)
         self.running_macro = -1
         q = self.q.values(self._phi)
-        available = self.bank.available(obs) if self.n_macros else None
+        available = self._macro_status(obs)[0] if self.n_macros else None
         qm = self.bank.values(self._phi_m) if self.n_macros else None
         self._action = self._choose(q, available, qm)
         return self._action
 
     def step(self, reward: float, obs: np.ndarray) -> int:
         """Learn from ``(s, a, r, s')`` and return the next primitive action."""
+        q2, available, qm2 = self._learn(reward, obs)
+        return self._act(q2, available, qm2)
+
+    def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Per macro: may it start in ``obs``, and does its subgoal hold there."""
+        return self.bank.available(obs), self.bank.reached(obs)
+
+    def _learn(
+        self, reward: float, obs: np.ndarray
+    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """Steps 1–3 of the module docstring; returns what choosing the next action needs."""
         cfg = self.config
         self.t += 1
         phi2 = self.coder.indices(obs)
@@ -237,8 +250,7 @@ class MacroQAgent:
         n_p = self.n_primitives
         a = self._action
         if self.n_macros:
-            available = self.bank.available(obs)
-            reached = self.bank.reached(obs)
+            available, reached = self._macro_status(obs)
             best_next = max(q2[:n_p].max(), q2[n_p:][available].max(initial=-np.inf))
         else:
             available = reached = None
@@ -271,8 +283,12 @@ class MacroQAgent:
                     self.running_macro = -1
             self._phi_m = phi2_m
         self._phi = phi2
-        # 4. the next action
+        return q2, available, qm2
+
+    def _act(self, q2: np.ndarray, available: np.ndarray | None, qm2: np.ndarray | None) -> int:
+        """Step 4: the running macro's greedy primitive, or an ε-greedy choice."""
         if self.running_macro >= 0:
+            assert qm2 is not None
             self._action = self._greedy(qm2[self.running_macro])
         else:
             self._action = self._choose(q2, available, qm2)

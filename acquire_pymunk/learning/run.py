@@ -6,7 +6,9 @@ step, preallocated; per-step cost is constant in the step count.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
 
 import numpy as np
 
@@ -14,7 +16,15 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import Agent
 from acquire_pymunk.learning.options import MacroRecord
 
-__all__ = ["RunRecord", "run_agent"]
+__all__ = ["RunRecord", "StepObserver", "run_agent"]
+
+
+class StepObserver(Protocol):
+    """Something that looks at every step for analysis (the agent never sees what it records)."""
+
+    def observe(self, obs: np.ndarray, info: dict, agent: Agent) -> None:
+        """Called after every environment step with its observation and info."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -29,6 +39,8 @@ class RunRecord:
     """The agent's macros at the end, with their execution and success counts."""
     positions: np.ndarray | None = None
     """True ``(x, y)`` per step, if requested (analysis only)."""
+    dropped: list[MacroRecord] = field(default_factory=list)
+    """Macros the agent created and later dropped (``auto`` filter), with the reason."""
 
     @property
     def total_reward(self) -> float:
@@ -48,6 +60,7 @@ def run_agent(
     seed: int | np.random.SeedSequence = 0,
     *,
     record_positions: bool = False,
+    observers: Sequence[StepObserver] = (),
 ) -> RunRecord:
     """Run ``agent`` in ``env`` for ``steps`` steps of the continuing task (no episodes).
 
@@ -59,6 +72,7 @@ def run_agent(
         steps: number of steps.
         seed: root seed.
         record_positions: also keep the robot's true position per step (``float64 × 2`` each).
+        observers: called after every step (e.g. a :class:`~acquire_pymunk.discovery.SubgoalMap`).
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ConfigError("steps", steps, "must be an integer >= 1")
@@ -80,4 +94,7 @@ def run_agent(
             s = info["state"]
             positions[t] = (s["x"], s["y"])
         action = agent_step(reward, obs)
-    return RunRecord(rewards, running, list(agent.macros), positions)
+        for observer in observers:
+            observer.observe(obs, info, agent)
+    dropped = list(getattr(agent, "dropped", []))
+    return RunRecord(rewards, running, list(agent.macros), positions, dropped)

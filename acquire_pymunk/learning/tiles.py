@@ -256,7 +256,12 @@ def paper_features(
 def macro_features(
     sonar_names: tuple[str, ...], n_rooms: int, sonar_cap: float = 10.0
 ) -> FeatureSpec:
-    """The smaller tile coding of a macro's own action values: where the door is, and the walls."""
+    """The smaller tile coding of a macro's own action values: where the door is, and the walls.
+
+    Coarse for the same reason as :func:`paper_features`: with 8 × 12 door tiles and 4 tiles per
+    sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
+    steps; with these, 30% (README, "Learning").
+    """
     pi = math.pi
     ranges: dict[str, tuple[float, float]] = {n: (0.0, sonar_cap) for n in sonar_names}
     ranges.update(
@@ -272,11 +277,11 @@ def macro_features(
             TilingSpec(
                 "door",
                 ("room", "door_distance", "door_bearing", "speed", "angular_velocity"),
-                (1, 8, 12, 3, 3),
+                (1, 5, 8, 2, 3),
                 memory=20_000,
             ),
             TilingSpec(
-                "sonars", (*sonar_names, "speed", "angular_velocity"), (4, 4, 4, 3, 3, 3, 3), 30_000
+                "sonars", (*sonar_names, "speed", "angular_velocity"), (2, 2, 2, 1, 1, 2, 3), 30_000
             ),
         ),
         ranges,

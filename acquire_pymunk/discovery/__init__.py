@@ -1,0 +1,40 @@
+"""acQuire-macros: adaptive k-means, reward peaks, common subsequences, filters, the agent."""
+
+from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
+from acquire_pymunk.discovery.filters import (
+    DiscoveryConfig,
+    FilterKind,
+    chance_support,
+    excess_support,
+)
+from acquire_pymunk.discovery.inverse import NEAR_DOORWAY, SubgoalMap, SubgoalSummary, near_doorway
+from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
+from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
+from acquire_pymunk.discovery.subgoals import (
+    ClusterSubgoal,
+    MacroProposal,
+    find_common_subsequences,
+    paper_filter,
+    propose_new_subgoal_macro,
+)
+
+__all__ = [
+    "NEAR_DOORWAY",
+    "AcquireMacrosAgent",
+    "AdaptiveKMeans",
+    "ClusterSubgoal",
+    "DiscoveryConfig",
+    "FilterKind",
+    "MacroProposal",
+    "PeakDetector",
+    "SubgoalMap",
+    "SubgoalSummary",
+    "TrajectoryBuffer",
+    "chance_support",
+    "clustering_vector_indices",
+    "excess_support",
+    "find_common_subsequences",
+    "near_doorway",
+    "paper_filter",
+    "propose_new_subgoal_macro",
+]

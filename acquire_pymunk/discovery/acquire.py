@@ -1,0 +1,198 @@
+"""``AcquireMacrosAgent``: the paper's Table 1 on top of Macro Q-learning.
+
+Each step, in the paper's order::
+
+    given s_t, select a_t (ε-greedy)        -> returned by the previous step
+    transition to s_{t+1}, receive r_t      -> the arguments of step()
+    update Q-values using Macro Q-learning  -> MacroQAgent._learn
+    save (s_t, a_t, r_t)                    -> the cluster of s_t joins the current trajectory
+    cluster perceptual input                -> adaptive k-means on s_{t+1}'s clustering vector
+    if check-for-peak(r):                   -> a reward peak closes the trajectory
+        sg = find-common-subsequences(k)
+        foreach subgoal g in sg:
+            m = propose-new-subgoal-macro(g)
+            if filter-macro(m): create-new-macro(m)
+
+Macro Q-learning needs to know, before the clusters move, whether ``s_{t+1}`` lies in a macro's
+subgoal: that is a read-only query of the k-means (the same answer the update gives, except that a
+vector founding a new cluster is in no subgoal yet).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind, excess_support
+from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
+from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
+from acquire_pymunk.discovery.subgoals import (
+    ClusterSubgoal,
+    MacroProposal,
+    find_common_subsequences,
+    paper_filter,
+    propose_new_subgoal_macro,
+)
+from acquire_pymunk.learning.agents import LearningConfig, MacroQAgent
+from acquire_pymunk.learning.options import MacroRecord
+from acquire_pymunk.learning.tiles import FeatureSpec
+from acquire_pymunk.scenario import Scenario
+
+__all__ = ["AcquireMacrosAgent"]
+
+
+class AcquireMacrosAgent(MacroQAgent):
+    """Macro Q-learning that grows subgoal macros online (paper Table 1, SPEC §7).
+
+    Args:
+        scenario: the world.
+        names: the observation's entry names.
+        n_primitives: number of primitive actions.
+        config: learning parameters.
+        discovery: acQuire-macros parameters (clustering, peaks, subsequences, filter).
+        features: main tile coding.
+        macro_features_spec: the macros' own tile coding.
+        seed: seeds the agent's generator.
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        names: tuple[str, ...],
+        n_primitives: int,
+        config: LearningConfig | None = None,
+        discovery: DiscoveryConfig | None = None,
+        features: FeatureSpec | None = None,
+        macro_features_spec: FeatureSpec | None = None,
+        seed: int | np.random.SeedSequence = 0,
+    ) -> None:
+        super().__init__(
+            scenario, names, n_primitives, config, (), features, macro_features_spec, seed
+        )
+        self.discovery = d = discovery or DiscoveryConfig()
+        self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)
+        self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold)
+        self.peaks = PeakDetector(d.peak_threshold)
+        self.trajectories = TrajectoryBuffer(d.k)
+        self._current = [-1]  # cluster of the newest observation, shared with the subgoals
+        self.current_cluster = -1
+        self._previous_cluster = -1
+        self._subgoal_clusters = np.zeros(0, dtype=np.int64)
+        self._greedy_wins = np.zeros(0, dtype=np.int64)
+        self._available_steps = np.zeros(0, dtype=np.int64)
+        self.dropped: list[MacroRecord] = []
+        self._banned: set[int] = set()
+        self.proposals = 0
+        self.peaks_seen = 0
+
+    # ---- the paper's steps -----------------------------------------------------------------
+    def _vector(self, obs: np.ndarray) -> np.ndarray:
+        return obs[self._cidx] * self._cweight
+
+    def start(self, obs: np.ndarray) -> int:
+        """Cluster the first observation and choose the first action."""
+        self._set_cluster(self.kmeans.observe(self._vector(obs)))
+        return super().start(obs)
+
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """One pass of Table 1; returns the next primitive action."""
+        vec = self._vector(obs)
+        self._current[0] = self.kmeans.query(vec)
+        q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
+        self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
+        self._set_cluster(self.kmeans.observe(vec))  # cluster perceptual input
+        if available is not None:
+            n_p = self.n_primitives
+            self._available_steps += available
+            self._greedy_wins += available & (q2[n_p:] > q2[:n_p].max())
+        changed = False
+        if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
+            self.peaks_seen += 1
+            self.trajectories.close()
+            changed = self._discover()
+        if self.discovery.filter is FilterKind.AUTO and self.t % self.discovery.prune_every == 0:
+            changed |= self._prune()
+        if changed:  # columns came or went: the next choice must see them
+            q2 = self.q.values(self._phi)
+            available = self._macro_status(obs)[0] if self.n_macros else None
+            qm2 = self.bank.values(self._phi_m) if self.n_macros else None
+        return self._act(q2, available, qm2)
+
+    def _set_cluster(self, cluster: int) -> None:
+        self._current[0] = cluster
+        self.current_cluster = cluster
+        self._previous_cluster = cluster
+
+    def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        reached = self._subgoal_clusters == self._current[0]
+        return ~reached, reached
+
+    def _discover(self) -> bool:
+        """find-common-subsequences, then propose, filter and create per subgoal."""
+        d = self.discovery
+        created = False
+        finished = self.trajectories.finished
+        for g in find_common_subsequences(finished, d.k, d.min_support, d.edge_steps):
+            self.proposals += 1
+            proposal = propose_new_subgoal_macro(
+                g, self.kmeans.centres, self.kmeans.counts, finished, self.t
+            )
+            if self.filter_macro(proposal):
+                self.create_new_macro(proposal)
+                created = True
+        return created
+
+    def filter_macro(self, proposal: MacroProposal) -> bool:
+        """The configured filter-macro (``paper`` or ``auto``)."""
+        d = self.discovery
+        existing = [self.kmeans.centres[c] for c in self._subgoal_clusters]
+        clusters = self._subgoal_clusters.tolist()
+        if not paper_filter(proposal, existing, clusters, d.cluster_threshold, d.max_macros):
+            return False
+        if d.filter is FilterKind.PAPER:
+            return True
+        if proposal.cluster in self._banned:
+            return False
+        lengths = [max(0, len(t) - 2 * d.edge_steps) for t in self.trajectories.finished]
+        return excess_support(proposal, float(np.median(lengths))) >= d.min_excess_support
+
+    def create_new_macro(self, proposal: MacroProposal) -> int:
+        """Add a macro whose subgoal is the proposal's cluster; learning goes on."""
+        g = proposal.cluster
+        m = self.add_macro(ClusterSubgoal(g, f"cluster-{g}", self._current))
+        self.bank.records[m].extra.update(
+            cluster=g,
+            centre=proposal.centre.tolist(),
+            support=proposal.support,
+            visit_share=proposal.visit_share,
+        )
+        self._subgoal_clusters = np.append(self._subgoal_clusters, g)
+        self._greedy_wins = np.append(self._greedy_wins, 0)
+        self._available_steps = np.append(self._available_steps, 0)
+        return m
+
+    def _prune(self) -> bool:
+        """``auto``: drop macros that seldom succeed or are never worth choosing."""
+        d = self.discovery
+        drop = []
+        for m, rec in enumerate(self.bank.records):
+            fails = (
+                rec.executions >= d.prune_min_executions
+                and rec.successes < d.prune_min_success * rec.executions
+            )
+            share = self._greedy_wins[m] / max(1, self._available_steps[m])
+            useless = self.t - rec.created_at >= d.prune_age and share < d.prune_min_greedy
+            if fails or useless:
+                rec.extra.update(
+                    dropped_at=self.t,
+                    reason="seldom reaches its subgoal" if fails else "never beats the primitives",
+                    greedy_share=float(share),
+                )
+                drop.append(m)
+        for m in reversed(drop):
+            self.dropped.append(self.bank.records[m])
+            self._banned.add(int(self._subgoal_clusters[m]))
+            self.remove_macro(m)
+            self._subgoal_clusters = np.delete(self._subgoal_clusters, m)
+            self._greedy_wins = np.delete(self._greedy_wins, m)
+            self._available_steps = np.delete(self._available_steps, m)
+        return bool(drop)

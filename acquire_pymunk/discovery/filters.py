@@ -1,0 +1,110 @@
+"""filter-macro: the paper's filter, and ``auto``, the paper's "next step" (automatic filtering).
+
+``paper``: a subgoal is new (no existing macro has it or one within the cluster distance of it) and
+there are fewer than ``max_macros`` macros.
+
+``auto`` keeps only the macros whose subgoals look like bottlenecks, in two stages:
+
+1. **at proposal, a contrast** (in the spirit of diverse density): a cluster that fills much of the
+   world turns up in most trajectories whatever they lead to. So compare the cluster's *support* (the
+   fraction of recent reward trajectories that pass through it) with the support a region visited
+   as often would have by chance. For a cluster holding a share ``f`` of all observations, a window
+   of ``L`` steps (the trajectories' median length) contains it by chance with probability about
+   ``1 − (1 − f)^L``. Accept only an excess of at least ``min_excess_support``.
+2. **after creation, pruning**: drop a macro that, after ``prune_min_executions`` runs, reaches its
+   subgoal less than ``prune_min_success`` of the time, or whose main value has beaten the best
+   primitive's in fewer than ``prune_min_greedy`` of the states where it was available, once it is
+   ``prune_age`` steps old. A dropped subgoal is not proposed again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+
+from acquire_pymunk.discovery.subgoals import MacroProposal
+from acquire_pymunk.errors import ConfigError
+
+__all__ = ["DiscoveryConfig", "FilterKind", "chance_support", "excess_support"]
+
+
+class FilterKind(StrEnum):
+    """Which filter-macro runs."""
+
+    PAPER = "paper"
+    AUTO = "auto"
+
+
+@dataclass(frozen=True)
+class DiscoveryConfig:
+    """Parameters of acQuire-macros (SPEC §7 defaults)."""
+
+    cluster_threshold: float = 5.0
+    """Squared Euclidean distance within which an observation joins a cluster."""
+    room_weight: float = 10.0
+    """Weight of ``room`` in the clustering vector (so no cluster spans two rooms)."""
+    k: int = 10
+    """Number of recent trajectories find-common-subsequences looks at."""
+    min_support: float = 0.8
+    """Fraction of those trajectories a subgoal cluster must appear in."""
+    edge_steps: int = 10
+    """Steps at each end of a trajectory whose clusters are left out."""
+    peak_threshold: float = 0.0
+    """A reward peak must exceed this."""
+    max_macros: int = 20
+    """No macro is created beyond this many."""
+    filter: FilterKind = FilterKind.PAPER
+    """``paper`` or ``auto``."""
+    min_excess_support: float = 0.3
+    """``auto``: support above chance a subgoal needs."""
+    prune_every: int = 1000
+    """``auto``: steps between pruning checks."""
+    prune_min_executions: int = 20
+    """``auto``: runs before the success rate is judged."""
+    prune_min_success: float = 0.25
+    """``auto``: lowest acceptable fraction of runs that reach the subgoal."""
+    prune_age: int = 50_000
+    """``auto``: steps after creation before the greedy share is judged."""
+    prune_min_greedy: float = 0.002
+    """``auto``: lowest acceptable share of available states where the macro is the best choice."""
+
+    def __post_init__(self) -> None:
+        try:
+            object.__setattr__(self, "filter", FilterKind(self.filter))
+        except ValueError:
+            raise ConfigError("filter", self.filter, "must be 'paper' or 'auto'") from None
+        for name in ("cluster_threshold", "room_weight"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                raise ConfigError(name, v, "must be a positive number")
+        for name in ("k", "max_macros", "prune_every", "prune_min_executions", "prune_age"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(name, v, "must be an integer >= 1")
+        if isinstance(self.edge_steps, bool) or not isinstance(self.edge_steps, int):
+            raise ConfigError("edge_steps", self.edge_steps, "must be an integer >= 0")
+        if self.edge_steps < 0:
+            raise ConfigError("edge_steps", self.edge_steps, "must be an integer >= 0")
+        for name in ("min_support", "min_excess_support", "prune_min_success", "prune_min_greedy"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
+                raise ConfigError(name, v, "must lie in [0, 1]")
+        if not isinstance(self.peak_threshold, int | float) or not math.isfinite(
+            self.peak_threshold
+        ):
+            raise ConfigError("peak_threshold", self.peak_threshold, "must be a finite number")
+
+
+def chance_support(visit_share: float, length: float) -> float:
+    """Probability that a window of ``length`` steps meets a region holding ``visit_share`` of visits.
+
+    >>> round(chance_support(0.001, 100), 3), chance_support(0.5, 100) > 0.999
+    (0.095, True)
+    """
+    return 1.0 - (1.0 - visit_share) ** max(length, 0.0)
+
+
+def excess_support(proposal: MacroProposal, typical_length: float) -> float:
+    """Support above chance: how much more often reward trajectories meet the region than chance."""
+    return proposal.support - chance_support(proposal.visit_share, typical_length)

@@ -1,0 +1,137 @@
+"""find-common-subsequences, propose-new-subgoal-macro, filter-macro (paper) and the cluster subgoal.
+
+Each is a separate function over plain data so it can be tested on constructed trajectories.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "ClusterSubgoal",
+    "MacroProposal",
+    "find_common_subsequences",
+    "paper_filter",
+    "propose_new_subgoal_macro",
+]
+
+
+def find_common_subsequences(
+    trajectories: Sequence[np.ndarray],
+    k: int = 10,
+    min_support: float = 0.8,
+    edge_steps: int = 10,
+) -> list[int]:
+    """Clusters present in at least ``min_support`` of the last ``k`` trajectories.
+
+    Clusters seen within ``edge_steps`` of either end of any of those trajectories are left out:
+    they are the neighbourhoods of the rewards themselves, not subgoals on the way to them.
+    Nothing is proposed until ``k`` trajectories exist.
+
+    Args:
+        trajectories: cluster-id sequences between reward peaks, oldest first.
+        k: how many of the most recent trajectories to look at.
+        min_support: fraction of those a cluster must appear in.
+        edge_steps: steps at each end of a trajectory whose clusters are left out.
+
+    Returns:
+        The subgoal clusters, most supported first (ties by cluster id).
+
+    >>> t = [np.array([7, 7, 1, 2, 3, 9, 9]), np.array([8, 2, 4, 5, 8])]
+    >>> find_common_subsequences(t, k=2, min_support=1.0, edge_steps=1)
+    [2]
+    """
+    recent = list(trajectories)[-k:]
+    if len(recent) < k:
+        return []
+    edges: set[int] = set()
+    present = []
+    for traj in recent:
+        edges.update(traj[:edge_steps].tolist())
+        edges.update(traj[len(traj) - edge_steps :].tolist() if edge_steps else [])
+        present.append(set(traj[edge_steps : max(edge_steps, len(traj) - edge_steps)].tolist()))
+    support: dict[int, int] = {}
+    for clusters in present:
+        for c in clusters - edges:
+            support[c] = support.get(c, 0) + 1
+    need = min_support * len(recent)
+    chosen = [c for c, n in support.items() if n >= need - 1e-9]
+    return sorted(chosen, key=lambda c: (-support[c], c))
+
+
+@dataclass(frozen=True)
+class MacroProposal:
+    """A candidate macro: reach cluster ``cluster`` (centre ``centre`` in clustering space)."""
+
+    cluster: int
+    centre: np.ndarray
+    support: float
+    """Fraction of the recent reward trajectories the cluster appeared in."""
+    visit_share: float
+    """Fraction of all observations so far that fell in the cluster."""
+    proposed_at: int
+
+
+def propose_new_subgoal_macro(
+    cluster: int,
+    centres: np.ndarray,
+    counts: np.ndarray,
+    trajectories: Sequence[np.ndarray],
+    t: int,
+) -> MacroProposal:
+    """One candidate macro for a subgoal cluster, with the statistics the filters use."""
+    recent = list(trajectories)
+    support = sum(bool(np.any(tr == cluster)) for tr in recent) / max(1, len(recent))
+    total = max(1, int(counts.sum()))
+    return MacroProposal(
+        cluster=cluster,
+        centre=centres[cluster].copy(),
+        support=support,
+        visit_share=float(counts[cluster]) / total,
+        proposed_at=t,
+    )
+
+
+def paper_filter(
+    proposal: MacroProposal,
+    existing: Sequence[np.ndarray],
+    existing_clusters: Sequence[int],
+    threshold: float,
+    max_macros: int,
+) -> bool:
+    """The paper's filter-macro: a new subgoal, not within the cluster distance of an existing one,
+    while there are fewer than ``max_macros`` macros."""
+    if len(existing_clusters) >= max_macros:
+        return False
+    if proposal.cluster in existing_clusters:
+        return False
+    for centre in existing:
+        diff = centre - proposal.centre
+        if float(diff @ diff) <= threshold:
+            return False
+    return True
+
+
+@dataclass
+class ClusterSubgoal:
+    """Reach a cluster of sensory space: the observation's nearest centre is ``cluster``.
+
+    The agent computes the observation's cluster once per step and sets :attr:`current`; the
+    subgoal only compares.
+    """
+
+    cluster: int
+    name: str
+    current: list[int]
+    """A one-element list shared with the agent: the current observation's cluster (-1: none)."""
+
+    def reached(self, obs: np.ndarray) -> bool:
+        """Whether the current observation fell in the cluster."""
+        return self.current[0] == self.cluster
+
+    def available(self, obs: np.ndarray) -> bool:
+        """Anywhere but in the subgoal."""
+        return self.current[0] != self.cluster

@@ -1,0 +1,65 @@
+"""Agent steps per second (agent + environment) and peak memory of a run, per agent kind.
+
+    python benchmarks/agent.py [--steps 20000] [--backend pymunk]
+
+Each configuration runs in a fresh process, so its peak resident memory (``ru_maxrss``) is its own.
+The "n macros" rows are Macro Q-learning with n doorway-style subgoals of different radii: the cost
+of the macros' vectorised off-policy updates grows with n.
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import time
+from concurrent.futures import ProcessPoolExecutor
+
+import acquire_pymunk as ap
+from acquire_pymunk.learning import DoorwaySubgoal
+
+
+def measure(kind: str, n_macros: int, steps: int, backend: str) -> tuple[str, float, float]:
+    env = ap.ForagingEnv("two_rooms", backend=backend)
+    s, names = env.scenario, env.observation_names
+    if kind == "scripted":
+        agent = ap.ScriptedForager(names)
+    elif kind == "primitive":
+        agent = ap.PrimitiveQAgent(s, names, 13)
+    elif kind == "doorway":
+        agent = ap.DoorwayMacroAgent(s, names, 13)
+    else:
+        subgoals = [
+            DoorwaySubgoal(
+                k % s.n_rooms, 0.5 + 0.1 * k, names.index("room"), names.index("door_distance"),
+                name=f"m{k}",
+            )
+            for k in range(n_macros)
+        ]  # fmt: skip
+        agent = ap.MacroQAgent(s, names, 13, subgoals=subgoals)
+    label = kind if kind != "macros" else f"{n_macros} macros"
+    t0 = time.perf_counter()
+    ap.run_agent(env, agent, steps, seed=0)
+    sps = steps / (time.perf_counter() - t0)
+    peak_mb = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return label, sps, peak_mb
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--steps", type=int, default=20_000)
+    parser.add_argument("--backend", default="pymunk")
+    args = parser.parse_args()
+    configs = [
+        ("scripted", 0), ("primitive", 0), ("doorway", 0),
+        ("macros", 0), ("macros", 5), ("macros", 20),
+    ]  # fmt: skip
+    print(f"two_rooms, {args.backend} backend, {args.steps} steps each, one process per row")
+    print(f"{'agent':<12} {'steps/s':>9} {'peak MB':>8}")
+    for kind, n in configs:
+        with ProcessPoolExecutor(1) as pool:  # a fresh process: its own peak memory
+            label, sps, peak = pool.submit(measure, kind, n, args.steps, args.backend).result()
+        print(f"{label:<12} {sps:>9,.0f} {peak:>8.0f}", flush=True)
+
+
+if __name__ == "__main__":
+    main()

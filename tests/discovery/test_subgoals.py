@@ -1,0 +1,213 @@
+"""find-common-subsequences, propose, filter and create, on constructed trajectories."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk import ConfigError
+from acquire_pymunk.discovery import (
+    AcquireMacrosAgent,
+    DiscoveryConfig,
+    MacroProposal,
+    SubgoalMap,
+    TrajectoryBuffer,
+    chance_support,
+    find_common_subsequences,
+    near_doorway,
+    paper_filter,
+    propose_new_subgoal_macro,
+)
+
+
+def trajectories(rng, n, shared=(), length=60, pool=1000):
+    """Random cluster sequences; each also passes through the ``shared`` clusters mid-way."""
+    out = []
+    for _ in range(n):
+        t = rng.integers(100, pool, size=length)
+        for i, c in enumerate(shared):
+            t[20 + 5 * i] = c
+        out.append(t)
+    return out
+
+
+def test_trajectories_that_all_pass_one_cluster_give_that_subgoal():
+    rng = np.random.default_rng(0)
+    assert find_common_subsequences(trajectories(rng, 10, shared=[7])) == [7]
+
+
+def test_trajectories_that_share_nothing_give_no_subgoal():
+    rng = np.random.default_rng(1)
+    assert find_common_subsequences(trajectories(rng, 10, pool=10**9)) == []
+
+
+def test_support_threshold():
+    rng = np.random.default_rng(2)
+    ts = trajectories(rng, 8, shared=[7]) + trajectories(rng, 2, pool=10**9)
+    assert find_common_subsequences(ts, min_support=0.8) == [7]  # in 8 of 10
+    assert find_common_subsequences(ts, min_support=0.9) == []
+
+
+def test_clusters_at_the_trajectory_ends_are_left_out():
+    rng = np.random.default_rng(3)
+    ts = trajectories(rng, 10, shared=[7, 8], pool=10**9)
+    for t in ts:
+        t[:3] = 5  # the food's neighbourhood at the start ...
+        t[-3:] = 6  # ... and at the end
+    assert find_common_subsequences(ts, edge_steps=10) == [7, 8]
+    assert set(find_common_subsequences(ts, edge_steps=0)) == {5, 6, 7, 8}
+    ts[4][2] = 7  # 7 seen near an end of one trajectory: a reward neighbourhood, left out
+    assert find_common_subsequences(ts, edge_steps=10) == [8]
+
+
+def test_nothing_is_proposed_before_k_trajectories():
+    rng = np.random.default_rng(4)
+    assert find_common_subsequences(trajectories(rng, 9, shared=[7]), k=10) == []
+
+
+def test_only_the_last_k_trajectories_count():
+    rng = np.random.default_rng(5)
+    old = trajectories(rng, 10, shared=[7], pool=10**9)
+    new = trajectories(rng, 10, shared=[8], pool=10**9)
+    assert find_common_subsequences(old + new, k=10) == [8]
+
+
+def proposal(cluster, centre):
+    return MacroProposal(cluster, np.array(centre, float), 1.0, 0.01, 0)
+
+
+def test_paper_filter_rejects_an_existing_or_nearby_subgoal_and_holds_max_macros():
+    existing = [np.array([0.0, 0.0])]
+    assert not paper_filter(proposal(3, [5.0, 5.0]), existing, [3], 5.0, 20)  # same cluster
+    assert not paper_filter(proposal(4, [1.0, 2.0]), existing, [3], 5.0, 20)  # within distance
+    assert paper_filter(proposal(4, [2.0, 2.0]), existing, [3], 5.0, 20)  # 8 > 5: new
+    assert not paper_filter(proposal(4, [9.0, 9.0]), existing, [3], 5.0, 1)  # max_macros
+
+
+def test_propose_measures_support_and_visit_share():
+    counts = np.array([10, 30, 60])
+    centres = np.arange(6.0).reshape(3, 2)
+    ts = [np.array([0, 1]), np.array([2, 2]), np.array([1, 2])]
+    p = propose_new_subgoal_macro(1, centres, counts, ts, t=42)
+    assert (p.cluster, p.support, p.visit_share, p.proposed_at) == (1, 2 / 3, 0.3, 42)
+    np.testing.assert_array_equal(p.centre, [2.0, 3.0])
+
+
+def test_chance_support():
+    assert chance_support(0.0, 100) == 0.0
+    assert chance_support(1.0, 5) == 1.0
+    assert chance_support(0.01, 100) == pytest.approx(1 - 0.99**100)
+
+
+def make_agent(**discovery):
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    agent = AcquireMacrosAgent(
+        env.scenario, env.observation_names, 13, discovery=DiscoveryConfig(**discovery)
+    )
+    return env, agent
+
+
+def feed(agent, clusters_per_trajectory):
+    """Drive the agent's discovery with constructed cluster sequences, one reward at each end."""
+    agent.trajectories = TrajectoryBuffer(agent.discovery.k)  # only the constructed ones
+    for traj in clusters_per_trajectory:
+        for c in traj:
+            agent.trajectories.append(int(c))
+        agent.trajectories.close()
+    return agent._discover()
+
+
+def test_the_agent_creates_one_macro_per_new_subgoal_and_never_twice():
+    env, agent = make_agent()
+    obs, _ = env.reset(seed=0)
+    agent.start(obs)
+    for _ in range(40):  # some real clusters so that ids 0..N exist
+        agent.step(0.0, env.step(6)[0])
+    rng = np.random.default_rng(0)
+    shared = [1, 3]
+    ts = [np.concatenate([[50] * 10, rng.permutation(shared), [51] * 10]) for _ in range(10)]
+    assert feed(agent, ts)
+    assert sorted(m.extra["cluster"] for m in agent.macros) == [1, 3]
+    n_columns = agent.q.n_actions
+    assert n_columns == 13 + agent.n_macros
+    assert not feed(agent, ts)  # the same subgoals again: filtered out
+    assert agent.n_macros == 2 and agent.q.n_actions == n_columns
+
+
+def test_max_macros_holds():
+    env, agent = make_agent(max_macros=1, cluster_threshold=0.01)
+    obs, _ = env.reset(seed=0)
+    agent.start(obs)
+    for _ in range(40):
+        agent.step(0.0, env.step(6)[0])
+    ts = [np.array([50] * 10 + [1, 2, 3] + [51] * 10) for _ in range(10)]
+    feed(agent, ts)
+    assert agent.n_macros == 1
+
+
+def test_a_short_two_rooms_run_creates_macros_near_the_doorway():
+    env, agent = make_agent()
+    smap = SubgoalMap(env.scenario)
+    rec = ap.run_agent(env, agent, 60_000, seed=0, observers=[smap])
+    assert len(rec.macros) >= 3
+    summaries = [smap.summary(m.extra["cluster"]) for m in rec.macros]
+    assert all(s.histogram.sum() > 0 for s in summaries)
+    assert sum(s.near_doorway for s in summaries) >= len(summaries) / 2
+    assert agent.q.n_actions == 13 + len(rec.macros)
+
+
+def test_near_doorway_uses_the_worlds_doorways():
+    two = ap.load_scenario("two_rooms")
+    assert near_doorway(two, 10.0, 7.4) and not near_doorway(two, 10.0, 7.6)
+    four = ap.load_scenario("four_rooms")
+    assert near_doorway(four, 15.0, 11.0) and not near_doorway(two, 15.0, 11.0)
+
+
+def test_bad_discovery_config():
+    with pytest.raises(ConfigError, match="filter"):
+        DiscoveryConfig(filter="magic")
+    with pytest.raises(ConfigError, match="min_support"):
+        DiscoveryConfig(min_support=1.5)
+
+
+def warmed_agent(**discovery):
+    env, agent = make_agent(**discovery)
+    obs, _ = env.reset(seed=0)
+    agent.start(obs)
+    for _ in range(40):
+        agent.step(0.0, env.step(6)[0])
+    return env, agent
+
+
+def test_auto_filter_rejects_a_region_visited_everywhere_and_keeps_a_bottleneck():
+    _, agent = warmed_agent(filter="auto")
+    agent.trajectories = TrajectoryBuffer(10)
+    for _ in range(10):  # trajectories whose middles are 30 steps long
+        for c in [50] * 10 + [60] * 30 + [51] * 10:
+            agent.trajectories.append(c)
+        agent.trajectories.close()
+    common = MacroProposal(4, agent.kmeans.centres[4], 1.0, 0.2, 0)  # 20% of all visits
+    rare = MacroProposal(5, agent.kmeans.centres[5], 1.0, 0.001, 0)
+    assert not agent.filter_macro(common)  # chance support 1 - 0.8^30 = 0.999: no excess
+    assert agent.filter_macro(rare)  # chance 0.03: excess 0.97
+
+
+def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_again():
+    _, agent = warmed_agent(filter="auto", prune_min_executions=10)
+    agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
+    record = agent.macros[0]
+    record.executions, record.successes = 30, 2
+    assert agent._prune()
+    assert agent.n_macros == 0 and agent.q.n_actions == 13
+    assert agent.dropped[0].extra["reason"] == "seldom reaches its subgoal"
+    assert not agent.filter_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
+
+
+def test_paper_filter_never_prunes():
+    env, agent = warmed_agent(filter="paper", prune_every=100)
+    agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
+    agent.macros[0].executions = 1000  # would be pruned by "auto"
+    for _ in range(500):
+        agent.step(0.0, env.step(0)[0])
+    assert agent.n_macros == 1 and not agent.dropped
