@@ -26,12 +26,8 @@ test: $(VENV)/.installed-test
 
 demo: $(VENV)/.installed
 	$(BIN)/acquire-pymunk validate --rollouts 4 --steps 2000
-	mkdir -p $(OUT)
-	for s in $$($(BIN)/acquire-pymunk scenario list --names); do \
-	  $(BIN)/acquire-pymunk scenario show $$s --picture $(OUT)/map_$$s.png || exit 1; \
-	  $(BIN)/acquire-pymunk simulate $$s --policy forward --steps 3000 --out $(OUT)/path_$$s.png || exit 1; \
-	done
-	@echo "demo figures written to $(OUT)/"
+	$(BIN)/acquire-pymunk -v run --preset quick --out $(OUT)
+	@echo "demo report: $(OUT)/report.md (figures fig2_left_subgoals.png, fig2_right_reward.png)"
 
 lint: $(VENV)/.installed-test
 	$(BIN)/ruff check .

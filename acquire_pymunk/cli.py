@@ -4,12 +4,15 @@ Subcommands:
     scenario list | show | new   inspect, check and generate scenario files
     validate                     compare the Pymunk backend with the analytic dynamics
     simulate                     roll out a simple policy and save a picture or animation
+    run                          run an experiment (the paper's: --preset paper) and plot it
+    plot                         Figure 2 and report.md of an experiment folder
 """
 
 from __future__ import annotations
 
 import argparse
 import logging
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -104,6 +107,71 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _experiment_config(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from acquire_pymunk.discovery.filters import FilterKind
+    from acquire_pymunk.experiments.config import ExperimentConfig, preset, with_overrides
+
+    config = preset(args.preset) if args.preset else ExperimentConfig()
+    changes = {
+        key: value
+        for key, value in (
+            ("scenario", args.scenario),
+            ("backend", args.backend),
+            ("agents", tuple(args.agent) if args.agent else None),
+            ("runs", args.runs),
+            ("steps", args.steps),
+            ("seed", args.seed),
+            ("curve_stride", args.curve_stride),
+        )
+        if value is not None
+    }
+    if changes:
+        config = replace(config, **changes)
+    if args.filter:
+        config = replace(
+            config, discovery=replace(config.discovery, filter=FilterKind(args.filter))
+        )
+    return with_overrides(config, args.set or [])
+
+
+def _cmd_run(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.report import write_report
+    from acquire_pymunk.experiments.runner import DaskExecutor, LocalExecutor, run_experiment
+
+    config = _experiment_config(args)  # every check happens before anything runs
+    if args.workers is not None and args.workers < 1:
+        raise ConfigError("--workers", args.workers, "must be at least 1")
+    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(args.workers)
+    out = Path(args.out)
+    log.info(
+        "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
+        config.runs, config.steps, [a.value for a in config.agents], config.scenario,
+        config.backend.value, out,
+    )  # fmt: skip
+    try:
+        results = run_experiment(config, out, executor, force=args.force)
+    finally:
+        executor.close()
+    print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
+    if not args.no_plot:
+        report = write_report(out)
+        print(f"figures and {report} written")
+    return 0
+
+
+def _cmd_plot(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.report import write_report
+
+    out = Path(args.dir)
+    if not (out / "config.toml").exists():
+        raise ConfigError("DIR", str(out), "is not an experiment folder (no config.toml)")
+    print(f"wrote {write_report(out)}")
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     parser = argparse.ArgumentParser(
@@ -147,6 +215,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--frames", type=int, default=300, help="most frames in an animation")
     p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
+
+    p = sub.add_parser(
+        "run",
+        help="run an experiment: runs x steps per agent, resumable; then plot it",
+        description="Flags override the preset (default: the paper's experiment, acquire and "
+        "primitive agents); --set overrides any learning or discovery parameter.",
+    )
+    p.add_argument("--preset", choices=["quick", "paper"])
+    p.add_argument("--scenario", help="bundled name or .toml path (default two_rooms)")
+    p.add_argument("--backend", choices=["pymunk", "analytic"])
+    p.add_argument(
+        "--agent", nargs="+", choices=["acquire", "primitive", "doorway", "scripted"],
+        help="one or more agents",
+    )  # fmt: skip
+    p.add_argument("--filter", choices=["paper", "auto"], help="the acQuire agent's filter-macro")
+    p.add_argument("--runs", type=int)
+    p.add_argument("--steps", type=int)
+    p.add_argument("--seed", type=int)
+    p.add_argument("--curve-stride", type=int, help="steps between points of the reward curve")
+    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="learning/discovery parameters")
+    p.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
+    p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
+    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
+    p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
+    p.set_defaults(func=_cmd_run)
+
+    p = sub.add_parser("plot", help="Figure 2 and report.md of an experiment folder")
+    p.add_argument("dir", metavar="DIR")
+    p.set_defaults(func=_cmd_plot)
     return parser
 
 

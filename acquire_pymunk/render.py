@@ -46,17 +46,25 @@ def new_figure(scenario: Scenario, width_in: float = 6.0, dpi: int = 100) -> tup
     return fig, ax
 
 
-def draw_world(ax: Axes, scenario: Scenario, *, labels: bool = True, food: bool = True) -> None:
+def draw_world(
+    ax: Axes,
+    scenario: Scenario,
+    *,
+    labels: bool = True,
+    food: bool = True,
+    wall_colour: str = WALL_COLOUR,
+    door_colour: str = DOOR_COLOUR,
+) -> None:
     """Draw walls, doorways (dashed), room names and the first food position onto ``ax``."""
     for w in scenario.walls:
-        ax.plot([w.x0, w.x1], [w.y0, w.y1], color=WALL_COLOUR, lw=2.5, solid_capstyle="butt")
+        ax.plot([w.x0, w.x1], [w.y0, w.y1], color=wall_colour, lw=2.5, solid_capstyle="butt")
     for op in scenario.door_openings:
         lo, hi = op.span
         if op.orientation == "vertical":
             xs, ys = [op.coordinate, op.coordinate], [lo, hi]
         else:
             xs, ys = [lo, hi], [op.coordinate, op.coordinate]
-        ax.plot(xs, ys, color=DOOR_COLOUR, lw=2.0, ls=(0, (2, 2)))
+        ax.plot(xs, ys, color=door_colour, lw=2.0, ls=(0, (2, 2)))
     if labels:
         for room in scenario.rooms:
             ax.text(

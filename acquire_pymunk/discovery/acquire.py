@@ -96,10 +96,11 @@ class AcquireMacrosAgent(MacroQAgent):
     def step(self, reward: float, obs: np.ndarray) -> int:
         """One pass of Table 1; returns the next primitive action."""
         vec = self._vector(obs)
-        self._current[0] = self.kmeans.query(vec)
+        nearest = self.kmeans.nearest(vec)  # one search serves the query and the update
+        self._current[0] = nearest[0] if nearest[1] <= self.kmeans.threshold else -1
         q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
         self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
-        self._set_cluster(self.kmeans.observe(vec))  # cluster perceptual input
+        self._set_cluster(self.kmeans.observe(vec, nearest))  # cluster perceptual input
         if available is not None:
             n_p = self.n_primitives
             self._available_steps += available

@@ -54,28 +54,47 @@ class SubgoalMap:
         self.nx = max(1, math.ceil((x1 - x0) / tile))
         self.ny = max(1, math.ceil((y1 - y0) / tile))
         self.counts = np.zeros((64, self.ny, self.nx), dtype=np.int32)
+        self.macro_counts: np.ndarray | None = None
 
     def observe(self, obs: np.ndarray, info: dict, agent: object) -> None:
-        """Add this step's position to the histogram of the agent's current cluster."""
-        cluster = getattr(agent, "current_cluster", -1)
+        """Add this step's position to the histogram of the agent's current cluster.
+
+        An agent without clusters but with fixed macros (the doorway agent) gets one histogram per
+        macro instead, filled where the macro's subgoal holds.
+        """
+        cluster = getattr(agent, "current_cluster", None)
+        s = info["state"]
+        ix = min(self.nx - 1, max(0, int((s["x"] - self.origin[0]) / self.tile)))
+        iy = min(self.ny - 1, max(0, int((s["y"] - self.origin[1]) / self.tile)))
+        if cluster is None:
+            bank = getattr(agent, "bank", None)
+            if bank is None or not len(bank):
+                return
+            if self.macro_counts is None or len(self.macro_counts) != len(bank):
+                self.macro_counts = np.zeros((len(bank), self.ny, self.nx), dtype=np.int32)
+            self.macro_counts[bank.reached(obs), iy, ix] += 1
+            return
         if cluster < 0:
             return
         if cluster >= len(self.counts):
             grown = np.zeros((2 * cluster + 1, self.ny, self.nx), dtype=np.int32)
             grown[: len(self.counts)] = self.counts
             self.counts = grown
-        s = info["state"]
-        ix = min(self.nx - 1, max(0, int((s["x"] - self.origin[0]) / self.tile)))
-        iy = min(self.ny - 1, max(0, int((s["y"] - self.origin[1]) / self.tile)))
         self.counts[cluster, iy, ix] += 1
 
     def summary(self, cluster: int) -> SubgoalSummary:
         """Histogram, centroid and doorway test of one cluster."""
-        hist = (
-            self.counts[cluster].copy()
-            if cluster < len(self.counts)
-            else np.zeros((self.ny, self.nx), dtype=np.int32)
-        )
+        if cluster < len(self.counts):
+            return self._summarise(self.counts[cluster].copy())
+        return self._summarise(np.zeros((self.ny, self.nx), dtype=np.int32))
+
+    def macro_summary(self, index: int) -> SubgoalSummary:
+        """Histogram, centroid and doorway test of a fixed macro (agents without clusters)."""
+        if self.macro_counts is None or index >= len(self.macro_counts):
+            return self._summarise(np.zeros((self.ny, self.nx), dtype=np.int32))
+        return self._summarise(self.macro_counts[index].copy())
+
+    def _summarise(self, hist: np.ndarray) -> SubgoalSummary:
         total = hist.sum()
         if total == 0:
             return SubgoalSummary(hist, math.nan, math.nan, False)

@@ -59,9 +59,10 @@ class AdaptiveKMeans:
         self.dim = dim
         self.threshold = float(threshold)
         self._centres = np.zeros((capacity, dim))
+        self._norms = np.zeros(capacity)  # |c|² per centre, kept in step with the centres
         self._counts = np.zeros(capacity, dtype=np.int64)
         self.n = 0
-        self._d2 = np.zeros(capacity)
+        self._scores = np.zeros(capacity)
 
     @property
     def centres(self) -> np.ndarray:
@@ -74,38 +75,57 @@ class AdaptiveKMeans:
         return self._counts[: self.n]
 
     def nearest(self, x: np.ndarray) -> tuple[int, float]:
-        """Index of the nearest centre and its squared distance (``(-1, inf)`` with no clusters)."""
-        if self.n == 0:
+        """Index of the nearest centre and its squared distance (``(-1, inf)`` with no clusters).
+
+        The centres are ranked by ``|c|² − 2 c·x`` (one matrix-vector product, no temporary of
+        the centres' size); the winner's distance is then computed exactly.
+        """
+        n = self.n
+        if n == 0:
             return -1, float("inf")
-        diff = self._centres[: self.n] - x
-        d2 = np.einsum("ij,ij->i", diff, diff, out=self._d2[: self.n])
-        j = int(d2.argmin())
-        return j, float(d2[j])
+        scores = np.dot(self._centres[:n], x, out=self._scores[:n])
+        scores *= -2.0
+        scores += self._norms[:n]
+        j = int(scores.argmin())
+        diff = self._centres[j] - x
+        return j, float(diff @ diff)
 
     def query(self, x: np.ndarray) -> int:
         """The cluster ``x`` falls in (nearest centre within the threshold), or -1; no update."""
         j, d2 = self.nearest(x)
         return j if d2 <= self.threshold else -1
 
-    def observe(self, x: np.ndarray) -> int:
-        """Assign ``x`` (joining and moving the nearest centre, or founding a cluster); its id."""
-        j, d2 = self.nearest(x)
+    def observe(self, x: np.ndarray, nearest: tuple[int, float] | None = None) -> int:
+        """Assign ``x`` (joining and moving the nearest centre, or founding a cluster); its id.
+
+        Args:
+            x: the vector.
+            nearest: ``self.nearest(x)``, if the caller already has it.
+        """
+        j, d2 = self.nearest(x) if nearest is None else nearest
         if d2 <= self.threshold:
             self._counts[j] += 1
-            self._centres[j] += (x - self._centres[j]) / self._counts[j]
+            c = self._centres[j]
+            c += (x - c) / self._counts[j]
+            self._norms[j] = c @ c
             return j
         if self.n == len(self._centres):
             self._grow()
         j = self.n
         self._centres[j] = x
+        self._norms[j] = x @ x
         self._counts[j] = 1
         self.n += 1
         return j
 
     def _grow(self) -> None:
         cap = 2 * len(self._centres)
+        n = self.n
         centres = np.zeros((cap, self.dim))
-        centres[: self.n] = self._centres[: self.n]
+        centres[:n] = self._centres[:n]
+        norms = np.zeros(cap)
+        norms[:n] = self._norms[:n]
         counts = np.zeros(cap, dtype=np.int64)
-        counts[: self.n] = self._counts[: self.n]
-        self._centres, self._counts, self._d2 = centres, counts, np.zeros(cap)
+        counts[:n] = self._counts[:n]
+        self._centres, self._norms, self._counts = centres, norms, counts
+        self._scores = np.zeros(cap)

@@ -1,0 +1,225 @@
+"""Experiment configuration: what to run, presets, ``--set KEY=VALUE`` overrides, TOML round trip.
+
+>>> cfg = preset("quick")
+>>> cfg.runs, cfg.steps, [a.value for a in cfg.agents]
+(6, 100000, ['acquire', 'primitive', 'doorway', 'scripted'])
+>>> with_overrides(cfg, ["alpha=0.1", "max_macros=5"]).learning.alpha
+0.1
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from enum import StrEnum
+from pathlib import Path
+from typing import Any
+
+from acquire_pymunk.backends import Backend
+from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.agents import LearningConfig
+from acquire_pymunk.scenario import load_scenario
+
+__all__ = [
+    "PRESETS",
+    "AgentKind",
+    "ExperimentConfig",
+    "config_from_toml",
+    "config_to_toml",
+    "preset",
+    "with_overrides",
+]
+
+
+class AgentKind(StrEnum):
+    """The agents an experiment can run."""
+
+    ACQUIRE = "acquire"
+    PRIMITIVE = "primitive"
+    DOORWAY = "doorway"
+    SCRIPTED = "scripted"
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """A whole experiment: every run is ``(this config, agent, run index)``."""
+
+    scenario: str = "two_rooms"
+    """Bundled scenario name or path to a scenario file."""
+    backend: Backend = Backend.PYMUNK
+    """Physics backend."""
+    agents: tuple[AgentKind, ...] = (AgentKind.ACQUIRE, AgentKind.PRIMITIVE)
+    """Agents to run, each ``runs`` times."""
+    runs: int = 30
+    """Independent runs per agent."""
+    steps: int = 1_000_000
+    """Steps per run."""
+    seed: int = 0
+    """Root seed; run k of every agent gets the k-th seed spawned from it."""
+    curve_stride: int = 1000
+    """The cumulative-reward curve is sampled every this many steps."""
+    learning: LearningConfig = field(default_factory=LearningConfig)
+    discovery: DiscoveryConfig = field(default_factory=DiscoveryConfig)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "backend", _enum(Backend, "backend", self.backend))
+        if isinstance(self.agents, str | AgentKind):
+            object.__setattr__(self, "agents", (self.agents,))
+        agents = tuple(_enum(AgentKind, "agents", a) for a in self.agents)
+        if not agents:
+            raise ConfigError("agents", self.agents, "name at least one agent")
+        if len(set(agents)) != len(agents):
+            raise ConfigError("agents", [a.value for a in agents], "lists an agent twice")
+        object.__setattr__(self, "agents", agents)
+        for name in ("runs", "steps", "curve_stride"):
+            v = getattr(self, name)
+            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
+                raise ConfigError(name, v, "must be an integer >= 1")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ConfigError("seed", self.seed, "must be an integer >= 0")
+        if self.curve_stride > self.steps:
+            raise ConfigError("curve_stride", self.curve_stride, f"exceeds steps ({self.steps})")
+        load_scenario(self.scenario)  # a bad scenario fails here, before anything runs
+
+    @property
+    def filter(self) -> FilterKind:
+        """The acQuire agent's filter."""
+        return self.discovery.filter
+
+
+PRESETS: dict[str, dict[str, Any]] = {
+    # a few minutes on 2 cores: what `make demo` runs
+    "quick": {
+        "agents": ("acquire", "primitive", "doorway", "scripted"),
+        "runs": 6,
+        "steps": 100_000,
+        "curve_stride": 500,
+    },
+    # the paper's experiment (SPEC §8): 30 runs x 1,000,000 steps per agent
+    "paper": {
+        "agents": ("acquire", "primitive", "doorway", "scripted"),
+        "runs": 30,
+        "steps": 1_000_000,
+        "curve_stride": 1000,
+    },
+}
+
+
+def preset(name: str) -> ExperimentConfig:
+    """The named preset (``quick`` or ``paper``)."""
+    if name not in PRESETS:
+        raise ConfigError("preset", name, f"must be one of {sorted(PRESETS)}")
+    return ExperimentConfig(**PRESETS[name])
+
+
+def _enum(kind: type[StrEnum], name: str, value: object) -> Any:
+    try:
+        return kind(value)
+    except ValueError:
+        allowed = ", ".join(repr(k.value) for k in kind)
+        raise ConfigError(name, value, f"must be one of {allowed}") from None
+
+
+def _coerce(name: str, current: object, text: str) -> object:
+    """Parse ``text`` as the type of ``current``."""
+    try:
+        if isinstance(current, bool):
+            if text.lower() in ("true", "1", "yes"):
+                return True
+            if text.lower() in ("false", "0", "no"):
+                return False
+            raise ValueError
+        if isinstance(current, StrEnum):
+            return type(current)(text)
+        if isinstance(current, int):
+            return int(text)
+        if isinstance(current, float):
+            value = float(text)
+            if not math.isfinite(value):
+                raise ValueError
+            return value
+    except ValueError:
+        kind = type(current).__name__
+        raise ConfigError(f"--set {name}", text, f"is not a valid {kind}") from None
+    raise ConfigError(f"--set {name}", text, "cannot be set from the command line")
+
+
+def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConfig:
+    """Apply ``KEY=VALUE`` overrides to the learning or discovery parameters (validated).
+
+    Raises:
+        ConfigError: for a malformed item, an unknown key or a bad value.
+    """
+    learning = {f.name for f in fields(LearningConfig)}
+    discovery = {f.name for f in fields(DiscoveryConfig)}
+    lchanges: dict[str, object] = {}
+    dchanges: dict[str, object] = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError("--set", item, "must be KEY=VALUE")
+        if key in learning:
+            lchanges[key] = _coerce(key, getattr(config.learning, key), text.strip())
+        elif key in discovery:
+            dchanges[key] = _coerce(key, getattr(config.discovery, key), text.strip())
+        else:
+            raise ConfigError(
+                "--set", key, f"unknown parameter; known: {sorted(learning | discovery)}"
+            )
+    try:
+        return replace(
+            config,
+            learning=replace(config.learning, **lchanges),
+            discovery=replace(config.discovery, **dchanges),
+        )
+    except ConfigError as err:
+        raise ConfigError(f"--set {err.field}", err.value, err.problem) from None
+
+
+def _toml_value(v: object) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, StrEnum):
+        return f'"{v.value}"'
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, tuple | list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, float):
+        return repr(v)
+    return str(v)
+
+
+def config_to_toml(config: ExperimentConfig) -> str:
+    """The fully resolved config as TOML (``DIR/config.toml``)."""
+    lines = ["# acquire-pymunk experiment: the fully resolved configuration"]
+    for f in fields(config):
+        if f.name in ("learning", "discovery"):
+            continue
+        lines.append(f"{f.name} = {_toml_value(getattr(config, f.name))}")
+    for part in ("learning", "discovery"):
+        lines += ["", f"[{part}]"]
+        obj = getattr(config, part)
+        lines += [f"{f.name} = {_toml_value(getattr(obj, f.name))}" for f in fields(obj)]
+    return "\n".join(lines) + "\n"
+
+
+def config_from_toml(path: str | Path) -> ExperimentConfig:
+    """Read a config written by :func:`config_to_toml` (names the file on any error)."""
+    path = Path(path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        learning = LearningConfig(**data.pop("learning", {}))
+        discovery = DiscoveryConfig(**data.pop("discovery", {}))
+        if "agents" in data:
+            data["agents"] = tuple(data["agents"])
+        return ExperimentConfig(**data, learning=learning, discovery=discovery)
+    except ConfigError as err:
+        raise err.at(str(path)) from None
+    except (tomllib.TOMLDecodeError, TypeError, OSError) as err:
+        raise ConfigError(
+            "", str(path), f"not a valid experiment config: {err}", str(path)
+        ) from None

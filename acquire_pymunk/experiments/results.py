@@ -1,0 +1,192 @@
+"""Results that survive: one ``.npz`` per finished run (NumPy only, no pickle), written atomically.
+
+Layout of ``DIR/runs/<agent>-<k>.npz``:
+
+=======================  ==========================================================================
+``curve``                cumulative reward after every ``curve_stride`` steps, int64 ``(steps//stride,)``
+``macro_created_at``     per macro: agent step of creation (0 for given macros), int64
+``macro_executions``     times started, int64
+``macro_successes``      times it ended in its subgoal, int64
+``macro_subgoal_xy``     subgoal centroid in the world, float64 ``(n, 2)``, nan if never visited
+``macro_near_doorway``   centroid within 2.5 ft of a doorway's centre, bool
+``macro_dropped``        dropped by the ``auto`` filter, bool
+``macro_histograms``     true positions per 1 ft tile while in the subgoal, int32 ``(n, ny, nx)``
+``meta``                 a JSON string: agent, run, seed, steps, curve_stride, total_reward, seconds,
+                         macro_names
+=======================  ==========================================================================
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["RunResult", "load_run", "run_name", "save_run", "summary_dict", "write_json_atomic"]
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """Everything one run records (SPEC §8)."""
+
+    agent: str
+    run: int
+    seed: int
+    steps: int
+    curve_stride: int
+    curve: np.ndarray
+    total_reward: float
+    seconds: float
+    macro_names: list[str]
+    macro_created_at: np.ndarray
+    macro_executions: np.ndarray
+    macro_successes: np.ndarray
+    macro_subgoal_xy: np.ndarray
+    macro_near_doorway: np.ndarray
+    macro_dropped: np.ndarray
+    macro_histograms: np.ndarray
+
+    @property
+    def name(self) -> str:
+        """``<agent>-<run>``, the file's stem."""
+        return run_name(self.agent, self.run)
+
+    def reward_per_10k(self, start_fraction: float = 0.9) -> float:
+        """Reward per 10,000 steps from ``start_fraction`` of the run to its end."""
+        n = len(self.curve)
+        i = min(n - 1, math.floor(start_fraction * n))
+        before = self.curve[i - 1] if i > 0 else 0
+        steps = (n - i) * self.curve_stride
+        return float(self.curve[-1] - before) * 10_000 / steps
+
+    def same_outcome(self, other: RunResult) -> bool:
+        """Equal in everything but the wall time."""
+        arrays = (
+            "curve", "macro_created_at", "macro_executions", "macro_successes",
+            "macro_near_doorway", "macro_dropped", "macro_histograms",
+        )  # fmt: skip
+        return (
+            (self.agent, self.run, self.seed, self.steps, self.curve_stride, self.total_reward)
+            == (
+                other.agent,
+                other.run,
+                other.seed,
+                other.steps,
+                other.curve_stride,
+                other.total_reward,
+            )
+            and self.macro_names == other.macro_names
+            and all(np.array_equal(getattr(self, a), getattr(other, a)) for a in arrays)
+            and np.array_equal(self.macro_subgoal_xy, other.macro_subgoal_xy, equal_nan=True)
+        )
+
+
+def run_name(agent: str, run: int) -> str:
+    """File stem of a run."""
+    return f"{agent}-{run}"
+
+
+def save_run(result: RunResult, runs_dir: Path) -> Path:
+    """Write ``runs_dir/<agent>-<k>.npz`` atomically (a temporary file, fsync, rename)."""
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    path = runs_dir / f"{result.name}.npz"
+    tmp = runs_dir / f".{result.name}.{os.getpid()}.tmp"
+    meta = {
+        "agent": result.agent,
+        "run": result.run,
+        "seed": result.seed,
+        "steps": result.steps,
+        "curve_stride": result.curve_stride,
+        "total_reward": result.total_reward,
+        "seconds": result.seconds,
+        "macro_names": result.macro_names,
+    }
+    with open(tmp, "wb") as f:
+        np.savez(
+            f,
+            curve=result.curve,
+            macro_created_at=result.macro_created_at,
+            macro_executions=result.macro_executions,
+            macro_successes=result.macro_successes,
+            macro_subgoal_xy=result.macro_subgoal_xy,
+            macro_near_doorway=result.macro_near_doorway,
+            macro_dropped=result.macro_dropped,
+            macro_histograms=result.macro_histograms,
+            meta=np.array(json.dumps(meta)),
+        )
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+    return path
+
+
+def load_run(path: Path) -> RunResult:
+    """Read a run written by :func:`save_run` (no pickle)."""
+    with np.load(path, allow_pickle=False) as z:
+        meta = json.loads(str(z["meta"]))
+        return RunResult(
+            agent=meta["agent"],
+            run=meta["run"],
+            seed=meta["seed"],
+            steps=meta["steps"],
+            curve_stride=meta["curve_stride"],
+            curve=z["curve"],
+            total_reward=meta["total_reward"],
+            seconds=meta["seconds"],
+            macro_names=list(meta["macro_names"]),
+            macro_created_at=z["macro_created_at"],
+            macro_executions=z["macro_executions"],
+            macro_successes=z["macro_successes"],
+            macro_subgoal_xy=z["macro_subgoal_xy"],
+            macro_near_doorway=z["macro_near_doorway"],
+            macro_dropped=z["macro_dropped"],
+            macro_histograms=z["macro_histograms"],
+        )
+
+
+def _number(v: float) -> float | None:
+    return None if math.isnan(v) else float(v)
+
+
+def summary_dict(results: list[RunResult]) -> dict:
+    """The ``summary.json`` document (keys documented in the README)."""
+    runs = []
+    for r in sorted(results, key=lambda r: (r.agent, r.run)):
+        macros = [
+            {
+                "name": r.macro_names[i],
+                "created_at": int(r.macro_created_at[i]),
+                "executions": int(r.macro_executions[i]),
+                "successes": int(r.macro_successes[i]),
+                "subgoal_x": _number(r.macro_subgoal_xy[i, 0]),
+                "subgoal_y": _number(r.macro_subgoal_xy[i, 1]),
+                "near_doorway": bool(r.macro_near_doorway[i]),
+                "dropped": bool(r.macro_dropped[i]),
+            }
+            for i in range(len(r.macro_names))
+        ]
+        runs.append(
+            {
+                "agent": r.agent,
+                "run": r.run,
+                "seed": r.seed,
+                "steps": r.steps,
+                "total_reward": r.total_reward,
+                "curve_stride": r.curve_stride,
+                "reward_per_10k_last_10pct": r.reward_per_10k(0.9),
+                "seconds": r.seconds,
+                "macros": macros,
+            }
+        )
+    return {"runs": runs}
+
+
+def write_json_atomic(path: Path, data: dict) -> None:
+    """Write JSON through a temporary file and a rename."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(json.dumps(data, indent=1, allow_nan=False), encoding="utf-8")
+    os.replace(tmp, path)

@@ -1,0 +1,285 @@
+"""Running experiments: runs are pure tasks ``(config, agent, k) -> RunResult`` on an executor.
+
+Executors: :class:`LocalExecutor` (a process pool; in this process for one worker) and
+:class:`DaskExecutor` (a Dask distributed cluster), behind one ``map_unordered`` interface.
+:func:`run_experiment` skips runs already on disk, writes each finished run atomically, and refuses
+an output folder that holds a different experiment.
+"""
+
+from __future__ import annotations
+
+import logging
+import os
+import shutil
+import sys
+import time
+from collections.abc import Callable, Iterable, Iterator
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+
+from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
+from acquire_pymunk.discovery.inverse import SubgoalMap, near_doorway
+from acquire_pymunk.env import ForagingEnv
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig, config_to_toml
+from acquire_pymunk.experiments.results import (
+    RunResult,
+    load_run,
+    run_name,
+    save_run,
+    summary_dict,
+    write_json_atomic,
+)
+from acquire_pymunk.learning.agents import DoorwayMacroAgent, PrimitiveQAgent, ScriptedForager
+from acquire_pymunk.learning.run import run_agent
+
+__all__ = [
+    "DaskExecutor",
+    "Executor",
+    "LocalExecutor",
+    "execute_run",
+    "load_results",
+    "make_agent",
+    "run_experiment",
+    "run_seed",
+]
+
+log = logging.getLogger("acquire_pymunk")
+
+Task = tuple[ExperimentConfig, AgentKind, int]
+
+
+def run_seed(root: int, k: int) -> int:
+    """The seed of run ``k``: the k-th child of ``SeedSequence(root)``, as an integer."""
+    child = np.random.SeedSequence(root).spawn(k + 1)[k]
+    return int(child.generate_state(1)[0])
+
+
+def make_agent(kind: AgentKind, env: ForagingEnv, config: ExperimentConfig) -> Any:
+    """Build an agent of ``kind`` for ``env``."""
+    s, names, n = env.scenario, env.observation_names, int(env.action_space.n)
+    if kind is AgentKind.ACQUIRE:
+        return AcquireMacrosAgent(s, names, n, config.learning, config.discovery)
+    if kind is AgentKind.PRIMITIVE:
+        return PrimitiveQAgent(s, names, n, config.learning)
+    if kind is AgentKind.DOORWAY:
+        return DoorwayMacroAgent(s, names, n, config.learning)
+    return ScriptedForager(names)
+
+
+def execute_run(task: Task) -> RunResult:
+    """Run one task from scratch; a pure function of its arguments."""
+    config, kind, k = task
+    seed = run_seed(config.seed, k)
+    env = ForagingEnv(config.scenario, backend=config.backend)
+    agent = make_agent(kind, env, config)
+    smap = SubgoalMap(env.scenario)
+    observers = [] if kind is AgentKind.SCRIPTED or kind is AgentKind.PRIMITIVE else [smap]
+    t0 = time.perf_counter()
+    rec = run_agent(env, agent, config.steps, seed, observers=observers)
+    seconds = time.perf_counter() - t0
+    stride = config.curve_stride
+    curve = np.cumsum(rec.rewards, dtype=np.int64)[stride - 1 :: stride]
+    macros = [(m, False) for m in rec.macros] + [(m, True) for m in rec.dropped]
+    summaries = []
+    for i, (m, _) in enumerate(macros):
+        if "cluster" in m.extra:
+            summaries.append(smap.summary(m.extra["cluster"]))
+        else:
+            summaries.append(smap.macro_summary(i))
+    n = len(macros)
+    hist_shape = (smap.ny, smap.nx)
+    return RunResult(
+        agent=kind.value,
+        run=k,
+        seed=seed,
+        steps=config.steps,
+        curve_stride=stride,
+        curve=curve,
+        total_reward=rec.total_reward,
+        seconds=seconds,
+        macro_names=[m.name for m, _ in macros],
+        macro_created_at=np.array([m.created_at for m, _ in macros], dtype=np.int64),
+        macro_executions=np.array([m.executions for m, _ in macros], dtype=np.int64),
+        macro_successes=np.array([m.successes for m, _ in macros], dtype=np.int64),
+        macro_subgoal_xy=np.array([(s.x, s.y) for s in summaries], dtype=np.float64).reshape(n, 2),
+        macro_near_doorway=np.array(
+            [
+                near_doorway(env.scenario, s.x, s.y) if np.isfinite(s.x) else False
+                for s in summaries
+            ],
+            dtype=bool,
+        ),
+        macro_dropped=np.array([d for _, d in macros], dtype=bool),
+        macro_histograms=np.array([s.histogram for s in summaries], dtype=np.int32).reshape(
+            n, *hist_shape
+        ),
+    )
+
+
+class Executor(Protocol):
+    """Runs tasks and yields their results as they finish."""
+
+    def map_unordered(
+        self, fn: Callable[[Task], RunResult], tasks: list[Task]
+    ) -> Iterator[RunResult]:
+        """Submit every task; yield results in completion order."""
+        ...
+
+    def close(self) -> None:
+        """Release the executor's resources."""
+        ...
+
+
+class LocalExecutor:
+    """A local process pool (``workers`` processes; ``workers == 1`` runs in this process).
+
+    Args:
+        workers: processes; default the CPU count.
+    """
+
+    def __init__(self, workers: int | None = None) -> None:
+        self.workers = workers or os.cpu_count() or 1
+        if self.workers < 1:
+            raise ConfigError("--workers", workers, "must be at least 1")
+
+    def map_unordered(
+        self, fn: Callable[[Task], RunResult], tasks: list[Task]
+    ) -> Iterator[RunResult]:
+        """Yield results as runs finish."""
+        if self.workers == 1:
+            for task in tasks:
+                yield fn(task)
+            return
+        with ProcessPoolExecutor(self.workers) as pool:
+            futures = [pool.submit(fn, task) for task in tasks]
+            for future in as_completed(futures):
+                yield future.result()
+
+    def close(self) -> None:
+        """Nothing to release: the pool lives only inside :meth:`map_unordered`."""
+
+
+class DaskExecutor:
+    """Runs on a Dask distributed cluster (``pip install 'acquire_pymunk[dask]'``).
+
+    Args:
+        address: the scheduler, ``tcp://HOST:PORT``; default ``$DASK_SCHEDULER_ADDRESS``.
+    """
+
+    def __init__(self, address: str | None = None) -> None:
+        try:
+            from distributed import Client
+        except ImportError:  # pragma: no cover - depends on the install
+            raise ConfigError(
+                "--scheduler",
+                address,
+                "the Dask backend needs the extra: pip install 'acquire_pymunk[dask]'",
+            ) from None
+        address = address or os.environ.get("DASK_SCHEDULER_ADDRESS")
+        if not address:
+            raise ConfigError(
+                "--scheduler", address, "give --scheduler tcp://HOST:PORT or DASK_SCHEDULER_ADDRESS"
+            )
+        self.client = Client(address, timeout=30)
+
+    def map_unordered(
+        self, fn: Callable[[Task], RunResult], tasks: list[Task]
+    ) -> Iterator[RunResult]:
+        """Yield results as runs finish on the cluster."""
+        from distributed import as_completed as dask_as_completed
+
+        futures = [self.client.submit(fn, task, pure=False) for task in tasks]
+        for future in dask_as_completed(futures):
+            yield future.result()
+
+    def close(self) -> None:
+        """Disconnect from the scheduler."""
+        self.client.close()
+
+
+def load_results(out_dir: str | Path) -> list[RunResult]:
+    """Every finished run in ``out_dir/runs``."""
+    runs = Path(out_dir) / "runs"
+    return [load_run(p) for p in sorted(runs.glob("*.npz"))]
+
+
+def _progress(total: int, initial: int) -> Any:
+    try:
+        from tqdm import tqdm
+    except ImportError:  # pragma: no cover - tqdm is a dependency
+        return None
+    return tqdm(
+        total=total,
+        initial=initial,
+        unit="step",
+        unit_scale=True,
+        disable=not sys.stderr.isatty(),
+        desc="runs",
+    )
+
+
+def run_experiment(
+    config: ExperimentConfig,
+    out_dir: str | Path,
+    executor: Executor | None = None,
+    *,
+    force: bool = False,
+) -> list[RunResult]:
+    """Run every ``(agent, k)`` of ``config`` not yet in ``out_dir``; return all results.
+
+    Raises:
+        ConfigError: if ``out_dir`` holds a different experiment and ``force`` is false.
+    """
+    out = Path(out_dir)
+    runs_dir = out / "runs"
+    cfg_path = out / "config.toml"
+    text = config_to_toml(config)
+    if cfg_path.exists() and cfg_path.read_text(encoding="utf-8") != text:
+        if not force:
+            raise ConfigError(
+                "--out",
+                str(out),
+                "holds a different experiment (its config.toml differs); use another --out, "
+                "or --force to discard its runs and start afresh",
+            )
+        log.warning("--force: discarding the runs in %s", runs_dir)
+        shutil.rmtree(runs_dir, ignore_errors=True)
+    runs_dir.mkdir(parents=True, exist_ok=True)
+    tmp = out / f".config.toml.{os.getpid()}.tmp"
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, cfg_path)
+    for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
+        stale.unlink()
+    tasks: list[Task] = [(config, a, k) for a in config.agents for k in range(config.runs)]
+    done = {p.stem for p in runs_dir.glob("*.npz")}
+    todo = [t for t in tasks if run_name(t[1].value, t[2]) not in done]
+    if done:
+        log.info(
+            "resuming %s: %d of %d runs already finished", out, len(tasks) - len(todo), len(tasks)
+        )
+    executor = executor or LocalExecutor()
+    bar = _progress(len(tasks) * config.steps, (len(tasks) - len(todo)) * config.steps)
+    try:
+        for result in executor.map_unordered(execute_run, todo):
+            save_run(result, runs_dir)
+            log.info(
+                "finished %s: reward %.0f in %d steps (%.0f steps/s)",
+                result.name, result.total_reward, result.steps, result.steps / max(result.seconds, 1e-9),
+            )  # fmt: skip
+            if bar is not None:
+                bar.update(config.steps)
+    finally:
+        if bar is not None:
+            bar.close()
+    results = load_results(out)
+    write_json_atomic(out / "summary.json", summary_dict(results))
+    return results
+
+
+def iter_tasks(config: ExperimentConfig) -> Iterable[Task]:
+    """Every task of an experiment, in order."""
+    return ((config, a, k) for a in config.agents for k in range(config.runs))

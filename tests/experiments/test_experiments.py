@@ -1,0 +1,248 @@
+"""Experiments: config and overrides, resumable results, SIGKILL recovery, Dask, any world."""
+
+from __future__ import annotations
+
+import json
+import os
+import shutil
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from acquire_pymunk import ConfigError
+from acquire_pymunk.cli import main
+from acquire_pymunk.experiments import (
+    ExperimentConfig,
+    LocalExecutor,
+    config_from_toml,
+    config_to_toml,
+    load_results,
+    load_run,
+    preset,
+    run_experiment,
+    run_seed,
+    with_overrides,
+)
+from acquire_pymunk.experiments.report import write_report
+
+TINY = ["--runs", "2", "--steps", "4000", "--curve-stride", "500", "--workers", "1"]
+
+
+def test_presets():
+    quick, paper = preset("quick"), preset("paper")
+    assert (paper.runs, paper.steps, paper.learning.alpha) == (30, 1_000_000, 0.05)
+    assert quick.runs * quick.steps < paper.runs * paper.steps / 40
+    with pytest.raises(ConfigError, match="preset"):
+        preset("huge")
+
+
+def test_overrides_are_validated():
+    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false"])
+    assert cfg.learning.alpha == 0.1 and cfg.filter.value == "auto"
+    assert cfg.learning.macro_off_policy is False
+    for bad, text in [
+        (["alpah=0.1"], "unknown parameter"),
+        (["alpha"], "KEY=VALUE"),
+        (["alpha=fast"], "not a valid float"),
+        (["alpha=2.0"], "alpha"),
+        (["k=ten"], "not a valid int"),
+    ]:
+        with pytest.raises(ConfigError, match=text):
+            with_overrides(ExperimentConfig(), bad)
+
+
+def test_cli_rejects_bad_settings_before_running(tmp_path, capsys):
+    out = tmp_path / "x"
+    assert main(["run", "--set", "gamma=7", "--out", str(out), *TINY]) == 2
+    assert "--set gamma" in capsys.readouterr().err
+    assert main(["run", "--scenario", "nowhere", "--out", str(out), *TINY]) == 2
+    assert main(["run", "--runs", "0", "--out", str(out)]) == 2
+    assert not out.exists()  # nothing started
+
+
+def test_config_round_trips_through_toml(tmp_path):
+    cfg = with_overrides(preset("quick"), ["epsilon=0.05", "max_macros=7"])
+    path = tmp_path / "config.toml"
+    path.write_text(config_to_toml(cfg))
+    assert config_from_toml(path) == cfg
+
+
+def test_seeds_are_spawned_from_one_root():
+    seeds = [run_seed(0, k) for k in range(30)]
+    assert len(set(seeds)) == 30 and seeds == [run_seed(0, k) for k in range(30)]
+    assert run_seed(1, 0) != run_seed(0, 0)
+
+
+def tiny(tmp_path, **kw) -> ExperimentConfig:
+    base = {"agents": ("primitive", "scripted"), "runs": 2, "steps": 3000, "curve_stride": 500}
+    return ExperimentConfig(**{**base, **kw})
+
+
+def test_results_are_npz_readable_without_pickle_and_summary_has_the_keys(tmp_path):
+    cfg = tiny(tmp_path, agents=("doorway",))
+    run_experiment(cfg, tmp_path, LocalExecutor(1))
+    with np.load(tmp_path / "runs" / "doorway-0.npz", allow_pickle=False) as z:
+        assert z["curve"].shape == (6,)
+        assert json.loads(str(z["meta"]))["agent"] == "doorway"
+        assert z["macro_histograms"].shape == (2, 10, 20)
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    run = summary["runs"][0]
+    assert {"agent", "seed", "total_reward", "curve_stride", "macros"} <= set(run)
+    assert {
+        "created_at",
+        "executions",
+        "successes",
+        "subgoal_x",
+        "subgoal_y",
+        "near_doorway",
+    } <= set(run["macros"][0])
+    assert (tmp_path / "config.toml").exists()
+
+
+def test_rerunning_keeps_finished_runs_and_refuses_another_config(tmp_path):
+    cfg = tiny(tmp_path)
+    run_experiment(cfg, tmp_path, LocalExecutor(1))
+    stamps = {p.name: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.npz")}
+    run_experiment(cfg, tmp_path, LocalExecutor(1))  # nothing to do
+    assert stamps == {p.name: p.stat().st_mtime_ns for p in (tmp_path / "runs").glob("*.npz")}
+    other = tiny(tmp_path, steps=3500)
+    with pytest.raises(ConfigError, match="different experiment"):
+        run_experiment(other, tmp_path, LocalExecutor(1))
+    results = run_experiment(other, tmp_path, LocalExecutor(1), force=True)
+    assert {r.steps for r in results} == {3500}
+
+
+def test_sigkill_mid_experiment_then_resume_matches_an_uninterrupted_run(tmp_path):
+    args = ["run", "--agent", "primitive", "scripted", "--runs", "3", "--steps", "8000",
+            "--curve-stride", "500", "--workers", "1", "--no-plot"]  # fmt: skip
+    reference, killed = tmp_path / "reference", tmp_path / "killed"
+    assert main([*args, "--out", str(reference)]) == 0
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "acquire_pymunk.cli", *args, "--out", str(killed)],
+        start_new_session=True,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
+    deadline = time.monotonic() + 120
+    while not list((killed / "runs").glob("*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    before = {p.name: p.stat().st_mtime_ns for p in (killed / "runs").glob("*.npz")}
+    assert 1 <= len(before) < 6, "the kill should land in the middle of the experiment"
+    assert main([*args, "--out", str(killed)]) == 0
+    after = {p.name: p.stat().st_mtime_ns for p in (killed / "runs").glob("*.npz")}
+    assert len(after) == 6
+    assert all(after[n] == t for n, t in before.items())  # finished runs were not redone
+    ref = {r.name: r for r in load_results(reference)}
+    for r in load_results(killed):
+        assert r.same_outcome(ref[r.name]), r.name
+    assert not list((killed / "runs").glob(".*.tmp"))
+
+
+def test_a_tiny_four_rooms_experiment_end_to_end(tmp_path):
+    cfg = ExperimentConfig(
+        scenario="four_rooms",
+        agents=("acquire", "doorway", "primitive", "scripted"),
+        runs=2,
+        steps=3000,
+        curve_stride=500,
+    )
+    results = run_experiment(cfg, tmp_path, LocalExecutor(2))
+    assert len(results) == 8
+    doorway = load_run(tmp_path / "runs" / "doorway-1.npz")
+    assert doorway.macro_names == ["doorway-A", "doorway-B", "doorway-C", "doorway-D"]
+    assert doorway.macro_histograms.shape == (4, 20, 20)
+    report = write_report(tmp_path)
+    text = report.read_text()
+    assert "four_rooms" in text and "| doorway | 2 |" in text
+    assert "acquire-pymunk run --scenario four_rooms" in text
+    for name in ("fig2_left_subgoals.png", "fig2_right_reward.png"):
+        assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
+
+
+def test_plot_command(tmp_path, capsys):
+    assert main(["run", "--agent", "scripted", *TINY, "--out", str(tmp_path)]) == 0
+    (tmp_path / "report.md").unlink()
+    assert main(["plot", str(tmp_path)]) == 0
+    assert (tmp_path / "report.md").exists()
+    assert main(["plot", str(tmp_path / "nothing")]) == 2
+
+
+# ---- Dask ---------------------------------------------------------------------------------------
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+@pytest.fixture(scope="module")
+def dask_scheduler(tmp_path_factory):
+    pytest.importorskip(
+        "distributed", reason="the Dask extra is not installed: pip install 'acquire_pymunk[dask]'"
+    )
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
+    if dask is None:
+        pytest.skip("the dask command is not installed: pip install 'acquire_pymunk[dask]'")
+    from distributed import Client
+
+    port = _free_port()
+    address = f"tcp://127.0.0.1:{port}"
+    logs = tmp_path_factory.mktemp("dask")
+    common = {"stdout": subprocess.DEVNULL, "start_new_session": True}
+    scheduler = subprocess.Popen(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stderr=open(logs / "scheduler.log", "w"),  # noqa: SIM115 - closed with the process
+        **common,
+    )
+    worker = subprocess.Popen(
+        [dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+         "--local-directory", str(logs)],
+        stderr=open(logs / "worker.log", "w"),  # noqa: SIM115
+        **common,
+    )  # fmt: skip
+    try:
+        deadline = time.monotonic() + 60
+        while True:
+            try:
+                with Client(address, timeout=5) as client:
+                    client.wait_for_workers(1, timeout=60)
+                break
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.5)
+        yield address
+    finally:
+        for proc in (worker, scheduler):
+            os.killpg(proc.pid, signal.SIGTERM)
+        for proc in (worker, scheduler):
+            try:
+                proc.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                os.killpg(proc.pid, signal.SIGKILL)
+
+
+def test_a_tiny_experiment_on_a_real_dask_cluster(dask_scheduler, tmp_path, capsys):
+    args = ["run", "--agent", "primitive", "scripted", *TINY, "--no-plot"]
+    assert main([*args, "--scheduler", dask_scheduler, "--out", str(tmp_path / "dask")]) == 0
+    assert main([*args, "--out", str(tmp_path / "local")]) == 0
+    local = {r.name: r for r in load_results(tmp_path / "local")}
+    remote = load_results(tmp_path / "dask")
+    assert len(remote) == 4
+    for r in remote:
+        assert r.same_outcome(local[r.name])  # same seeds, same results, wherever they ran
+
+
+def test_dask_scheduler_from_the_environment(dask_scheduler, tmp_path, monkeypatch):
+    monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", dask_scheduler)
+    assert main(["run", "--agent", "scripted", *TINY, "--no-plot", "--out", str(tmp_path)]) == 0
+    assert len(load_results(tmp_path)) == 2
