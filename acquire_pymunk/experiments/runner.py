@@ -13,7 +13,7 @@ import os
 import shutil
 import sys
 import time
-from collections.abc import Callable, Iterable, Iterator
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from pathlib import Path
 from typing import Any, Protocol
@@ -254,7 +254,8 @@ def run_experiment(
     os.replace(tmp, cfg_path)
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
         stale.unlink()
-    tasks: list[Task] = [(config, a, k) for a in config.agents for k in range(config.runs)]
+    # run index first, so an unfinished experiment holds whole sets of agents for its first runs
+    tasks: list[Task] = [(config, a, k) for k in range(config.runs) for a in config.agents]
     done = {p.stem for p in runs_dir.glob("*.npz")}
     todo = [t for t in tasks if run_name(t[1].value, t[2]) not in done]
     if done:
@@ -278,8 +279,3 @@ def run_experiment(
     results = load_results(out)
     write_json_atomic(out / "summary.json", summary_dict(results))
     return results
-
-
-def iter_tasks(config: ExperimentConfig) -> Iterable[Task]:
-    """Every task of an experiment, in order."""
-    return ((config, a, k) for a in config.agents for k in range(config.runs))

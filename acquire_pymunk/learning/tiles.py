@@ -202,6 +202,19 @@ def _mix(z: np.ndarray) -> np.ndarray:
     return z ^ (z >> np.uint64(31))
 
 
+def _ranges(sonar_names: tuple[str, ...], sonar_cap: float) -> dict[str, tuple[float, float]]:
+    """Ranges of the continuous observation entries for 10 ft rooms (values beyond are clipped)."""
+    pi = math.pi
+    return {
+        **{n: (0.0, sonar_cap) for n in sonar_names},
+        "door_distance": (0.0, 10.0),
+        "door_bearing": (-pi, pi),
+        "speed": (0.0, 0.5),
+        "angular_velocity": (-pi / 8, pi / 8),
+        **{f"food_slice_{k}": (0.0, 1.0) for k in range(8)},
+    }
+
+
 def paper_features(
     sonar_names: tuple[str, ...], n_rooms: int, sonar_cap: float = 10.0
 ) -> FeatureSpec:
@@ -216,17 +229,7 @@ def paper_features(
     (3) and whether a wall is close ahead (the forward sonar, 2); the other sonars get a single tile.
     """
     s0, s30, sm30 = sonar_names[:3]
-    pi = math.pi
-    ranges: dict[str, tuple[float, float]] = {n: (0.0, sonar_cap) for n in sonar_names}
-    ranges.update(
-        {
-            "door_distance": (0.0, 10.0),
-            "door_bearing": (-pi, pi),
-            "speed": (0.0, 0.5),
-            "angular_velocity": (-pi / 8, pi / 8),
-            **{f"food_slice_{k}": (0.0, 1.0) for k in range(8)},
-        }
-    )
+    ranges = _ranges(sonar_names, sonar_cap)
     discrete = {"room": n_rooms, "food_eaten_in_room": 2}
     door = TilingSpec(
         "door",
@@ -262,16 +265,7 @@ def macro_features(
     sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
     steps; with these, 30% (README, "Learning").
     """
-    pi = math.pi
-    ranges: dict[str, tuple[float, float]] = {n: (0.0, sonar_cap) for n in sonar_names}
-    ranges.update(
-        {
-            "door_distance": (0.0, 10.0),
-            "door_bearing": (-pi, pi),
-            "speed": (0.0, 0.5),
-            "angular_velocity": (-pi / 8, pi / 8),
-        }
-    )
+    ranges = _ranges(sonar_names, sonar_cap)
     return FeatureSpec(
         (
             TilingSpec(
