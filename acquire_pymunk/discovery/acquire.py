@@ -79,6 +79,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self._subgoal_clusters = np.zeros(0, dtype=np.int64)
         self._greedy_wins = np.zeros(0, dtype=np.int64)
         self._available_steps = np.zeros(0, dtype=np.int64)
+        self._recent_success = np.zeros(0)
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
         self.proposals = 0
@@ -169,19 +170,27 @@ class AcquireMacrosAgent(MacroQAgent):
         self._subgoal_clusters = np.append(self._subgoal_clusters, g)
         self._greedy_wins = np.append(self._greedy_wins, 0)
         self._available_steps = np.append(self._available_steps, 0)
+        self._recent_success = np.append(self._recent_success, 1.0)  # the benefit of the doubt
         return m
+
+    def _on_macro_end(self, m: int, reached: bool) -> None:
+        # an exponential average over the last ~10 runs: early failures, while the macro's own
+        # policy is still untrained, fade instead of condemning it
+        self._recent_success[m] += 0.1 * (float(reached) - self._recent_success[m])
 
     def _prune(self) -> bool:
         """``auto``: drop macros that seldom succeed or are never worth choosing."""
         d = self.discovery
         drop = []
         for m, rec in enumerate(self.bank.records):
+            if self.t - rec.created_at < d.prune_age:
+                continue  # too young to judge: its own values are still being learnt
             fails = (
                 rec.executions >= d.prune_min_executions
-                and rec.successes < d.prune_min_success * rec.executions
+                and self._recent_success[m] < d.prune_min_success
             )
             share = self._greedy_wins[m] / max(1, self._available_steps[m])
-            useless = self.t - rec.created_at >= d.prune_age and share < d.prune_min_greedy
+            useless = share < d.prune_min_greedy
             if fails or useless:
                 rec.extra.update(
                     dropped_at=self.t,
@@ -196,4 +205,5 @@ class AcquireMacrosAgent(MacroQAgent):
             self._subgoal_clusters = np.delete(self._subgoal_clusters, m)
             self._greedy_wins = np.delete(self._greedy_wins, m)
             self._available_steps = np.delete(self._available_steps, m)
+            self._recent_success = np.delete(self._recent_success, m)
         return bool(drop)

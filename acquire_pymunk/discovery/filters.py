@@ -11,10 +11,13 @@ there are fewer than ``max_macros`` macros.
    as often would have by chance. For a cluster holding a share ``f`` of all observations, a window
    of ``L`` steps (the trajectories' median length) contains it by chance with probability about
    ``1 − (1 − f)^L``. Accept only an excess of at least ``min_excess_support``.
-2. **after creation, pruning**: drop a macro that, after ``prune_min_executions`` runs, reaches its
-   subgoal less than ``prune_min_success`` of the time, or whose main value has beaten the best
-   primitive's in fewer than ``prune_min_greedy`` of the states where it was available, once it is
-   ``prune_age`` steps old. A dropped subgoal is not proposed again.
+2. **after creation, pruning**: once a macro is ``prune_age`` steps old (its own policy has had
+   time to learn, off-policy, from every transition), drop it if, after ``prune_min_executions``
+   runs, it reaches its subgoal in less than ``prune_min_success`` of its recent runs (an exponential
+   average over about the last ten), or if its main value has beaten the best primitive's in fewer
+   than ``prune_min_greedy`` of the states where it was available. A dropped subgoal is not
+   proposed again. (Judging the lifetime success rate, as a first version did, dropped every macro
+   within 300k steps: they all fail while untrained.)
 """
 
 from __future__ import annotations

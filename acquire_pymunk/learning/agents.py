@@ -235,6 +235,9 @@ class MacroQAgent:
         q2, available, qm2 = self._learn(reward, obs)
         return self._act(q2, available, qm2)
 
+    def _on_macro_end(self, m: int, reached: bool) -> None:
+        """Called when macro ``m`` ends (a hook for agents that judge their macros)."""
+
     def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per macro: may it start in ``obs``, and does its subgoal hold there."""
         return self.bank.available(obs), self.bank.reached(obs)
@@ -281,6 +284,7 @@ class MacroQAgent:
                     self.q.update(self._macro_phi, col, self._step * (target - current))
                     self.bank.records[m].successes += done
                     self.running_macro = -1
+                    self._on_macro_end(m, done)
             self._phi_m = phi2_m
         self._phi = phi2
         return q2, available, qm2

@@ -198,6 +198,9 @@ def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_a
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
     record = agent.macros[0]
     record.executions, record.successes = 30, 2
+    agent._recent_success[0] = 0.1
+    assert not agent._prune()  # too young to judge
+    agent.t = record.created_at + agent.discovery.prune_age
     assert agent._prune()
     assert agent.n_macros == 0 and agent.q.n_actions == 13
     assert agent.dropped[0].extra["reason"] == "seldom reaches its subgoal"
@@ -211,3 +214,14 @@ def test_paper_filter_never_prunes():
     for _ in range(500):
         agent.step(0.0, env.step(0)[0])
     assert agent.n_macros == 1 and not agent.dropped
+
+
+def test_recent_success_forgets_early_failures():
+    _, agent = warmed_agent(filter="auto")
+    agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
+    for _ in range(30):
+        agent._on_macro_end(0, False)  # fails while untrained ...
+    assert agent._recent_success[0] < 0.05
+    for _ in range(30):
+        agent._on_macro_end(0, True)  # ... then learns to succeed
+    assert agent._recent_success[0] > 0.95
