@@ -65,10 +65,19 @@ class AcquireMacrosAgent(MacroQAgent):
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
     ) -> None:
+        d = discovery or DiscoveryConfig()
         super().__init__(
-            scenario, names, n_primitives, config, (), features, macro_features_spec, seed
+            scenario,
+            names,
+            n_primitives,
+            config,
+            (),
+            features,
+            macro_features_spec,
+            seed,
+            macro_capacity=d.max_macros,
         )
-        self.discovery = d = discovery or DiscoveryConfig()
+        self.discovery = d
         self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold)
         self.peaks = PeakDetector(d.peak_threshold)

@@ -148,6 +148,7 @@ class MacroQAgent:
         features: the main tile coding (default: the paper's Table 2).
         macro_features_spec: the macros' own tile coding (default: :func:`macro_features`).
         seed: seeds the agent's generator (ε-greedy draws and tie-breaking).
+        macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
     """
 
     def __init__(
@@ -160,9 +161,11 @@ class MacroQAgent:
         features: FeatureSpec | None = None,
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
+        macro_capacity: int | None = None,
     ) -> None:
         self.config = config or LearningConfig()
         self.names = tuple(names)
+        capacity = len(subgoals) if macro_capacity is None else macro_capacity
         self.n_primitives = n_primitives
         sonar_names = scenario.sensors.sonar_names
         self.coder = TileCoder(
@@ -172,9 +175,15 @@ class MacroQAgent:
             self.names, macro_features_spec or macro_features(sonar_names, scenario.n_rooms)
         )
         self.q = ActionValues(
-            self.coder.size, n_primitives, self.coder.n_active, self.config.initial_value
+            self.coder.size,
+            n_primitives,
+            self.coder.n_active,
+            self.config.initial_value,
+            capacity=n_primitives + capacity,
         )
-        self.bank = MacroBank(self.macro_coder.size, n_primitives, self.macro_coder.n_active)
+        self.bank = MacroBank(
+            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity
+        )
         self._step = self.config.alpha / self.coder.n_active
         self._macro_step = self.config.macro_alpha / self.macro_coder.n_active
         self.t = 0
@@ -211,7 +220,7 @@ class MacroQAgent:
             self.running_macro = -1
         elif self.running_macro > index:
             self.running_macro -= 1
-        self.q.w = np.delete(self.q.w, self.n_primitives + index, axis=1)
+        self.q.remove_action(self.n_primitives + index)
         self.bank.remove(index)
 
     # ---- the interface -------------------------------------------------------------------------

@@ -80,27 +80,39 @@ class MacroBank:
         n_active: active features per state of that coding.
     """
 
-    def __init__(self, size: int, n_primitives: int, n_active: int) -> None:
+    def __init__(self, size: int, n_primitives: int, n_active: int, capacity: int = 0) -> None:
         self.size = size
         self.n_primitives = n_primitives
         self.n_active = n_active
-        self.w = np.zeros((0, size, n_primitives))
+        # reserved up front: growing copies every macro's table (np.zeros maps pages lazily)
+        self._w = np.zeros((capacity, size, n_primitives))
         self.subgoals: list[Subgoal] = []
         self.records: list[MacroRecord] = []
+
+    @property
+    def w(self) -> np.ndarray:
+        """The current macros' weights, ``(macros, features, primitives)`` (a view)."""
+        return self._w[: len(self.subgoals)]
 
     def __len__(self) -> int:
         return len(self.subgoals)
 
     def add(self, subgoal: Subgoal, created_at: int = 0) -> int:
         """Add a macro with all-zero values; return its index."""
-        self.w = np.concatenate([self.w, np.zeros((1, self.size, self.n_primitives))], axis=0)
+        n = len(self.subgoals)
+        if n == len(self._w):
+            grown = np.zeros((max(1, 2 * n), self.size, self.n_primitives))
+            grown[:n] = self._w[:n]
+            self._w = grown
+        self._w[n] = 0.0
         self.subgoals.append(subgoal)
         self.records.append(MacroRecord(subgoal.name, created_at))
-        return len(self.subgoals) - 1
+        return n
 
     def remove(self, index: int) -> None:
         """Drop a macro (its record goes with it; callers keep what they need first)."""
-        self.w = np.delete(self.w, index, axis=0)
+        n = len(self.subgoals)
+        self._w[index : n - 1] = self._w[index + 1 : n]
         del self.subgoals[index]
         del self.records[index]
 

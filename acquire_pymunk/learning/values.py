@@ -26,6 +26,8 @@ class ActionValues:
         n_actions: number of columns to start with.
         n_active: active features per state (to spread ``initial_value`` over them).
         initial_value: ``Q(s, a)`` of every state and action before learning.
+        capacity: columns to reserve, so that adding actions up to it copies nothing (adding a
+            column to a million-row matrix otherwise holds two copies at once).
         dtype: weight dtype.
     """
 
@@ -35,32 +37,50 @@ class ActionValues:
         n_actions: int,
         n_active: int,
         initial_value: float = 0.0,
+        capacity: int | None = None,
         dtype: type = np.float64,
     ) -> None:
         self.n_active = n_active
         self.initial_value = float(initial_value)
-        self.w = np.full((size, n_actions), self.initial_value / n_active, dtype=dtype)
+        capacity = max(n_actions, capacity or n_actions)
+        self._w = np.empty((size, capacity), dtype=dtype)
+        self._w[:, :n_actions] = self.initial_value / n_active
+        self._n = n_actions
+
+    @property
+    def w(self) -> np.ndarray:
+        """The weights of the current actions, ``(features, actions)`` (a view)."""
+        return self._w[:, : self._n]
 
     @property
     def n_actions(self) -> int:
         """Number of columns."""
-        return self.w.shape[1]
+        return self._n
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """Values of every action in the state with active features ``idx``."""
-        return self.w[idx].sum(axis=0)
+        return self._w[idx, : self._n].sum(axis=0)
 
     def value(self, idx: np.ndarray, action: int) -> float:
         """Value of one action."""
-        return float(self.w[idx, action].sum())
+        return float(self._w[idx, action].sum())
 
     def update(self, idx: np.ndarray, action: int, step: float) -> None:
         """Add ``step`` to each active weight of ``action`` (the TD error times the step size)."""
-        self.w[idx, action] += step
+        self._w[idx, action] += step
 
     def add_action(self, initial_value: float | None = None) -> int:
         """Append a column whose values start at ``initial_value`` (default: the primitives')."""
         v = self.initial_value if initial_value is None else float(initial_value)
-        column = np.full((self.w.shape[0], 1), v / self.n_active, dtype=self.w.dtype)
-        self.w = np.concatenate([self.w, column], axis=1)
-        return self.w.shape[1] - 1
+        if self._n == self._w.shape[1]:
+            grown = np.empty((self._w.shape[0], 2 * self._n), dtype=self._w.dtype)
+            grown[:, : self._n] = self._w[:, : self._n]
+            self._w = grown
+        self._w[:, self._n] = v / self.n_active
+        self._n += 1
+        return self._n - 1
+
+    def remove_action(self, column: int) -> None:
+        """Drop a column; the later ones move down by one."""
+        self._w[:, column : self._n - 1] = self._w[:, column + 1 : self._n]
+        self._n -= 1
