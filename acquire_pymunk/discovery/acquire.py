@@ -52,6 +52,7 @@ class AcquireMacrosAgent(MacroQAgent):
         features: main tile coding.
         macro_features_spec: the macros' own tile coding.
         seed: seeds the agent's generator.
+        kernels: use the compiled kernels (bit-identical); default: where numba is installed.
     """
 
     def __init__(
@@ -64,6 +65,7 @@ class AcquireMacrosAgent(MacroQAgent):
         features: FeatureSpec | None = None,
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
+        kernels: bool | None = None,
     ) -> None:
         d = discovery or DiscoveryConfig()
         super().__init__(
@@ -76,6 +78,7 @@ class AcquireMacrosAgent(MacroQAgent):
             macro_features_spec,
             seed,
             macro_capacity=d.max_macros,
+            kernels=kernels,
         )
         self.discovery = d
         self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)

@@ -149,6 +149,8 @@ class MacroQAgent:
         macro_features_spec: the macros' own tile coding (default: :func:`macro_features`).
         seed: seeds the agent's generator (ε-greedy draws and tie-breaking).
         macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
+        kernels: use the compiled kernels (bit-identical to NumPy); default: where numba is
+            installed and ``ACQUIRE_PYMUNK_KERNELS`` is not ``numpy``.
     """
 
     def __init__(
@@ -162,6 +164,7 @@ class MacroQAgent:
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
         macro_capacity: int | None = None,
+        kernels: bool | None = None,
     ) -> None:
         self.config = config or LearningConfig()
         self.names = tuple(names)
@@ -169,10 +172,12 @@ class MacroQAgent:
         self.n_primitives = n_primitives
         sonar_names = scenario.sensors.sonar_names
         self.coder = TileCoder(
-            self.names, features or paper_features(sonar_names, scenario.n_rooms)
+            self.names, features or paper_features(sonar_names, scenario.n_rooms), kernels
         )
         self.macro_coder = TileCoder(
-            self.names, macro_features_spec or macro_features(sonar_names, scenario.n_rooms)
+            self.names,
+            macro_features_spec or macro_features(sonar_names, scenario.n_rooms),
+            kernels,
         )
         self.q = ActionValues(
             self.coder.size,
@@ -180,9 +185,10 @@ class MacroQAgent:
             self.coder.n_active,
             self.config.initial_value,
             capacity=n_primitives + capacity,
+            kernels=kernels,
         )
         self.bank = MacroBank(
-            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity
+            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity, kernels
         )
         self._step = self.config.alpha / self.coder.n_active
         self._macro_step = self.config.macro_alpha / self.macro_coder.n_active

@@ -14,6 +14,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from acquire_pymunk.learning import _kernels
+
 __all__ = ["DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal"]
 
 
@@ -80,7 +82,18 @@ class MacroBank:
         n_active: active features per state of that coding.
     """
 
-    def __init__(self, size: int, n_primitives: int, n_active: int, capacity: int = 0) -> None:
+    def __init__(
+        self,
+        size: int,
+        n_primitives: int,
+        n_active: int,
+        capacity: int = 0,
+        kernels: bool | None = None,
+    ) -> None:
+        use = _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
+        # the compiled learn adds two tilings' weights in order; NumPy's pairwise sum does the same
+        # below 8 terms, so beyond that the NumPy path is kept for exactness
+        self.kernels = use and n_active < 8
         self.size = size
         self.n_primitives = n_primitives
         self.n_active = n_active
@@ -126,6 +139,9 @@ class MacroBank:
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """``(macros, primitives)`` values in the state with active features ``idx``."""
+        if self.kernels:
+            m = len(self.subgoals)
+            return _kernels.bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
         return self.w[:, idx, :].sum(axis=1)
 
     def learn(
@@ -142,6 +158,11 @@ class MacroBank:
 
         The pseudo-reward is 1 where the subgoal is reached in ``s'``, which is then terminal.
         """
+        if self.kernels and isinstance(which, slice) and which == slice(None):
+            _kernels.bank_learn(
+                self._w, idx, action, reached_next, values_next, step, gamma, len(self.subgoals)
+            )
+            return
         target = np.where(reached_next, 1.0, gamma * values_next.max(axis=1))[which]
         w = self.w[which]
         current = w[:, idx, action].sum(axis=1)

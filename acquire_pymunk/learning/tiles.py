@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning import _kernels
 
 __all__ = ["FeatureSpec", "TileCoder", "TilingSpec", "macro_features", "paper_features"]
 
@@ -120,9 +121,15 @@ class TileCoder:
     Args:
         names: observation entry names, in observation order.
         spec: the tilings and ranges.
+        kernels: use the compiled kernel (bit-identical); default: where numba is installed.
     """
 
-    def __init__(self, names: tuple[str, ...], spec: FeatureSpec) -> None:
+    def __init__(
+        self, names: tuple[str, ...], spec: FeatureSpec, kernels: bool | None = None
+    ) -> None:
+        self.kernels = (
+            _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
+        )
         self.names = tuple(names)
         self.spec = spec
         position = {n: i for i, n in enumerate(self.names)}
@@ -186,6 +193,12 @@ class TileCoder:
 
     def indices(self, obs: np.ndarray) -> np.ndarray:
         """Global feature index per tiling (offset by the tiling's place in the full vector)."""
+        if self.kernels:
+            return _kernels.tile_indices(
+                np.asarray(obs, dtype=np.float64), self._gather, self._low, self._scale,
+                self._offset, self._top, self._stride, self._exact, self._memory, self._base,
+                self._salt, np.empty(self.n_active, dtype=np.int64),
+            )  # fmt: skip
         code = (self.coordinates(obs) * self._stride).sum(axis=1)
         hashed = _mix(code.astype(np.uint64) ^ self._salt) % self._memory
         return np.where(self._exact, code, hashed.astype(np.int64)) + self._base

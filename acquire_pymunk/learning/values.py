@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from acquire_pymunk.learning import _kernels
+
 __all__ = ["ActionValues"]
 
 
@@ -29,6 +31,8 @@ class ActionValues:
         capacity: columns to reserve, so that adding actions up to it copies nothing (adding a
             column to a million-row matrix otherwise holds two copies at once).
         dtype: weight dtype.
+        kernels: sum the values with the compiled kernel (bit-identical); default: where numba
+            is installed.
     """
 
     def __init__(
@@ -39,7 +43,10 @@ class ActionValues:
         initial_value: float = 0.0,
         capacity: int | None = None,
         dtype: type = np.float64,
+        kernels: bool | None = None,
     ) -> None:
+        use = _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
+        self.kernels = use and dtype is np.float64
         self.n_active = n_active
         self.initial_value = float(initial_value)
         capacity = max(n_actions, capacity or n_actions)
@@ -59,6 +66,8 @@ class ActionValues:
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """Values of every action in the state with active features ``idx``."""
+        if self.kernels:
+            return _kernels.row_sums(self._w, idx, self._n, np.empty(self._n))
         return self._w[idx, : self._n].sum(axis=0)
 
     def value(self, idx: np.ndarray, action: int) -> float:

@@ -1,0 +1,96 @@
+"""The compiled kernels give bit-identical results to the NumPy reference path."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
+from acquire_pymunk.learning import (
+    ActionValues,
+    MacroBank,
+    TileCoder,
+    _kernels,
+    macro_features,
+    paper_features,
+)
+
+pytestmark = pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba is not installed")
+
+TWO = ap.load_scenario("two_rooms")
+NAMES = ap.ForagingEnv(TWO).observation_names
+
+
+def test_tile_indices_match_numpy():
+    rng = np.random.default_rng(0)
+    env = ap.ForagingEnv(TWO, backend="analytic")
+    low, high = env.observation_space.low, env.observation_space.high
+    for spec in (
+        paper_features(TWO.sensors.sonar_names, 2),
+        macro_features(TWO.sensors.sonar_names, 2),
+    ):
+        fast, slow = TileCoder(NAMES, spec, kernels=True), TileCoder(NAMES, spec, kernels=False)
+        assert fast.kernels and not slow.kernels
+        for _ in range(3000):
+            obs = rng.uniform(low - 1, high + 1)  # also outside the ranges: clipping
+            obs[NAMES.index("room")] = rng.integers(2)
+            np.testing.assert_array_equal(fast.indices(obs), slow.indices(obs))
+
+
+def test_value_sums_match_numpy():
+    rng = np.random.default_rng(1)
+    fast = ActionValues(1000, 13, 10, 1.0, capacity=33, kernels=True)
+    slow = ActionValues(1000, 13, 10, 1.0, capacity=33, kernels=False)
+    w = rng.standard_normal((1000, 33)) * 10.0 ** rng.integers(-8, 8, size=(1000, 33))
+    fast._w[:] = w
+    slow._w[:] = w
+    for n in (13, 20, 33):
+        fast._n = slow._n = n
+        for _ in range(500):
+            idx = rng.choice(1000, 10, replace=False)
+            np.testing.assert_array_equal(fast.values(idx), slow.values(idx))
+
+
+def test_bank_values_and_learning_match_numpy():
+    rng = np.random.default_rng(2)
+
+    class Goal:
+        name = "g"
+
+    fast, slow = (MacroBank(500, 13, 2, capacity=6, kernels=k) for k in (True, False))
+    for bank in (fast, slow):
+        for _ in range(5):
+            bank.add(Goal())
+    w = rng.standard_normal(fast._w.shape)
+    fast._w[:] = w
+    slow._w[:] = w
+    for _ in range(500):
+        idx, idx2 = rng.choice(500, 2, replace=False), rng.choice(500, 2, replace=False)
+        np.testing.assert_array_equal(fast.values(idx), slow.values(idx))
+        reached = rng.random(5) < 0.3
+        a = int(rng.integers(13))
+        fast.learn(idx, a, reached, fast.values(idx2), 0.1, 0.99)
+        slow.learn(idx, a, reached, slow.values(idx2), 0.1, 0.99)
+        np.testing.assert_array_equal(fast.w, slow.w)
+
+
+def test_a_learning_run_is_bit_identical_on_both_paths():
+    """The optimised path reproduces the reference path's learning curve and weights exactly."""
+
+    def run(kernels: bool):
+        env = ap.ForagingEnv(TWO, backend="analytic")
+        discovery = DiscoveryConfig(k=3, min_support=0.6)  # macros early: the bank is exercised
+        agent = AcquireMacrosAgent(
+            env.scenario, env.observation_names, 13, discovery=discovery, kernels=kernels
+        )
+        rec = ap.run_agent(env, agent, 30_000, seed=3)
+        return rec, agent
+
+    (fast, fa), (slow, sa) = run(True), run(False)
+    assert len(fast.macros) == 20 and (fast.running_macro >= 0).sum() > 10_000
+    np.testing.assert_array_equal(fast.rewards, slow.rewards)
+    np.testing.assert_array_equal(fast.running_macro, slow.running_macro)
+    assert [m.name for m in fast.macros] == [m.name for m in slow.macros]
+    np.testing.assert_array_equal(fa.q.w, sa.q.w)
+    np.testing.assert_array_equal(fa.bank.w, sa.bank.w)
