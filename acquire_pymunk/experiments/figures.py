@@ -142,7 +142,9 @@ def fig2_right(partition: SubgoalPartition, baselines: dict[str, list[RunResult]
     for name in ("primitive", "doorway", "scripted"):
         _band(ax, baselines.get(name, []), name, COLOURS[name], 1.4)
     ax.set_xlabel("step")
-    ax.set_ylabel("cumulative reward (food eaten)")
+    # symlog: the scripted ceiling is ten to a hundred times the learners; linear below 10 food
+    ax.set_yscale("symlog", linthresh=10.0)
+    ax.set_ylabel("cumulative reward (food eaten, symlog scale)")
     ax.set_title(
         f"acQuire runs with a macro ending in a tile chosen ≥ {partition.threshold} times vs the rest"
     )
