@@ -1,10 +1,15 @@
 """acquire_pymunk: acQuire-macros on a Pymunk-backed robot foraging world.
 
-The world is a scenario (:func:`load_scenario`, :func:`n_room_scenario`) simulated by one of two
-backends (:func:`make_simulator`): ``pymunk`` or the ``analytic`` reference.
+- the world: a scenario (:func:`load_scenario`, :func:`n_room_scenario`) simulated by one of two
+  backends (:func:`make_simulator`), ``pymunk`` or the ``analytic`` reference;
+- the task: :class:`ForagingEnv`, registered as ``acquire_pymunk/Foraging-v0``;
+- learning: :class:`PrimitiveQAgent`, :class:`DoorwayMacroAgent`, :class:`AcquireMacrosAgent`,
+  :class:`ScriptedForager`, driven by :func:`run_agent`;
+- experiments: :mod:`acquire_pymunk.experiments` and the ``acquire-pymunk`` command.
 """
 
 from acquire_pymunk.backends import Backend, Simulator, make_simulator
+from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, FilterKind, SubgoalMap
 from acquire_pymunk.dynamics import DynamicsParams, RobotState
 from acquire_pymunk.env import ENV_ID, ForagingEnv, register_envs
 from acquire_pymunk.errors import ConfigError, ScenarioError
@@ -26,10 +31,13 @@ from acquire_pymunk.scenario import (
 
 __all__ = [
     "ENV_ID",
+    "AcquireMacrosAgent",
     "Backend",
     "ConfigError",
+    "DiscoveryConfig",
     "DoorwayMacroAgent",
     "DynamicsParams",
+    "FilterKind",
     "ForagingEnv",
     "LearningConfig",
     "MacroQAgent",
@@ -40,6 +48,7 @@ __all__ = [
     "ScenarioError",
     "ScriptedForager",
     "Simulator",
+    "SubgoalMap",
     "bundled_scenarios",
     "load_scenario",
     "make_simulator",
