@@ -114,7 +114,9 @@ class AcquireMacrosAgent(MacroQAgent):
         q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
         self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
         self._set_cluster(self.kmeans.observe(vec, nearest))  # cluster perceptual input
-        if available is not None:
+        if (
+            available is not None and self.discovery.filter is FilterKind.AUTO
+        ):  # only auto reads them
             n_p = self.n_primitives
             self._available_steps += available
             self._greedy_wins += available & (q2[n_p:] > q2[:n_p].max())
