@@ -15,6 +15,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Protocol
 
@@ -24,7 +25,12 @@ from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
 from acquire_pymunk.discovery.inverse import SubgoalMap, near_doorway
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig, config_to_toml
+from acquire_pymunk.experiments.config import (
+    AgentKind,
+    ExperimentConfig,
+    config_from_toml,
+    config_to_toml,
+)
 from acquire_pymunk.experiments.results import (
     RunResult,
     load_run,
@@ -231,23 +237,33 @@ def run_experiment(
 ) -> list[RunResult]:
     """Run every ``(agent, k)`` of ``config`` not yet in ``out_dir``; return all results.
 
+    An ``out_dir`` holding the same experiment with other agents is extended: its config lists
+    both sets of agents, and its finished runs are kept.
+
     Raises:
         ConfigError: if ``out_dir`` holds a different experiment and ``force`` is false.
     """
     out = Path(out_dir)
     runs_dir = out / "runs"
     cfg_path = out / "config.toml"
-    text = config_to_toml(config)
-    if cfg_path.exists() and cfg_path.read_text(encoding="utf-8") != text:
-        if not force:
+    stored = config
+    if cfg_path.exists() and cfg_path.read_text(encoding="utf-8") != config_to_toml(config):
+        old = config_from_toml(cfg_path)
+        if replace(old, agents=config.agents) == config:
+            # the same experiment with other agents: extend it, keeping every finished run
+            extra = tuple(a for a in config.agents if a not in old.agents)
+            stored = replace(config, agents=old.agents + extra)
+        elif not force:
             raise ConfigError(
                 "--out",
                 str(out),
-                "holds a different experiment (its config.toml differs); use another --out, "
-                "or --force to discard its runs and start afresh",
+                "holds a different experiment (its config.toml differs beyond the agents); "
+                "use another --out, or --force to discard its runs and start afresh",
             )
-        log.warning("--force: discarding the runs in %s", runs_dir)
-        shutil.rmtree(runs_dir, ignore_errors=True)
+        else:
+            log.warning("--force: discarding the runs in %s", runs_dir)
+            shutil.rmtree(runs_dir, ignore_errors=True)
+    text = config_to_toml(stored)
     runs_dir.mkdir(parents=True, exist_ok=True)
     tmp = out / f".config.toml.{os.getpid()}.tmp"
     tmp.write_text(text, encoding="utf-8")

@@ -118,6 +118,23 @@ def test_rerunning_keeps_finished_runs_and_refuses_another_config(tmp_path):
     assert {r.steps for r in results} == {3500}
 
 
+def test_the_same_experiment_can_be_extended_with_more_agents(tmp_path):
+    run_experiment(tiny(tmp_path, agents=("primitive",)), tmp_path, LocalExecutor(1))
+    stamp = (tmp_path / "runs" / "primitive-0.npz").stat().st_mtime_ns
+    results = run_experiment(tiny(tmp_path, agents=("scripted",)), tmp_path, LocalExecutor(1))
+    assert sorted(r.name for r in results) == [
+        "primitive-0",
+        "primitive-1",
+        "scripted-0",
+        "scripted-1",
+    ]
+    assert (tmp_path / "runs" / "primitive-0.npz").stat().st_mtime_ns == stamp
+    stored = config_from_toml(tmp_path / "config.toml")
+    assert [a.value for a in stored.agents] == ["primitive", "scripted"]
+    with pytest.raises(ConfigError, match="beyond the agents"):
+        run_experiment(tiny(tmp_path, agents=("scripted",), seed=4), tmp_path, LocalExecutor(1))
+
+
 def test_sigkill_mid_experiment_then_resume_matches_an_uninterrupted_run(tmp_path):
     args = ["run", "--agent", "primitive", "scripted", "--runs", "3", "--steps", "8000",
             "--curve-stride", "500", "--workers", "1", "--no-plot"]  # fmt: skip
