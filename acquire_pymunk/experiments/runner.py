@@ -274,10 +274,11 @@ def run_experiment(
     tasks: list[Task] = [(config, a, k) for k in range(config.runs) for a in config.agents]
     done = {p.stem for p in runs_dir.glob("*.npz")}
     todo = [t for t in tasks if run_name(t[1].value, t[2]) not in done]
-    if done:
+    if len(todo) < len(tasks):
         log.info(
-            "resuming %s: %d of %d runs already finished", out, len(tasks) - len(todo), len(tasks)
-        )
+            "resuming %s: %d of the %d runs asked for already finished",
+            out, len(tasks) - len(todo), len(tasks),
+        )  # fmt: skip
     executor = executor or LocalExecutor()
     bar = _progress(len(tasks) * config.steps, (len(tasks) - len(todo)) * config.steps)
     try:
