@@ -22,7 +22,7 @@ One step of :class:`MacroQAgent`, on arriving in ``s'`` with reward ``r`` after 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -93,11 +93,6 @@ class LearningConfig:
             raise ConfigError("macro_off_policy", self.macro_off_policy, "must be true or false")
         if not isinstance(self.doorway_radius, int | float) or self.doorway_radius <= 0:
             raise ConfigError("doorway_radius", self.doorway_radius, "must be positive")
-
-    @classmethod
-    def field_names(cls) -> tuple[str, ...]:
-        """Names of the parameters."""
-        return tuple(f.name for f in fields(cls))
 
 
 @runtime_checkable

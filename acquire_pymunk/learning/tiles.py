@@ -106,14 +106,6 @@ class FeatureSpec:
         """Total number of features (sum of the memories)."""
         return sum(t.memory for t in self.tilings)
 
-    def with_memory_scale(self, scale: float) -> FeatureSpec:
-        """The same tilings with every memory scaled (for small test problems)."""
-        tilings = tuple(
-            TilingSpec(t.name, t.variables, t.resolutions, max(1, round(t.memory * scale)))
-            for t in self.tilings
-        )
-        return FeatureSpec(tilings, dict(self.ranges), dict(self.discrete))
-
 
 class TileCoder:
     """Maps an observation vector to the index of its active feature in every tiling.
@@ -202,10 +194,6 @@ class TileCoder:
         code = (self.coordinates(obs) * self._stride).sum(axis=1)
         hashed = _mix(code.astype(np.uint64) ^ self._salt) % self._memory
         return np.where(self._exact, code, hashed.astype(np.int64)) + self._base
-
-    def tiling_of(self, index: int) -> int:
-        """Which tiling a global feature index belongs to."""
-        return int(np.searchsorted(self._base, index, side="right") - 1)
 
 
 def _mix(z: np.ndarray) -> np.ndarray:
