@@ -70,8 +70,6 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         low, high = observation_bounds(self.scenario)
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self._renderer: Any = None
-        self._last_collided = False
-        self._last_ate = False
 
     @property
     def observation_names(self) -> tuple[str, ...]:
@@ -85,7 +83,6 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         super().reset(seed=seed)
         state, food = self._parse_options(options)
         obs = self.task.reset(self.np_random, state, food)
-        self._last_collided = self._last_ate = False
         return obs.copy(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
@@ -93,10 +90,23 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         a = int(action)
         if not 0 <= a < self.action_space.n or a != action:
             raise ConfigError("action", action, f"must be an integer in [0, {self.action_space.n})")
-        out = self.task.step(a)
-        self._last_collided, self._last_ate = out.collided, out.ate
+        reward = self.task.advance(a)
         obs = self.task.observe()
-        return obs.copy(), out.reward, False, False, self._info()
+        return obs.copy(), reward, False, False, self._info()
+
+    def advance(self, action: int) -> tuple[np.ndarray, float]:
+        """:meth:`step` for a learning loop: no action check, no copy, no ``info``.
+
+        Returns:
+            The observation (the task's own buffer: overwritten by the next step, so read it or
+            copy it before stepping again) and the reward.
+        """
+        reward = self.task.advance(action)
+        return self.task.observe(), reward
+
+    def position(self) -> tuple[float, float]:
+        """The robot's true centre ``(x, y)`` in feet (for analysis: the agent never sees it)."""
+        return self.sim.position
 
     def render(self) -> np.ndarray | None:
         """An RGB image of the world, robot, sonar rays and food (``render_mode="rgb_array"``)."""
@@ -121,8 +131,8 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
             "state": {"x": s.x, "y": s.y, "theta": s.theta, "v": s.v, "omega": s.omega},
             "food": self.task.food,
             "room": self.task.room,
-            "collided": self._last_collided,
-            "ate": self._last_ate,
+            "collided": self.task.collided,
+            "ate": self.task.ate,
         }
 
     def _parse_options(

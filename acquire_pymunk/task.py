@@ -120,6 +120,8 @@ class ForagingTask:
         self._sonar_range = s.sensors.sonar_range
         self._food_range = s.sensors.food_range
         self._eat_radius = s.food.eat_radius
+        self._eat_radius2 = self._eat_radius * self._eat_radius
+        self._room_boxes = tuple((*r.min, *r.max) for r in s.rooms)
         self._door_centres = tuple(
             tuple(s.door_openings[d].center for d in doors) for doors in s.room_doors
         )
@@ -128,10 +130,19 @@ class ForagingTask:
         self._i_slice = self._n_sonar + 5
         self._i_room = self._i_slice + N_FOOD_SLICES
         self.obs = np.zeros(self.n_obs)
+        self._sonar = self.obs[: self._n_sonar]
+        self._lit = -1  # the food slice that is non-zero, if any (the others stay 0)
         self.room = 0
         self.food = s.food.start
         self.food_room = 0
+        self.collided = False
+        self.ate = False
         self._rng: np.random.Generator = np.random.default_rng(0)
+
+    def __setstate__(self, state: dict) -> None:
+        # a pickled view comes back as a copy: point the sonar slice at the observation again
+        self.__dict__.update(state)
+        self._sonar = self.obs[: self._n_sonar]
 
     # ---- episode control ---------------------------------------------------------------------
     def reset(
@@ -148,6 +159,7 @@ class ForagingTask:
             food: the food's position; default the scenario's first food position.
         """
         self._rng = rng
+        self.collided = self.ate = False
         self.sim.reset(state if state is not None else start_state(self.scenario))
         x, y = self.sim.state[:2]
         self.room = self._room_of(x, y, None)
@@ -161,14 +173,24 @@ class ForagingTask:
 
     def step(self, action: int) -> StepOutcome:
         """Advance the world one step with a primitive action; eat and respawn food."""
-        collided = self.sim.step(action)
-        state = self.sim.state
-        self.room = self._room_of(state.x, state.y, self.room)
-        dx, dy = self.food[0] - state.x, self.food[1] - state.y
-        ate = dx * dx + dy * dy <= self._eat_radius * self._eat_radius
+        reward = self.advance(action)
+        return StepOutcome(reward, self.collided, self.ate)
+
+    def advance(self, action: int) -> float:
+        """:meth:`step` without the outcome object: returns the reward and sets :attr:`collided`
+        and :attr:`ate` (the hot path of a learning run)."""
+        self.collided = collided = self.sim.step(action)
+        x, y = self.sim.position
+        if not collided:  # a reverted step stays in its room
+            x0, y0, x1, y1 = self._room_boxes[self.room]
+            if not (x0 <= x <= x1 and y0 <= y <= y1):
+                self.room = self._room_of(x, y, self.room)
+        dx, dy = self.food[0] - x, self.food[1] - y
+        self.ate = ate = dx * dx + dy * dy <= self._eat_radius2
         if ate:
             self._respawn()
-        return StepOutcome(1.0 if ate else 0.0, collided, ate)
+            return 1.0
+        return 0.0
 
     # ---- sensors -----------------------------------------------------------------------------
     def observe(self) -> np.ndarray:
@@ -176,30 +198,38 @@ class ForagingTask:
         obs = self.obs
         x, y, theta, v, omega = self.sim.state
         np.add(self._bearings, theta, out=self._angles)
-        self.sim.cast_rays(self._angles, self._sonar_range, out=obs[: self._n_sonar])
+        self.sim.cast_rays(self._angles, self._sonar_range, out=self._sonar)
+        hypot, atan2 = math.hypot, math.atan2
         # nearest doorway of the current room
         best = math.inf
         bx = by = 0.0
         for cx, cy in self._door_centres[self.room]:
-            d = math.hypot(cx - x, cy - y)
+            d = hypot(cx - x, cy - y)
             if d < best:
                 best, bx, by = d, cx, cy
         i = self._i_door
         obs[i] = best
-        obs[i + 1] = wrap_bearing(math.atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
+        obs[i + 1] = wrap_bearing(atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
         # food
         fx, fy = self.food
-        dist = math.hypot(fx - x, fy - y)
+        dist = hypot(fx - x, fy - y)
         i = self._i_food
         j = self._i_slice
-        obs[j : j + N_FOOD_SLICES] = 0.0
+        if self._lit >= 0:
+            obs[self._lit] = 0.0
+            self._lit = -1
         if dist <= self._food_range:
-            bearing = wrap_bearing(math.atan2(fy - y, fx - x) - theta) if dist > 0.0 else 0.0
-            obs[i], obs[i + 1], obs[i + 2] = 1.0, dist, bearing
+            bearing = wrap_bearing(atan2(fy - y, fx - x) - theta) if dist > 0.0 else 0.0
+            obs[i] = 1.0
+            obs[i + 1] = dist
+            obs[i + 2] = bearing
             k = min(int((bearing % TWO_PI) // SLICE_WIDTH), N_FOOD_SLICES - 1)
+            self._lit = j + k
             obs[j + k] = 1.0 - dist / self._food_range
         else:
-            obs[i], obs[i + 1], obs[i + 2] = 0.0, self._food_range, 0.0
+            obs[i] = 0.0
+            obs[i + 1] = self._food_range
+            obs[i + 2] = 0.0
         i = self._i_room
         obs[i] = self.room
         obs[i + 1] = 1.0 if self.food_room != self.room else 0.0

@@ -13,6 +13,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import acquire_pymunk
+import acquire_pymunk as ap
 from acquire_pymunk import ENV_ID, ConfigError, ForagingEnv
 
 
@@ -166,3 +167,17 @@ def test_stepping_does_not_import_matplotlib():
         "assert 'matplotlib' not in sys.modules, 'matplotlib imported on the step path'\n"
     )
     subprocess.run([sys.executable, "-c", code], check=True)
+
+
+@pytest.mark.parametrize("backend", ["analytic", "pymunk"])
+def test_advance_is_step_without_the_copy_and_info(backend):
+    fast, slow = ap.ForagingEnv(backend=backend), ap.ForagingEnv(backend=backend)
+    fast.reset(seed=3)
+    slow.reset(seed=3)
+    actions = np.random.default_rng(3).integers(13, size=3000).tolist()
+    for a in actions:
+        obs, reward = fast.advance(a)
+        obs2, reward2, *_, info = slow.step(a)
+        np.testing.assert_array_equal(obs, obs2)
+        assert reward == reward2
+        assert fast.position() == (info["state"]["x"], info["state"]["y"])

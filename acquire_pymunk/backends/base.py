@@ -36,6 +36,11 @@ class Simulator(Protocol):
         """The robot's true state."""
         ...
 
+    @property
+    def position(self) -> tuple[float, float]:
+        """The robot's centre ``(x, y)``, feet (cheaper than :attr:`state`)."""
+        ...
+
     def overlaps(self, x: float, y: float) -> bool:
         """Whether a robot disk centred at ``(x, y)`` overlaps a wall."""
         ...

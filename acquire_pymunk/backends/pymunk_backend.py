@@ -12,6 +12,12 @@
 Kinematic bodies are not pushed by the solver, so the solver's settings cannot change the result;
 they are pinned anyway (no gravity, no damping, no sleeping, single-threaded) so the space is the same
 on every machine.
+
+The hot path (``direct=True``, the default) makes the same Chipmunk calls as the wrapper methods
+(``cpSpaceStep``, ``cpSpacePointQueryNearest``, ``cpSpaceSegmentQueryFirst``, the body setters)
+through Pymunk's own cffi binding, with preallocated query structs: the wrappers build a ``Vec2d``,
+a query-info object and a shape lookup per call, which cost four times the query itself. The
+wrapper path (``direct=False``) is kept; a test checks both give identical trajectories and sonars.
 """
 
 from __future__ import annotations
@@ -20,6 +26,7 @@ import math
 
 import numpy as np
 import pymunk
+from pymunk._chipmunk_cffi import ffi, lib
 
 from acquire_pymunk.backends.base import check_state, start_state
 from acquire_pymunk.dynamics import RobotState, next_speeds, wrap_heading
@@ -36,10 +43,13 @@ class PymunkSimulator:
 
     Args:
         scenario: the world.
+        direct: call Chipmunk through Pymunk's cffi binding (the same calls, fewer Python objects);
+            ``False`` uses the wrapper methods throughout.
     """
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, direct: bool = True) -> None:
         self.scenario = scenario
+        self.direct = direct
         self._params = scenario.dynamics
         self._actions = scenario.dynamics.action_table
         self._radius = scenario.robot.radius
@@ -63,13 +73,36 @@ class PymunkSimulator:
         self.space = space
         # Queries ask only about walls: the robot's own circle never answers a sonar or overlap test.
         self._walls_only = pymunk.ShapeFilter(mask=WALL_CATEGORY)
-        self._v = 0.0
-        self._omega = 0.0
+        self._bind()
+        self._keep = 1.0 - self._params.friction
+        self._max_speed = self._params.max_speed
+        self._max_omega = self._params.max_angular_speed
+        # the state as Python floats, mirrored from the body after every step
+        self._x = self._y = self._theta = self._v = self._omega = 0.0
         self._set_pose(start_state(scenario))
+
+    def _bind(self) -> None:
+        """Chipmunk pointers and query structs for the direct path (not picklable: rebuilt)."""
+        self._space_ptr = self.space._space
+        self._body_ptr = self.body._body
+        self._point_info = ffi.new("cpPointQueryInfo *")
+        self._segment_info = ffi.new("cpSegmentQueryInfo *")
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        for key in ("_space_ptr", "_body_ptr", "_point_info", "_segment_info"):
+            del state[key]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._bind()
 
     def _set_pose(self, state: RobotState) -> None:
         self.body.position = (state.x, state.y)
         self.body.angle = state.theta
+        self._x, self._y = self.body.position
+        self._theta = self.body.angle
         self._v, self._omega = state.v, state.omega
         self.space.reindex_shapes_for_body(self.body)
 
@@ -80,8 +113,12 @@ class PymunkSimulator:
     @property
     def state(self) -> RobotState:
         """The robot's true state."""
-        x, y = self.body.position
-        return RobotState(x, y, self.body.angle, self._v, self._omega)
+        return RobotState(self._x, self._y, self._theta, self._v, self._omega)
+
+    @property
+    def position(self) -> tuple[float, float]:
+        """The robot's centre ``(x, y)``, feet."""
+        return self._x, self._y
 
     def overlaps(self, x: float, y: float) -> bool:
         """Whether a robot disk at ``(x, y)`` overlaps a wall, by Pymunk's nearest-point query.
@@ -102,6 +139,45 @@ class PymunkSimulator:
 
     def step(self, action: int) -> bool:
         """Advance one step; return whether it collided."""
+        if not self.direct:
+            collided = self._step_wrapped(action)
+            self._x, self._y = self.body.position
+            self._theta = self.body.angle
+            return collided
+        a, alpha = self._actions[action]
+        body, x, y, theta, v, omega = (
+            self._body_ptr,
+            self._x,
+            self._y,
+            self._theta,
+            self._v,
+            self._omega,
+        )
+        # the pre-step: velocities for Chipmunk's integrator
+        lib.cpBodySetVelocity(body, (v * math.cos(theta), v * math.sin(theta)))
+        lib.cpBodySetAngularVelocity(body, omega)
+        lib.cpSpaceStep(self._space_ptr, 1.0)
+        p = lib.cpBodyGetPosition(body)
+        nx, ny = p.x, p.y
+        theta = wrap_heading(lib.cpBodyGetAngle(body))
+        lib.cpBodySetAngle(body, theta)
+        self._theta = theta
+        hit = lib.cpSpacePointQueryNearest(
+            self._space_ptr, (nx, ny), self._radius, self._walls_only, self._point_info
+        )
+        if hit != ffi.NULL:  # the revert rule
+            lib.cpBodySetPosition(body, (x, y))
+            self._v = self._omega = 0.0
+            return True
+        self._x, self._y = nx, ny
+        # next_speeds, inlined (the same operations in the same order)
+        keep, cap = self._keep, self._max_omega
+        self._v = min(max(keep * v + a, 0.0), self._max_speed)
+        self._omega = min(max(keep * omega + alpha, -cap), cap)
+        return False
+
+    def _step_wrapped(self, action: int) -> bool:
+        """:meth:`step` through Pymunk's wrapper methods (the reference for the direct path)."""
         body = self.body
         old = body.position
         free_speeds = self._pre_step(action)
@@ -121,7 +197,20 @@ class PymunkSimulator:
         """Sonar readings by ``Space.segment_query_first`` along each world-frame angle."""
         if out is None:
             out = np.empty(len(angles))
-        x, y = self.body.position
+        x, y = self._x, self._y
+        if self.direct:
+            query_first, space, info = (
+                lib.cpSpaceSegmentQueryFirst,
+                self._space_ptr,
+                self._segment_info,
+            )
+            walls, start = self._walls_only, (x, y)
+            for i, angle in enumerate(angles.tolist()):
+                end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))
+                # a miss leaves alpha at 1: the reading is then max_range, as in the wrapper path
+                query_first(space, start, end, 0.0, walls, info)
+                out[i] = info.alpha * max_range
+            return out
         query = self.space.segment_query_first
         for i, angle in enumerate(angles):
             end = (x + max_range * math.cos(angle), y + max_range * math.sin(angle))

@@ -56,16 +56,15 @@ class SubgoalMap:
         self.counts = np.zeros((64, self.ny, self.nx), dtype=np.int32)
         self.macro_counts: np.ndarray | None = None
 
-    def observe(self, obs: np.ndarray, info: dict, agent: object) -> None:
+    def observe(self, obs: np.ndarray, x: float, y: float, agent: object) -> None:
         """Add this step's position to the histogram of the agent's current cluster.
 
         An agent without clusters but with fixed macros (the doorway agent) gets one histogram per
         macro instead, filled where the macro's subgoal holds.
         """
         cluster = getattr(agent, "current_cluster", None)
-        s = info["state"]
-        ix = min(self.nx - 1, max(0, int((s["x"] - self.origin[0]) / self.tile)))
-        iy = min(self.ny - 1, max(0, int((s["y"] - self.origin[1]) / self.tile)))
+        ix = min(self.nx - 1, max(0, int((x - self.origin[0]) / self.tile)))
+        iy = min(self.ny - 1, max(0, int((y - self.origin[1]) / self.tile)))
         if cluster is None:
             bank = getattr(agent, "bank", None)
             if bank is None or not len(bank):

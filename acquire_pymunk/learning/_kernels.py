@@ -9,26 +9,15 @@ The NumPy path is used where numba is not installed, or when ``ACQUIRE_PYMUNK_KE
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
+
+from acquire_pymunk._compiled import AVAILABLE, default_enabled
 
 __all__ = ["AVAILABLE", "default_enabled"]
 
-try:
+if AVAILABLE:
     import numba
 
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - numba is a dependency, but the code runs without it
-    AVAILABLE = False
-
-
-def default_enabled() -> bool:
-    """Whether new coders, value tables and macro banks use the compiled kernels."""
-    return AVAILABLE and os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba") != "numpy"
-
-
-if AVAILABLE:
     _MIX_A = np.uint64(0xBF58476D1CE4E5B9)
     _MIX_B = np.uint64(0x94D049BB133111EB)
     _S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)

@@ -6,12 +6,13 @@ step, preallocated; per-step cost is constant in the step count.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
 
+from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import Agent
 from acquire_pymunk.learning.options import MacroRecord
@@ -22,8 +23,9 @@ __all__ = ["RunRecord", "StepObserver", "run_agent"]
 class StepObserver(Protocol):
     """Something that looks at every step for analysis (the agent never sees what it records)."""
 
-    def observe(self, obs: np.ndarray, info: dict, agent: Agent) -> None:
-        """Called after every environment step with its observation and info."""
+    def observe(self, obs: np.ndarray, x: float, y: float, agent: Agent) -> None:
+        """Called after every step (once the agent has seen it) with the observation and the
+        robot's true position."""
         ...
 
 
@@ -61,6 +63,8 @@ def run_agent(
     *,
     record_positions: bool = False,
     observers: Sequence[StepObserver] = (),
+    progress: Callable[[int], None] | None = None,
+    progress_every: int = 10_000,
 ) -> RunRecord:
     """Run ``agent`` in ``env`` for ``steps`` steps of the continuing task (no episodes).
 
@@ -73,9 +77,17 @@ def run_agent(
         seed: root seed.
         record_positions: also keep the robot's true position per step (``float64 × 2`` each).
         observers: called after every step (e.g. a :class:`~acquire_pymunk.discovery.SubgoalMap`).
+        progress: called with the number of steps done every ``progress_every`` steps and at the end.
+        progress_every: steps between calls of ``progress``.
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ConfigError("steps", steps, "must be an integer >= 1")
+    if (
+        isinstance(progress_every, bool)
+        or not isinstance(progress_every, int)
+        or progress_every < 1
+    ):
+        raise ConfigError("progress_every", progress_every, "must be an integer >= 1")
     root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
     env_seed, agent_seed = root.spawn(2)
     agent.seed(agent_seed)
@@ -84,17 +96,43 @@ def run_agent(
     positions = np.zeros((steps, 2)) if record_positions else None
     obs, _ = env.reset(seed=int(env_seed.generate_state(1)[0]))
     action = agent.start(obs)
-    env_step, agent_step = env.step, agent.step
-    for t in range(steps):
-        running[t] = agent.running_macro
-        obs, reward, _, _, info = env_step(action)
-        if reward:
-            rewards[t] = reward
-        if positions is not None:
-            s = info["state"]
-            positions[t] = (s["x"], s["y"])
-        action = agent_step(reward, obs)
-        for observer in observers:
-            observer.observe(obs, info, agent)
+    if isinstance(env, ForagingEnv):  # no copy of the observation, no info dict
+        advance, position = env.advance, env.position
+    else:
+        advance, position = _generic_step(env)
+    agent_step = agent.step
+    need_position = positions is not None or bool(observers)
+    every = progress_every if progress is not None else steps
+    for start in range(0, steps, every):
+        for t in range(start, min(steps, start + every)):
+            running[t] = agent.running_macro
+            obs, reward = advance(action)
+            if reward:
+                rewards[t] = reward
+            action = agent_step(reward, obs)
+            if need_position:
+                x, y = position()
+                if positions is not None:
+                    positions[t] = (x, y)
+                for observer in observers:
+                    observer.observe(obs, x, y, agent)
+        if progress is not None:
+            progress(min(steps, start + every))
     dropped = list(getattr(agent, "dropped", []))
     return RunRecord(rewards, running, list(agent.macros), positions, dropped)
+
+
+def _generic_step(env) -> tuple[Callable, Callable]:
+    """``advance`` and ``position`` over any env whose ``info`` holds ``state`` (e.g. wrapped)."""
+    last: list = [None]
+
+    def advance(action: int) -> tuple[np.ndarray, float]:
+        obs, reward, _, _, info = env.step(action)
+        last[0] = info
+        return obs, reward
+
+    def position() -> tuple[float, float]:
+        s = last[0]["state"]
+        return s["x"], s["y"]
+
+    return advance, position

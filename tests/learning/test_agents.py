@@ -130,3 +130,32 @@ def test_a_primitive_learner_beats_a_random_policy():
         random += run_agent(env, RandomAgent(), 30_000, seed=seed).total_reward
     assert learned >= 3 * random
     assert learned >= 60
+
+
+def test_a_wrapped_env_gives_the_same_run_as_the_fast_path():
+    """run_agent's no-copy path (a ForagingEnv) and its generic path (gym.make) agree."""
+    import gymnasium as gym
+
+    from acquire_pymunk.discovery import SubgoalMap
+
+    def run(env):
+        agent = ap.DoorwayMacroAgent(env.unwrapped.scenario, env.unwrapped.observation_names, 13)
+        smap = SubgoalMap(env.unwrapped.scenario)
+        rec = run_agent(env, agent, 3000, seed=2, record_positions=True, observers=[smap])
+        return rec, smap
+
+    (a, ma), (b, mb) = run(ForagingEnv()), run(gym.make(ap.ENV_ID))
+    np.testing.assert_array_equal(a.positions, b.positions)
+    np.testing.assert_array_equal(a.rewards, b.rewards)
+    np.testing.assert_array_equal(a.running_macro, b.running_macro)
+    np.testing.assert_array_equal(ma.macro_counts, mb.macro_counts)
+
+
+def test_progress_is_reported_every_so_many_steps():
+    env = ForagingEnv(backend="analytic")
+    seen: list[int] = []
+    run_agent(env, ap.ScriptedForager(env.observation_names), 2500, progress=seen.append,
+              progress_every=1000)  # fmt: skip
+    assert seen == [1000, 2000, 2500]
+    with pytest.raises(ConfigError, match="progress_every"):
+        run_agent(env, ap.ScriptedForager(env.observation_names), 10, progress_every=0)

@@ -1,0 +1,218 @@
+"""Every speed and memory target of the package in one table: figure, target, pass or short.
+
+    python benchmarks/run_all.py [--quick] [--paper]
+
+One core, Pymunk backend, two_rooms, unless a row says otherwise. Each measurement runs in a fresh
+process (so its peak memory is its own), one after the other, so the figures compare like with like.
+Compiled kernels are warmed up (compiled or loaded from numba's cache) before any timing starts.
+
+Rows:
+
+- ``env``: ``ForagingEnv.step`` with random actions (forward accelerations three times as likely, so
+  the robot roams and collides), full observation; best of three passes.
+- ``analytic / pymunk``: the same for the analytic backend, as a ratio.
+- ``primitive``: the primitive Q-learner with its env through :func:`run_agent`.
+- ``acquire, 20 macros``: acQuire-macros with 20 macros alive: the agent learns for a while, then
+  gets macros for its 20 most visited clusters (``max_macros`` stops it making more), then is timed.
+- ``cost growth``: steps/s over the last 100k steps of a 1M-step acQuire run over that in steps
+  100k–200k (the clusters and macros it grows must not slow it down).
+- ``peak memory``: the largest resident set of the 20-macro and the 1M-step processes.
+- ``paper preset``: 30 runs × 1M steps of one agent (acquire) on 2 workers: estimated as
+  15 × the 1M-step run's time, or measured with ``--paper`` (about half an hour).
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+
+import numpy as np
+
+SCENARIO = "two_rooms"
+
+
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def env_rate(backend: str, steps: int) -> float:
+    """Steps/s of ForagingEnv.step with roaming random actions (best of three passes)."""
+    import acquire_pymunk as ap
+    from acquire_pymunk.validate import validation_action_probabilities
+
+    env = ap.ForagingEnv(SCENARIO, backend=backend)
+    dyn = env.scenario.dynamics
+    probs = validation_action_probabilities(dyn.n_actions, len(dyn.linear_accelerations))
+    actions = np.random.default_rng(0).choice(dyn.n_actions, size=steps, p=probs).tolist()
+    best = 0.0
+    for _ in range(4):  # the first pass warms up (compiled kernels, caches)
+        env.reset(seed=0)
+        step = env.step
+        t0 = time.perf_counter()
+        for a in actions:
+            step(a)
+        best = max(best, steps / (time.perf_counter() - t0))
+    return best
+
+
+def primitive_rate(steps: int) -> tuple[float, float]:
+    """Steps/s and peak MB of the primitive learner with its env."""
+    import acquire_pymunk as ap
+
+    env = ap.ForagingEnv(SCENARIO, backend="pymunk")
+    agent = ap.PrimitiveQAgent(env.scenario, env.observation_names, 13)
+    ap.run_agent(env, agent, 2_000, seed=1)  # warm-up
+    t0 = time.perf_counter()
+    ap.run_agent(env, agent, steps, seed=0)
+    return steps / (time.perf_counter() - t0), _peak_mb()
+
+
+def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
+    """Steps/s and peak MB of acQuire-macros with 20 macros alive, and its cluster count."""
+    import acquire_pymunk as ap
+    from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
+    from acquire_pymunk.discovery.subgoals import propose_new_subgoal_macro
+
+    env = ap.ForagingEnv(SCENARIO, backend="pymunk")
+    agent = AcquireMacrosAgent(
+        env.scenario, env.observation_names, 13, discovery=DiscoveryConfig(max_macros=20)
+    )
+    ap.run_agent(env, agent, warmup, seed=1)
+    km = agent.kmeans
+    taken = set(agent._subgoal_clusters.tolist())
+    for c in np.argsort(-km.counts, kind="stable"):
+        if agent.n_macros == 20:
+            break
+        if int(c) not in taken:
+            agent.create_new_macro(
+                propose_new_subgoal_macro(int(c), km.centres, km.counts, [], agent.t)
+            )
+    assert agent.n_macros == 20
+    t0 = time.perf_counter()
+    ap.run_agent(env, agent, steps, seed=0)
+    rate = steps / (time.perf_counter() - t0)
+    assert agent.n_macros == 20
+    return rate, _peak_mb(), km.n
+
+
+def long_run(steps: int) -> tuple[float, float, float, int, int, float]:
+    """A long acQuire run: seconds, early and late steps/s, peak MB, clusters, macros."""
+    import acquire_pymunk as ap
+    from acquire_pymunk.discovery import AcquireMacrosAgent
+
+    env = ap.ForagingEnv(SCENARIO, backend="pymunk")
+    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13)
+    warm = AcquireMacrosAgent(env.scenario, env.observation_names, 13)
+    ap.run_agent(ap.ForagingEnv(SCENARIO, backend="pymunk"), warm, 2_000, seed=1)
+    window = steps // 10
+    marks: list[tuple[int, float]] = []
+
+    def progress(t: int) -> None:
+        marks.append((t, time.perf_counter()))
+
+    t0 = time.perf_counter()
+    ap.run_agent(env, agent, steps, seed=0, progress=progress, progress_every=window)
+    seconds = time.perf_counter() - t0
+    times = dict(marks)
+    early = window / (times[2 * window] - times[window])
+    late = window / (times[steps] - times[steps - window])
+    return seconds, early, late, agent.kmeans.n, agent.n_macros, _peak_mb()
+
+
+def paper_preset_minutes() -> float:
+    """Wall minutes of ``acquire-pymunk run --preset paper --agent acquire --workers 2``."""
+    with tempfile.TemporaryDirectory() as out:
+        t0 = time.perf_counter()
+        subprocess.run(
+            [sys.executable, "-m", "acquire_pymunk.cli", "run", "--preset", "paper",
+             "--agent", "acquire", "--workers", "2", "--out", out, "--no-plot"],
+            check=True,
+        )  # fmt: skip
+        return (time.perf_counter() - t0) / 60
+
+
+def isolated(fn, *args):
+    """Run ``fn(*args)`` in a fresh process and return its result."""
+    with ProcessPoolExecutor(1) as pool:
+        return pool.submit(fn, *args).result()
+
+
+@dataclass
+class Row:
+    name: str
+    value: float
+    unit: str
+    target: float
+    at_most: bool = False
+    note: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return self.value <= self.target if self.at_most else self.value >= self.target
+
+    def format(self) -> str:
+        rel = "≤" if self.at_most else "≥"
+        fmt = ",.0f" if abs(self.value) >= 100 else ".2f"
+        tfmt = ",.0f" if abs(self.target) >= 100 else ".2f"
+        return (
+            f"| {self.name} | {self.value:{fmt}} {self.unit} | {rel} {self.target:{tfmt}} "
+            f"| {'pass' if self.ok else 'short'} | {self.note} |"
+        )
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true", help="shorter runs (200k-step long run)")
+    parser.add_argument("--paper", action="store_true", help="also run the real paper preset")
+    args = parser.parse_args()
+    env_steps = 20_000 if args.quick else 50_000
+    agent_steps = 20_000 if args.quick else 50_000
+    long_steps = 200_000 if args.quick else 1_000_000
+    kernels = os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba")
+    print(f"# {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, kernels: {kernels}", flush=True)
+
+    rows: list[Row] = []
+    pym = isolated(env_rate, "pymunk", env_steps)
+    rows.append(Row("env (Pymunk), random actions", pym, "steps/s", 40_000))
+    ana = isolated(env_rate, "analytic", env_steps)
+    rows.append(Row("analytic / Pymunk env", ana / pym, "×", 1.0, note=f"analytic {ana:,.0f}/s"))
+    prim, prim_mb = isolated(primitive_rate, agent_steps)
+    rows.append(
+        Row("primitive agent + env", prim, "steps/s", 30_000, note=f"peak {prim_mb:.0f} MB")
+    )
+    acq, acq_mb, clusters = isolated(acquire_20_rate, agent_steps, 100_000)
+    rows.append(Row("acquire agent + env, 20 macros", acq, "steps/s", 20_000,
+                    note=f"{clusters:,} clusters"))  # fmt: skip
+    seconds, early, late, n_clusters, n_macros, long_mb = isolated(long_run, long_steps)
+    rows.append(Row(
+        f"cost growth: last / 2nd 10% of a {long_steps // 1000}k-step acquire run",
+        late / early, "×", 0.9,
+        note=f"{early:,.0f} → {late:,.0f} steps/s; {n_clusters:,} clusters, {n_macros} macros",
+    ))  # fmt: skip
+    rows.append(Row("peak memory, 20 macros", acq_mb, "MB", 400, at_most=True,
+                    note=f"{long_steps // 1000}k-step run: {long_mb:.0f} MB"))  # fmt: skip
+    if args.paper:
+        minutes = paper_preset_minutes()
+        rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,
+                        note="measured"))  # fmt: skip
+    else:
+        minutes = seconds * (1_000_000 / long_steps) * 30 / 2 / 60
+        rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,
+                        note=f"estimated: 15 × one 1M-step run ({seconds:.0f} s"
+                        + (f" for {long_steps // 1000}k)" if long_steps != 1_000_000 else ")")))  # fmt: skip
+
+    print("| figure | measured | target | | |")
+    print("|---|---|---|---|---|")
+    for row in rows:
+        print(row.format())
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,59 @@
+"""The backends' fast paths (compiled analytic kernels, direct Chipmunk calls) change nothing.
+
+Each is compared step by step with its reference, on every bundled scenario: the same collision
+decisions, bit-identical states and bit-identical sonar readings.
+"""
+
+from __future__ import annotations
+
+import pickle
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk.backends import AnalyticSimulator, PymunkSimulator, _kernels
+from acquire_pymunk.validate import validation_action_probabilities
+
+SCENARIOS = ap.bundled_scenarios()
+
+
+def _roll(fast, slow, scenario, steps: int, seed: int = 0) -> int:
+    probs = validation_action_probabilities(13, 6)
+    actions = np.random.default_rng(seed).choice(13, size=steps, p=probs).tolist()
+    bearings = np.array(scenario.sensors.sonar_bearings)
+    collisions = 0
+    for a in actions:
+        hit = fast.step(a)
+        assert hit == slow.step(a)
+        collisions += hit
+        assert fast.state == slow.state
+        assert fast.position == slow.position == fast.state[:2]
+        angles = bearings + fast.state.theta
+        np.testing.assert_array_equal(fast.cast_rays(angles, 10.0), slow.cast_rays(angles, 10.0))
+    return collisions
+
+
+@pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba is not installed")
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_analytic_kernels_match_the_numpy_reference(name):
+    s = ap.load_scenario(name)
+    fast, slow = AnalyticSimulator(s, kernels=True), AnalyticSimulator(s, kernels=False)
+    assert fast.kernels and not slow.kernels
+    assert _roll(fast, slow, s, 6000) > 500  # the rollout does test the collision rule
+
+
+@pytest.mark.parametrize("name", SCENARIOS)
+def test_direct_chipmunk_calls_match_the_pymunk_wrappers(name):
+    s = ap.load_scenario(name)
+    fast, slow = PymunkSimulator(s, direct=True), PymunkSimulator(s, direct=False)
+    assert _roll(fast, slow, s, 6000) > 500
+
+
+def test_a_pickled_pymunk_simulator_continues_on_the_direct_path():
+    s = ap.load_scenario("two_rooms")
+    sim = PymunkSimulator(s)
+    _roll(sim, PymunkSimulator(s, direct=False), s, 300)
+    copy = pickle.loads(pickle.dumps(sim))
+    assert copy.state == sim.state
+    _roll(copy, sim, s, 2000, seed=1)
