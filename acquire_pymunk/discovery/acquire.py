@@ -32,6 +32,7 @@ from acquire_pymunk.discovery.subgoals import (
     paper_filter,
     propose_new_subgoal_macro,
 )
+from acquire_pymunk.learning import _kernels as K
 from acquire_pymunk.learning.agents import LearningConfig, MacroQAgent
 from acquire_pymunk.learning.options import MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec
@@ -88,14 +89,31 @@ class AcquireMacrosAgent(MacroQAgent):
         self._current = [-1]  # cluster of the newest observation, shared with the subgoals
         self.current_cluster = -1
         self._previous_cluster = -1
-        self._subgoal_clusters = np.zeros(0, dtype=np.int64)
-        self._greedy_wins = np.zeros(0, dtype=np.int64)
-        self._available_steps = np.zeros(0, dtype=np.int64)
+        # per macro, in column order (room for max_macros; the views below show the live ones)
+        self._subgoal_buffer = np.zeros(max(1, d.max_macros), dtype=np.int64)
+        self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
         self._recent_success = np.zeros(0)
+        self._si[K.I_AUTO] = d.filter is FilterKind.AUTO
+        self._sf[K.F_THRESHOLD] = d.cluster_threshold
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
         self.proposals = 0
         self.peaks_seen = 0
+
+    @property
+    def _subgoal_clusters(self) -> np.ndarray:
+        """The subgoal cluster of each macro (a view)."""
+        return self._subgoal_buffer[: self.n_macros]
+
+    @property
+    def _available_steps(self) -> np.ndarray:
+        """``auto``: per macro, steps at which it was available (a view)."""
+        return self._stats[0, : self.n_macros]
+
+    @property
+    def _greedy_wins(self) -> np.ndarray:
+        """``auto``: per macro, available steps at which its main value beat every primitive's."""
+        return self._stats[1, : self.n_macros]
 
     # ---- the paper's steps -----------------------------------------------------------------
     def _vector(self, obs: np.ndarray) -> np.ndarray:
@@ -108,6 +126,8 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def step(self, reward: float, obs: np.ndarray) -> int:
         """One pass of Table 1; returns the next primitive action."""
+        if self.fused:
+            return self._step_fused(reward, obs)
         vec = self._vector(obs)
         nearest = self.kmeans.nearest(vec)  # one search serves the query and the update
         self._current[0] = nearest[0] if nearest[1] <= self.kmeans.threshold else -1
@@ -118,8 +138,12 @@ class AcquireMacrosAgent(MacroQAgent):
             available is not None and self.discovery.filter is FilterKind.AUTO
         ):  # only auto reads them
             n_p = self.n_primitives
-            self._available_steps += available
-            self._greedy_wins += available & (q2[n_p:] > q2[:n_p].max())
+            self._available_steps[:] += available
+            self._greedy_wins[:] += available & (q2[n_p:] > q2[:n_p].max())
+        return self._after_learning(reward, obs, q2, available, qm2)
+
+    def _after_learning(self, reward, obs, q2, available, qm2) -> int:
+        """check-for-peak and what follows (and ``auto``'s pruning), then the next action."""
         changed = False
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
             self.peaks_seen += 1
@@ -132,6 +156,43 @@ class AcquireMacrosAgent(MacroQAgent):
             available = self._macro_status(obs)[0] if self.n_macros else None
             qm2 = self.bank.values(self._phi_m) if self.n_macros else None
         return self._act(q2, available, qm2)
+
+    def _step_fused(self, reward: float, obs: np.ndarray) -> int:
+        """:meth:`step` with the learning, the clustering and (mostly) the choice compiled.
+
+        Peaks depend on the rewards alone, so whether discovery (or pruning) runs this step is
+        known beforehand; only then does the choice wait for Python.
+        """
+        km = self.kmeans
+        if km.n == km.capacity:
+            km.grow()
+            self._fused_args = None
+        if self._fused_args is None:
+            self._bind_fused()
+        peaks = self.peaks
+        peak = (
+            peaks._candidate > peaks.threshold
+            and peaks._candidate > peaks._before
+            and peaks._candidate >= reward
+        )  # PeakDetector.push's test, before pushing
+        prune = self.discovery.filter is FilterKind.AUTO and (
+            (self.t + 1) % self.discovery.prune_every == 0
+        )
+        slow = peak or prune
+        self._si[K.I_NCLUSTERS] = km.n
+        self.trajectories.append(self._previous_cluster)
+        action = self._fused_step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
+        km.n = int(self._si[K.I_NCLUSTERS])
+        self._set_cluster(int(self._si[K.I_CLUSTER]))
+        if not slow:
+            peaks._before, peaks._candidate = peaks._candidate, float(reward)
+            return action
+        return self._after_learning(reward, obs, *self._fused_outputs())
+
+    def _cluster_arrays(self, cols: int) -> tuple:
+        km = self.kmeans
+        return (km._centres, km._counts, np.zeros(max(km.capacity, cols)), self._cidx,
+                self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats)  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster
@@ -175,15 +236,17 @@ class AcquireMacrosAgent(MacroQAgent):
         """Add a macro whose subgoal is the proposal's cluster; learning goes on."""
         g = proposal.cluster
         m = self.add_macro(ClusterSubgoal(g, f"cluster-{g}", self._current))
+        if m >= len(self._subgoal_buffer):  # only when called beyond max_macros by hand
+            self._subgoal_buffer = np.concatenate([self._subgoal_buffer, np.zeros(m + 1, np.int64)])
+            self._stats = np.concatenate([self._stats, np.zeros((2, m + 1), np.int64)], axis=1)
         self.bank.records[m].extra.update(
             cluster=g,
             centre=proposal.centre.tolist(),
             support=proposal.support,
             visit_share=proposal.visit_share,
         )
-        self._subgoal_clusters = np.append(self._subgoal_clusters, g)
-        self._greedy_wins = np.append(self._greedy_wins, 0)
-        self._available_steps = np.append(self._available_steps, 0)
+        self._subgoal_buffer[m] = g
+        self._stats[:, m] = 0
         self._recent_success = np.append(self._recent_success, 1.0)  # the benefit of the doubt
         return m
 
@@ -215,9 +278,9 @@ class AcquireMacrosAgent(MacroQAgent):
         for m in reversed(drop):
             self.dropped.append(self.bank.records[m])
             self._banned.add(int(self._subgoal_clusters[m]))
+            n = self.n_macros
+            self._subgoal_buffer[m : n - 1] = self._subgoal_buffer[m + 1 : n].copy()
+            self._stats[:, m : n - 1] = self._stats[:, m + 1 : n].copy()
             self.remove_macro(m)
-            self._subgoal_clusters = np.delete(self._subgoal_clusters, m)
-            self._greedy_wins = np.delete(self._greedy_wins, m)
-            self._available_steps = np.delete(self._available_steps, m)
             self._recent_success = np.delete(self._recent_success, m)
         return bool(drop)

@@ -3,7 +3,9 @@
 Each vector joins the nearest centre if its squared Euclidean distance is within ``threshold``,
 moving that centre to the running mean of its members; otherwise it founds a new cluster. Centres
 live in one preallocated array that doubles when full, so the nearest-centre search is one
-vectorised pass however many clusters there are.
+vectorised pass however many clusters there are. The distances are computed exactly as
+``np.square(centres - x).sum(axis=1)`` (NumPy's pairwise sum per row), an order the compiled
+agent step reproduces bit for bit; the nearest centre is the first of the smallest.
 
 >>> km = AdaptiveKMeans(dim=2, threshold=5.0)
 >>> km.observe(np.array([0.0, 0.0])), km.observe(np.array([1.0, 1.0])), km.observe(np.array([9.0, 0.0]))
@@ -59,10 +61,10 @@ class AdaptiveKMeans:
         self.dim = dim
         self.threshold = float(threshold)
         self._centres = np.zeros((capacity, dim))
-        self._norms = np.zeros(capacity)  # |c|² per centre, kept in step with the centres
         self._counts = np.zeros(capacity, dtype=np.int64)
         self.n = 0
         self._scores = np.zeros(capacity)
+        self._diff = np.zeros((capacity, dim))
 
     @property
     def centres(self) -> np.ndarray:
@@ -74,21 +76,19 @@ class AdaptiveKMeans:
         """Members per cluster, i.e. visits (a view)."""
         return self._counts[: self.n]
 
-    def nearest(self, x: np.ndarray) -> tuple[int, float]:
-        """Index of the nearest centre and its squared distance (``(-1, inf)`` with no clusters).
+    @property
+    def capacity(self) -> int:
+        """Centres that fit before the arrays grow."""
+        return len(self._centres)
 
-        The centres are ranked by ``|c|² − 2 c·x`` (one matrix-vector product, no temporary of
-        the centres' size); the winner's distance is then computed exactly.
-        """
+    def nearest(self, x: np.ndarray) -> tuple[int, float]:
+        """Index of the nearest centre and its squared distance (``(-1, inf)`` with no clusters)."""
         n = self.n
         if n == 0:
             return -1, float("inf")
-        scores = np.dot(self._centres[:n], x, out=self._scores[:n])
-        scores *= -2.0
-        scores += self._norms[:n]
-        j = int(scores.argmin())
-        diff = self._centres[j] - x
-        return j, float(diff @ diff)
+        d2 = np.square(self._centres[:n] - x, out=self._diff[:n]).sum(axis=1, out=self._scores[:n])
+        j = int(d2.argmin())
+        return j, float(d2[j])
 
     def query(self, x: np.ndarray) -> int:
         """The cluster ``x`` falls in (nearest centre within the threshold), or -1; no update."""
@@ -107,25 +107,23 @@ class AdaptiveKMeans:
             self._counts[j] += 1
             c = self._centres[j]
             c += (x - c) / self._counts[j]
-            self._norms[j] = c @ c
             return j
         if self.n == len(self._centres):
-            self._grow()
+            self.grow()
         j = self.n
         self._centres[j] = x
-        self._norms[j] = x @ x
         self._counts[j] = 1
         self.n += 1
         return j
 
-    def _grow(self) -> None:
+    def grow(self) -> None:
+        """Double the capacity (the arrays are reallocated)."""
         cap = 2 * len(self._centres)
         n = self.n
         centres = np.zeros((cap, self.dim))
         centres[:n] = self._centres[:n]
-        norms = np.zeros(cap)
-        norms[:n] = self._norms[:n]
         counts = np.zeros(cap, dtype=np.int64)
         counts[:n] = self._counts[:n]
-        self._centres, self._norms, self._counts = centres, norms, counts
+        self._centres, self._counts = centres, counts
         self._scores = np.zeros(cap)
+        self._diff = np.zeros((cap, self.dim))

@@ -15,6 +15,15 @@ from acquire_pymunk._compiled import AVAILABLE, default_enabled
 
 __all__ = ["AVAILABLE", "default_enabled"]
 
+# Positions in MacroQAgent's integer and float state arrays, shared by the Python reference path
+# and the fused kernel (``agent_step``).
+I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
+I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO = 8, 9, 10, 11, 12, 13
+N_INT = 14
+F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD = 0, 1, 2, 3, 4, 5
+N_FLOAT = 6
+MODE_ACT, MODE_CLUSTER = 1, 2
+
 if AVAILABLE:
     import numba
 
@@ -93,3 +102,306 @@ if AVAILABLE:
             delta = step * (target - current)
             for k in range(idx.shape[0]):
                 w[b, idx[k], action] += delta
+
+    # ---- the fused agent step ------------------------------------------------------------------
+    _TO_DOUBLE = 1.0 / 9007199254740992.0
+    _M32 = np.uint64(0xFFFFFFFF)
+    _S32, _S11 = np.uint64(32), np.uint64(11)
+
+    @numba.njit(cache=True, nogil=True, inline="always")
+    def _next64(raw, rs):
+        v = raw[rs[0]]
+        rs[0] += 1
+        return v
+
+    @numba.njit(cache=True, nogil=True)
+    def _random(raw, rs):
+        """RandomStream.random."""
+        return np.float64(_next64(raw, rs) >> _S11) * _TO_DOUBLE
+
+    @numba.njit(cache=True, nogil=True)
+    def _next32(raw, rs):
+        if rs[2]:
+            rs[2] = 0
+            return np.uint64(rs[3])
+        v = _next64(raw, rs)
+        rs[2] = 1
+        rs[3] = np.int64(v >> _S32)
+        return v & _M32
+
+    @numba.njit(cache=True, nogil=True)
+    def _integers(raw, rs, n):
+        """RandomStream.integers (Lemire's method on 32-bit halves, as NumPy)."""
+        if n == 1:
+            return 0
+        un = np.uint64(n)
+        m = _next32(raw, rs) * un
+        leftover = m & _M32
+        if leftover < un:
+            threshold = (_M32 - (un - np.uint64(1))) % un
+            while leftover < threshold:
+                m = _next32(raw, rs) * un
+                leftover = m & _M32
+        return np.int64(m >> _S32)
+
+    @numba.njit(cache=True, nogil=True)
+    def _pairwise(w, rows, col):
+        """``float(w[rows, col].sum())`` exactly as NumPy adds a 1-D array (pairwise, 8 lanes)."""
+        n = rows.shape[0]
+        if n < 8:
+            res = 0.0
+            for k in range(n):
+                res += w[rows[k], col]
+            return res
+        r0, r1, r2, r3 = w[rows[0], col], w[rows[1], col], w[rows[2], col], w[rows[3], col]
+        r4, r5, r6, r7 = w[rows[4], col], w[rows[5], col], w[rows[6], col], w[rows[7], col]
+        i = 8
+        while i + 8 <= n:
+            r0 += w[rows[i], col]
+            r1 += w[rows[i + 1], col]
+            r2 += w[rows[i + 2], col]
+            r3 += w[rows[i + 3], col]
+            r4 += w[rows[i + 4], col]
+            r5 += w[rows[i + 5], col]
+            r6 += w[rows[i + 6], col]
+            r7 += w[rows[i + 7], col]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += w[rows[i], col]
+            i += 1
+        return res
+
+    @numba.njit(cache=True, nogil=True)
+    def squared_distances(centres, n, x, out):
+        """``np.square(centres[:n] - x).sum(axis=1)``, each row added as NumPy does (pairwise)."""
+        dim = x.shape[0]
+        for j in range(n):
+            if dim < 8:
+                res = 0.0
+                for k in range(dim):
+                    d = centres[j, k] - x[k]
+                    res += d * d
+            else:
+                d0, d1 = centres[j, 0] - x[0], centres[j, 1] - x[1]
+                d2, d3 = centres[j, 2] - x[2], centres[j, 3] - x[3]
+                d4, d5 = centres[j, 4] - x[4], centres[j, 5] - x[5]
+                d6, d7 = centres[j, 6] - x[6], centres[j, 7] - x[7]
+                r0, r1, r2, r3 = d0 * d0, d1 * d1, d2 * d2, d3 * d3
+                r4, r5, r6, r7 = d4 * d4, d5 * d5, d6 * d6, d7 * d7
+                i = 8
+                while i + 8 <= dim:
+                    e = centres[j, i] - x[i]
+                    r0 += e * e
+                    e = centres[j, i + 1] - x[i + 1]
+                    r1 += e * e
+                    e = centres[j, i + 2] - x[i + 2]
+                    r2 += e * e
+                    e = centres[j, i + 3] - x[i + 3]
+                    r3 += e * e
+                    e = centres[j, i + 4] - x[i + 4]
+                    r4 += e * e
+                    e = centres[j, i + 5] - x[i + 5]
+                    r5 += e * e
+                    e = centres[j, i + 6] - x[i + 6]
+                    r6 += e * e
+                    e = centres[j, i + 7] - x[i + 7]
+                    r7 += e * e
+                    i += 8
+                res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+                while i < dim:
+                    e = centres[j, i] - x[i]
+                    res += e * e
+                    i += 1
+            out[j] = res
+        return out
+
+    @numba.njit(cache=True, nogil=True)
+    def _touch(w, touched, column_init, rows, ncol):
+        for k in range(rows.shape[0]):
+            r = rows[k]
+            if not touched[r]:
+                for j in range(ncol):
+                    w[r, j] = column_init[j]
+                touched[r] = 1
+
+    @numba.njit(cache=True, nogil=True)
+    def _greedy(values, n, raw, rs, ties):
+        """MacroQAgent._greedy: the first maximum, or a random one of several."""
+        best = values[0]
+        for j in range(1, n):
+            if values[j] > best:
+                best = values[j]
+        k = 0
+        for j in range(n):
+            if values[j] == best:
+                ties[k] = j
+                k += 1
+        if k == 1:
+            return ties[0]
+        return ties[_integers(raw, rs, k)]
+
+    @numba.njit(cache=True, nogil=True)
+    def agent_step(
+        obs, reward, mode, si, sf, raw, rs,
+        w, touched, column_init, bank_w,
+        cf, ci, ct, cu, mf, mi, mt, mu,
+        phi, phi_m, macro_phi, phi2, phi2_m,
+        q2, qm2, options, ties, available, reached,
+        centres, counts, dists, cidx, cweight, vec, subgoal_clusters, stats,
+    ):  # fmt: skip
+        """One MacroQAgent step (and AcquireMacrosAgent's clustering) in the reference order.
+
+        Learns from ``(s, a, reward, s' = obs)``; chooses the next action if ``mode & MODE_ACT``
+        (else returns -1 and the caller chooses). Events (a macro ended or started) are left in
+        ``si`` for the caller's records. See agents.py and acquire.py for the reference code.
+        """
+        n_p = si[I_NP]
+        ncol = si[I_NCOL]
+        n_m = ncol - n_p
+        a = si[I_ACTION]
+        gamma = sf[F_GAMMA]
+        si[I_T] += 1
+        si[I_END] = -1
+        si[I_REACHED] = 0
+        si[I_START] = -1
+        cluster_mode = (mode & MODE_CLUSTER) != 0
+        j_near = -1
+        d_near = np.inf
+        if cluster_mode:
+            for k in range(cidx.shape[0]):
+                vec[k] = obs[cidx[k]] * cweight[k]
+            n_c = si[I_NCLUSTERS]
+            if n_c > 0:
+                squared_distances(centres, n_c, vec, dists)
+                j_near = 0
+                d_near = dists[0]
+                for j in range(1, n_c):
+                    if dists[j] < d_near:
+                        d_near = dists[j]
+                        j_near = j
+            current = j_near if d_near <= sf[F_THRESHOLD] else -1
+            for m in range(n_m):
+                reached[m] = subgoal_clusters[m] == current
+                available[m] = not reached[m]
+        tile_indices(
+            obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1], cu[1], phi2
+        )
+        _touch(w, touched, column_init, phi2, ncol)
+        row_sums(w, phi2, ncol, q2)
+        best_p = q2[0]
+        for j in range(1, n_p):
+            if q2[j] > best_p:
+                best_p = q2[j]
+        best_next = best_p
+        if n_m:
+            best_m = -np.inf
+            for m in range(n_m):
+                if available[m] and q2[n_p + m] > best_m:
+                    best_m = q2[n_p + m]
+            best_next = max(best_p, best_m)
+        else:
+            for j in range(n_p, ncol):
+                if q2[j] > best_next:
+                    best_next = q2[j]
+        # 1. the primitive taken
+        _touch(w, touched, column_init, phi, ncol)
+        current_q = _pairwise(w, phi, a)
+        delta = sf[F_STEP] * (reward + gamma * best_next - current_q)
+        for k in range(phi.shape[0]):
+            w[phi[k], a] += delta
+        running = si[I_RUNNING]
+        if n_m:
+            tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
+                         mu[1], phi2_m)  # fmt: skip
+            bank_values(bank_w, phi2_m, n_m, qm2)
+            # 2. the macros' own values
+            for b in range(n_m):
+                if not si[I_OFF_POLICY] and b != running:
+                    continue
+                if reached[b]:
+                    target = 1.0
+                else:
+                    best = qm2[b, 0]
+                    for c in range(1, n_p):
+                        if qm2[b, c] > best:
+                            best = qm2[b, c]
+                    target = gamma * best
+                cur = 0.0  # NumPy's sum of a few terms starts from 0
+                for k in range(phi_m.shape[0]):
+                    cur += bank_w[b, phi_m[k], a]
+                d = sf[F_MACRO_STEP] * (target - cur)
+                for k in range(phi_m.shape[0]):
+                    bank_w[b, phi_m[k], a] += d
+            # 3. the running macro
+            if running >= 0:
+                m = running
+                sf[F_RETURN] += gamma ** np.float64(si[I_AGE]) * reward
+                si[I_AGE] += 1
+                done = reached[m]
+                if done or si[I_AGE] >= si[I_TIMEOUT]:
+                    col = n_p + m
+                    _touch(w, touched, column_init, macro_phi, ncol)
+                    current_q = _pairwise(w, macro_phi, col)
+                    target = sf[F_RETURN] + gamma ** np.float64(si[I_AGE]) * best_next
+                    delta = sf[F_STEP] * (target - current_q)
+                    for k in range(macro_phi.shape[0]):
+                        w[macro_phi[k], col] += delta
+                    si[I_END] = m
+                    si[I_REACHED] = 1 if done else 0
+                    running = -1
+                    si[I_RUNNING] = -1
+            phi_m[:] = phi2_m
+        phi[:] = phi2
+        if cluster_mode:  # cluster perceptual input (AdaptiveKMeans.observe)
+            if d_near <= sf[F_THRESHOLD]:
+                counts[j_near] += 1
+                cnt = counts[j_near]
+                for k in range(vec.shape[0]):
+                    centres[j_near, k] += (vec[k] - centres[j_near, k]) / cnt
+                si[I_CLUSTER] = j_near
+            else:
+                j = si[I_NCLUSTERS]
+                for k in range(vec.shape[0]):
+                    centres[j, k] = vec[k]
+                counts[j] = 1
+                si[I_NCLUSTERS] = j + 1
+                si[I_CLUSTER] = j
+            if si[I_AUTO] and n_m:
+                for m in range(n_m):
+                    if available[m]:
+                        stats[0, m] += 1
+                        if q2[n_p + m] > best_p:
+                            stats[1, m] += 1
+        if not (mode & MODE_ACT):
+            return -1
+        # 4. the next action
+        if running >= 0:
+            action = _greedy(qm2[running], n_p, raw, rs, ties)
+        else:
+            n_o = 0
+            for j in range(n_p):
+                options[n_o] = j
+                n_o += 1
+            for m in range(n_m):
+                if available[m]:
+                    options[n_o] = n_p + m
+                    n_o += 1
+            if _random(raw, rs) < sf[F_EPSILON]:
+                col = options[_integers(raw, rs, n_o)]
+            else:
+                for k in range(n_o):
+                    dists[k] = q2[options[k]]  # scratch: at least as long as the columns
+                col = options[_greedy(dists, n_o, raw, rs, ties)]
+            if col < n_p:
+                action = col
+            else:
+                m = col - n_p
+                si[I_RUNNING] = m
+                macro_phi[:] = phi
+                sf[F_RETURN] = 0.0
+                si[I_AGE] = 0
+                si[I_START] = m
+                action = _greedy(qm2[m], n_p, raw, rs, ties)
+        si[I_ACTION] = action
+        return action

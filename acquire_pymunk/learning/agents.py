@@ -28,7 +28,9 @@ from typing import Protocol, runtime_checkable
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning import _kernels as K
 from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, paper_features
 from acquire_pymunk.learning.values import ActionValues
 from acquire_pymunk.scenario import Scenario
@@ -185,19 +187,74 @@ class MacroQAgent:
         self.bank = MacroBank(
             self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity, kernels
         )
-        self._step = self.config.alpha / self.coder.n_active
-        self._macro_step = self.config.macro_alpha / self.macro_coder.n_active
-        self.t = 0
-        self.running_macro = -1
-        self._rng = np.random.default_rng(seed)
+        cfg = self.config
+        # the agent's scalars, in arrays the fused kernel shares (see _kernels.I_* and F_*)
+        self._si = np.zeros(K.N_INT, dtype=np.int64)
+        self._sf = np.zeros(K.N_FLOAT)
+        self._si[K.I_RUNNING] = -1
+        self._si[K.I_NP] = n_primitives
+        self._si[K.I_NCOL] = n_primitives
+        self._si[K.I_TIMEOUT] = cfg.macro_timeout
+        self._si[K.I_OFF_POLICY] = cfg.macro_off_policy
+        self._sf[K.F_STEP] = cfg.alpha / self.coder.n_active
+        self._sf[K.F_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
+        self._sf[K.F_GAMMA] = cfg.gamma
+        self._sf[K.F_EPSILON] = cfg.epsilon
+        self._step = float(self._sf[K.F_STEP])
+        self._macro_step = float(self._sf[K.F_MACRO_STEP])
+        self._rng = RandomStream(seed)
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)
-        self._action = 0
-        self._macro_phi = self._phi
-        self._macro_return = 0.0
-        self._macro_age = 0
+        self._macro_phi = np.zeros(self.coder.n_active, dtype=np.int64)
+        use = K.default_enabled() if kernels is None else kernels and K.AVAILABLE
+        # the fused step replicates NumPy's sums for up to 128 main and 7 macro features
+        self.fused = bool(use and self.coder.n_active <= 128 and self.macro_coder.n_active < 8)
+        self._fused_args: tuple | None = None
         for g in subgoals:
             self.add_macro(g)
+
+    # ---- scalar state (views of the arrays the fused kernel shares) ----------------------------
+    @property
+    def t(self) -> int:
+        """Steps learnt from."""
+        return int(self._si[K.I_T])
+
+    @t.setter
+    def t(self, value: int) -> None:
+        self._si[K.I_T] = value
+
+    @property
+    def running_macro(self) -> int:  # type: ignore[override]
+        """Index of the running macro, or -1."""
+        return int(self._si[K.I_RUNNING])
+
+    @running_macro.setter
+    def running_macro(self, value: int) -> None:
+        self._si[K.I_RUNNING] = value
+
+    @property
+    def _action(self) -> int:
+        return int(self._si[K.I_ACTION])
+
+    @_action.setter
+    def _action(self, value: int) -> None:
+        self._si[K.I_ACTION] = value
+
+    @property
+    def _macro_age(self) -> int:
+        return int(self._si[K.I_AGE])
+
+    @_macro_age.setter
+    def _macro_age(self, value: int) -> None:
+        self._si[K.I_AGE] = value
+
+    @property
+    def _macro_return(self) -> float:
+        return float(self._sf[K.F_RETURN])
+
+    @_macro_return.setter
+    def _macro_return(self, value: float) -> None:
+        self._sf[K.F_RETURN] = value
 
     # ---- macros ------------------------------------------------------------------------------
     @property
@@ -213,6 +270,8 @@ class MacroQAgent:
     def add_macro(self, subgoal: Subgoal) -> int:
         """Add a macro: own values all zero, main values like the primitives' (SPEC §6)."""
         self.q.add_action()
+        self._si[K.I_NCOL] = self.q.n_actions
+        self._fused_args = None
         return self.bank.add(subgoal, created_at=self.t)
 
     def remove_macro(self, index: int) -> None:
@@ -223,16 +282,19 @@ class MacroQAgent:
             self.running_macro -= 1
         self.q.remove_action(self.n_primitives + index)
         self.bank.remove(index)
+        self._si[K.I_NCOL] = self.q.n_actions
+        self._fused_args = None
 
     # ---- the interface -------------------------------------------------------------------------
     def seed(self, seed: np.random.SeedSequence | int) -> None:
         """Reset the agent's random generator."""
-        self._rng = np.random.default_rng(seed)
+        self._rng = RandomStream(seed)
+        self._fused_args = None
 
     def start(self, obs: np.ndarray) -> int:
         """Choose the first action."""
-        self._phi = self.coder.indices(obs)
-        self._phi_m = self.macro_coder.indices(obs)
+        self._phi[:] = self.coder.indices(obs)
+        self._phi_m[:] = self.macro_coder.indices(obs)
         self.running_macro = -1
         q = self.q.values(self._phi)
         available = self._macro_status(obs)[0] if self.n_macros else None
@@ -242,8 +304,66 @@ class MacroQAgent:
 
     def step(self, reward: float, obs: np.ndarray) -> int:
         """Learn from ``(s, a, r, s')`` and return the next primitive action."""
+        if self.fused:
+            if self.n_macros:
+                n = self.n_macros
+                if self._fused_args is None:
+                    self._bind_fused()
+                self._available[:n], self._reached[:n] = self._macro_status(obs)
+            return self._fused_step(reward, obs, K.MODE_ACT)
         q2, available, qm2 = self._learn(reward, obs)
         return self._act(q2, available, qm2)
+
+    # ---- the fused path ----------------------------------------------------------------------
+    def _bind_fused(self) -> tuple:
+        """The arrays of one fused step, in ``_kernels.agent_step``'s order (rebuilt when any of
+        them is reallocated)."""
+        cap = max(1, self.bank._w.shape[0])
+        cols = self.q._w.shape[1]
+        self._q2 = np.zeros(cols)
+        self._qm2 = np.zeros((cap, self.n_primitives))
+        self._options = np.zeros(cols, dtype=np.int64)
+        self._ties = np.zeros(max(cols, self.n_primitives), dtype=np.int64)
+        self._available = np.zeros(cap, dtype=np.bool_)
+        self._reached = np.zeros(cap, dtype=np.bool_)
+        self._fused_args = (
+            self._si, self._sf, self._rng.raw, self._rng.state,
+            self.q._w, self.q.touched, self.q.column_init, self.bank._w,
+            *self.coder.packed(), *self.macro_coder.packed(),
+            self._phi, self._phi_m, self._macro_phi,
+            np.zeros_like(self._phi), np.zeros_like(self._phi_m),
+            self._q2, self._qm2, self._options, self._ties, self._available, self._reached,
+            *self._cluster_arrays(cols),
+        )  # fmt: skip
+        return self._fused_args
+
+    def _cluster_arrays(self, cols: int) -> tuple:
+        """The clustering arrays of the fused step (placeholders: this agent does not cluster)."""
+        z = np.zeros(1, dtype=np.int64)
+        return (np.zeros((1, 1)), z, np.zeros(cols), z, np.zeros(1), np.zeros(1), z,
+                np.zeros((2, 1), dtype=np.int64))  # fmt: skip
+
+    def _fused_step(self, reward: float, obs: np.ndarray, mode: int) -> int:
+        """One step of ``_kernels.agent_step``, then the records its events call for."""
+        args = self._fused_args or self._bind_fused()
+        self._rng.reserve()
+        action = K.agent_step(obs, float(reward), mode, *args)
+        si = self._si
+        if si[K.I_END] >= 0:
+            m, done = int(si[K.I_END]), bool(si[K.I_REACHED])
+            self.bank.records[m].successes += done
+            self._on_macro_end(m, done)
+        if si[K.I_START] >= 0:
+            self.bank.records[int(si[K.I_START])].executions += 1
+        return action
+
+    def _fused_outputs(self) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
+        """What ``_learn`` returns, from the fused step's buffers (copies)."""
+        n = self.n_macros
+        q2 = self._q2[: self.q.n_actions].copy()
+        if not n:
+            return q2, None, None
+        return q2, self._available[:n].copy(), self._qm2[:n].copy()
 
     def _on_macro_end(self, m: int, reached: bool) -> None:
         """Called when macro ``m`` ends (a hook for agents that judge their macros)."""
@@ -295,8 +415,8 @@ class MacroQAgent:
                     self.bank.records[m].successes += done
                     self.running_macro = -1
                     self._on_macro_end(m, done)
-            self._phi_m = phi2_m
-        self._phi = phi2
+            self._phi_m[:] = phi2_m
+        self._phi[:] = phi2
         return q2, available, qm2
 
     def _act(self, q2: np.ndarray, available: np.ndarray | None, qm2: np.ndarray | None) -> int:
@@ -335,7 +455,7 @@ class MacroQAgent:
             return col
         m = col - n_p
         self.running_macro = m
-        self._macro_phi = self._phi
+        self._macro_phi[:] = self._phi
         self._macro_return = 0.0
         self._macro_age = 0
         self.bank.records[m].executions += 1
@@ -354,8 +474,11 @@ class PrimitiveQAgent(MacroQAgent):
         config: LearningConfig | None = None,
         features: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
+        kernels: bool | None = None,
     ) -> None:
-        super().__init__(scenario, names, n_primitives, config, (), features, None, seed)
+        super().__init__(
+            scenario, names, n_primitives, config, (), features, None, seed, kernels=kernels
+        )
 
 
 class DoorwayMacroAgent(MacroQAgent):
@@ -370,11 +493,20 @@ class DoorwayMacroAgent(MacroQAgent):
         features: FeatureSpec | None = None,
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
+        kernels: bool | None = None,
     ) -> None:
         config = config or LearningConfig()
         subgoals = doorway_subgoals(scenario, tuple(names), config.doorway_radius)
         super().__init__(
-            scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
+            scenario,
+            names,
+            n_primitives,
+            config,
+            subgoals,
+            features,
+            macro_features_spec,
+            seed,
+            kernels=kernels,
         )
 
 

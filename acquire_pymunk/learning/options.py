@@ -99,6 +99,7 @@ class MacroBank:
         self.n_active = n_active
         # reserved up front: growing copies every macro's table (np.zeros maps pages lazily)
         self._w = np.zeros((capacity, size, n_primitives))
+        self._used = 0  # slots below this may hold a removed macro's weights; above, still zero
         self.subgoals: list[Subgoal] = []
         self.records: list[MacroRecord] = []
 
@@ -117,7 +118,9 @@ class MacroBank:
             grown = np.zeros((max(1, 2 * n), self.size, self.n_primitives))
             grown[:n] = self._w[:n]
             self._w = grown
-        self._w[n] = 0.0
+        if n < self._used:  # zeroing a fresh slot would make all its pages resident
+            self._w[n] = 0.0
+        self._used = max(self._used, n + 1)
         self.subgoals.append(subgoal)
         self.records.append(MacroRecord(subgoal.name, created_at))
         return n

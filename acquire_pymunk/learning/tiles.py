@@ -175,6 +175,16 @@ class TileCoder:
         self.n_active = n_t
         self._obs = np.zeros(len(self.names) + 1)
 
+    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The coder's tables for the fused agent kernel: floats ``(low, scale, offset, top)``,
+        integers ``(gather, stride)``, per tiling ``(exact, base)`` and ``(memory, salt)``."""
+        return (
+            np.stack([self._low, self._scale, self._offset, self._top]),
+            np.stack([self._gather.astype(np.int64), self._stride]),
+            np.stack([self._exact.astype(np.int64), self._base]),
+            np.stack([self._memory, self._salt]),
+        )
+
     def coordinates(self, obs: np.ndarray) -> np.ndarray:
         """Integer tile coordinates, shape ``(n_tilings, max_variables)`` (0 on padding)."""
         self._obs[:-1] = obs

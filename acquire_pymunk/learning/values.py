@@ -23,13 +23,17 @@ __all__ = ["ActionValues"]
 class ActionValues:
     """``Q(s, a) = Σ_i w[φ_i(s), a]`` over the active features ``φ(s)``.
 
+    Rows are initialised lazily: a row holds its columns' initial weights from the first time one
+    of its features is active (``touched``). Most rows of the paper's oversized tilings are never
+    active, and their memory is never touched: with 20 macros the table takes about 50 MB of
+    resident memory instead of 264 MB. Every value is what an eagerly filled table would give.
+
     Args:
         size: number of features.
         n_actions: number of columns to start with.
         n_active: active features per state (to spread ``initial_value`` over them).
         initial_value: ``Q(s, a)`` of every state and action before learning.
-        capacity: columns to reserve, so that adding actions up to it copies nothing (adding a
-            column to a million-row matrix otherwise holds two copies at once).
+        capacity: columns to reserve, so that adding actions up to it copies nothing.
         dtype: weight dtype.
         kernels: sum the values with the compiled kernel (bit-identical); default: where numba
             is installed.
@@ -50,13 +54,19 @@ class ActionValues:
         self.n_active = n_active
         self.initial_value = float(initial_value)
         capacity = max(n_actions, capacity or n_actions)
-        self._w = np.empty((size, capacity), dtype=dtype)
-        self._w[:, :n_actions] = self.initial_value / n_active
+        self._w = np.zeros((size, capacity), dtype=dtype)  # zero pages stay unmapped until used
+        self.touched = np.zeros(size, dtype=np.uint8)
+        """Per row, whether it has been initialised."""
+        self.column_init = np.zeros(capacity)
+        """Per column, the weight an untouched row starts with."""
+        self.column_init[:n_actions] = self.initial_value / n_active
         self._n = n_actions
 
     @property
     def w(self) -> np.ndarray:
-        """The weights of the current actions, ``(features, actions)`` (a view)."""
+        """The weights of the current actions, ``(features, actions)`` (a view; for analysis and
+        tests: it initialises every row, so the whole table becomes resident)."""
+        self._touch(np.flatnonzero(self.touched == 0))
         return self._w[:, : self._n]
 
     @property
@@ -64,32 +74,48 @@ class ActionValues:
         """Number of columns."""
         return self._n
 
+    def _touch(self, idx: np.ndarray) -> None:
+        rows = idx[self.touched[idx] == 0]
+        if len(rows):
+            self._w[rows, : self._n] = self.column_init[: self._n]
+            self.touched[rows] = 1
+
     def values(self, idx: np.ndarray) -> np.ndarray:
         """Values of every action in the state with active features ``idx``."""
+        self._touch(idx)
         if self.kernels:
             return _kernels.row_sums(self._w, idx, self._n, np.empty(self._n))
         return self._w[idx, : self._n].sum(axis=0)
 
     def value(self, idx: np.ndarray, action: int) -> float:
         """Value of one action."""
+        self._touch(idx)
         return float(self._w[idx, action].sum())
 
     def update(self, idx: np.ndarray, action: int, step: float) -> None:
         """Add ``step`` to each active weight of ``action`` (the TD error times the step size)."""
+        self._touch(idx)
         self._w[idx, action] += step
 
     def add_action(self, initial_value: float | None = None) -> int:
         """Append a column whose values start at ``initial_value`` (default: the primitives')."""
         v = self.initial_value if initial_value is None else float(initial_value)
         if self._n == self._w.shape[1]:
-            grown = np.empty((self._w.shape[0], 2 * self._n), dtype=self._w.dtype)
-            grown[:, : self._n] = self._w[:, : self._n]
+            grown = np.zeros((self._w.shape[0], 2 * self._n), dtype=self._w.dtype)
+            rows = np.flatnonzero(self.touched)
+            grown[rows, : self._n] = self._w[rows, : self._n]
             self._w = grown
-        self._w[:, self._n] = v / self.n_active
+            self.column_init = np.concatenate([self.column_init, np.zeros(self._n)])
+        col = self._n
+        self.column_init[col] = v / self.n_active
+        self._w[np.flatnonzero(self.touched), col] = self.column_init[col]
         self._n += 1
-        return self._n - 1
+        return col
 
     def remove_action(self, column: int) -> None:
         """Drop a column; the later ones move down by one."""
-        self._w[:, column : self._n - 1] = self._w[:, column + 1 : self._n]
+        rows = np.flatnonzero(self.touched)
+        n = self._n
+        self._w[rows, column : n - 1] = self._w[rows, column + 1 : n]
+        self.column_init[column : n - 1] = self.column_init[column + 1 : n].copy()
         self._n -= 1

@@ -94,3 +94,43 @@ def test_a_learning_run_is_bit_identical_on_both_paths():
     assert [m.name for m in fast.macros] == [m.name for m in slow.macros]
     np.testing.assert_array_equal(fa.q.w, sa.q.w)
     np.testing.assert_array_equal(fa.bank.w, sa.bank.w)
+
+
+def _agent(kind: str, env, kernels: bool):
+    s, names = env.scenario, env.observation_names
+    if kind == "primitive":
+        return ap.PrimitiveQAgent(s, names, 13, kernels=kernels)
+    if kind == "doorway":
+        return ap.DoorwayMacroAgent(s, names, 13, kernels=kernels)
+    if kind == "doorway-on-policy":
+        cfg = ap.LearningConfig(macro_off_policy=False, epsilon=0.3)
+        return ap.DoorwayMacroAgent(s, names, 13, cfg, kernels=kernels)
+    auto = DiscoveryConfig(k=3, min_support=0.6, filter="auto", min_excess_support=0.0,
+                           prune_every=1000, prune_age=3000, prune_min_executions=1,
+                           prune_min_success=0.9)  # fmt: skip
+    return AcquireMacrosAgent(s, names, 13, discovery=auto, kernels=kernels)
+
+
+@pytest.mark.parametrize("kind", ["primitive", "doorway", "doorway-on-policy", "acquire-auto"])
+def test_every_agent_learns_bit_identically_on_both_paths(kind):
+    """Fused compiled step and Python reference: same choices, weights, macros and records."""
+    runs = []
+    for kernels in (True, False):
+        env = ap.ForagingEnv(TWO, backend="analytic")
+        agent = _agent(kind, env, kernels)
+        assert agent.fused is kernels
+        runs.append((ap.run_agent(env, agent, 12_000, seed=5), agent))
+    (fast, fa), (slow, sa) = runs
+    np.testing.assert_array_equal(fast.rewards, slow.rewards)
+    np.testing.assert_array_equal(fast.running_macro, slow.running_macro)
+    np.testing.assert_array_equal(fa.q.w, sa.q.w)
+    np.testing.assert_array_equal(fa.bank.w, sa.bank.w)
+    assert [(m.name, m.executions, m.successes) for m in fast.macros] == [
+        (m.name, m.executions, m.successes) for m in slow.macros
+    ]
+    if kind == "acquire-auto":
+        assert fa.dropped and [m.name for m in fa.dropped] == [m.name for m in sa.dropped]
+        np.testing.assert_array_equal(fa.kmeans.centres, sa.kmeans.centres)
+        np.testing.assert_array_equal(fa._stats, sa._stats)
+    if kind != "primitive":
+        assert (fast.running_macro >= 0).sum() > 500  # the macro code paths did run

@@ -2,7 +2,9 @@
 
 A tiny world: the observation is ``(x, y)`` with x ∈ {0, 1, 2} and y ∈ {0, 1}, one tiling per
 variable (features x and 3 + y), two primitives, α = 0.5 (0.25 per weight), γ = 0.9. The agent's
-choices are scripted so that every number below can be checked on paper.
+choices are scripted so that every number below can be checked on paper. Scripting replaces the
+Python choice, so these tests run the reference path; tests/learning/test_kernels.py checks that the
+fused compiled step gives the same numbers.
 """
 
 from __future__ import annotations
@@ -41,7 +43,15 @@ def make_agent(subgoals=(), **cfg) -> MacroQAgent:
     base = {"alpha": 0.5, "gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0}
     config = LearningConfig(**{**base, **cfg})
     return MacroQAgent(
-        load_scenario("two_rooms"), NAMES, 2, config, list(subgoals), SPEC, SPEC, seed=0
+        load_scenario("two_rooms"),
+        NAMES,
+        2,
+        config,
+        list(subgoals),
+        SPEC,
+        SPEC,
+        seed=0,
+        kernels=False,
     )
 
 
