@@ -126,9 +126,10 @@ def long_run(steps: int) -> tuple[float, float, float, int, int, float]:
     return seconds, early, late, agent.kmeans.n, agent.n_macros, _peak_mb()
 
 
-def paper_preset_minutes() -> float:
+def paper_preset_minutes(keep: str | None = None) -> float:
     """Wall minutes of ``acquire-pymunk run --preset paper --agent acquire --workers 2``."""
-    with tempfile.TemporaryDirectory() as out:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = keep or tmp
         t0 = time.perf_counter()
         subprocess.run(
             [sys.executable, "-m", "acquire_pymunk.cli", "run", "--preset", "paper",
@@ -171,6 +172,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (200k-step long run)")
     parser.add_argument("--paper", action="store_true", help="also run the real paper preset")
+    parser.add_argument("--paper-out", help="keep the paper preset's results in this new folder")
     args = parser.parse_args()
     env_steps = 20_000 if args.quick else 50_000
     agent_steps = 20_000 if args.quick else 50_000
@@ -199,7 +201,7 @@ def main() -> None:
     rows.append(Row("peak memory, 20 macros", acq_mb, "MB", 400, at_most=True,
                     note=f"{long_steps // 1000}k-step run: {long_mb:.0f} MB"))  # fmt: skip
     if args.paper:
-        minutes = paper_preset_minutes()
+        minutes = paper_preset_minutes(args.paper_out)
         rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,
                         note="measured"))  # fmt: skip
     else:

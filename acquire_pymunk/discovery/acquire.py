@@ -169,12 +169,7 @@ class AcquireMacrosAgent(MacroQAgent):
             self._fused_args = None
         if self._fused_args is None:
             self._bind_fused()
-        peaks = self.peaks
-        peak = (
-            peaks._candidate > peaks.threshold
-            and peaks._candidate > peaks._before
-            and peaks._candidate >= reward
-        )  # PeakDetector.push's test, before pushing
+        peak = self.peaks.would_peak(reward)
         prune = self.discovery.filter is FilterKind.AUTO and (
             (self.t + 1) % self.discovery.prune_every == 0
         )
@@ -185,7 +180,7 @@ class AcquireMacrosAgent(MacroQAgent):
         km.n = int(self._si[K.I_NCLUSTERS])
         self._set_cluster(int(self._si[K.I_CLUSTER]))
         if not slow:
-            peaks._before, peaks._candidate = peaks._candidate, float(reward)
+            self.peaks.push(reward)  # no peak: nothing else to do
             return action
         return self._after_learning(reward, obs, *self._fused_outputs())
 

@@ -30,13 +30,17 @@ class PeakDetector:
         self._before = -np.inf  # reward before the candidate
         self._candidate = -np.inf  # reward of the previous step
 
-    def push(self, reward: float) -> bool:
-        """Add the next reward; return whether the *previous* step was a peak."""
-        peak = (
+    def would_peak(self, reward: float) -> bool:
+        """What :meth:`push` will return for ``reward``, without pushing it."""
+        return (
             self._candidate > self.threshold
             and self._candidate > self._before
             and self._candidate >= reward
         )
+
+    def push(self, reward: float) -> bool:
+        """Add the next reward; return whether the *previous* step was a peak."""
+        peak = self.would_peak(reward)
         self._before, self._candidate = self._candidate, float(reward)
         return peak
 

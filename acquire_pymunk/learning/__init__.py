@@ -10,6 +10,7 @@ from acquire_pymunk.learning.agents import (
     doorway_subgoals,
 )
 from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.run import RunRecord, run_agent
 from acquire_pymunk.learning.tiles import (
     FeatureSpec,
@@ -31,6 +32,7 @@ __all__ = [
     "MacroQAgent",
     "MacroRecord",
     "PrimitiveQAgent",
+    "RandomStream",
     "RunRecord",
     "ScriptedForager",
     "Subgoal",

@@ -173,48 +173,81 @@ if AVAILABLE:
         return res
 
     @numba.njit(cache=True, nogil=True)
-    def squared_distances(centres, n, x, out):
-        """``np.square(centres[:n] - x).sum(axis=1)``, each row added as NumPy does (pairwise)."""
+    def _row_distance(centres, j, x):
+        """``np.square(centres[j] - x).sum()``, added as NumPy does (pairwise, 8 lanes)."""
         dim = x.shape[0]
+        if dim < 8:
+            res = 0.0
+            for k in range(dim):
+                d = centres[j, k] - x[k]
+                res += d * d
+            return res
+        d0, d1 = centres[j, 0] - x[0], centres[j, 1] - x[1]
+        d2, d3 = centres[j, 2] - x[2], centres[j, 3] - x[3]
+        d4, d5 = centres[j, 4] - x[4], centres[j, 5] - x[5]
+        d6, d7 = centres[j, 6] - x[6], centres[j, 7] - x[7]
+        r0, r1, r2, r3 = d0 * d0, d1 * d1, d2 * d2, d3 * d3
+        r4, r5, r6, r7 = d4 * d4, d5 * d5, d6 * d6, d7 * d7
+        i = 8
+        while i + 8 <= dim:
+            e = centres[j, i] - x[i]
+            r0 += e * e
+            e = centres[j, i + 1] - x[i + 1]
+            r1 += e * e
+            e = centres[j, i + 2] - x[i + 2]
+            r2 += e * e
+            e = centres[j, i + 3] - x[i + 3]
+            r3 += e * e
+            e = centres[j, i + 4] - x[i + 4]
+            r4 += e * e
+            e = centres[j, i + 5] - x[i + 5]
+            r5 += e * e
+            e = centres[j, i + 6] - x[i + 6]
+            r6 += e * e
+            e = centres[j, i + 7] - x[i + 7]
+            r7 += e * e
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < dim:
+            e = centres[j, i] - x[i]
+            res += e * e
+            i += 1
+        return res
+
+    @numba.njit(cache=True, nogil=True)
+    def squared_distances(centres, n, x, out):
+        """``np.square(centres[:n] - x).sum(axis=1)``, each row added as NumPy does."""
         for j in range(n):
-            if dim < 8:
-                res = 0.0
-                for k in range(dim):
-                    d = centres[j, k] - x[k]
-                    res += d * d
-            else:
-                d0, d1 = centres[j, 0] - x[0], centres[j, 1] - x[1]
-                d2, d3 = centres[j, 2] - x[2], centres[j, 3] - x[3]
-                d4, d5 = centres[j, 4] - x[4], centres[j, 5] - x[5]
-                d6, d7 = centres[j, 6] - x[6], centres[j, 7] - x[7]
-                r0, r1, r2, r3 = d0 * d0, d1 * d1, d2 * d2, d3 * d3
-                r4, r5, r6, r7 = d4 * d4, d5 * d5, d6 * d6, d7 * d7
-                i = 8
-                while i + 8 <= dim:
-                    e = centres[j, i] - x[i]
-                    r0 += e * e
-                    e = centres[j, i + 1] - x[i + 1]
-                    r1 += e * e
-                    e = centres[j, i + 2] - x[i + 2]
-                    r2 += e * e
-                    e = centres[j, i + 3] - x[i + 3]
-                    r3 += e * e
-                    e = centres[j, i + 4] - x[i + 4]
-                    r4 += e * e
-                    e = centres[j, i + 5] - x[i + 5]
-                    r5 += e * e
-                    e = centres[j, i + 6] - x[i + 6]
-                    r6 += e * e
-                    e = centres[j, i + 7] - x[i + 7]
-                    r7 += e * e
-                    i += 8
-                res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
-                while i < dim:
-                    e = centres[j, i] - x[i]
-                    res += e * e
-                    i += 1
-            out[j] = res
+            out[j] = _row_distance(centres, j, x)
         return out
+
+    @numba.njit(cache=True, nogil=True)
+    def nearest_within(centres, n, x, threshold):
+        """AdaptiveKMeans.nearest where it matters: ``(j, d2)`` of the nearest centre if its squared
+        distance is at most ``threshold``; otherwise some ``d2 > threshold`` (then no centre is used).
+
+        A centre one of whose coordinates differs by more than the threshold's root is skipped:
+        NumPy's sum of squares is at least each of its terms (rounding is monotone), so it cannot
+        be within the threshold. The others get NumPy's exact distance, and the first smallest
+        wins, as in the reference.
+        """
+        dim = x.shape[0]
+        best_j = -1
+        best = np.inf
+        for j in range(n):
+            far = False
+            for k in range(dim):
+                e = centres[j, k] - x[k]
+                if e * e > threshold:
+                    far = True
+                    break
+            if far:
+                continue
+            d = _row_distance(centres, j, x)
+            if d < best:
+                best = d
+                best_j = j
+        return best_j, best
 
     @numba.njit(cache=True, nogil=True)
     def _touch(w, touched, column_init, rows, ncol):
@@ -271,15 +304,7 @@ if AVAILABLE:
         if cluster_mode:
             for k in range(cidx.shape[0]):
                 vec[k] = obs[cidx[k]] * cweight[k]
-            n_c = si[I_NCLUSTERS]
-            if n_c > 0:
-                squared_distances(centres, n_c, vec, dists)
-                j_near = 0
-                d_near = dists[0]
-                for j in range(1, n_c):
-                    if dists[j] < d_near:
-                        d_near = dists[j]
-                        j_near = j
+            j_near, d_near = nearest_within(centres, si[I_NCLUSTERS], vec, sf[F_THRESHOLD])
             current = j_near if d_near <= sf[F_THRESHOLD] else -1
             for m in range(n_m):
                 reached[m] = subgoal_clusters[m] == current

@@ -133,6 +133,21 @@ def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) 
     ]
 
 
+class _Slot:
+    """An attribute held in one of the agent's state arrays, which the fused kernel shares."""
+
+    def __init__(self, array: str, index: int, kind: type, doc: str) -> None:
+        self.array, self.index, self.kind, self.__doc__ = array, index, kind, doc
+
+    def __get__(self, obj: object, owner: type | None = None):
+        if obj is None:
+            return self
+        return self.kind(getattr(obj, self.array)[self.index])
+
+    def __set__(self, obj: object, value: float) -> None:
+        getattr(obj, self.array)[self.index] = value
+
+
 class MacroQAgent:
     """Macro Q-learning over tile-coded features with a set of macros (see the module docstring).
 
@@ -146,8 +161,9 @@ class MacroQAgent:
         macro_features_spec: the macros' own tile coding (default: :func:`macro_features`).
         seed: seeds the agent's generator (ε-greedy draws and tie-breaking).
         macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
-        kernels: use the compiled kernels (bit-identical to NumPy); default: where numba is
-            installed and ``ACQUIRE_PYMUNK_KERNELS`` is not ``numpy``.
+        kernels: run each step as one compiled kernel (``_kernels.agent_step``), bit-identical to
+            the Python reference path (``False``); default: where numba is installed and
+            ``ACQUIRE_PYMUNK_KERNELS`` is not ``numpy``.
     """
 
     def __init__(
@@ -214,47 +230,11 @@ class MacroQAgent:
             self.add_macro(g)
 
     # ---- scalar state (views of the arrays the fused kernel shares) ----------------------------
-    @property
-    def t(self) -> int:
-        """Steps learnt from."""
-        return int(self._si[K.I_T])
-
-    @t.setter
-    def t(self, value: int) -> None:
-        self._si[K.I_T] = value
-
-    @property
-    def running_macro(self) -> int:  # type: ignore[override]
-        """Index of the running macro, or -1."""
-        return int(self._si[K.I_RUNNING])
-
-    @running_macro.setter
-    def running_macro(self, value: int) -> None:
-        self._si[K.I_RUNNING] = value
-
-    @property
-    def _action(self) -> int:
-        return int(self._si[K.I_ACTION])
-
-    @_action.setter
-    def _action(self, value: int) -> None:
-        self._si[K.I_ACTION] = value
-
-    @property
-    def _macro_age(self) -> int:
-        return int(self._si[K.I_AGE])
-
-    @_macro_age.setter
-    def _macro_age(self, value: int) -> None:
-        self._si[K.I_AGE] = value
-
-    @property
-    def _macro_return(self) -> float:
-        return float(self._sf[K.F_RETURN])
-
-    @_macro_return.setter
-    def _macro_return(self, value: float) -> None:
-        self._sf[K.F_RETURN] = value
+    t = _Slot("_si", K.I_T, int, "Steps learnt from.")
+    running_macro = _Slot("_si", K.I_RUNNING, int, "Index of the running macro, or -1.")
+    _action = _Slot("_si", K.I_ACTION, int, "The last primitive action chosen.")
+    _macro_age = _Slot("_si", K.I_AGE, int, "Steps the running macro has run.")
+    _macro_return = _Slot("_sf", K.F_RETURN, float, "The running macro's discounted return so far.")
 
     # ---- macros ------------------------------------------------------------------------------
     @property

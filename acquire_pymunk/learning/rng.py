@@ -40,7 +40,12 @@ class RandomStream:
         """``[next position, end of valid outputs, has a buffered half, the half]``."""
 
     def reserve(self, k: int = MARGIN) -> None:
-        """Make sure at least ``k`` raw outputs are buffered (the unused ones are kept, in order)."""
+        """Make sure at least ``k`` raw outputs are buffered (the unused ones are kept, in order).
+
+        The buffer is never reallocated (compiled code holds it), so ``k`` is at most ``MARGIN``.
+        """
+        if not 0 <= k <= MARGIN:
+            raise ValueError(f"can reserve at most {MARGIN} outputs, not {k}")
         s = self.state
         left = int(s[END] - s[POS])
         if left >= k:

@@ -86,3 +86,13 @@ def test_trajectory_buffer_keeps_only_the_last_k():
     buf.append(8)
     buf.close(keep_last=1)
     assert buf.finished[-1].tolist() == [9] and buf.current_length == 1
+
+
+def test_nearest_is_the_first_of_the_exact_smallest_distances():
+    km = AdaptiveKMeans(dim=3, threshold=0.5)
+    for c in ([0.0, 0.0, 0.0], [2.0, 0.0, 0.0], [0.0, 2.0, 0.0], [1.0, 1.0, 5.0]):
+        km.observe(np.array(c))
+    j, d2 = km.nearest(np.array([1.0, 1.0, 0.0]))  # equidistant from the first three
+    assert (j, d2) == (0, 2.0)
+    x = np.array([0.7, 1.2, 4.1])
+    assert km.nearest(x) == (3, float(np.square(km.centres[3] - x).sum()))

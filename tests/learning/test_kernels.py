@@ -134,3 +134,31 @@ def test_every_agent_learns_bit_identically_on_both_paths(kind):
         np.testing.assert_array_equal(fa._stats, sa._stats)
     if kind != "primitive":
         assert (fast.running_macro >= 0).sum() > 500  # the macro code paths did run
+
+
+@pytest.mark.parametrize("dim", [3, 7, 8, 9, 16, 20])
+def test_squared_distances_are_numpys_to_the_bit(dim):
+    rng = np.random.default_rng(dim)
+    centres = rng.standard_normal((500, dim)) * 10.0 ** rng.integers(-3, 3, (500, dim))
+    x = rng.standard_normal(dim)
+    out = _kernels.squared_distances(centres, 400, x, np.zeros(500))
+    np.testing.assert_array_equal(out[:400], np.square(centres[:400] - x).sum(axis=1))
+
+
+def test_nearest_within_agrees_with_the_reference_wherever_it_matters():
+    """Skipping centres that cannot be within the threshold never changes the decision."""
+    from acquire_pymunk.discovery import AdaptiveKMeans
+
+    rng = np.random.default_rng(4)
+    for threshold in (0.5, 5.0, 40.0):
+        km = AdaptiveKMeans(dim=8, threshold=threshold)
+        for _ in range(3000):
+            x = rng.uniform(0, 10, 8) // 0.5 * 0.5  # a lattice: many exact ties
+            j, d2 = km.nearest(x)
+            kj, kd2 = _kernels.nearest_within(km._centres, km.n, x, threshold)
+            if d2 <= threshold:
+                assert (kj, kd2) == (j, d2)
+            else:
+                assert kd2 > threshold
+            km.observe(x)
+        assert km.n > 10
