@@ -3,6 +3,7 @@
     python benchmarks/agent.py [--steps 20000] [--backend pymunk]
 
 Each configuration runs in a fresh process, so its peak resident memory (``ru_maxrss``) is its own.
+A 1,000-step warm-up (which loads or compiles the kernels) precedes the timed run.
 The "n macros" rows are Macro Q-learning with n doorway-style subgoals of different radii: the cost
 of the macros' vectorised off-policy updates grows with n.
 """
@@ -37,6 +38,7 @@ def measure(kind: str, n_macros: int, steps: int, backend: str) -> tuple[str, fl
         ]  # fmt: skip
         agent = ap.MacroQAgent(s, names, 13, subgoals=subgoals)
     label = kind if kind != "macros" else f"{n_macros} macros"
+    ap.run_agent(env, agent, 1_000, seed=1)  # warm-up: loads (or compiles) the kernels
     t0 = time.perf_counter()
     ap.run_agent(env, agent, steps, seed=0)
     sps = steps / (time.perf_counter() - t0)

@@ -14,8 +14,10 @@ Rows:
 - ``primitive``: the primitive Q-learner with its env through :func:`run_agent`.
 - ``acquire, 20 macros``: acQuire-macros with 20 macros alive: the agent learns for a while, then
   gets macros for its 20 most visited clusters (``max_macros`` stops it making more), then is timed.
-- ``cost growth``: steps/s over the last 100k steps of a 1M-step acQuire run over that in steps
-  100k–200k (the clusters and macros it grows must not slow it down).
+- ``cost growth``: steps/s of a 1M-step acQuire run's state at 900k steps over that at 100k (the
+  clusters and macros it grows must not slow it down). Both states are snapshotted during the run
+  and timed alternately, so the machine's drift cancels; the note also gives the live rates of the
+  run's 2nd and last 10% (the issue's literal definition), which include that drift.
 - ``peak memory``: the largest resident set of the 20-macro and the 1M-step processes.
 - ``paper preset``: 30 runs × 1M steps of one agent (acquire) on 2 workers: estimated as
   15 × the 1M-step run's time, or measured with ``--paper`` (about half an hour).
@@ -25,6 +27,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import pickle
 import resource
 import subprocess
 import sys
@@ -102,28 +105,60 @@ def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
     return rate, _peak_mb(), km.n
 
 
-def long_run(steps: int) -> tuple[float, float, float, int, int, float]:
-    """A long acQuire run: seconds, early and late steps/s, peak MB, clusters, macros."""
+def _continue(env, agent, steps: int) -> float:
+    """Steps/s of ``steps`` more steps of a run in progress (the loop of run_agent)."""
+    advance, step = env.advance, agent.step
+    action = agent._action
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        obs, reward = advance(action)
+        action = step(reward, obs)
+    return steps / (time.perf_counter() - t0)
+
+
+def long_run(steps: int, snapshots: bool) -> dict:
+    """A long acQuire run: its time, peak memory and the live rates of its 2nd and last 10%.
+
+    With ``snapshots``, also the cost of its early and its late state under the same conditions:
+    a machine's speed drifts over a minute (this one is a VM), and the live rates of two windows
+    of one run compare the agent's growth *and* that drift. So the run is pickled at 10% and at
+    90%, and both snapshots are timed alternately, three times each. (The pickles cost memory:
+    the peak is only meaningful without them.)
+    """
     import acquire_pymunk as ap
     from acquire_pymunk.discovery import AcquireMacrosAgent
 
     env = ap.ForagingEnv(SCENARIO, backend="pymunk")
     agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13)
-    warm = AcquireMacrosAgent(env.scenario, env.observation_names, 13)
-    ap.run_agent(ap.ForagingEnv(SCENARIO, backend="pymunk"), warm, 2_000, seed=1)
     window = steps // 10
-    marks: list[tuple[int, float]] = []
+    marks: dict[int, float] = {}
+    saved: dict[int, bytes] = {}
 
     def progress(t: int) -> None:
-        marks.append((t, time.perf_counter()))
+        marks[t] = time.perf_counter()
+        if snapshots and t in (window, steps - window):
+            saved[t] = pickle.dumps((env, agent))
+            marks[t] = time.perf_counter()  # the pickling is not part of the run's speed
 
     t0 = time.perf_counter()
     ap.run_agent(env, agent, steps, seed=0, progress=progress, progress_every=window)
-    seconds = time.perf_counter() - t0
-    times = dict(marks)
-    early = window / (times[2 * window] - times[window])
-    late = window / (times[steps] - times[steps - window])
-    return seconds, early, late, agent.kmeans.n, agent.n_macros, _peak_mb()
+    out = {
+        "seconds": time.perf_counter() - t0,
+        "live_early": window / (marks[2 * window] - marks[window]),
+        "live_late": window / (marks[steps] - marks[steps - window]),
+        "clusters": agent.kmeans.n,
+        "macros": agent.n_macros,
+        "peak_mb": _peak_mb(),
+    }
+    if snapshots:
+        rates: dict[int, list[float]] = {window: [], steps - window: []}
+        for _ in range(3):
+            for at in rates:
+                e, a = pickle.loads(saved[at])
+                a._fused_args = None
+                rates[at].append(_continue(e, a, min(window, 30_000)))
+        out["early"], out["late"] = (float(np.median(rates[at])) for at in rates)
+    return out
 
 
 def paper_preset_minutes(keep: str | None = None) -> float:
@@ -192,14 +227,19 @@ def main() -> None:
     acq, acq_mb, clusters = isolated(acquire_20_rate, agent_steps, 100_000)
     rows.append(Row("acquire agent + env, 20 macros", acq, "steps/s", 20_000,
                     note=f"{clusters:,} clusters"))  # fmt: skip
-    seconds, early, late, n_clusters, n_macros, long_mb = isolated(long_run, long_steps)
+    long = isolated(long_run, long_steps, True)
+    plain = isolated(long_run, long_steps, False)
+    k = long_steps // 1000
     rows.append(Row(
-        f"cost growth: last / 2nd 10% of a {long_steps // 1000}k-step acquire run",
-        late / early, "×", 0.9,
-        note=f"{early:,.0f} → {late:,.0f} steps/s; {n_clusters:,} clusters, {n_macros} macros",
+        f"cost growth: state at 90% / at 10% of a {k}k-step acquire run",
+        long["late"] / long["early"], "×", 0.9,
+        note=f"{long['early']:,.0f} → {long['late']:,.0f} steps/s; {long['clusters']:,} "
+        f"clusters, {long['macros']} macros; live windows 2nd/last 10%: "
+        f"{plain['live_early']:,.0f} → {plain['live_late']:,.0f}",
     ))  # fmt: skip
     rows.append(Row("peak memory, 20 macros", acq_mb, "MB", 400, at_most=True,
-                    note=f"{long_steps // 1000}k-step run: {long_mb:.0f} MB"))  # fmt: skip
+                    note=f"{k}k-step run: {plain['peak_mb']:.0f} MB"))  # fmt: skip
+    seconds = plain["seconds"]
     if args.paper:
         minutes = paper_preset_minutes(args.paper_out)
         rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,

@@ -41,6 +41,15 @@ from acquire_pymunk.scenario import Scenario
 __all__ = ["AcquireMacrosAgent"]
 
 
+def _grid_dimensions(variables: tuple[str, ...]) -> np.ndarray:
+    """Positions in the clustering vector of the grid's dimensions: the room, the door distance,
+    and the first and fourth sonars (those that exist; else the first four entries)."""
+    sonars = [v for v in variables if v.startswith("sonar_")]
+    wanted = ["room", "door_distance", *sonars[:1], *sonars[3:4]]
+    dims = [variables.index(v) for v in wanted if v in variables]
+    return np.array(dims or range(min(4, len(variables))), dtype=np.int64)
+
+
 class AcquireMacrosAgent(MacroQAgent):
     """Macro Q-learning that grows subgoal macros online (paper Table 1, SPEC §7).
 
@@ -95,6 +104,11 @@ class AcquireMacrosAgent(MacroQAgent):
         self._recent_success = np.zeros(0)
         self._si[K.I_AUTO] = d.filter is FilterKind.AUTO
         self._sf[K.F_THRESHOLD] = d.cluster_threshold
+        # the compiled nearest-cluster search indexes the centres in a grid over a few of the
+        # vector's dimensions, with cells a little wider than the threshold's square root
+        self._sf[K.F_INV_CELL] = 1.0 / (np.sqrt(d.cluster_threshold) * (1.0 + 1e-6))
+        self._grid_dims = _grid_dimensions(tuple(self.names[i] for i in self._cidx))
+        self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
         self.proposals = 0
@@ -166,9 +180,8 @@ class AcquireMacrosAgent(MacroQAgent):
         km = self.kmeans
         if km.n == km.capacity:
             km.grow()
-            self._fused_args = None
-        if self._fused_args is None:
-            self._bind_fused()
+        if self._fused_args is None or km.version != self._grid_version:
+            self._bind_fused()  # (re)indexes the centres
         peak = self.peaks.would_peak(reward)
         prune = self.discovery.filter is FilterKind.AUTO and (
             (self.t + 1) % self.discovery.prune_every == 0
@@ -186,8 +199,15 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def _cluster_arrays(self, cols: int) -> tuple:
         km = self.kmeans
+        head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
+        links = np.full((3, km.capacity), -1, dtype=np.int64)
+        q = np.zeros((2, len(self._grid_dims)), dtype=np.int64)
+        inv_cell = float(self._sf[K.F_INV_CELL])
+        K.grid_rebuild(km._centres, km.n, self._grid_dims, inv_cell, head, links, q)
+        self._grid_version = km.version
         return (km._centres, km._counts, np.zeros(max(km.capacity, cols)), self._cidx,
-                self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats)  # fmt: skip
+                self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats,
+                self._grid_dims, head, links, q)  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster

@@ -63,6 +63,9 @@ class AdaptiveKMeans:
         self._centres = np.zeros((capacity, dim))
         self._counts = np.zeros(capacity, dtype=np.int64)
         self.n = 0
+        self.version = 0
+        """Counts the changes made here (compiled code that also changes the centres and keeps
+        an index of them notices the others by it)."""
         self._scores = np.zeros(capacity)
         self._diff = np.zeros((capacity, dim))
 
@@ -103,6 +106,7 @@ class AdaptiveKMeans:
             nearest: ``self.nearest(x)``, if the caller already has it.
         """
         j, d2 = self.nearest(x) if nearest is None else nearest
+        self.version += 1
         if d2 <= self.threshold:
             self._counts[j] += 1
             c = self._centres[j]
@@ -120,6 +124,7 @@ class AdaptiveKMeans:
         """Double the capacity (the arrays are reallocated)."""
         cap = 2 * len(self._centres)
         n = self.n
+        self.version += 1
         centres = np.zeros((cap, self.dim))
         centres[:n] = self._centres[:n]
         counts = np.zeros(cap, dtype=np.int64)

@@ -20,8 +20,10 @@ __all__ = ["AVAILABLE", "default_enabled"]
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
 I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO = 8, 9, 10, 11, 12, 13
 N_INT = 14
-F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD = 0, 1, 2, 3, 4, 5
-N_FLOAT = 6
+F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
+N_FLOAT = 7
+GRID_BUCKETS = 4096
+"""Hash buckets of the cluster grid (a power of two)."""
 MODE_ACT, MODE_CLUSTER = 1, 2
 
 if AVAILABLE:
@@ -221,32 +223,76 @@ if AVAILABLE:
             out[j] = _row_distance(centres, j, x)
         return out
 
-    @numba.njit(cache=True, nogil=True)
-    def nearest_within(centres, n, x, threshold):
-        """AdaptiveKMeans.nearest where it matters: ``(j, d2)`` of the nearest centre if its squared
-        distance is at most ``threshold``; otherwise some ``d2 > threshold`` (then no centre is used).
+    _GRID_MASK = np.uint64(GRID_BUCKETS - 1)
 
-        A centre one of whose coordinates differs by more than the threshold's root is skipped:
-        NumPy's sum of squares is at least each of its terms (rounding is monotone), so it cannot
-        be within the threshold. The others get NumPy's exact distance, and the first smallest
-        wins, as in the reference.
+    @numba.njit(cache=True, nogil=True)
+    def _bucket(q):
+        """Hash bucket of integer cell coordinates ``q``."""
+        z = np.uint64(0x9E3779B97F4A7C15)
+        for g in range(q.shape[0]):
+            z = (z ^ np.uint64(q[g] + 0x40000000)) * _MIX_A
+            z = z ^ (z >> _S31)
+        return np.int64(z & _GRID_MASK)
+
+    @numba.njit(cache=True, nogil=True)
+    def _cell(v, grid_dims, inv_cell, q):
+        for g in range(grid_dims.shape[0]):
+            q[g] = np.int64(np.floor(v[grid_dims[g]] * inv_cell))
+        return q
+
+    @numba.njit(cache=True, nogil=True)
+    def _link(j, b, head, links):
+        links[0, j] = head[b]
+        links[1, j] = -1
+        if head[b] >= 0:
+            links[1, head[b]] = j
+        head[b] = j
+        links[2, j] = b
+
+    @numba.njit(cache=True, nogil=True)
+    def _unlink(j, head, links):
+        p, n = links[1, j], links[0, j]
+        if p >= 0:
+            links[0, p] = n
+        else:
+            head[links[2, j]] = n
+        if n >= 0:
+            links[1, n] = p
+
+    @numba.njit(cache=True, nogil=True)
+    def grid_rebuild(centres, n, grid_dims, inv_cell, head, links, q):
+        """Index centres ``0..n-1`` in the grid from scratch."""
+        head[:] = -1
+        for j in range(n):
+            _link(j, _bucket(_cell(centres[j], grid_dims, inv_cell, q[0])), head, links)
+
+    @numba.njit(cache=True, nogil=True)
+    def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q):
+        """The nearest centre among those in ``x``'s grid cell and its neighbours, ``(j, d2)``.
+
+        Cells are ``sqrt(threshold)`` (a little more) wide along the grid's dimensions, so every
+        centre within the threshold of ``x`` is in a neighbouring cell; those get NumPy's exact
+        distance and the first (lowest-index) smallest wins, as in AdaptiveKMeans.nearest. A
+        farther nearest centre does not matter: ``x`` then founds a cluster either way.
         """
-        dim = x.shape[0]
+        base = _cell(x, grid_dims, inv_cell, q[0])
+        probe = q[1]
+        n_g = grid_dims.shape[0]
         best_j = -1
         best = np.inf
-        for j in range(n):
-            far = False
-            for k in range(dim):
-                e = centres[j, k] - x[k]
-                if e * e > threshold:
-                    far = True
-                    break
-            if far:
-                continue
-            d = _row_distance(centres, j, x)
-            if d < best:
-                best = d
-                best_j = j
+        combos = 3**n_g
+        for c in range(combos):
+            r = c
+            for g in range(n_g):
+                probe[g] = base[g] + (r % 3) - 1
+                r //= 3
+            j = head[_bucket(probe)]
+            while j >= 0:
+                d = _row_distance(centres, j, x)
+                if d < best or (d == best and j < best_j):
+                    best = d
+                    best_j = j
+                j = links[0, j]
         return best_j, best
 
     @numba.njit(cache=True, nogil=True)
@@ -282,6 +328,7 @@ if AVAILABLE:
         phi, phi_m, macro_phi, phi2, phi2_m,
         q2, qm2, options, ties, available, reached,
         centres, counts, dists, cidx, cweight, vec, subgoal_clusters, stats,
+        grid_dims, grid_head, grid_links, grid_q,
     ):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering) in the reference order.
 
@@ -299,12 +346,14 @@ if AVAILABLE:
         si[I_REACHED] = 0
         si[I_START] = -1
         cluster_mode = (mode & MODE_CLUSTER) != 0
+        inv_cell = sf[F_INV_CELL]
         j_near = -1
         d_near = np.inf
         if cluster_mode:
             for k in range(cidx.shape[0]):
                 vec[k] = obs[cidx[k]] * cweight[k]
-            j_near, d_near = nearest_within(centres, si[I_NCLUSTERS], vec, sf[F_THRESHOLD])
+            j_near, d_near = grid_nearest(centres, vec, grid_dims, inv_cell, grid_head,
+                                          grid_links, grid_q)  # fmt: skip
             current = j_near if d_near <= sf[F_THRESHOLD] else -1
             for m in range(n_m):
                 reached[m] = subgoal_clusters[m] == current
@@ -384,12 +433,17 @@ if AVAILABLE:
                 cnt = counts[j_near]
                 for k in range(vec.shape[0]):
                     centres[j_near, k] += (vec[k] - centres[j_near, k]) / cnt
+                b = _bucket(_cell(centres[j_near], grid_dims, inv_cell, grid_q[0]))
+                if b != grid_links[2, j_near]:  # the centre moved to another cell
+                    _unlink(j_near, grid_head, grid_links)
+                    _link(j_near, b, grid_head, grid_links)
                 si[I_CLUSTER] = j_near
             else:
                 j = si[I_NCLUSTERS]
                 for k in range(vec.shape[0]):
                     centres[j, k] = vec[k]
                 counts[j] = 1
+                _link(j, _bucket(_cell(vec, grid_dims, inv_cell, grid_q[0])), grid_head, grid_links)
                 si[I_NCLUSTERS] = j + 1
                 si[I_CLUSTER] = j
             if si[I_AUTO] and n_m:

@@ -321,6 +321,7 @@ class MacroQAgent:
         """The clustering arrays of the fused step (placeholders: this agent does not cluster)."""
         z = np.zeros(1, dtype=np.int64)
         return (np.zeros((1, 1)), z, np.zeros(cols), z, np.zeros(1), np.zeros(1), z,
+                np.zeros((2, 1), dtype=np.int64), z, z, np.zeros((3, 1), dtype=np.int64),
                 np.zeros((2, 1), dtype=np.int64))  # fmt: skip
 
     def _fused_step(self, reward: float, obs: np.ndarray, mode: int) -> int:

@@ -145,20 +145,27 @@ def test_squared_distances_are_numpys_to_the_bit(dim):
     np.testing.assert_array_equal(out[:400], np.square(centres[:400] - x).sum(axis=1))
 
 
-def test_nearest_within_agrees_with_the_reference_wherever_it_matters():
-    """Skipping centres that cannot be within the threshold never changes the decision."""
+def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
+    """Searching only the neighbouring grid cells never changes the decision."""
     from acquire_pymunk.discovery import AdaptiveKMeans
 
     rng = np.random.default_rng(4)
+    dims = np.array([7, 5, 0, 3])  # room, door distance and two sonars, as the agent's grid
     for threshold in (0.5, 5.0, 40.0):
-        km = AdaptiveKMeans(dim=8, threshold=threshold)
+        km = AdaptiveKMeans(dim=8, threshold=threshold, capacity=4096)
+        inv_cell = 1.0 / (np.sqrt(threshold) * (1.0 + 1e-6))
+        head = np.zeros(_kernels.GRID_BUCKETS, dtype=np.int64)
+        links = np.zeros((3, 4096), dtype=np.int64)
+        q = np.zeros((2, 4), dtype=np.int64)
         for _ in range(3000):
             x = rng.uniform(0, 10, 8) // 0.5 * 0.5  # a lattice: many exact ties
+            x[7] = 10.0 * rng.integers(2)
+            _kernels.grid_rebuild(km._centres, km.n, dims, inv_cell, head, links, q)
             j, d2 = km.nearest(x)
-            kj, kd2 = _kernels.nearest_within(km._centres, km.n, x, threshold)
+            gj, gd2 = _kernels.grid_nearest(km._centres, x, dims, inv_cell, head, links, q)
             if d2 <= threshold:
-                assert (kj, kd2) == (j, d2)
+                assert (gj, gd2) == (j, d2)
             else:
-                assert kd2 > threshold
+                assert gd2 > threshold
             km.observe(x)
         assert km.n > 10
