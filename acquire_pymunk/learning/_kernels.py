@@ -1,10 +1,14 @@
 """Compiled (numba) versions of the learning stack's hot loops, bit-identical to the NumPy code.
 
-Each kernel performs the same IEEE operations in the same order as the NumPy reference it replaces
-(reductions start from the first element and add the rest in sequence, as NumPy's reduce over a
-non-contiguous axis does), so results are identical, not just close. The tests compare both paths.
+Each kernel performs the same IEEE operations in the same order as the NumPy reference it replaces,
+so results are identical, not just close; the tests compare both paths. NumPy's orders: an axis-0
+sum adds the rows in sequence from the first; a 1-D sum (and a sum over a contiguous last axis) is
+sequential from 0.0 below 8 terms and pairwise over 8 lanes from 8 on (``_pairwise``).
 
-The NumPy path is used where numba is not installed, or when ``ACQUIRE_PYMUNK_KERNELS=numpy``.
+``agent_step`` is one whole step of :class:`~acquire_pymunk.learning.MacroQAgent` (and of
+acQuire-macros' clustering), drawing from the agent's
+:class:`~acquire_pymunk.learning.rng.RandomStream` buffer. The Python path is used where numba is
+not installed, or when ``ACQUIRE_PYMUNK_KERNELS=numpy``.
 """
 
 from __future__ import annotations
