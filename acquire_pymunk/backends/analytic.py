@@ -37,29 +37,22 @@ class AnalyticSimulator:
         self._speeds = (1.0 - p.friction, p.max_speed, p.max_angular_speed, self._radius)
         self._point_walls = (w._bx, w._by, w._dx, w._dy, w._len2)
         self._ray_walls = (w._ax, w._ay, w._ex, w._ey)
-        self._s = np.zeros(5)
-        self._state = start_state(scenario)
-        self._s[:] = self._state
+        self._s = np.array(start_state(scenario), dtype=np.float64)
+        """The state ``[x, y, θ, v, θ̇]``, which the compiled step updates in place."""
 
     def reset(self, state: RobotState) -> None:
         """Put the robot in ``state``."""
-        self._state = check_state(self, state)
-        self._s[:] = self._state
+        self._s[:] = check_state(self, state)
 
     @property
     def state(self) -> RobotState:
         """The robot's true state."""
-        if self.kernels:
-            return RobotState(*self._s.tolist())
-        return self._state
+        return RobotState(*self._s.tolist())
 
     @property
     def position(self) -> tuple[float, float]:
         """The robot's centre ``(x, y)``, feet."""
-        if self.kernels:
-            s = self._s
-            return float(s[0]), float(s[1])
-        return self._state.x, self._state.y
+        return float(self._s[0]), float(self._s[1])
 
     def overlaps(self, x: float, y: float) -> bool:
         """Whether a robot disk centred at ``(x, y)`` overlaps a wall."""
@@ -70,7 +63,8 @@ class AnalyticSimulator:
         if self.kernels:
             a, alpha = self._table[action]
             return _kernels.analytic_step(self._s, a, alpha, *self._speeds, *self._point_walls)
-        self._state, collided = step(self._state, action, self._params, self.overlaps)
+        state, collided = step(self.state, action, self._params, self.overlaps)
+        self._s[:] = state
         return collided
 
     def cast_rays(
@@ -79,8 +73,8 @@ class AnalyticSimulator:
         """Distance to the nearest wall along each world-frame angle, capped at ``max_range``."""
         if out is None:
             out = np.empty(len(angles))
+        x, y = self._s[0], self._s[1]
         if self.kernels:
-            s = self._s
-            return _kernels.cast_rays(s[0], s[1], angles, max_range, *self._ray_walls, out)
-        out[...] = self._walls.cast(self._state.x, self._state.y, np.asarray(angles), max_range)
+            return _kernels.cast_rays(x, y, angles, max_range, *self._ray_walls, out)
+        out[...] = self._walls.cast(x, y, np.asarray(angles), max_range)
         return out

@@ -74,9 +74,6 @@ class PymunkSimulator:
         # Queries ask only about walls: the robot's own circle never answers a sonar or overlap test.
         self._walls_only = pymunk.ShapeFilter(mask=WALL_CATEGORY)
         self._bind()
-        self._keep = 1.0 - self._params.friction
-        self._max_speed = self._params.max_speed
-        self._max_omega = self._params.max_angular_speed
         # the state as Python floats, mirrored from the body after every step
         self._x = self._y = self._theta = self._v = self._omega = 0.0
         self._set_pose(start_state(scenario))
@@ -170,10 +167,7 @@ class PymunkSimulator:
             self._v = self._omega = 0.0
             return True
         self._x, self._y = nx, ny
-        # next_speeds, inlined (the same operations in the same order)
-        keep, cap = self._keep, self._max_omega
-        self._v = min(max(keep * v + a, 0.0), self._max_speed)
-        self._omega = min(max(keep * omega + alpha, -cap), cap)
+        self._v, self._omega = next_speeds(v, omega, a, alpha, self._params)
         return False
 
     def _step_wrapped(self, action: int) -> bool:

@@ -187,7 +187,6 @@ class AcquireMacrosAgent(MacroQAgent):
             (self.t + 1) % self.discovery.prune_every == 0
         )
         slow = peak or prune
-        self._si[K.I_NCLUSTERS] = km.n
         self.trajectories.append(self._previous_cluster)
         action = self._fused_step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
         km.n = int(self._si[K.I_NCLUSTERS])
@@ -205,7 +204,8 @@ class AcquireMacrosAgent(MacroQAgent):
         inv_cell = float(self._sf[K.F_INV_CELL])
         K.grid_rebuild(km._centres, km.n, self._grid_dims, inv_cell, head, links, q)
         self._grid_version = km.version
-        return (km._centres, km._counts, np.zeros(max(km.capacity, cols)), self._cidx,
+        self._si[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
+        return (km._centres, km._counts, np.zeros(cols), self._cidx,
                 self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats,
                 self._grid_dims, head, links, q)  # fmt: skip
 

@@ -90,10 +90,11 @@ if AVAILABLE:
         return out
 
     @numba.njit(cache=True, nogil=True)
-    def bank_learn(w, idx, action, reached, values_next, step, gamma, m):
-        """MacroBank.learn for every macro (pseudo-reward 1 and terminal where reached)."""
+    def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
+        """MacroBank.learn for macros ``first..last-1`` (pseudo-reward 1 and terminal where
+        reached); each current value is NumPy's sum of a few terms, from 0."""
         n_a = values_next.shape[1]
-        for b in range(m):
+        for b in range(first, last):
             if reached[b]:
                 target = 1.0
             else:
@@ -102,8 +103,8 @@ if AVAILABLE:
                     if values_next[b, a] > best:
                         best = values_next[b, a]
                 target = gamma * best
-            current = w[b, idx[0], action]
-            for k in range(1, idx.shape[0]):
+            current = 0.0
+            for k in range(idx.shape[0]):
                 current += w[b, idx[k], action]
             delta = step * (target - current)
             for k in range(idx.shape[0]):
@@ -222,7 +223,8 @@ if AVAILABLE:
 
     @numba.njit(cache=True, nogil=True)
     def squared_distances(centres, n, x, out):
-        """``np.square(centres[:n] - x).sum(axis=1)``, each row added as NumPy does."""
+        """``np.square(centres[:n] - x).sum(axis=1)``, each row added as NumPy does (the agent
+        uses ``_row_distance`` through the grid; this full scan is its tested form)."""
         for j in range(n):
             out[j] = _row_distance(centres, j, x)
         return out
@@ -331,7 +333,7 @@ if AVAILABLE:
         cf, ci, ct, cu, mf, mi, mt, mu,
         phi, phi_m, macro_phi, phi2, phi2_m,
         q2, qm2, options, ties, available, reached,
-        centres, counts, dists, cidx, cweight, vec, subgoal_clusters, stats,
+        centres, counts, scratch, cidx, cweight, vec, subgoal_clusters, stats,
         grid_dims, grid_head, grid_links, grid_q,
     ):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering) in the reference order.
@@ -393,24 +395,12 @@ if AVAILABLE:
             tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
                          mu[1], phi2_m)  # fmt: skip
             bank_values(bank_w, phi2_m, n_m, qm2)
-            # 2. the macros' own values
-            for b in range(n_m):
-                if not si[I_OFF_POLICY] and b != running:
-                    continue
-                if reached[b]:
-                    target = 1.0
-                else:
-                    best = qm2[b, 0]
-                    for c in range(1, n_p):
-                        if qm2[b, c] > best:
-                            best = qm2[b, c]
-                    target = gamma * best
-                cur = 0.0  # NumPy's sum of a few terms starts from 0
-                for k in range(phi_m.shape[0]):
-                    cur += bank_w[b, phi_m[k], a]
-                d = sf[F_MACRO_STEP] * (target - cur)
-                for k in range(phi_m.shape[0]):
-                    bank_w[b, phi_m[k], a] += d
+            # 2. the macros' own values: all of them, or only the running one
+            if si[I_OFF_POLICY]:
+                first, last = 0, n_m
+            else:
+                first, last = (running, running + 1) if running >= 0 else (0, 0)
+            bank_learn(bank_w, phi_m, a, reached, qm2, sf[F_MACRO_STEP], gamma, first, last)
             # 3. the running macro
             if running >= 0:
                 m = running
@@ -474,8 +464,8 @@ if AVAILABLE:
                 col = options[_integers(raw, rs, n_o)]
             else:
                 for k in range(n_o):
-                    dists[k] = q2[options[k]]  # scratch: at least as long as the columns
-                col = options[_greedy(dists, n_o, raw, rs, ties)]
+                    scratch[k] = q2[options[k]]
+                col = options[_greedy(scratch, n_o, raw, rs, ties)]
             if col < n_p:
                 action = col
             else:

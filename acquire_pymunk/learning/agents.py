@@ -216,8 +216,6 @@ class MacroQAgent:
         self._sf[K.F_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
         self._sf[K.F_GAMMA] = cfg.gamma
         self._sf[K.F_EPSILON] = cfg.epsilon
-        self._step = float(self._sf[K.F_STEP])
-        self._macro_step = float(self._sf[K.F_MACRO_STEP])
         self._rng = RandomStream(seed)
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)
@@ -235,6 +233,8 @@ class MacroQAgent:
     _action = _Slot("_si", K.I_ACTION, int, "The last primitive action chosen.")
     _macro_age = _Slot("_si", K.I_AGE, int, "Steps the running macro has run.")
     _macro_return = _Slot("_sf", K.F_RETURN, float, "The running macro's discounted return so far.")
+    _step = _Slot("_sf", K.F_STEP, float, "α per active main feature.")
+    _macro_step = _Slot("_sf", K.F_MACRO_STEP, float, "α_m per active macro feature.")
 
     # ---- macros ------------------------------------------------------------------------------
     @property

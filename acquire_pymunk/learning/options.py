@@ -91,8 +91,8 @@ class MacroBank:
         kernels: bool | None = None,
     ) -> None:
         use = _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
-        # the compiled learn adds two tilings' weights in order; NumPy's pairwise sum does the same
-        # below 8 terms, so beyond that the NumPy path is kept for exactness
+        # the compiled learn adds the active weights in order from 0, as NumPy's sum does below 8
+        # terms; beyond that the NumPy path is kept for exactness
         self.kernels = use and n_active < 8
         self.size = size
         self.n_primitives = n_primitives
@@ -163,7 +163,7 @@ class MacroBank:
         """
         if self.kernels and isinstance(which, slice) and which == slice(None):
             _kernels.bank_learn(
-                self._w, idx, action, reached_next, values_next, step, gamma, len(self.subgoals)
+                self._w, idx, action, reached_next, values_next, step, gamma, 0, len(self)
             )
             return
         target = np.where(reached_next, 1.0, gamma * values_next.max(axis=1))[which]

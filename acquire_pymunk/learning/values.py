@@ -25,8 +25,8 @@ class ActionValues:
 
     Rows are initialised lazily: a row holds its columns' initial weights from the first time one
     of its features is active (``touched``). Most rows of the paper's oversized tilings are never
-    active, and their memory is never touched: with 20 macros the table takes about 50 MB of
-    resident memory instead of 264 MB. Every value is what an eagerly filled table would give.
+    active, and their memory is never touched (the paper's features number 1M, the codes its
+    tilings can produce 185k). Every value is what an eagerly filled table would give.
 
     Args:
         size: number of features.
