@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any, Literal
 
+from acquire_pymunk._toml import toml_document
 from acquire_pymunk.dynamics import TWO_PI, DynamicsParams
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.geometry import (
@@ -674,46 +675,17 @@ def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
     return scenario_from_dict(data, str(path))
 
 
-def _fmt(value: object) -> str:
-    if isinstance(value, str):
-        return '"' + value.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(value, float):
-        return repr(value)
-    if isinstance(value, tuple | list):
-        return "[" + ", ".join(_fmt(v) for v in value) + "]"
-    return str(value)
-
-
 def scenario_to_toml(s: Scenario) -> str:
     """Serialise a scenario to TOML (the inverse of :func:`load_scenario`)."""
-    out = [f"name = {_fmt(s.name)}"]
+    data: dict[str, Any] = {"name": s.name}
     if s.description:
-        out.append(f"description = {_fmt(s.description)}")
-    for room in s.rooms:
-        out += [
-            "",
-            "[[rooms]]",
-            f"name = {_fmt(room.name)}",
-            f"min = {_fmt(room.min)}",
-            f"max = {_fmt(room.max)}",
-        ]
-    for door in s.doors:
-        out += [
-            "",
-            "[[doors]]",
-            f"rooms = {_fmt(door.rooms)}",
-            f"center = {_fmt(door.center)}",
-            f"width = {_fmt(door.width)}",
-        ]
+        data["description"] = s.description
+    data["rooms"] = [{"name": r.name, "min": r.min, "max": r.max} for r in s.rooms]
+    data["doors"] = [{"rooms": d.rooms, "center": d.center, "width": d.width} for d in s.doors]
     for key in ("robot", "dynamics", "food", "sensors"):
         part = getattr(s, key)
-        out += ["", f"[{key}]"]
-        for f in fields(part):
-            value = getattr(part, f.name)
-            if isinstance(value, StrEnum):
-                value = value.value
-            out.append(f"{f.name} = {_fmt(value)}")
-    return "\n".join(out) + "\n"
+        data[key] = {f.name: getattr(part, f.name) for f in fields(part)}
+    return toml_document(data)
 
 
 def _room_names(n: int) -> list[str]:

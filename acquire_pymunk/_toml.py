@@ -1,0 +1,63 @@
+"""The one TOML writer of the package: plain values on one line, tables and arrays of tables.
+
+Scenario files and experiment configs are read by people, so short arrays stay on one line
+(``min = [0.0, 0.0]``), which TOML libraries that write arrays one item a line do not do.
+
+>>> print(toml_document({"name": "w", "rooms": [{"min": (0.0, 0.0)}], "robot": {"radius": 0.5}}))
+name = "w"
+<BLANKLINE>
+[[rooms]]
+min = [0.0, 0.0]
+<BLANKLINE>
+[robot]
+radius = 0.5
+<BLANKLINE>
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from enum import Enum
+
+__all__ = ["toml_document", "toml_value"]
+
+
+def toml_value(value: object) -> str:
+    """One TOML value: bool, int, finite float, string, enum (its value) or an array of these."""
+    if isinstance(value, Enum):
+        value = value.value
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int):
+        return str(value)
+    if isinstance(value, float):
+        if not math.isfinite(value):
+            raise ValueError(f"TOML has no value for {value!r} here")
+        return repr(value)
+    if isinstance(value, str):
+        escaped = value.replace("\\", "\\\\").replace('"', '\\"').replace("\n", "\\n")
+        return f'"{escaped}"'
+    if isinstance(value, tuple | list):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"cannot write {type(value).__name__} as a TOML value")
+
+
+def _is_table_array(value: object) -> bool:
+    return isinstance(value, list) and bool(value) and all(isinstance(v, Mapping) for v in value)
+
+
+def toml_document(data: Mapping[str, object]) -> str:
+    """A TOML document: top-level values first, then arrays of tables and tables (one level)."""
+    lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not _nested(v)]
+    for key, value in data.items():
+        if _is_table_array(value):
+            for table in value:
+                lines += ["", f"[[{key}]]", *(f"{k} = {toml_value(v)}" for k, v in table.items())]
+        elif isinstance(value, Mapping):
+            lines += ["", f"[{key}]", *(f"{k} = {toml_value(v)}" for k, v in value.items())]
+    return "\n".join(lines) + "\n"
+
+
+def _nested(value: object) -> bool:
+    return isinstance(value, Mapping) or _is_table_array(value)
