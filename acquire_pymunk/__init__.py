@@ -8,6 +8,7 @@
 - experiments: :mod:`acquire_pymunk.experiments` and the ``acquire-pymunk`` command.
 """
 
+from acquire_pymunk._version import package_version
 from acquire_pymunk.backends import Backend, Simulator, make_simulator
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, FilterKind, SubgoalMap
 from acquire_pymunk.dynamics import DynamicsParams, RobotState
@@ -56,6 +57,7 @@ __all__ = [
     "run_agent",
 ]
 
-__version__ = "0.1.0"
+__version__ = package_version()
+"""The installed version (from the package metadata, the one place it is written)."""
 
 register_envs()

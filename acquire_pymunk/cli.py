@@ -16,6 +16,7 @@ import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
+from typing import NoReturn
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.scenario import (
@@ -111,8 +112,20 @@ def _experiment_config(args: argparse.Namespace):
     from dataclasses import replace
 
     from acquire_pymunk.discovery.filters import FilterKind
-    from acquire_pymunk.experiments.config import ExperimentConfig, preset, with_overrides
+    from acquire_pymunk.experiments.config import (
+        ExperimentConfig,
+        parse_overrides,
+        preset,
+        with_overrides,
+    )
 
+    sets = parse_overrides(args.set or [])
+    if args.filter and "filter" in sets and sets["filter"] != args.filter:
+        raise ConfigError(
+            "--set filter",
+            sets["filter"],
+            f"contradicts --filter {args.filter}; give the filter once",
+        )
     config = preset(args.preset) if args.preset else ExperimentConfig()
     changes = {
         key: value
@@ -152,66 +165,94 @@ def _cmd_run(args: argparse.Namespace) -> int:
         config.backend.value, out,
     )  # fmt: skip
     try:
-        results = run_experiment(config, out, executor, force=args.force)
+        results = run_experiment(
+            config, out, executor, force=args.force, command_line=["acquire-pymunk", *args.argv]
+        )
     finally:
         executor.close()
     print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
     if not args.no_plot:
-        report = write_report(out)
-        print(f"figures and {report} written")
+        report = write_report(out, log_scale=args.log)
+        print(f"figures, tables and {report} written")
     return 0
 
 
 def _cmd_plot(args: argparse.Namespace) -> int:
     from acquire_pymunk.experiments.report import write_report
 
-    out = Path(args.dir)
-    if not (out / "config.toml").exists():
-        raise ConfigError("DIR", str(out), "is not an experiment folder (no config.toml)")
-    print(f"wrote {write_report(out)}")
+    print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
     return 0
+
+
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one line, like every other error of the command."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
+
+
+def _formatter(prog: str) -> argparse.HelpFormatter:
+    return argparse.ArgumentDefaultsHelpFormatter(prog, max_help_position=32)
 
 
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
-    parser = argparse.ArgumentParser(
+    from acquire_pymunk._version import package_version
+
+    # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument(
+        "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help="log progress"
+    )
+    common = {"parents": [verbose], "formatter_class": _formatter}
+    parser = _Parser(
         prog="acquire-pymunk",
         description="acQuire-macros on a Pymunk-backed robot foraging world.",
+        formatter_class=_formatter,
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
-    sub = parser.add_subparsers(dest="command", required=True)
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
 
-    sc = sub.add_parser("scenario", help="list, show and generate scenario files")
-    scs = sc.add_subparsers(dest="scenario_command", required=True)
-    p = scs.add_parser("list", help="the bundled scenarios")
+    sc = sub.add_parser("scenario", help="list, show and generate scenario files", **common)
+    scs = sc.add_subparsers(dest="scenario_command", required=True, parser_class=_Parser)
+    p = scs.add_parser("list", help="the bundled scenarios", **common)
     p.add_argument("--names", action="store_true", help="print only the names")
     p.set_defaults(func=_cmd_scenario_list)
-    p = scs.add_parser("show", help="validate a scenario, print a summary, draw its map")
+    p = scs.add_parser("show", help="validate a scenario, print a summary, draw its map", **common)
     p.add_argument("scenario", help="bundled name or path to a .toml file")
     p.add_argument("--picture", metavar="FILE.png", help="save a map of the world")
     p.set_defaults(func=_cmd_scenario_show)
-    p = scs.add_parser("new", help="write an n-room scenario file")
+    p = scs.add_parser("new", help="write an n-room scenario file", **common)
     p.add_argument("--rooms", type=int, required=True, help="number of rooms (>= 2)")
-    p.add_argument("--layout", choices=["row", "grid"], default="row")
+    p.add_argument("--layout", choices=["row", "grid"], default="row", help="room arrangement")
     p.add_argument("--room-size", type=float, default=10.0, help="room side in feet")
     p.add_argument("--door-width", type=float, default=3.0, help="door width in feet")
     p.add_argument("--name", help="scenario name (default: the file's stem)")
-    p.add_argument("-o", "--output", required=True, metavar="FILE.toml")
+    p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)
 
-    p = sub.add_parser("validate", help="check the Pymunk backend against the analytic dynamics")
+    p = sub.add_parser(
+        "validate", help="check the Pymunk backend against the analytic dynamics", **common
+    )
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="default: all bundled")
-    p.add_argument("--rollouts", type=int, default=20)
-    p.add_argument("--steps", type=int, default=5000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--rollouts", type=int, default=20, help="random rollouts per scenario")
+    p.add_argument("--steps", type=int, default=5000, help="steps per rollout")
+    p.add_argument("--seed", type=int, default=0, help="root seed of the rollouts")
     p.set_defaults(func=_cmd_validate)
 
-    p = sub.add_parser("simulate", help="roll out a simple policy and save a picture or animation")
+    p = sub.add_parser(
+        "simulate", help="roll out a simple policy and save a picture or animation", **common
+    )
     p.add_argument("scenario", help="bundled name or path to a .toml file")
-    p.add_argument("--backend", choices=["pymunk", "analytic"], default="pymunk")
-    p.add_argument("--policy", choices=["random", "forward"], default="forward")
-    p.add_argument("--steps", type=int, default=2000)
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--backend", choices=["pymunk", "analytic"], default="pymunk", help="physics backend"
+    )
+    p.add_argument(
+        "--policy", choices=["random", "forward"], default="forward", help="the policy to roll out"
+    )
+    p.add_argument("--steps", type=int, default=2000, help="steps to simulate")
+    p.add_argument("--seed", type=int, default=0, help="seed of the policy and the world")
     p.add_argument("--frames", type=int, default=300, help="most frames in an animation")
     p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
@@ -220,30 +261,41 @@ def build_parser() -> argparse.ArgumentParser:
         "run",
         help="run an experiment: runs x steps per agent, resumable; then plot it",
         description="Flags override the preset (default: the paper's experiment, acquire and "
-        "primitive agents); --set overrides any learning or discovery parameter.",
+        "primitive agents); --set overrides any learning or discovery parameter. Flags "
+        "without a default shown take the preset's value.",
+        **common,
     )
-    p.add_argument("--preset", choices=["quick", "paper"])
+    p.add_argument("--preset", choices=["quick", "paper"], help="a named configuration")
     p.add_argument("--scenario", help="bundled name or .toml path (default two_rooms)")
-    p.add_argument("--backend", choices=["pymunk", "analytic"])
+    p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics backend (pymunk)")
     p.add_argument(
         "--agent", nargs="+", choices=["acquire", "primitive", "doorway", "scripted"],
-        help="one or more agents",
+        help="one or more agents (acquire primitive)",
     )  # fmt: skip
-    p.add_argument("--filter", choices=["paper", "auto"], help="the acQuire agent's filter-macro")
-    p.add_argument("--runs", type=int)
-    p.add_argument("--steps", type=int)
-    p.add_argument("--seed", type=int)
+    p.add_argument(
+        "--filter", choices=["paper", "auto"], help="the acQuire agent's filter-macro (paper)"
+    )
+    p.add_argument("--runs", type=int, help="runs per agent (30)")
+    p.add_argument("--steps", type=int, help="steps per run (1000000)")
+    p.add_argument("--seed", type=int, help="root seed; run k gets its k-th child (0)")
     p.add_argument("--curve-stride", type=int, help="steps between points of the reward curve")
-    p.add_argument("--set", nargs="*", metavar="KEY=VALUE", help="learning/discovery parameters")
+    p.add_argument(
+        "--set", action="extend", nargs="+", metavar="KEY=VALUE",
+        help="learning/discovery parameters; repeatable, each key once",
+    )  # fmt: skip
     p.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
     p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
-    p.add_argument("--out", required=True, metavar="DIR")
+    p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
+    p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=_cmd_run)
 
-    p = sub.add_parser("plot", help="Figure 2 and report.md of an experiment folder")
-    p.add_argument("dir", metavar="DIR")
+    p = sub.add_parser(
+        "plot", help="Figure 2, report.md and the CSV tables of an experiment folder", **common
+    )
+    p.add_argument("dir", metavar="DIR", help="the experiment folder")
+    p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=_cmd_plot)
     return parser
 
@@ -251,7 +303,9 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
+    argv = list(sys.argv[1:] if argv is None else argv)
     args = parser.parse_args(argv)
+    args.argv = argv
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(asctime)s %(levelname)s %(message)s",

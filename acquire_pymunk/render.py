@@ -54,17 +54,36 @@ def draw_world(
     food: bool = True,
     wall_colour: str = WALL_COLOUR,
     door_colour: str = DOOR_COLOUR,
+    label_colour: str = "#666666",
+    outline: str | None = None,
+    zorder: float = 2.0,
 ) -> None:
-    """Draw walls, doorways (dashed), room names and the first food position onto ``ax``."""
+    """Draw walls, doorways (dashed), room names and the first food position onto ``ax``.
+
+    Args:
+        outline: a colour to stroke around walls, doorways and names, so they stay visible on
+            top of an image of any brightness.
+        zorder: drawing order of walls, doorways and names (above an image: > 1).
+    """
+    effects = None
+    if outline is not None:
+        from matplotlib import patheffects
+
+        effects = [patheffects.withStroke(linewidth=4.5, foreground=outline)]
     for w in scenario.walls:
-        ax.plot([w.x0, w.x1], [w.y0, w.y1], color=wall_colour, lw=2.5, solid_capstyle="butt")
+        ax.plot(
+            [w.x0, w.x1], [w.y0, w.y1], color=wall_colour, lw=2.5, solid_capstyle="butt",
+            path_effects=effects, zorder=zorder,
+        )  # fmt: skip
     for op in scenario.door_openings:
         lo, hi = op.span
         if op.orientation == "vertical":
             xs, ys = [op.coordinate, op.coordinate], [lo, hi]
         else:
             xs, ys = [lo, hi], [op.coordinate, op.coordinate]
-        ax.plot(xs, ys, color=door_colour, lw=2.0, ls=(0, (2, 2)))
+        ax.plot(
+            xs, ys, color=door_colour, lw=2.0, ls=(0, (2, 2)), path_effects=effects, zorder=zorder
+        )
     if labels:
         for room in scenario.rooms:
             ax.text(
@@ -73,9 +92,11 @@ def draw_world(
                 room.name,
                 ha="left",
                 va="top",
-                fontsize=11,
-                color="#666666",
+                fontsize=12,
+                color=label_colour,
                 fontweight="bold",
+                path_effects=effects,
+                zorder=zorder,
             )
     if food:
         fx, fy = scenario.food.start

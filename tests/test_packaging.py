@@ -31,18 +31,52 @@ def test_wheel_contains_scenarios_and_marker(wheel):
     assert "acquire_pymunk/py.typed" in names
 
 
-def test_unpacked_wheel_loads_bundled_scenarios_outside_the_checkout(wheel, tmp_path):
+def _run_unpacked(wheel: Path, tmp_path: Path, code: str) -> subprocess.CompletedProcess:
+    """Run ``code`` with only the unpacked wheel on the path, outside the checkout."""
     site = tmp_path / "site"
     zipfile.ZipFile(wheel).extractall(site)
-    code = (
-        "import acquire_pymunk, pathlib; "
-        "s = acquire_pymunk.load_scenario('four_rooms'); "
-        f"assert pathlib.Path(acquire_pymunk.__file__).is_relative_to(pathlib.Path(r'{site}')); "
-        "print(s.n_rooms, s.source)"
-    )
     env = {**os.environ, "PYTHONPATH": str(site)}
     done = subprocess.run(
         [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True
     )
     assert done.returncode == 0, done.stderr
+    return done
+
+
+def test_unpacked_wheel_loads_bundled_scenarios_outside_the_checkout(wheel, tmp_path):
+    site = tmp_path / "site"
+    done = _run_unpacked(
+        wheel,
+        tmp_path,
+        "import acquire_pymunk, pathlib; "
+        "s = acquire_pymunk.load_scenario('four_rooms'); "
+        f"assert pathlib.Path(acquire_pymunk.__file__).is_relative_to(pathlib.Path(r'{site}')); "
+        "print(s.n_rooms, s.source)",
+    )
     assert done.stdout.startswith("4 ") and str(site) in done.stdout
+
+
+def test_wheel_metadata_licence_and_attribution(wheel):
+    z = zipfile.ZipFile(wheel)
+    meta_name = next(n for n in z.namelist() if n.endswith(".dist-info/METADATA"))
+    meta = z.read(meta_name).decode()
+    assert "License-Expression: MIT" in meta
+    assert any(n.endswith(".dist-info/licenses/LICENSE") for n in z.namelist())
+    assert (ROOT / "LICENSE").read_text().startswith("MIT License")
+    assert "Classifier: Intended Audience :: Science/Research" in meta
+    assert "Project-URL: " in meta
+    summary = next(line for line in meta.splitlines() if line.startswith("Summary: "))
+    title = "acQuire-macros: An Algorithm for Automatically Learning Macro-actions"
+    readme_intro = (ROOT / "README.md").read_text().split("\n\n")[1]
+    for text in (" ".join(summary.split()), " ".join(readme_intro.split())):
+        assert "McGovern" in text and title in text and "Sutton" not in text
+
+
+def test_unpacked_wheel_has_a_version_and_no_git_commit(wheel, tmp_path):
+    done = _run_unpacked(
+        wheel,
+        tmp_path,
+        "import acquire_pymunk; from acquire_pymunk.experiments.provenance import git_commit; "
+        "print(acquire_pymunk.__version__, git_commit())",
+    )
+    assert done.stdout.split()[0] == "0.1.0" and "(None, None)" in done.stdout

@@ -2,8 +2,14 @@
 
 For every cluster, a histogram over 1 ft × 1 ft tiles of the robot's true positions at the steps
 whose observation fell in that cluster (the simulator knows; the agent never sees it). A macro's
-subgoal histogram is its cluster's; its centroid and whether it is near a doorway (within 2.5 ft of
-a doorway's centre, SPEC §8) follow from it.
+subgoal histogram is its cluster's; its centroid and the doorways it is near follow from it.
+
+**The subgoal's tiles** are those holding at least 10 % of its busiest tile's visits (so a stray visit
+does not count); Figure 2 left paints these. **Near a doorway** (SPEC §8: within 2.5 ft): the
+subgoal's tiles fall into connected regions (8-neighbour), and a doorway is near the subgoal when the
+visit-weighted centroid of one of those regions lies within 2.5 ft of the doorway's centre. A
+subgoal in one place is tested by its centroid, as the paper does; a subgoal with two places (the
+hand-coded "a doorway of this room" in a room with two doors) is near both doors.
 """
 
 from __future__ import annotations
@@ -12,18 +18,70 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from scipy import ndimage
 
 from acquire_pymunk.scenario import Scenario
 
-__all__ = ["NEAR_DOORWAY", "SubgoalMap", "SubgoalSummary", "near_doorway"]
+__all__ = [
+    "NEAR_DOORWAY",
+    "SUBGOAL_TILE_FRACTION",
+    "SubgoalMap",
+    "SubgoalSummary",
+    "near_doorway",
+    "subgoal_doorways",
+    "subgoal_tiles",
+]
 
 NEAR_DOORWAY = 2.5
 """Feet from a doorway's centre within which a subgoal counts as "near the doorway"."""
+
+SUBGOAL_TILE_FRACTION = 0.1
+"""A tile is part of a subgoal when it holds at least this share of the subgoal's busiest tile."""
+
+_EIGHT_NEIGHBOURS = np.ones((3, 3), dtype=bool)
 
 
 def near_doorway(scenario: Scenario, x: float, y: float, radius: float = NEAR_DOORWAY) -> bool:
     """Whether ``(x, y)`` lies within ``radius`` of the centre of one of the world's doorways."""
     return any(math.hypot(x - d.center[0], y - d.center[1]) <= radius for d in scenario.doors)
+
+
+def subgoal_tiles(
+    histogram: np.ndarray, tile_fraction: float = SUBGOAL_TILE_FRACTION
+) -> np.ndarray:
+    """Boolean mask of the tiles that are part of a subgoal (all false if it was never visited)."""
+    top = histogram.max(initial=0)
+    if top == 0:
+        return np.zeros(histogram.shape, dtype=bool)
+    return histogram >= tile_fraction * top
+
+
+def subgoal_doorways(
+    scenario: Scenario,
+    histogram: np.ndarray,
+    tile: float = 1.0,
+    radius: float = NEAR_DOORWAY,
+    tile_fraction: float = SUBGOAL_TILE_FRACTION,
+) -> tuple[int, ...]:
+    """Indices of the doorways (``scenario.doors``) near a subgoal, given its tile histogram.
+
+    The histogram's grid starts at the scenario's lower-left bound, ``tile`` feet per cell.
+    """
+    labels, regions = ndimage.label(subgoal_tiles(histogram, tile_fraction), _EIGHT_NEIGHBOURS)
+    if regions == 0:
+        return ()
+    x0, y0 = scenario.bounds[:2]
+    weights = np.where(labels > 0, histogram, 0).astype(np.float64)
+    index = np.arange(1, regions + 1)
+    mass = ndimage.sum_labels(weights, labels, index)
+    iy, ix = np.indices(histogram.shape)
+    cx = x0 + tile * ndimage.sum_labels(weights * (ix + 0.5), labels, index) / mass
+    cy = y0 + tile * ndimage.sum_labels(weights * (iy + 0.5), labels, index) / mass
+    return tuple(
+        d
+        for d, door in enumerate(scenario.doors)
+        if np.any(np.hypot(cx - door.center[0], cy - door.center[1]) <= radius)
+    )
 
 
 @dataclass(frozen=True)
@@ -35,7 +93,13 @@ class SubgoalSummary:
     x: float
     """Visit-weighted centroid x, feet (nan if never visited)."""
     y: float
-    near_doorway: bool
+    doorways: tuple[int, ...]
+    """Indices of the doorways near the subgoal (see the module docstring)."""
+
+    @property
+    def near_doorway(self) -> bool:
+        """Whether the subgoal is near some doorway."""
+        return bool(self.doorways)
 
 
 class SubgoalMap:
@@ -96,8 +160,8 @@ class SubgoalMap:
     def _summarise(self, hist: np.ndarray) -> SubgoalSummary:
         total = hist.sum()
         if total == 0:
-            return SubgoalSummary(hist, math.nan, math.nan, False)
+            return SubgoalSummary(hist, math.nan, math.nan, ())
         iy, ix = np.indices(hist.shape)
         x = float(self.origin[0] + self.tile * ((ix + 0.5) * hist).sum() / total)
         y = float(self.origin[1] + self.tile * ((iy + 0.5) * hist).sum() / total)
-        return SubgoalSummary(hist, x, y, near_doorway(self.scenario, x, y))
+        return SubgoalSummary(hist, x, y, subgoal_doorways(self.scenario, hist, self.tile))

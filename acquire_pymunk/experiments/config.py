@@ -16,6 +16,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from acquire_pymunk._toml import toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind
 from acquire_pymunk.errors import ConfigError
@@ -28,6 +29,7 @@ __all__ = [
     "ExperimentConfig",
     "config_from_toml",
     "config_to_toml",
+    "parse_overrides",
     "preset",
     "with_overrides",
 ]
@@ -40,6 +42,19 @@ class AgentKind(StrEnum):
     PRIMITIVE = "primitive"
     DOORWAY = "doorway"
     SCRIPTED = "scripted"
+
+    @property
+    def description(self) -> str:
+        """What the agent is, for legends and reports."""
+        return _DESCRIPTIONS[self]
+
+
+_DESCRIPTIONS = {
+    AgentKind.ACQUIRE: "acQuire-macros",
+    AgentKind.PRIMITIVE: "primitive actions only",
+    AgentKind.DOORWAY: "hand-coded doorway macros",
+    AgentKind.SCRIPTED: "scripted forager (no learning)",
+}
 
 
 @dataclass(frozen=True)
@@ -146,25 +161,41 @@ def _coerce(name: str, current: object, text: str) -> object:
     raise ConfigError(f"--set {name}", text, "cannot be set from the command line")
 
 
-def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConfig:
-    """Apply ``KEY=VALUE`` overrides to the learning or discovery parameters (validated).
+def parse_overrides(items: list[str]) -> dict[str, str]:
+    """``KEY=VALUE`` items as a dict of stripped texts.
 
     Raises:
-        ConfigError: for a malformed item, an unknown key or a bad value.
+        ConfigError: for a malformed item or a key given twice.
     """
-    learning = {f.name for f in fields(LearningConfig)}
-    discovery = {f.name for f in fields(DiscoveryConfig)}
-    lchanges: dict[str, object] = {}
-    dchanges: dict[str, object] = {}
+    seen: dict[str, str] = {}
     for item in items:
         key, sep, text = item.partition("=")
         key = key.strip()
         if not sep or not key:
             raise ConfigError("--set", item, "must be KEY=VALUE")
+        if key in seen:
+            raise ConfigError(
+                f"--set {key}", text, f"is given twice (also as {key}={seen[key]}); give it once"
+            )
+        seen[key] = text.strip()
+    return seen
+
+
+def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConfig:
+    """Apply ``KEY=VALUE`` overrides to the learning or discovery parameters (validated).
+
+    Raises:
+        ConfigError: for a malformed item, a key given twice, an unknown key or a bad value.
+    """
+    learning = {f.name for f in fields(LearningConfig)}
+    discovery = {f.name for f in fields(DiscoveryConfig)}
+    lchanges: dict[str, object] = {}
+    dchanges: dict[str, object] = {}
+    for key, text in parse_overrides(items).items():
         if key in learning:
-            lchanges[key] = _coerce(key, getattr(config.learning, key), text.strip())
+            lchanges[key] = _coerce(key, getattr(config.learning, key), text)
         elif key in discovery:
-            dchanges[key] = _coerce(key, getattr(config.discovery, key), text.strip())
+            dchanges[key] = _coerce(key, getattr(config.discovery, key), text)
         else:
             raise ConfigError(
                 "--set", key, f"unknown parameter; known: {sorted(learning | discovery)}"
@@ -179,39 +210,40 @@ def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConf
         raise ConfigError(f"--set {err.field}", err.value, err.problem) from None
 
 
-def _toml_value(v: object) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, StrEnum):
-        return f'"{v.value}"'
-    if isinstance(v, str):
-        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
-    if isinstance(v, tuple | list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, float):
-        return repr(v)
-    return str(v)
+def config_to_toml(config: ExperimentConfig, scenario_file: str | None = None) -> str:
+    """The fully resolved config as TOML (``DIR/config.toml``).
 
-
-def config_to_toml(config: ExperimentConfig) -> str:
-    """The fully resolved config as TOML (``DIR/config.toml``)."""
-    lines = ["# acquire-pymunk experiment: the fully resolved configuration"]
+    Args:
+        scenario_file: written as the ``scenario`` instead of ``config.scenario``: the experiment
+            folder's own copy of the world, relative to the config file.
+    """
+    top: dict[str, Any] = {}
     for f in fields(config):
-        if f.name in ("learning", "discovery"):
-            continue
-        lines.append(f"{f.name} = {_toml_value(getattr(config, f.name))}")
+        if f.name not in ("learning", "discovery"):
+            top[f.name] = getattr(config, f.name)
+    if scenario_file is not None:
+        top["scenario"] = scenario_file
     for part in ("learning", "discovery"):
-        lines += ["", f"[{part}]"]
         obj = getattr(config, part)
-        lines += [f"{f.name} = {_toml_value(getattr(obj, f.name))}" for f in fields(obj)]
-    return "\n".join(lines) + "\n"
+        top[part] = {f.name: getattr(obj, f.name) for f in fields(obj)}
+    header = "# acquire-pymunk experiment: the fully resolved configuration\n"
+    return header + toml_document(top)
 
 
 def config_from_toml(path: str | Path) -> ExperimentConfig:
-    """Read a config written by :func:`config_to_toml` (names the file on any error)."""
+    """Read a config written by :func:`config_to_toml` (names the file on any error).
+
+    A relative ``scenario`` path that names a file beside the config is taken from there.
+    """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
+        world = data.get("scenario")
+        if isinstance(world, str) and not Path(world).is_absolute():
+            # a relative path is relative to the config file (the experiment folder's own world)
+            beside = path.parent / world
+            if beside.is_file():
+                data["scenario"] = str(beside)
         learning = LearningConfig(**data.pop("learning", {}))
         discovery = DiscoveryConfig(**data.pop("discovery", {}))
         if "agents" in data:

@@ -1,12 +1,15 @@
 """The paper's Figure 2 from experiment results. Each function takes data and returns a ``Figure``.
 
-Left: over the acQuire runs, how often each 1 ft tile of the world was part of a macro's subgoal. A
-tile is part of a macro's subgoal when it holds at least ``tile_fraction`` of the macro's busiest
-tile's visits (so a stray visit does not paint the map).
+Left: the share of acQuire runs (0-1) in which each 1 ft tile was part of some macro's subgoal. A
+tile is part of a macro's subgoal when it holds at least 10 % of the visits of the macro's busiest
+tile (:func:`~acquire_pymunk.discovery.inverse.subgoal_tiles`), so a stray visit does not paint
+the map. Dashed circles mark the 2.5 ft "near a doorway" zones.
 
-Right: mean cumulative reward, with a band of ± one standard error, of the acQuire runs with a macro
-ending in a tile chosen at least ``threshold`` times (15 of 30 runs in the paper, scaled with the run
-count) against the other acQuire runs, beside the baselines and the scripted ceiling.
+Right: the paper's split of the acQuire runs: runs with a macro whose subgoal covers a tile chosen
+at least ``threshold`` times over all runs (15 of 30 in the paper, scaled with the run count)
+against the other acQuire runs, beside the baselines; mean cumulative reward with its 95 %
+confidence band (Student t over runs), and beside it the learning speed (reward per 10,000
+steps). The scripted forager is a dashed reference line that does not set the scale.
 """
 
 from __future__ import annotations
@@ -17,40 +20,68 @@ from dataclasses import dataclass
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from scipy import stats
 
+from acquire_pymunk.discovery.inverse import NEAR_DOORWAY, SUBGOAL_TILE_FRACTION, subgoal_tiles
+from acquire_pymunk.experiments.config import AgentKind
 from acquire_pymunk.experiments.results import RunResult
 from acquire_pymunk.render import draw_world
 from acquire_pymunk.scenario import Scenario
 
-__all__ = ["SubgoalPartition", "fig2_left", "fig2_right", "partition_runs", "subgoal_tile_counts"]
+__all__ = [
+    "SubgoalPartition",
+    "fig2_left",
+    "fig2_right",
+    "partition_runs",
+    "reward_rate",
+    "subgoal_run_share",
+    "subgoal_tile_counts",
+]
 
-COLOURS = {
-    "acquire: frequent subgoals": "#d62828",
-    "acquire: other": "#f77f00",
-    "primitive": "#264653",
-    "doorway": "#2a9d8f",
-    "scripted": "#6c757d",
+FREQUENT, OTHER = "acquire: frequent subgoals", "acquire: other"
+
+_STYLE = {  # colour, line width, line style: distinct styles keep overlapping means visible
+    FREQUENT: ("#d62828", 2.6, "-"),
+    OTHER: ("#f77f00", 1.6, (0, (5, 2))),
+    "primitive": ("#264653", 1.6, "-."),
+    "doorway": ("#2a9d8f", 1.6, (0, (1, 1.5))),
+    "scripted": ("#6c757d", 1.2, (0, (6, 3))),
 }
 
 
-def macro_tiles(histogram: np.ndarray, tile_fraction: float = 0.1) -> np.ndarray:
-    """Boolean mask of the tiles that are part of a macro's subgoal."""
-    top = histogram.max(initial=0)
-    if top == 0:
-        return np.zeros(histogram.shape, dtype=bool)
-    return histogram >= tile_fraction * top
-
-
-def subgoal_tile_counts(results: list[RunResult], tile_fraction: float = 0.1) -> np.ndarray:
-    """Per tile: how many macros (over all the given runs) had it in their subgoal."""
+def _subgoal_masks(
+    results: list[RunResult], tile_fraction: float
+) -> tuple[tuple[int, ...], list[list[np.ndarray]]] | None:
+    """The tile grid's shape and, per run, each macro's subgoal tiles (None without macros)."""
     shapes = [r.macro_histograms.shape[1:] for r in results if len(r.macro_histograms)]
     if not shapes:
+        return None
+    return shapes[0], [
+        [subgoal_tiles(h, tile_fraction) for h in r.macro_histograms] for r in results
+    ]
+
+
+def subgoal_tile_counts(
+    results: list[RunResult], tile_fraction: float = SUBGOAL_TILE_FRACTION
+) -> np.ndarray:
+    """Per tile: how many macros (over all the given runs) had it in their subgoal."""
+    masks = _subgoal_masks(results, tile_fraction)
+    if masks is None:
         return np.zeros((0, 0), dtype=np.int64)
-    counts = np.zeros(shapes[0], dtype=np.int64)
-    for r in results:
-        for h in r.macro_histograms:
-            counts += macro_tiles(h, tile_fraction)
-    return counts
+    shape, per_run = masks
+    return sum((m.astype(np.int64) for run in per_run for m in run), np.zeros(shape, np.int64))
+
+
+def subgoal_run_share(
+    results: list[RunResult], tile_fraction: float = SUBGOAL_TILE_FRACTION
+) -> np.ndarray:
+    """Per tile: the share of runs (0-1) with some macro whose subgoal includes it."""
+    masks = _subgoal_masks(results, tile_fraction)
+    if masks is None:
+        return np.zeros((0, 0), dtype=np.float64)
+    shape, per_run = masks
+    hits = [np.logical_or.reduce(run, axis=0) if run else np.zeros(shape, bool) for run in per_run]
+    return np.mean(hits, axis=0)
 
 
 @dataclass(frozen=True)
@@ -63,11 +94,14 @@ class SubgoalPartition:
     """Runs with a macro whose subgoal covers a frequent tile."""
     other: list[RunResult]
     frequent_near_doorway: float
-    """Fraction of the frequent tiles' macros whose centroid is near a doorway."""
+    """Fraction of the frequent tiles' macros whose subgoal is near a doorway."""
 
 
 def partition_runs(
-    results: list[RunResult], tile_fraction: float = 0.1, paper_threshold: float = 15 / 30
+    results: list[RunResult],
+    scenario: Scenario,
+    tile_fraction: float = SUBGOAL_TILE_FRACTION,
+    paper_threshold: float = 15 / 30,
 ) -> SubgoalPartition:
     """Split runs by whether one of their macros ends in a frequently chosen tile."""
     counts = subgoal_tile_counts(results, tile_fraction)
@@ -78,76 +112,182 @@ def partition_runs(
         hits = [
             i
             for i, h in enumerate(r.macro_histograms)
-            if (macro_tiles(h, tile_fraction) & frequent_tiles).any()
+            if (subgoal_tiles(h, tile_fraction) & frequent_tiles).any()
         ]
         (frequent if hits else other).append(r)
-        near += [bool(r.macro_near_doorway[i]) for i in hits]
+        doorways = r.macro_doorways(scenario) if hits else []
+        near += [bool(doorways[i]) for i in hits]
     return SubgoalPartition(threshold, frequent, other, float(np.mean(near)) if near else math.nan)
 
 
-def fig2_left(scenario: Scenario, results: list[RunResult], tile_fraction: float = 0.1) -> Figure:
-    """The world map with the count per 1 ft tile of how often it was part of a macro's subgoal."""
+def fig2_left(
+    scenario: Scenario, results: list[RunResult], tile_fraction: float = SUBGOAL_TILE_FRACTION
+) -> Figure:
+    """The world map with, per 1 ft tile, the share of runs whose macros had it in a subgoal."""
+    from matplotlib.patches import Circle
+
     x0, y0, x1, y1 = scenario.bounds
-    fig = Figure(figsize=(8.0, max(3.0, 8.0 * (y1 - y0) / (x1 - x0) * 0.9)), layout="constrained")
+    aspect = (y1 - y0) / (x1 - x0)
+    fig = Figure(figsize=(8.0, max(3.6, 8.0 * aspect * 0.85 + 1.2)), layout="constrained")
     FigureCanvasAgg(fig)
     ax = fig.add_subplot()
-    counts = subgoal_tile_counts(results, tile_fraction)
-    if counts.size:
+    share = subgoal_run_share(results, tile_fraction)
+    if share.size:
         image = ax.imshow(
-            counts,
+            share,
             origin="lower",
-            extent=(x0, x0 + counts.shape[1], y0, y0 + counts.shape[0]),
-            cmap="gray",
+            extent=(x0, x0 + share.shape[1], y0, y0 + share.shape[0]),
+            cmap="viridis",
+            vmin=0.0,
+            vmax=1.0,
             interpolation="nearest",
+            zorder=1,
         )
-        fig.colorbar(image, ax=ax, shrink=0.8, label="times part of a macro's subgoal")
-    # walls in blue, doorways in green: both stand out on the grey counts, as in the paper
-    draw_world(ax, scenario, labels=True, food=False, wall_colour="#1f77b4", door_colour="#2ca02c")
+        fig.colorbar(image, ax=ax, shrink=0.85, label="share of runs with a subgoal on the tile")
+    for door in scenario.doors:
+        ax.add_patch(
+            Circle(
+                door.center, NEAR_DOORWAY, fill=False, ec="#ff4fa3", lw=1.2, ls=(0, (3, 2)),
+                zorder=3,
+            )
+        )  # fmt: skip
+    draw_world(
+        ax, scenario, labels=True, food=False, wall_colour="white", door_colour="#ff4fa3",
+        label_colour="white", outline="black", zorder=4,
+    )  # fmt: skip
     n_macros = sum(len(r.macro_names) for r in results)
     ax.set_title(
-        f"Subgoal locations of acQuire's macros: {n_macros} macros over {len(results)} runs"
+        f"Where acQuire-macros put its subgoals: {scenario.name}, {len(results)} runs, "
+        f"{n_macros} macros",
+        fontsize=11,
     )
     ax.set_aspect("equal")
     ax.set_xlim(x0 - 0.3, x1 + 0.3)
     ax.set_ylim(y0 - 0.3, y1 + 0.3)
     ax.set_xlabel("x (ft)")
     ax.set_ylabel("y (ft)")
+    fig.text(
+        0.01, 0.005,
+        f"A tile is in a macro's subgoal when it holds ≥ {tile_fraction:.0%} of the visits of the "
+        f"macro's busiest tile. Pink: doorways, with their {NEAR_DOORWAY} ft 'near a doorway' zones.",
+        fontsize=7.5, ha="left", va="bottom", color="#333333",
+    )  # fmt: skip
     return fig
 
 
-def _band(ax, results: list[RunResult], label: str, colour: str, lw: float) -> None:
-    if not results:
-        return
-    curves = np.array([r.curve for r in results], dtype=float)
-    steps = np.arange(1, curves.shape[1] + 1) * results[0].curve_stride
-    mean = curves.mean(axis=0)
-    sem = curves.std(axis=0, ddof=1) / math.sqrt(len(curves)) if len(curves) > 1 else 0 * mean
-    ax.plot(steps, mean, color=colour, lw=lw, label=f"{label} (n={len(results)})")
-    ax.fill_between(steps, mean - sem, mean + sem, color=colour, alpha=0.2, lw=0)
+RATE_WINDOW = 10_000
+"""Steps of the trailing window of the learning-speed panel."""
 
 
-def fig2_right(partition: SubgoalPartition, baselines: dict[str, list[RunResult]]) -> Figure:
-    """Mean cumulative reward (± one standard error) per group of runs."""
-    fig = Figure(figsize=(8.0, 5.0), layout="constrained")
+def reward_rate(result: RunResult, window: int = RATE_WINDOW) -> tuple[np.ndarray, np.ndarray]:
+    """Steps and reward per ``window`` steps over the trailing window, once a window has passed.
+
+    The window is rounded to whole curve points (at least one, at most the whole run).
+    """
+    k = min(len(result.curve), max(1, round(window / result.curve_stride)))
+    curve = np.concatenate(([0], result.curve))
+    steps = np.arange(len(curve)) * result.curve_stride
+    rate = (curve[k:] - curve[:-k]) * window / (k * result.curve_stride)
+    return steps[k:], rate
+
+
+def _mean_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Mean over runs (axis 0) and the half-width of its 95 % Student-t interval."""
+    mean = series.mean(axis=0)
+    n = len(series)
+    if n < 2:
+        return mean, np.zeros_like(mean)
+    half = stats.t.ppf(0.975, n - 1) * series.std(axis=0, ddof=1) / math.sqrt(n)
+    return mean, half
+
+
+def _groups(
+    partition: SubgoalPartition | None, by_agent: dict[str, list[RunResult]]
+) -> list[tuple[str, str, list[RunResult]]]:
+    """(style key, legend label, runs) of every learner group to draw."""
+    groups = []
+    if partition is not None:
+        t = partition.threshold
+        both = partition.frequent and partition.other
+        if partition.frequent:
+            label = (
+                f"acQuire, runs with a subgoal on a tile chosen ≥ {t}×"
+                if both
+                else f"acQuire (every run has a subgoal on a tile chosen ≥ {t}×)"
+            )
+            groups.append((FREQUENT, f"{label} (n={len(partition.frequent)})", partition.frequent))
+        if partition.other:
+            label = (
+                "acQuire, the other runs"
+                if both
+                else f"acQuire (no run has a subgoal on a tile chosen ≥ {t}×)"
+            )
+            groups.append((OTHER, f"{label} (n={len(partition.other)})", partition.other))
+    for kind in (AgentKind.PRIMITIVE, AgentKind.DOORWAY):
+        runs = by_agent.get(kind.value, [])
+        if runs:
+            groups.append((kind.value, f"{kind.description} (n={len(runs)})", runs))
+    return groups
+
+
+def _panels(runs: list[RunResult]) -> list[tuple[object, np.ndarray, np.ndarray]]:
+    """Per panel (cumulative, rate): its axis slot, the steps and the runs' series."""
+    steps = np.arange(1, len(runs[0].curve) + 1) * runs[0].curve_stride
+    rates = [reward_rate(r) for r in runs]
+    cumulative = np.array([r.curve for r in runs], dtype=float)
+    return [(0, steps, cumulative), (1, rates[0][0], np.array([r for _, r in rates]))]
+
+
+def fig2_right(
+    partition: SubgoalPartition | None,
+    by_agent: dict[str, list[RunResult]],
+    *,
+    log_scale: bool = False,
+    scenario_name: str = "",
+) -> Figure:
+    """Cumulative reward and reward per 10k steps by group, means with 95 % CI bands."""
+    fig = Figure(figsize=(13.0, 5.2), layout="constrained")
     FigureCanvasAgg(fig)
-    ax = fig.add_subplot()
-    _band(
-        ax,
-        partition.frequent,
-        "acquire: frequent subgoals",
-        COLOURS["acquire: frequent subgoals"],
-        2.8,
+    axes = fig.subplots(1, 2)
+    ax_cum, ax_rate = axes
+    top = {ax_cum: 0.0, ax_rate: 0.0}
+    for key, label, runs in _groups(partition, by_agent):
+        colour, lw, ls = _STYLE[key]
+        for slot, steps, series in _panels(runs):
+            ax = axes[slot]
+            mean, half = _mean_band(series)
+            ax.plot(steps, mean, color=colour, lw=lw, ls=ls, label=label)
+            ax.fill_between(steps, mean - half, mean + half, color=colour, alpha=0.18, lw=0)
+            top[ax] = max(top[ax], float((mean + half).max(initial=0.0)))
+    scripted = by_agent.get(AgentKind.SCRIPTED.value, [])
+    for ax in (ax_cum, ax_rate):
+        ax.set_ylim(0.0 if not log_scale else None, top[ax] * 1.08 if top[ax] > 0 else None)
+    if scripted:
+        colour, lw, ls = _STYLE["scripted"]
+        for slot, steps, series in _panels(scripted):
+            ax = axes[slot]
+            values = series.mean(axis=0)
+            label = f"{AgentKind.SCRIPTED.description}, reference: {values[-1]:,.0f} at the end"
+            ax.plot(steps, values, color=colour, lw=lw, ls=ls, scaley=False, label=label)
+            if top[ax] > 0 and values[-1] > ax.get_ylim()[1]:
+                ax.text(
+                    0.99, 0.02, f"scripted forager ends at {values[-1]:,.0f}, above this axis",
+                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5, color=colour,
+                )  # fmt: skip
+    if log_scale:
+        ax_cum.set_yscale("log")
+    ax_cum.set_ylabel("cumulative reward (food eaten)" + (", log scale" if log_scale else ""))
+    ax_rate.set_ylabel(f"reward per {RATE_WINDOW:,} steps (trailing window)")
+    for ax in (ax_cum, ax_rate):
+        ax.set_xlabel("step")
+        ax.grid(alpha=0.3)
+    ax_cum.set_title("Cumulative reward", fontsize=11)
+    ax_rate.set_title("Learning speed", fontsize=11)
+    ax_cum.legend(loc="upper left", fontsize=8.5)
+    world = f" on {scenario_name}" if scenario_name else ""
+    fig.suptitle(
+        f"Food eaten{world} by acQuire-macros runs, split by where their subgoals lie, and the "
+        "baselines (means over runs, shaded: 95 % confidence interval of the mean)",
+        fontsize=11,
     )
-    _band(ax, partition.other, "acquire: other", COLOURS["acquire: other"], 1.4)
-    for name in ("primitive", "doorway", "scripted"):
-        _band(ax, baselines.get(name, []), name, COLOURS[name], 1.4)
-    ax.set_xlabel("step")
-    # symlog: the scripted ceiling is ten to a hundred times the learners; linear below 10 food
-    ax.set_yscale("symlog", linthresh=10.0)
-    ax.set_ylabel("cumulative reward (food eaten, symlog scale)")
-    ax.set_title(
-        f"acQuire runs with a macro ending in a tile chosen ≥ {partition.threshold} times vs the rest"
-    )
-    ax.legend(loc="upper left", fontsize=9)
-    ax.grid(alpha=0.3)
     return fig

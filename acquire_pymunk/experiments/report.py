@@ -1,19 +1,33 @@
-"""``acquire-pymunk plot DIR``: Figure 2 and ``report.md`` from an experiment folder."""
+"""``acquire-pymunk plot DIR``: Figure 2, ``report.md`` and the tables of an experiment folder.
+
+Everything is read from the folder itself (``config.toml``, ``scenario.toml``, ``runs/``), so it
+works from any directory. The statistics are :mod:`acquire_pymunk.experiments.stats`'s, seeded
+from the experiment's root seed, so the same folder always gives the same report.
+"""
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import fields
 from pathlib import Path
 
 import numpy as np
 
-from acquire_pymunk.experiments.config import ExperimentConfig, config_from_toml
-from acquire_pymunk.experiments.results import RunResult
+from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig
+from acquire_pymunk.experiments.folder import Folder, open_folder
+from acquire_pymunk.experiments.provenance import read_provenance
+from acquire_pymunk.experiments.results import RunResult, write_tables, write_text_atomic
 from acquire_pymunk.experiments.runner import load_results
-from acquire_pymunk.scenario import load_scenario
+from acquire_pymunk.experiments.stats import CONFIDENCE, compare, summarise
+from acquire_pymunk.scenario import Scenario
 
-__all__ = ["command_for", "write_report"]
+__all__ = ["FIGURES", "command_for", "write_report"]
+
+FIGURES = ("fig2_left_subgoals.png", "fig2_right_reward.png")
+"""The figure files of an experiment folder."""
+
+_STATS_KEY = 0x5747  # spawn key that keeps the report's bootstrap streams apart from the runs'
 
 
 def command_for(config: ExperimentConfig, out_dir: str | Path) -> str:
@@ -47,37 +61,108 @@ def command_for(config: ExperimentConfig, out_dir: str | Path) -> str:
     return " ".join(parts)
 
 
-def _stats(results: list[RunResult]) -> dict[str, float]:
-    totals = np.array([r.total_reward for r in results])
-    last = np.array([r.reward_per_10k(0.9) for r in results])
-    macros = np.array([len(r.macro_names) for r in results])
-    doorway = np.array([bool(r.macro_near_doorway.any()) for r in results])
-    return {
-        "n": len(results),
-        "total_mean": float(totals.mean()),
-        "total_std": float(totals.std(ddof=1)) if len(totals) > 1 else 0.0,
-        "last_mean": float(last.mean()),
-        "last_std": float(last.std(ddof=1)) if len(last) > 1 else 0.0,
-        "doorway_fraction": float(doorway.mean()),
-        "macros_mean": float(macros.mean()),
-    }
+def _fmt(x: float, digits: int = 0) -> str:
+    return "–" if math.isnan(x) else f"{x:,.{digits}f}"
 
 
-def write_report(out_dir: str | Path) -> Path:
-    """Write ``fig2_left_subgoals.png``, ``fig2_right_reward.png`` and ``report.md`` into ``out_dir``."""
+def _ci(ci: tuple[float, float], digits: int = 0) -> str:
+    return f"[{_fmt(ci[0], digits)}, {_fmt(ci[1], digits)}]"
+
+
+def _p(p: float) -> str:
+    if math.isnan(p):
+        return "–"
+    return "< 0.001" if p < 0.001 else f"{p:.3f}"
+
+
+def _next(seeds: np.random.SeedSequence) -> np.random.SeedSequence:
+    """The next child of the report's seed: each statistic gets its own stream, in table order."""
+    return seeds.spawn(1)[0]
+
+
+def _agent_table(
+    by_agent: dict[str, list[RunResult]], scenario: Scenario, seeds: np.random.SeedSequence
+) -> list[str]:
+    n_doors = len(scenario.doors)
+    lines = [
+        "| agent | runs | total reward: mean [95% CI] | IQM | reward / 10k steps, last 10%: "
+        "mean [95% CI] | runs with a subgoal near a doorway | doorways with a subgoal, per run "
+        f"(of {n_doors}) | macros / run | macro success rate |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
+    for agent, rs in by_agent.items():
+        total = summarise(np.array([r.total_reward for r in rs]), _next(seeds))
+        last = summarise(np.array([r.reward_per_10k(0.9) for r in rs]), _next(seeds))
+        doors = np.array([r.doorways_with_subgoal(scenario) for r in rs])
+        near = np.mean([any(r.macro_doorways(scenario)) for r in rs])
+        macros = np.mean([len(r.macro_names) for r in rs])
+        executions = sum(int(r.macro_executions.sum()) for r in rs)
+        successes = sum(int(r.macro_successes.sum()) for r in rs)
+        rate = f"{successes / executions:.1%}" if executions else "–"
+        lines.append(
+            f"| {agent} | {total.n} | {_fmt(total.mean)} {_ci(total.ci)} | {_fmt(total.iqm)} | "
+            f"{_fmt(last.mean, 1)} {_ci(last.ci, 1)} | {near:.0%} | {doors.mean():.2f} | "
+            f"{macros:.1f} | {rate} |"
+        )
+    return lines
+
+
+def _pair_table(by_agent: dict[str, list[RunResult]], seeds: np.random.SeedSequence) -> list[str]:
+    lines = [
+        "| B vs A | mean(B) − mean(A) [95% CI] | paired by seed | Welch t-test p | "
+        "Mann-Whitney U p | P(B > A) |",
+        "|---|---|---|---|---|---|",
+    ]
+    for (name_a, a), (name_b, b) in itertools.combinations(by_agent.items(), 2):
+        # run k of every agent has seed k: pair them when both agents have the same runs
+        paired = sorted(r.run for r in a) == sorted(r.run for r in b)
+        xa = np.array([r.total_reward for r in sorted(a, key=lambda r: r.run)])
+        xb = np.array([r.total_reward for r in sorted(b, key=lambda r: r.run)])
+        c = compare(xa, xb, _next(seeds), paired=paired)
+        lines.append(
+            f"| {name_b} vs {name_a} | {_fmt(c.difference)} {_ci(c.ci)} | "
+            f"{'yes' if c.paired else 'no'} | {_p(c.welch_p)} | {_p(c.mannwhitney_p)} | "
+            f"{c.p_improvement:.2f} |"
+        )
+    return lines
+
+
+def _provenance_line(folder: Folder) -> list[str]:
+    prov = read_provenance(folder.path / "provenance.json")
+    if prov is None:
+        return []
+    commit = prov.get("git_commit")
+    code = f"commit `{commit[:12]}`" + (" (with local changes)" if prov.get("git_dirty") else "")
+    return [
+        f"acquire_pymunk {prov.get('package_version')}, "
+        + (code if commit else "not from a git checkout")
+        + f"; Python {prov.get('python')}, NumPy {prov.get('numpy')}, Pymunk {prov.get('pymunk')}, "
+        f"numba {prov.get('numba')}; {prov.get('platform')}; started {prov.get('started_at')} "
+        "(`provenance.json` has the full record).",
+        "",
+    ]
+
+
+def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
+    """Write the figures, ``report.md``, ``summary.json``, ``runs.csv`` and ``curves.csv``."""
     from acquire_pymunk.experiments.figures import fig2_left, fig2_right, partition_runs
 
-    out = Path(out_dir)
-    config = config_from_toml(out / "config.toml")
-    scenario = load_scenario(config.scenario)
+    folder = open_folder(out_dir)
+    out, config, scenario = folder.path, folder.config, folder.scenario
     results = load_results(out)
+    write_tables(out, results, scenario)
+    order = [a.value for a in config.agents] + [a.value for a in AgentKind]
     by_agent: dict[str, list[RunResult]] = {}
-    for r in results:
+    for r in sorted(results, key=lambda r: (order.index(r.agent), r.run)):
         by_agent.setdefault(r.agent, []).append(r)
-    acquire = by_agent.get("acquire", [])
-    partition = partition_runs(acquire)
-    fig2_left(scenario, acquire).savefig(out / "fig2_left_subgoals.png", dpi=110)
-    fig2_right(partition, by_agent).savefig(out / "fig2_right_reward.png", dpi=110)
+    acquire = by_agent.get(AgentKind.ACQUIRE.value, [])
+    partition = partition_runs(acquire, scenario) if acquire else None
+    fig2_left(scenario, acquire).savefig(out / FIGURES[0], dpi=110)
+    fig2_right(partition, by_agent, log_scale=log_scale, scenario_name=scenario.name).savefig(
+        out / FIGURES[1], dpi=110
+    )
+    pairs = len(by_agent) * (len(by_agent) - 1) // 2
+    seeds = np.random.SeedSequence(config.seed, spawn_key=(_STATS_KEY,))
     expected = config.runs
     lines = [
         f"# acQuire-macros experiment: {scenario.name}, {config.backend.value} backend",
@@ -85,28 +170,38 @@ def write_report(out_dir: str | Path) -> Path:
         "Reproduce with:",
         "",
         "```sh",
-        command_for(config, out_dir),
+        command_for(config, out),
         "```",
         "",
+        *_provenance_line(folder),
         f"{config.runs} runs x {config.steps:,} steps per agent; filter `{config.filter.value}`; "
-        f"root seed {config.seed}. Finished runs: "
-        + ", ".join(f"{a} {len(rs)}/{expected}" for a, rs in sorted(by_agent.items()))
+        f"root seed {config.seed}; run k of every agent has the same seed. Finished runs: "
+        + ", ".join(f"{a} {len(rs)}/{expected}" for a, rs in by_agent.items())
         + ".",
         "",
-        "| agent | runs | total reward (mean ± std) | reward / 10k steps, last 10% | "
-        "runs with a doorway macro | macros / run |",
-        "|---|---|---|---|---|---|",
+        f"## Per agent ({CONFIDENCE:.0%} percentile-bootstrap CIs of the mean, 10,000 resamples)",
+        "",
+        *_agent_table(by_agent, scenario, seeds),
+        "",
+        "IQM: interquartile mean. A subgoal is near a doorway when one of its regions is centred "
+        "within 2.5 ft of the doorway's centre; macro success rate: the share of macro executions "
+        "that ended in their subgoal.",
+        "",
     ]
-    for agent, rs in sorted(by_agent.items()):
-        st = _stats(rs)
-        lines.append(
-            f"| {agent} | {st['n']} | {st['total_mean']:,.0f} ± {st['total_std']:,.0f} | "
-            f"{st['last_mean']:.1f} ± {st['last_std']:.1f} | {st['doorway_fraction']:.0%} | "
-            f"{st['macros_mean']:.1f} |"
-        )
-    if acquire:
+    if pairs:
+        lines += [
+            "## Pairwise comparisons of total reward",
+            "",
+            *_pair_table(by_agent, seeds),
+            "",
+            "P(B > A): the probability that a run of B earns more than a run of A (ties count "
+            "half), the Mann-Whitney U statistic over n·m.",
+            "",
+        ]
+    if partition is not None:
         near = partition.frequent_near_doorway
         lines += [
+            "## The paper's split of the acQuire runs",
             "",
             f"acQuire runs with a macro ending in a tile chosen ≥ {partition.threshold} times: "
             f"{len(partition.frequent)} of {len(acquire)}"
@@ -115,20 +210,24 @@ def write_report(out_dir: str | Path) -> Path:
         ]
         for name, group in (("frequent", partition.frequent), ("other", partition.other)):
             if group:
-                st = _stats(group)
+                st = summarise(np.array([r.total_reward for r in group]), _next(seeds))
+                last = np.mean([r.reward_per_10k(0.9) for r in group])
                 lines.append(
-                    f"- {name}: total reward {st['total_mean']:,.0f} ± {st['total_std']:,.0f}, "
-                    f"last-10% reward/10k {st['last_mean']:.1f}"
+                    f"- {name}: total reward {_fmt(st.mean)} {_ci(st.ci)}, "
+                    f"last-10% reward/10k {last:.1f}"
                 )
+        lines.append("")
     lines += [
-        "",
         "## Figure 2",
         "",
-        "![subgoal locations](fig2_left_subgoals.png)",
+        f"![subgoal locations]({FIGURES[0]})",
         "",
-        "![cumulative reward](fig2_right_reward.png)",
+        f"![cumulative reward]({FIGURES[1]})",
+        "",
+        "Tables for pandas or R: `runs.csv` (one row per run) and `curves.csv` (agent, run, step, "
+        "cumulative reward).",
         "",
     ]
     path = out / "report.md"
-    path.write_text("\n".join(lines), encoding="utf-8")
+    write_text_atomic(path, "\n".join(lines))
     return path

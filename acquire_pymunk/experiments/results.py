@@ -8,16 +8,25 @@ Layout of ``DIR/runs/<agent>-<k>.npz``:
 ``macro_executions``     times started, int64
 ``macro_successes``      times it ended in its subgoal, int64
 ``macro_subgoal_xy``     subgoal centroid in the world, float64 ``(n, 2)``, nan if never visited
-``macro_near_doorway``   centroid within 2.5 ft of a doorway's centre, bool
 ``macro_dropped``        dropped by the ``auto`` filter, bool
 ``macro_histograms``     true positions per 1 ft tile while in the subgoal, int32 ``(n, ny, nx)``
 ``meta``                 a JSON string: agent, run, seed, steps, curve_stride, total_reward, seconds,
                          macro_names
 =======================  ==========================================================================
+
+Which doorways a macro's subgoal is near is not stored: it is derived from ``macro_histograms`` and
+the experiment's world (:meth:`RunResult.macro_doorways`), so every reader applies the one rule of
+:func:`acquire_pymunk.discovery.inverse.subgoal_doorways`. (Files written before that rule hold a
+``macro_near_doorway`` array, which is ignored.)
+
+Besides the runs, an experiment folder holds ``summary.json``, ``runs.csv`` and ``curves.csv``, all
+written by :func:`write_tables` from the runs and the world.
 """
 
 from __future__ import annotations
 
+import csv
+import io
 import json
 import math
 import os
@@ -26,7 +35,23 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["RunResult", "load_run", "run_name", "save_run", "summary_dict", "write_json_atomic"]
+from acquire_pymunk.discovery.inverse import subgoal_doorways
+from acquire_pymunk.scenario import Scenario
+
+__all__ = [
+    "CURVES_COLUMNS",
+    "RUNS_COLUMNS",
+    "RunResult",
+    "curves_rows",
+    "load_run",
+    "run_name",
+    "runs_rows",
+    "save_run",
+    "summary_dict",
+    "write_json_atomic",
+    "write_tables",
+    "write_text_atomic",
+]
 
 
 @dataclass(frozen=True)
@@ -46,7 +71,6 @@ class RunResult:
     macro_executions: np.ndarray
     macro_successes: np.ndarray
     macro_subgoal_xy: np.ndarray
-    macro_near_doorway: np.ndarray
     macro_dropped: np.ndarray
     macro_histograms: np.ndarray
 
@@ -63,11 +87,19 @@ class RunResult:
         steps = (n - i) * self.curve_stride
         return float(self.curve[-1] - before) * 10_000 / steps
 
+    def macro_doorways(self, scenario: Scenario) -> list[tuple[int, ...]]:
+        """Per macro, the indices of the doorways of ``scenario`` its subgoal is near."""
+        return [subgoal_doorways(scenario, h) for h in self.macro_histograms]
+
+    def doorways_with_subgoal(self, scenario: Scenario) -> int:
+        """How many distinct doorways have some macro's subgoal near them."""
+        return len({d for doors in self.macro_doorways(scenario) for d in doors})
+
     def same_outcome(self, other: RunResult) -> bool:
         """Equal in everything but the wall time."""
         arrays = (
             "curve", "macro_created_at", "macro_executions", "macro_successes",
-            "macro_near_doorway", "macro_dropped", "macro_histograms",
+            "macro_dropped", "macro_histograms",
         )  # fmt: skip
         return (
             (self.agent, self.run, self.seed, self.steps, self.curve_stride, self.total_reward)
@@ -113,7 +145,6 @@ def save_run(result: RunResult, runs_dir: Path) -> Path:
             macro_executions=result.macro_executions,
             macro_successes=result.macro_successes,
             macro_subgoal_xy=result.macro_subgoal_xy,
-            macro_near_doorway=result.macro_near_doorway,
             macro_dropped=result.macro_dropped,
             macro_histograms=result.macro_histograms,
             meta=np.array(json.dumps(meta)),
@@ -142,7 +173,6 @@ def load_run(path: Path) -> RunResult:
             macro_executions=z["macro_executions"],
             macro_successes=z["macro_successes"],
             macro_subgoal_xy=z["macro_subgoal_xy"],
-            macro_near_doorway=z["macro_near_doorway"],
             macro_dropped=z["macro_dropped"],
             macro_histograms=z["macro_histograms"],
         )
@@ -152,10 +182,11 @@ def _number(v: float) -> float | None:
     return None if math.isnan(v) else float(v)
 
 
-def summary_dict(results: list[RunResult]) -> dict:
+def summary_dict(results: list[RunResult], scenario: Scenario) -> dict:
     """The ``summary.json`` document (keys documented in the README)."""
     runs = []
     for r in sorted(results, key=lambda r: (r.agent, r.run)):
+        doorways = r.macro_doorways(scenario)
         macros = [
             {
                 "name": r.macro_names[i],
@@ -164,7 +195,8 @@ def summary_dict(results: list[RunResult]) -> dict:
                 "successes": int(r.macro_successes[i]),
                 "subgoal_x": _number(r.macro_subgoal_xy[i, 0]),
                 "subgoal_y": _number(r.macro_subgoal_xy[i, 1]),
-                "near_doorway": bool(r.macro_near_doorway[i]),
+                "near_doorway": bool(doorways[i]),
+                "doorways": list(doorways[i]),
                 "dropped": bool(r.macro_dropped[i]),
             }
             for i in range(len(r.macro_names))
@@ -178,6 +210,7 @@ def summary_dict(results: list[RunResult]) -> dict:
                 "total_reward": r.total_reward,
                 "curve_stride": r.curve_stride,
                 "reward_per_10k_last_10pct": r.reward_per_10k(0.9),
+                "doorways_with_subgoal": len({d for ds in doorways for d in ds}),
                 "seconds": r.seconds,
                 "macros": macros,
             }
@@ -185,8 +218,64 @@ def summary_dict(results: list[RunResult]) -> dict:
     return {"runs": runs}
 
 
+RUNS_COLUMNS = (
+    "agent", "run", "seed", "steps", "total_reward", "reward_per_10k_last_10pct", "macros",
+    "macros_near_doorway", "doorways_with_subgoal", "seconds",
+)  # fmt: skip
+"""Columns of ``runs.csv``: one row per run."""
+
+CURVES_COLUMNS = ("agent", "run", "step", "cumulative_reward")
+"""Columns of ``curves.csv``: one row per run and curve point (tidy, long format)."""
+
+
+def _ordered(results: list[RunResult]) -> list[RunResult]:
+    return sorted(results, key=lambda r: (r.agent, r.run))
+
+
+def runs_rows(results: list[RunResult], scenario: Scenario) -> list[tuple]:
+    """The rows of ``runs.csv`` (see :data:`RUNS_COLUMNS`)."""
+    rows = []
+    for r in _ordered(results):
+        doorways = r.macro_doorways(scenario)
+        near = sum(bool(d) for d in doorways)
+        distinct = len({d for ds in doorways for d in ds})
+        row = (r.agent, r.run, r.seed, r.steps, r.total_reward, r.reward_per_10k(0.9))
+        rows.append((*row, len(r.macro_names), near, distinct, r.seconds))
+    return rows
+
+
+def curves_rows(results: list[RunResult]) -> list[tuple]:
+    """The rows of ``curves.csv`` (see :data:`CURVES_COLUMNS`)."""
+    rows = []
+    for r in _ordered(results):
+        steps = np.arange(1, len(r.curve) + 1) * r.curve_stride
+        rows += [(r.agent, r.run, int(s), int(c)) for s, c in zip(steps, r.curve, strict=True)]
+    return rows
+
+
+def _csv_text(columns: tuple[str, ...], rows: list[tuple]) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(columns)
+    writer.writerows(rows)
+    return buffer.getvalue()
+
+
+def write_tables(out_dir: str | Path, results: list[RunResult], scenario: Scenario) -> None:
+    """Write ``summary.json``, ``runs.csv`` and ``curves.csv`` into ``out_dir``, each atomically."""
+    out = Path(out_dir)
+    write_json_atomic(out / "summary.json", summary_dict(results, scenario))
+    write_text_atomic(out / "runs.csv", _csv_text(RUNS_COLUMNS, runs_rows(results, scenario)))
+    write_text_atomic(out / "curves.csv", _csv_text(CURVES_COLUMNS, curves_rows(results)))
+
+
+def write_text_atomic(path: Path, text: str) -> None:
+    """Write text through a temporary file and a rename."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text, encoding="utf-8")
+    os.replace(tmp, path)
+
+
 def write_json_atomic(path: Path, data: dict) -> None:
     """Write JSON through a temporary file and a rename."""
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=1, allow_nan=False), encoding="utf-8")
-    os.replace(tmp, path)
+    write_text_atomic(path, json.dumps(data, indent=1, allow_nan=False))

@@ -10,42 +10,37 @@ from __future__ import annotations
 
 import logging
 import os
-import shutil
 import sys
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Sequence
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import replace
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
 from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
-from acquire_pymunk.discovery.inverse import SubgoalMap, near_doorway
+from acquire_pymunk.discovery.inverse import SubgoalMap
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.config import (
-    AgentKind,
-    ExperimentConfig,
-    config_from_toml,
-    config_to_toml,
-)
+from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig
+from acquire_pymunk.experiments.folder import prepare_folder, record_finished
 from acquire_pymunk.experiments.results import (
     RunResult,
     load_run,
     run_name,
     save_run,
-    summary_dict,
-    write_json_atomic,
+    write_tables,
 )
 from acquire_pymunk.learning.agents import DoorwayMacroAgent, PrimitiveQAgent, ScriptedForager
 from acquire_pymunk.learning.run import run_agent
+from acquire_pymunk.scenario import Scenario
 
 __all__ = [
     "DaskExecutor",
     "Executor",
     "LocalExecutor",
+    "Task",
     "execute_run",
     "load_results",
     "make_agent",
@@ -55,7 +50,14 @@ __all__ = [
 
 log = logging.getLogger("acquire_pymunk")
 
-Task = tuple[ExperimentConfig, AgentKind, int]
+
+class Task(NamedTuple):
+    """One run: the experiment, its resolved world, the agent and the run index."""
+
+    config: ExperimentConfig
+    scenario: Scenario
+    agent: AgentKind
+    run: int
 
 
 def run_seed(root: int, k: int) -> int:
@@ -78,9 +80,9 @@ def make_agent(kind: AgentKind, env: ForagingEnv, config: ExperimentConfig) -> A
 
 def execute_run(task: Task) -> RunResult:
     """Run one task from scratch; a pure function of its arguments."""
-    config, kind, k = task
+    config, scenario, kind, k = task
     seed = run_seed(config.seed, k)
-    env = ForagingEnv(config.scenario, backend=config.backend)
+    env = ForagingEnv(scenario, backend=config.backend)
     agent = make_agent(kind, env, config)
     smap = SubgoalMap(env.scenario)
     observers = [] if kind is AgentKind.SCRIPTED or kind is AgentKind.PRIMITIVE else [smap]
@@ -112,13 +114,6 @@ def execute_run(task: Task) -> RunResult:
         macro_executions=np.array([m.executions for m, _ in macros], dtype=np.int64),
         macro_successes=np.array([m.successes for m, _ in macros], dtype=np.int64),
         macro_subgoal_xy=np.array([(s.x, s.y) for s in summaries], dtype=np.float64).reshape(n, 2),
-        macro_near_doorway=np.array(
-            [
-                near_doorway(env.scenario, s.x, s.y) if np.isfinite(s.x) else False
-                for s in summaries
-            ],
-            dtype=bool,
-        ),
         macro_dropped=np.array([d for _, d in macros], dtype=bool),
         macro_histograms=np.array([s.histogram for s in summaries], dtype=np.int32).reshape(
             n, *hist_shape
@@ -234,46 +229,25 @@ def run_experiment(
     executor: Executor | None = None,
     *,
     force: bool = False,
+    command_line: Sequence[str] | None = None,
 ) -> list[RunResult]:
     """Run every ``(agent, k)`` of ``config`` not yet in ``out_dir``; return all results.
 
-    An ``out_dir`` holding the same experiment with other agents is extended: its config lists
-    both sets of agents, and its finished runs are kept.
+    The folder's layout and reuse rules are :mod:`acquire_pymunk.experiments.folder`'s: an
+    ``out_dir`` holding the same experiment with other agents is extended (its config lists both
+    sets of agents, and its finished runs are kept).
 
     Raises:
-        ConfigError: if ``out_dir`` holds a different experiment and ``force`` is false.
+        ConfigError: if ``out_dir`` holds a different experiment or world and ``force`` is false.
     """
-    out = Path(out_dir)
-    runs_dir = out / "runs"
-    cfg_path = out / "config.toml"
-    stored = config
-    if cfg_path.exists() and cfg_path.read_text(encoding="utf-8") != config_to_toml(config):
-        old = config_from_toml(cfg_path)
-        if replace(old, agents=config.agents) == config:
-            # the same experiment with other agents: extend it, keeping every finished run
-            extra = tuple(a for a in config.agents if a not in old.agents)
-            stored = replace(config, agents=old.agents + extra)
-        elif not force:
-            raise ConfigError(
-                "--out",
-                str(out),
-                "holds a different experiment (its config.toml differs beyond the agents); "
-                "use another --out, or --force to discard its runs and start afresh",
-            )
-        else:
-            log.warning("--force: discarding the runs in %s", runs_dir)
-            shutil.rmtree(runs_dir, ignore_errors=True)
-    text = config_to_toml(stored)
-    runs_dir.mkdir(parents=True, exist_ok=True)
-    tmp = out / f".config.toml.{os.getpid()}.tmp"
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, cfg_path)
+    folder = prepare_folder(config, out_dir, force=force, command_line=command_line)
+    out, runs_dir = folder.path, folder.runs_dir
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
         stale.unlink()
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
-    tasks: list[Task] = [(config, a, k) for k in range(config.runs) for a in config.agents]
+    tasks = [Task(config, folder.scenario, a, k) for k in range(config.runs) for a in config.agents]
     done = {p.stem for p in runs_dir.glob("*.npz")}
-    todo = [t for t in tasks if run_name(t[1].value, t[2]) not in done]
+    todo = [t for t in tasks if run_name(t.agent.value, t.run) not in done]
     if len(todo) < len(tasks):
         log.info(
             "resuming %s: %d of the %d runs asked for already finished",
@@ -281,9 +255,11 @@ def run_experiment(
         )  # fmt: skip
     executor = executor or LocalExecutor()
     bar = _progress(len(tasks) * config.steps, (len(tasks) - len(todo)) * config.steps)
+    finished: list[str] = []
     try:
         for result in executor.map_unordered(execute_run, todo):
             save_run(result, runs_dir)
+            finished.append(result.name)
             log.info(
                 "finished %s: reward %.0f in %d steps (%.0f steps/s)",
                 result.name, result.total_reward, result.steps, result.steps / max(result.seconds, 1e-9),
@@ -293,6 +269,7 @@ def run_experiment(
     finally:
         if bar is not None:
             bar.close()
+        record_finished(out, finished)
     results = load_results(out)
-    write_json_atomic(out / "summary.json", summary_dict(results))
+    write_tables(out, results, folder.scenario)
     return results

@@ -179,7 +179,7 @@ def test_a_tiny_four_rooms_experiment_end_to_end(tmp_path):
     report = write_report(tmp_path)
     text = report.read_text()
     assert "four_rooms" in text and "| doorway | 2 |" in text
-    assert "acquire-pymunk run --scenario four_rooms" in text
+    assert f"acquire-pymunk run --scenario {tmp_path}/scenario.toml" in text
     for name in ("fig2_left_subgoals.png", "fig2_right_reward.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
 
