@@ -150,15 +150,17 @@ def _experiment_config(args: argparse.Namespace):
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.folder import check_out_dir
     from acquire_pymunk.experiments.report import write_report
     from acquire_pymunk.experiments.runner import DaskExecutor, LocalExecutor, run_experiment
 
     config = _experiment_config(args)  # every check happens before anything runs
-    if args.workers is not None and args.workers < 1:
-        raise ConfigError("--workers", args.workers, "must be at least 1")
+    out = check_out_dir(args.out)
     scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    executor = DaskExecutor(scheduler) if scheduler else LocalExecutor(args.workers)
-    out = Path(args.out)
+    if scheduler:
+        executor = DaskExecutor(scheduler, timeout=args.connect_timeout)
+    else:
+        executor = LocalExecutor(args.workers)
     log.info(
         "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
         config.runs, config.steps, [a.value for a in config.agents], config.scenario,
@@ -168,6 +170,14 @@ def _cmd_run(args: argparse.Namespace) -> int:
         results = run_experiment(
             config, out, executor, force=args.force, command_line=["acquire-pymunk", *args.argv]
         )
+    except KeyboardInterrupt:
+        kept = len(list((out / "runs").glob("*.npz"))) if (out / "runs").is_dir() else 0
+        print(
+            f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
     finally:
         executor.close()
     print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
@@ -182,6 +192,38 @@ def _cmd_plot(args: argparse.Namespace) -> int:
 
     print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
     return 0
+
+
+def _integer(lo: int, hi: int):
+    """An argparse type: an integer in [lo, hi]."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if not lo <= value <= hi:
+            raise argparse.ArgumentTypeError(f"{value} is not in [{lo:,}, {hi:,}]")
+        return value
+
+    parse.__name__ = "integer"
+    return parse
+
+
+def _positive_number(text: str) -> float:
+    """An argparse type: a finite number > 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text} is not a positive finite number")
+    return value
+
+
+_COUNT = _integer(1, 10**9)
+_SEED = _integer(0, 2**63 - 1)
+_MAX_WORKERS = 1024
 
 
 class _Parser(argparse.ArgumentParser):
@@ -224,10 +266,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--picture", metavar="FILE.png", help="save a map of the world")
     p.set_defaults(func=_cmd_scenario_show)
     p = scs.add_parser("new", help="write an n-room scenario file", **common)
-    p.add_argument("--rooms", type=int, required=True, help="number of rooms (>= 2)")
+    p.add_argument("--rooms", type=_integer(2, 256), required=True, help="number of rooms")
     p.add_argument("--layout", choices=["row", "grid"], default="row", help="room arrangement")
-    p.add_argument("--room-size", type=float, default=10.0, help="room side in feet")
-    p.add_argument("--door-width", type=float, default=3.0, help="door width in feet")
+    p.add_argument("--room-size", type=_positive_number, default=10.0, help="room side in feet")
+    p.add_argument("--door-width", type=_positive_number, default=3.0, help="door width in feet")
     p.add_argument("--name", help="scenario name (default: the file's stem)")
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)
@@ -236,9 +278,9 @@ def build_parser() -> argparse.ArgumentParser:
         "validate", help="check the Pymunk backend against the analytic dynamics", **common
     )
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="default: all bundled")
-    p.add_argument("--rollouts", type=int, default=20, help="random rollouts per scenario")
-    p.add_argument("--steps", type=int, default=5000, help="steps per rollout")
-    p.add_argument("--seed", type=int, default=0, help="root seed of the rollouts")
+    p.add_argument("--rollouts", type=_integer(1, 10_000), default=20, help="rollouts per world")
+    p.add_argument("--steps", type=_integer(1, 10_000_000), default=5000, help="steps per rollout")
+    p.add_argument("--seed", type=_SEED, default=0, help="root seed of the rollouts")
     p.set_defaults(func=_cmd_validate)
 
     p = sub.add_parser(
@@ -251,9 +293,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--policy", choices=["random", "forward"], default="forward", help="the policy to roll out"
     )
-    p.add_argument("--steps", type=int, default=2000, help="steps to simulate")
-    p.add_argument("--seed", type=int, default=0, help="seed of the policy and the world")
-    p.add_argument("--frames", type=int, default=300, help="most frames in an animation")
+    p.add_argument("--steps", type=_integer(1, 10_000_000), default=2000, help="steps to simulate")
+    p.add_argument("--seed", type=_SEED, default=0, help="seed of the policy and the world")
+    p.add_argument(
+        "--frames", type=_integer(1, 100_000), default=300, help="most frames in an animation"
+    )
     p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
 
@@ -275,16 +319,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--filter", choices=["paper", "auto"], help="the acQuire agent's filter-macro (paper)"
     )
-    p.add_argument("--runs", type=int, help="runs per agent (30)")
-    p.add_argument("--steps", type=int, help="steps per run (1000000)")
-    p.add_argument("--seed", type=int, help="root seed; run k gets its k-th child (0)")
-    p.add_argument("--curve-stride", type=int, help="steps between points of the reward curve")
+    p.add_argument("--runs", type=_COUNT, help="runs per agent (30)")
+    p.add_argument("--steps", type=_COUNT, help="steps per run (1000000)")
+    p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (0)")
+    p.add_argument("--curve-stride", type=_COUNT, help="steps between points of the reward curve")
     p.add_argument(
         "--set", action="extend", nargs="+", metavar="KEY=VALUE",
         help="learning/discovery parameters; repeatable, each key once",
     )  # fmt: skip
-    p.add_argument("--workers", type=int, help="local processes (default: the CPU count)")
+    p.add_argument(
+        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPU count)"
+    )
     p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
+    p.add_argument(
+        "--connect-timeout", type=_positive_number, default=10.0,
+        help="seconds to wait for the Dask scheduler",
+    )  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
@@ -315,6 +365,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("interrupted", file=sys.stderr)
+        return 130
+    except OSError as err:  # a full disk, a read-only folder, a vanished file …
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"error: {where}{err.strerror or err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":  # pragma: no cover

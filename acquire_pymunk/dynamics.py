@@ -27,6 +27,7 @@ from functools import cached_property
 from typing import NamedTuple
 
 __all__ = [
+    "MAX_ACCELERATIONS",
     "TWO_PI",
     "DynamicsParams",
     "RobotState",
@@ -54,6 +55,10 @@ class RobotState(NamedTuple):
     """Linear speed, feet per step, in [0, max_speed]."""
     omega: float
     """Rotational velocity θ̇, radians per step, in [−max_angular_speed, max_angular_speed]."""
+
+
+MAX_ACCELERATIONS = 16
+"""Most linear (and most angular) accelerations: each is an action the agents learn a value for."""
 
 
 @dataclass(frozen=True)
@@ -94,6 +99,13 @@ class DynamicsParams:
             values = getattr(self, name)
             if not isinstance(values, tuple):
                 raise ConfigError(name, values, "must be a tuple of numbers")
+            if not 1 <= len(values) <= MAX_ACCELERATIONS:
+                raise ConfigError(
+                    name,
+                    list(values),
+                    f"must list 1 to {MAX_ACCELERATIONS} non-zero accelerations "
+                    "(with none, the robot could not move or turn)",
+                )
             for i, a in enumerate(values):
                 if not isinstance(a, float | int) or isinstance(a, bool) or not math.isfinite(a):
                     raise ConfigError(f"{name}[{i}]", a, "must be a finite number")

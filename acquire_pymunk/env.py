@@ -14,13 +14,14 @@ adds one) truncates. The registered id is ``acquire_pymunk/Foraging-v0``:
 from __future__ import annotations
 
 import math
+import numbers
 from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from acquire_pymunk.backends import Backend, make_simulator, start_state
+from acquire_pymunk.backends import Backend, check_state, make_simulator, start_state
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.scenario import Scenario, load_scenario
@@ -80,17 +81,14 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start the robot (and food) afresh; see the class docstring for ``options``."""
+        state, food = self._parse_options(options)  # a bad option leaves the env as it was
         super().reset(seed=seed)
-        state, food = self._parse_options(options)
         obs = self.task.reset(self.np_random, state, food)
         return obs.copy(), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One step of the continuing task; ``terminated`` is always ``False``."""
-        a = int(action)
-        if not 0 <= a < self.action_space.n or a != action:
-            raise ConfigError("action", action, f"must be an integer in [0, {self.action_space.n})")
-        reward = self.task.advance(a)
+        reward = self.task.advance(self._action(action))
         obs = self.task.observe()
         return obs.copy(), reward, False, False, self._info()
 
@@ -125,6 +123,18 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         self._renderer = None
 
     # ---- helpers ---------------------------------------------------------------------------
+    def _action(self, action: Any) -> int:
+        """``action`` as an int: a Python or NumPy integer, or a 0-d integer array."""
+        value = action.item() if isinstance(action, np.ndarray) and action.shape == () else action
+        n = int(self.action_space.n)
+        if (
+            isinstance(value, bool | np.bool_)
+            or not isinstance(value, numbers.Integral)
+            or not 0 <= int(value) < n
+        ):
+            raise ConfigError("action", action, f"must be an integer in [0, {n})")
+        return int(value)
+
     def _info(self) -> dict[str, Any]:
         s = self.sim.state
         return {
@@ -162,19 +172,27 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
             values = []
             for key in _STATE_KEYS:
                 value = raw.get(key, getattr(default, key) if key == "theta" else 0.0)
-                if isinstance(value, bool) or not isinstance(value, int | float | np.floating):
-                    raise ConfigError(f"options.state.{key}", value, "must be a number")
-                values.append(float(value))
-            state = RobotState(*values)
+                values.append(_real(f"options.state.{key}", value))
+            state = check_state(self.sim, RobotState(*values))
         food = None
         if options.get("food") is not None:
             raw = options["food"]
-            if not isinstance(raw, list | tuple | np.ndarray) or len(raw) != 2:
+            if not isinstance(raw, list | tuple | np.ndarray) or np.shape(raw) != (2,):
                 raise ConfigError("options.food", raw, "must be [x, y]")
-            food = (float(raw[0]), float(raw[1]))
-            if not all(math.isfinite(v) for v in food):
-                raise ConfigError("options.food", raw, "must be finite")
+            food = (_real("options.food[0]", raw[0]), _real("options.food[1]", raw[1]))
+            if not self.scenario.inside(*food):
+                raise ConfigError("food", list(food), "must be a point inside the world")
         return state, food
+
+
+def _real(name: str, value: Any) -> float:
+    """A finite real number (Python or NumPy, integer or float; not a bool)."""
+    if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
+        raise ConfigError(name, value, "must be a number")
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(name, value, "must be finite")
+    return value
 
 
 def register_envs() -> None:

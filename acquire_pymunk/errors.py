@@ -27,6 +27,11 @@ class ConfigError(ValueError):
         self.source = source
         super().__init__(self._message())
 
+    def __reduce__(self) -> tuple:
+        # the default rebuilds from ``args`` (the message alone); a worker process's error must
+        # arrive in the parent whole
+        return (type(self), (self.field, self.value, self.problem, self.source))
+
     def _message(self) -> str:
         where = f"{self.source}: " if self.source else ""
         if self.field:

@@ -36,6 +36,10 @@ from acquire_pymunk.geometry import (
 )
 
 __all__ = [
+    "MAX_COORDINATE",
+    "MAX_LENGTH",
+    "MAX_ROOMS",
+    "MAX_SONARS",
     "Door",
     "DoorOpening",
     "FoodSpec",
@@ -65,21 +69,45 @@ class RespawnRule(StrEnum):
     """At a uniform point of a room the robot is not in, at least one robot diameter from its walls."""
 
 
-def _number(name: str, value: object, *, positive: bool = False) -> float:
+MAX_COORDINATE = 10_000.0
+"""Feet: every coordinate of a world lies in [-MAX_COORDINATE, MAX_COORDINATE] (so sizes,
+squared distances and the 1 ft analysis grid stay finite and small)."""
+
+MAX_LENGTH = 2 * MAX_COORDINATE
+"""Feet: the largest range or radius (sonar range, food range, eat radius, robot radius)."""
+
+MAX_ROOMS = 256
+"""Rooms in one world (wall derivation compares every pair)."""
+
+MAX_SONARS = 64
+"""Sonars on the robot (each is a ray cast per step and a learning feature)."""
+
+
+def _number(
+    name: str, value: object, *, positive: bool = False, limit: float | None = None
+) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise ConfigError(name, value, "must be a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond a float
+        raise ConfigError(name, value, "must be finite") from None
     if not math.isfinite(value):
         raise ConfigError(name, value, "must be finite")
     if positive and value <= 0.0:
         raise ConfigError(name, value, "must be positive")
+    if limit is not None and abs(value) > limit:
+        raise ConfigError(name, value, f"must lie within ±{limit:g} (the package's limit)")
     return value
 
 
 def _point(name: str, value: object) -> Point:
     if not isinstance(value, tuple | list) or len(value) != 2:
         raise ConfigError(name, value, "must be a pair of numbers [x, y]")
-    return (_number(name, value[0]), _number(name, value[1]))
+    return (
+        _number(name, value[0], limit=MAX_COORDINATE),
+        _number(name, value[1], limit=MAX_COORDINATE),
+    )
 
 
 @dataclass(frozen=True)
@@ -176,7 +204,9 @@ class RobotSpec:
     """Start heading, radians in [0, 2π)."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "radius", _number("radius", self.radius, positive=True))
+        object.__setattr__(
+            self, "radius", _number("radius", self.radius, positive=True, limit=MAX_LENGTH)
+        )
         object.__setattr__(self, "start", _point("start", self.start))
         heading = _number("heading", self.heading)
         if not 0.0 <= heading < TWO_PI:
@@ -198,7 +228,9 @@ class FoodSpec:
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _point("start", self.start))
         object.__setattr__(
-            self, "eat_radius", _number("eat_radius", self.eat_radius, positive=True)
+            self,
+            "eat_radius",
+            _number("eat_radius", self.eat_radius, positive=True, limit=MAX_LENGTH),
         )
         try:
             object.__setattr__(self, "respawn", RespawnRule(self.respawn))
@@ -222,6 +254,10 @@ class SensorSpec:
         b = self.sonar_bearings_deg
         if not isinstance(b, tuple | list) or not b:
             raise ConfigError("sonar_bearings_deg", b, "must be a non-empty list of degrees")
+        if len(b) > MAX_SONARS:
+            raise ConfigError(
+                "sonar_bearings_deg", f"{len(b)} bearings", f"at most {MAX_SONARS} sonars"
+            )
         bearings = tuple(_number(f"sonar_bearings_deg[{i}]", v) for i, v in enumerate(b))
         for i, v in enumerate(bearings):
             if not -180.0 < v <= 180.0:
@@ -230,10 +266,14 @@ class SensorSpec:
             raise ConfigError("sonar_bearings_deg", bearings, "has duplicate bearings")
         object.__setattr__(self, "sonar_bearings_deg", bearings)
         object.__setattr__(
-            self, "sonar_range", _number("sonar_range", self.sonar_range, positive=True)
+            self,
+            "sonar_range",
+            _number("sonar_range", self.sonar_range, positive=True, limit=MAX_LENGTH),
         )
         object.__setattr__(
-            self, "food_range", _number("food_range", self.food_range, positive=True)
+            self,
+            "food_range",
+            _number("food_range", self.food_range, positive=True, limit=MAX_LENGTH),
         )
 
     @property
@@ -405,6 +445,23 @@ class Scenario:
             raise ConfigError(
                 "rooms", len(self.rooms), "a world needs at least two rooms (food changes rooms)"
             )
+        if len(self.rooms) > MAX_ROOMS:
+            raise ConfigError("rooms", len(self.rooms), f"at most {MAX_ROOMS} rooms")
+        diameter = 2.0 * self.robot.radius
+        # random_point food keeps a robot diameter from the walls, so such rooms need two more
+        need = 2.0 * diameter if self.food.respawn is RespawnRule.RANDOM_POINT else diameter
+        for i, room in enumerate(self.rooms):
+            if min(room.width, room.height) <= need:
+                why = (
+                    "random_point food needs more than two robot diameters"
+                    if self.food.respawn is RespawnRule.RANDOM_POINT
+                    else "the robot needs more than its diameter"
+                )
+                raise ConfigError(
+                    f"rooms[{i}]",
+                    room.name,
+                    f"is {room.width:g} x {room.height:g} ft; {why} ({need:g} ft) in both x and y",
+                )
         seen: dict[str, int] = {}
         for i, room in enumerate(self.rooms):
             if room.name in seen:
@@ -425,7 +482,6 @@ class Scenario:
                         f"doors[{i}].rooms", list(door.rooms), f"unknown room {name!r}"
                     )
         openings = self.door_openings  # validates each door's place on its wall
-        diameter = 2.0 * self.robot.radius
         for i, (door, op) in enumerate(zip(self.doors, openings, strict=True)):
             if door.width <= diameter:
                 raise ConfigError(
@@ -669,7 +725,8 @@ def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
     except OSError as err:
         raise ScenarioError("", text, f"cannot read the file: {err.strerror}", str(path)) from None
     try:
-        data = tomllib.loads(raw.decode("utf-8"))
+        # a byte-order mark (as some Windows editors write) is not part of the TOML
+        data = tomllib.loads(raw.decode("utf-8-sig"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ScenarioError("", text, f"not valid TOML: {err}", str(path)) from None
     return scenario_from_dict(data, str(path))
@@ -720,13 +777,15 @@ def n_room_scenario(
     >>> [d.center for d in s.doors]
     [(10.0, 5.0), (20.0, 5.0)]
     """
-    if isinstance(n, bool) or not isinstance(n, int) or n < 2:
-        raise ScenarioError("n", n, "an n-room world needs an integer n >= 2", "n_room_scenario")
+    if isinstance(n, bool) or not isinstance(n, int) or not 2 <= n <= MAX_ROOMS:
+        raise ScenarioError(
+            "n", n, f"an n-room world needs an integer 2 <= n <= {MAX_ROOMS}", "n_room_scenario"
+        )
     if layout not in ("row", "grid"):
         raise ScenarioError("layout", layout, "must be 'row' or 'grid'", "n_room_scenario")
     cols = n if layout == "row" else math.ceil(math.sqrt(n))
     names = _room_names(n)
-    size = _number("room_size", room_size, positive=True)
+    size = _number("room_size", room_size, positive=True, limit=MAX_LENGTH)
     cells = {(i % cols, i // cols): i for i in range(n)}
     rooms = tuple(
         Room(names[i], (c * size, r * size), ((c + 1) * size, (r + 1) * size))

@@ -158,16 +158,16 @@ class ForagingTask:
             state: the robot's state; default the scenario's start pose at rest.
             food: the food's position; default the scenario's first food position.
         """
-        self._rng = rng
-        self.collided = self.ate = False
-        self.sim.reset(state if state is not None else start_state(self.scenario))
-        x, y = self.sim.state[:2]
-        self.room = self._room_of(x, y, None)
         if food is None:
             food = self.scenario.food.start
         fx, fy = (float(food[0]), float(food[1]))
         if not all(math.isfinite(v) for v in (fx, fy)) or not self.scenario.inside(fx, fy):
             raise ConfigError("food", [fx, fy], "must be a point inside the world")
+        self.sim.reset(state if state is not None else start_state(self.scenario))  # checks it
+        self._rng = rng
+        self.collided = self.ate = False
+        x, y = self.sim.state[:2]
+        self.room = self._room_of(x, y, None)
         self._place_food(fx, fy)
         return self.observe()
 

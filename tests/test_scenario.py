@@ -230,7 +230,7 @@ def test_overlapping_doors_are_rejected(two_rooms):
 
 
 def test_n_room_generator_rejects_bad_arguments():
-    with pytest.raises(ScenarioError, match="n >= 2"):
+    with pytest.raises(ScenarioError, match="2 <= n <= 256"):
         n_room_scenario(1)
     with pytest.raises(ScenarioError, match="'row' or 'grid'"):
         n_room_scenario(3, layout="ring")  # type: ignore[arg-type]

@@ -29,7 +29,15 @@ from enum import StrEnum
 from acquire_pymunk.discovery.subgoals import MacroProposal
 from acquire_pymunk.errors import ConfigError
 
-__all__ = ["DiscoveryConfig", "FilterKind", "chance_support", "excess_support"]
+__all__ = [
+    "MAX_COUNT",
+    "MAX_MACROS",
+    "MAX_TRAJECTORIES",
+    "DiscoveryConfig",
+    "FilterKind",
+    "chance_support",
+    "excess_support",
+]
 
 
 class FilterKind(StrEnum):
@@ -37,6 +45,16 @@ class FilterKind(StrEnum):
 
     PAPER = "paper"
     AUTO = "auto"
+
+
+MAX_MACROS = 200
+"""Most macros an agent may create (each costs about 4 MB of value tables once created)."""
+
+MAX_TRAJECTORIES = 1000
+"""Most recent trajectories find-common-subsequences may compare."""
+
+MAX_COUNT = 1_000_000_000
+"""Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
 @dataclass(frozen=True)
@@ -79,16 +97,19 @@ class DiscoveryConfig:
             raise ConfigError("filter", self.filter, "must be 'paper' or 'auto'") from None
         for name in ("cluster_threshold", "room_weight"):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
-                raise ConfigError(name, v, "must be a positive number")
-        for name in ("k", "max_macros", "prune_every", "prune_min_executions", "prune_age"):
+            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
+                raise ConfigError(name, v, "must be a positive finite number")
+        for name, lo, hi in (
+            ("k", 1, MAX_TRAJECTORIES),
+            ("max_macros", 1, MAX_MACROS),
+            ("prune_every", 1, MAX_COUNT),
+            ("prune_min_executions", 1, MAX_COUNT),
+            ("prune_age", 1, MAX_COUNT),
+            ("edge_steps", 0, MAX_COUNT),
+        ):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(name, v, "must be an integer >= 1")
-        if isinstance(self.edge_steps, bool) or not isinstance(self.edge_steps, int):
-            raise ConfigError("edge_steps", self.edge_steps, "must be an integer >= 0")
-        if self.edge_steps < 0:
-            raise ConfigError("edge_steps", self.edge_steps, "must be an integer >= 0")
+            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
+                raise ConfigError(name, v, f"must be an integer in [{lo}, {hi:,}]")
         for name in ("min_support", "min_excess_support", "prune_min_success", "prune_min_greedy"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:

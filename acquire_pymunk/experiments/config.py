@@ -24,6 +24,9 @@ from acquire_pymunk.learning.agents import LearningConfig
 from acquire_pymunk.scenario import load_scenario
 
 __all__ = [
+    "MAX_RUNS",
+    "MAX_SEED",
+    "MAX_STEPS",
     "PRESETS",
     "AgentKind",
     "ExperimentConfig",
@@ -57,6 +60,16 @@ _DESCRIPTIONS = {
 }
 
 
+MAX_STEPS = 100_000_000
+"""Steps per run: 100 × the paper's; a run keeps 11 bytes per step (about 1.1 GB at the limit)."""
+
+MAX_RUNS = 10_000
+"""Runs per agent."""
+
+MAX_SEED = 2**63 - 1
+"""The largest root seed (a TOML integer is 64-bit)."""
+
+
 @dataclass(frozen=True)
 class ExperimentConfig:
     """A whole experiment: every run is ``(this config, agent, run index)``."""
@@ -88,12 +101,13 @@ class ExperimentConfig:
         if len(set(agents)) != len(agents):
             raise ConfigError("agents", [a.value for a in agents], "lists an agent twice")
         object.__setattr__(self, "agents", agents)
-        for name in ("runs", "steps", "curve_stride"):
+        for name, hi in (("runs", MAX_RUNS), ("steps", MAX_STEPS), ("curve_stride", MAX_STEPS)):
             v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or v < 1:
-                raise ConfigError(name, v, "must be an integer >= 1")
-        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
-            raise ConfigError("seed", self.seed, "must be an integer >= 0")
+            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= hi:
+                raise ConfigError(name, v, f"must be an integer in [1, {hi:,}]")
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
+            raise ConfigError("seed", seed, f"must be an integer in [0, {MAX_SEED}]")
         if self.curve_stride > self.steps:
             raise ConfigError("curve_stride", self.curve_stride, f"exceeds steps ({self.steps})")
         load_scenario(self.scenario)  # a bad scenario fails here, before anything runs

@@ -6,6 +6,7 @@
     DIR/scenario.toml      the resolved world, used by every later run and plot of DIR
     DIR/provenance.json    package, commit, dependency versions, platform, command line
     DIR/runs/<agent>-<k>.npz
+    DIR/runs/corrupt/      damaged run files, set aside by a later run (which redoes them)
 
 A folder is self-contained: ``plot`` reads the world from ``DIR/scenario.toml``, so it works from
 any directory and after the original scenario file was edited or deleted. Running into a folder
@@ -25,16 +26,37 @@ from typing import Any
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.config import ExperimentConfig, config_from_toml, config_to_toml
 from acquire_pymunk.experiments.provenance import provenance_record, read_provenance
-from acquire_pymunk.experiments.results import write_json_atomic, write_text_atomic
+from acquire_pymunk.experiments.results import (
+    DamagedRun,
+    RunResult,
+    load_run,
+    run_name,
+    write_json_atomic,
+    write_text_atomic,
+)
 from acquire_pymunk.scenario import Scenario, load_scenario, scenario_to_toml
 
-__all__ = ["CONFIG_FILE", "PROVENANCE_FILE", "SCENARIO_FILE", "Folder", "open_folder"]
+__all__ = [
+    "CONFIG_FILE",
+    "CORRUPT_DIR",
+    "PROVENANCE_FILE",
+    "SCENARIO_FILE",
+    "Folder",
+    "RunScan",
+    "check_out_dir",
+    "open_folder",
+    "prepare_folder",
+    "read_runs",
+    "scan_runs",
+]
 
 log = logging.getLogger("acquire_pymunk")
 
 CONFIG_FILE = "config.toml"
 SCENARIO_FILE = "scenario.toml"
 PROVENANCE_FILE = "provenance.json"
+CORRUPT_DIR = "corrupt"
+"""Damaged run files are moved to ``DIR/runs/corrupt/`` (and the runs redone)."""
 
 
 @dataclass(frozen=True)
@@ -98,7 +120,10 @@ def prepare_folder(
     text = _world_text(scenario)
     stored = config
     cfg_path, world_path = out / CONFIG_FILE, out / SCENARIO_FILE
-    if cfg_path.exists():
+    has_runs = any((out / "runs").glob("*.npz")) if (out / "runs").is_dir() else False
+    if cfg_path.exists() and not has_runs:
+        log.info("%s holds no finished run: it is set up afresh", out)
+    elif cfg_path.exists():
         old_folder = open_folder(out)
         old, old_world = old_folder.config, _world_text(old_folder.scenario)
         if old_world != text and not force:
@@ -122,12 +147,42 @@ def prepare_folder(
         else:
             log.warning("--force: discarding the runs in %s", out / "runs")
             shutil.rmtree(out / "runs", ignore_errors=True)
-    (out / "runs").mkdir(parents=True, exist_ok=True)
+    if not force:
+        _refuse_foreign(scan_runs(out / "runs", stored))  # before anything is written
+    _make_folder(out)
     write_text_atomic(world_path, text)
     stored = replace(stored, scenario=str(world_path))
     write_text_atomic(cfg_path, config_to_toml(stored, scenario_file=SCENARIO_FILE))
     _add_provenance(out / PROVENANCE_FILE, provenance_record(command_line))
     return Folder(out, stored, scenario)
+
+
+def check_out_dir(out_dir: str | Path) -> Path:
+    """``out_dir`` as a Path, if it can be (or is) a folder; checked before anything runs.
+
+    Raises:
+        ConfigError: for an empty path, a path naming a file or device, or one under a file.
+    """
+    text = str(out_dir)
+    if not text.strip():
+        raise ConfigError("--out", text, "must name a folder")
+    out = Path(text)
+    if out.exists() and not out.is_dir():
+        raise ConfigError("--out", text, "is a file, not a folder")
+    for parent in out.absolute().parents:
+        if parent.exists():
+            if not parent.is_dir():
+                raise ConfigError("--out", text, f"lies under {parent}, which is a file")
+            break
+    return out
+
+
+def _make_folder(out: Path) -> None:
+    check_out_dir(out)
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ConfigError("--out", str(out), f"cannot create the folder: {err.strerror}") from None
 
 
 def _add_provenance(path: Path, record: dict[str, Any]) -> None:
@@ -147,3 +202,103 @@ def record_finished(out_dir: str | Path, names: Sequence[str]) -> None:
         return
     data["runs_finished"] = sorted(set(data.get("runs_finished", [])) | set(names))
     write_json_atomic(path, data)
+
+
+@dataclass(frozen=True)
+class RunScan:
+    """What ``DIR/runs`` holds, judged against the experiment's config."""
+
+    runs: dict[str, RunResult]
+    """The good runs by name."""
+    damaged: list[DamagedRun]
+    """Files that cannot be read back whole."""
+    foreign: list[tuple[Path, str]]
+    """Readable runs that do not belong to this experiment, with the reason."""
+
+
+def _expected(config: ExperimentConfig, agent: str, k: int) -> str | None:
+    """Why run ``agent-k`` does not belong to ``config`` (None if it does)."""
+    if agent not in {a.value for a in config.agents}:
+        return f"agent {agent!r} is not among this experiment's {[a.value for a in config.agents]}"
+    if not 0 <= k < config.runs:
+        return f"run index {k} is outside this experiment's {config.runs} runs"
+    return None
+
+
+def scan_runs(runs_dir: Path, config: ExperimentConfig) -> RunScan:
+    """Read every ``*.npz`` entry of ``runs_dir`` and sort it into good, damaged and foreign."""
+    from acquire_pymunk.experiments.runner import run_seed
+
+    good: dict[str, RunResult] = {}
+    damaged: list[DamagedRun] = []
+    foreign: list[tuple[Path, str]] = []
+    for path in sorted(runs_dir.glob("*.npz")) if runs_dir.is_dir() else []:
+        try:
+            r = load_run(path)
+        except DamagedRun as err:
+            damaged.append(err)
+            continue
+        why = None
+        if path.stem != run_name(r.agent, r.run):
+            why = f"holds run {run_name(r.agent, r.run)}, not {path.stem}"
+        else:
+            why = _expected(config, r.agent, r.run)
+        if why is None and (r.steps, r.curve_stride) != (config.steps, config.curve_stride):
+            why = (
+                f"has {r.steps} steps at curve stride {r.curve_stride}; this experiment's "
+                f"runs have {config.steps} at {config.curve_stride}"
+            )
+        if why is None and r.seed != run_seed(config.seed, r.run):
+            why = f"has seed {r.seed}, not run {r.run}'s seed from root seed {config.seed}"
+        if why is None:
+            good[path.stem] = r
+        else:
+            foreign.append((path, why))
+    return RunScan(good, damaged, foreign)
+
+
+def _refuse_foreign(scan: RunScan) -> None:
+    if scan.foreign:
+        path, why = scan.foreign[0]
+        more = f" (and {len(scan.foreign) - 1} more)" if len(scan.foreign) > 1 else ""
+        raise ConfigError(
+            "", str(path), f"{path}: does not belong to this experiment: {why}{more}; move it away"
+        )
+
+
+def read_runs(folder: Folder) -> list[RunResult]:
+    """The folder's good runs; damaged files are skipped with a warning, foreign ones refused.
+
+    Raises:
+        ConfigError: naming a run file that belongs to another experiment.
+    """
+    scan = scan_runs(folder.runs_dir, folder.config)
+    _refuse_foreign(scan)
+    for err in scan.damaged:
+        log.warning("skipping damaged run file %s: %s (a new run redoes it)", err.path, err.reason)
+    return list(scan.runs.values())
+
+
+def set_aside_damaged(folder: Folder) -> dict[str, RunResult]:
+    """Move damaged run files to ``runs/corrupt/`` (with a warning each); return the good runs.
+
+    Raises:
+        ConfigError: naming a run file that belongs to another experiment (nothing is moved).
+    """
+    scan = scan_runs(folder.runs_dir, folder.config)
+    _refuse_foreign(scan)
+    if scan.damaged:
+        corrupt = folder.runs_dir / CORRUPT_DIR
+        corrupt.mkdir(exist_ok=True)
+        for err in scan.damaged:
+            target = corrupt / err.path.name
+            n = 1
+            while target.exists() or target.is_symlink():
+                target = corrupt / f"{err.path.stem}.{n}{err.path.suffix}"
+                n += 1
+            err.path.rename(target)
+            log.warning(
+                "damaged run file %s (%s) moved to %s; the run is redone", err.path, err.reason,
+                target,
+            )  # fmt: skip
+    return scan.runs

@@ -41,6 +41,7 @@ from acquire_pymunk.scenario import Scenario
 __all__ = [
     "CURVES_COLUMNS",
     "RUNS_COLUMNS",
+    "DamagedRun",
     "RunResult",
     "curves_rows",
     "load_run",
@@ -122,60 +123,96 @@ def run_name(agent: str, run: int) -> str:
     return f"{agent}-{run}"
 
 
+class DamagedRun(Exception):
+    """A run file that cannot be read back whole (truncated, garbage, wrong layout, not a file)."""
+
+    def __init__(self, path: Path, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: {reason}")
+
+    def __reduce__(self) -> tuple:
+        return (type(self), (self.path, self.reason))
+
+
+_ARRAYS = (
+    "curve", "macro_created_at", "macro_executions", "macro_successes", "macro_subgoal_xy",
+    "macro_dropped", "macro_histograms",
+)  # fmt: skip
+_META = {
+    "agent": str, "run": int, "seed": int, "steps": int, "curve_stride": int,
+    "total_reward": (int, float), "seconds": (int, float), "macro_names": list,
+}  # fmt: skip
+
+
+def load_run(path: Path) -> RunResult:
+    """Read a run written by :func:`save_run` (no pickle), checking its whole layout.
+
+    Raises:
+        DamagedRun: for anything but a complete run file.
+    """
+    path = Path(path)
+    if path.is_symlink() and not path.exists():
+        raise DamagedRun(path, "a link to nothing")
+    if not path.is_file():
+        raise DamagedRun(path, "not a file")
+    try:
+        with np.load(path, allow_pickle=False) as z:
+            missing = [k for k in (*_ARRAYS, "meta") if k not in z.files]
+            if missing:
+                raise DamagedRun(path, f"lacks {', '.join(missing)}")
+            arrays = {k: z[k] for k in _ARRAYS}
+            meta = json.loads(str(z["meta"]))
+    except DamagedRun:
+        raise
+    except Exception as err:  # zipfile, OSError, ValueError (object arrays), JSON, EOF …
+        raise DamagedRun(path, f"unreadable ({type(err).__name__}: {err})") from None
+    if not isinstance(meta, dict):
+        raise DamagedRun(path, "its meta is not a JSON object")
+    for key, kind in _META.items():
+        if not isinstance(meta.get(key), kind) or isinstance(meta.get(key), bool):
+            raise DamagedRun(path, f"meta.{key} is missing or not a {kind}")
+    _check_shapes(path, arrays, meta)
+    fields = {key: meta[key] for key in _META}
+    fields["macro_names"] = [str(m) for m in meta["macro_names"]]
+    return RunResult(**fields, **arrays)
+
+
+def _check_shapes(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None:
+    curve, n = arrays["curve"], len(meta["macro_names"])
+    stride = meta["curve_stride"]
+    if stride < 1 or curve.ndim != 1 or curve.dtype.kind not in "iu":
+        raise DamagedRun(path, "its curve is not a 1-D integer array")
+    if len(curve) != meta["steps"] // stride:
+        raise DamagedRun(path, f"its curve has {len(curve)} points, not steps // curve_stride")
+    expected = {
+        "macro_created_at": (n,), "macro_executions": (n,), "macro_successes": (n,),
+        "macro_subgoal_xy": (n, 2), "macro_dropped": (n,),
+    }  # fmt: skip
+    for key, shape in expected.items():
+        if arrays[key].shape != shape or arrays[key].dtype.kind not in "iufb":
+            raise DamagedRun(path, f"{key} has shape {arrays[key].shape}, not {shape}")
+    hist = arrays["macro_histograms"]
+    if hist.ndim != 3 or len(hist) != n or hist.dtype.kind not in "iu":
+        raise DamagedRun(path, f"macro_histograms has shape {hist.shape}, not ({n}, ny, nx)")
+
+
 def save_run(result: RunResult, runs_dir: Path) -> Path:
     """Write ``runs_dir/<agent>-<k>.npz`` atomically (a temporary file, fsync, rename)."""
     runs_dir.mkdir(parents=True, exist_ok=True)
     path = runs_dir / f"{result.name}.npz"
     tmp = runs_dir / f".{result.name}.{os.getpid()}.tmp"
-    meta = {
-        "agent": result.agent,
-        "run": result.run,
-        "seed": result.seed,
-        "steps": result.steps,
-        "curve_stride": result.curve_stride,
-        "total_reward": result.total_reward,
-        "seconds": result.seconds,
-        "macro_names": result.macro_names,
-    }
+    meta = {key: getattr(result, key) for key in _META}
     with open(tmp, "wb") as f:
         np.savez(
             f,
-            curve=result.curve,
-            macro_created_at=result.macro_created_at,
-            macro_executions=result.macro_executions,
-            macro_successes=result.macro_successes,
-            macro_subgoal_xy=result.macro_subgoal_xy,
-            macro_dropped=result.macro_dropped,
-            macro_histograms=result.macro_histograms,
+            **{key: getattr(result, key) for key in _ARRAYS},
             meta=np.array(json.dumps(meta)),
         )
         f.flush()
         os.fsync(f.fileno())
     os.replace(tmp, path)
     return path
-
-
-def load_run(path: Path) -> RunResult:
-    """Read a run written by :func:`save_run` (no pickle)."""
-    with np.load(path, allow_pickle=False) as z:
-        meta = json.loads(str(z["meta"]))
-        return RunResult(
-            agent=meta["agent"],
-            run=meta["run"],
-            seed=meta["seed"],
-            steps=meta["steps"],
-            curve_stride=meta["curve_stride"],
-            curve=z["curve"],
-            total_reward=meta["total_reward"],
-            seconds=meta["seconds"],
-            macro_names=list(meta["macro_names"]),
-            macro_created_at=z["macro_created_at"],
-            macro_executions=z["macro_executions"],
-            macro_successes=z["macro_successes"],
-            macro_subgoal_xy=z["macro_subgoal_xy"],
-            macro_dropped=z["macro_dropped"],
-            macro_histograms=z["macro_histograms"],
-        )
 
 
 def _number(v: float) -> float | None:

@@ -9,7 +9,9 @@ an output folder that holds a different experiment.
 from __future__ import annotations
 
 import logging
+import math
 import os
+import signal
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -24,10 +26,15 @@ from acquire_pymunk.discovery.inverse import SubgoalMap
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig
-from acquire_pymunk.experiments.folder import prepare_folder, record_finished
+from acquire_pymunk.experiments.folder import (
+    open_folder,
+    prepare_folder,
+    read_runs,
+    record_finished,
+    set_aside_damaged,
+)
 from acquire_pymunk.experiments.results import (
     RunResult,
-    load_run,
     run_name,
     save_run,
     write_tables,
@@ -37,10 +44,12 @@ from acquire_pymunk.learning.run import run_agent
 from acquire_pymunk.scenario import Scenario
 
 __all__ = [
+    "DASK_PROTOCOLS",
     "DaskExecutor",
     "Executor",
     "LocalExecutor",
     "Task",
+    "check_scheduler_address",
     "execute_run",
     "load_results",
     "make_agent",
@@ -80,6 +89,13 @@ def make_agent(kind: AgentKind, env: ForagingEnv, config: ExperimentConfig) -> A
 
 def execute_run(task: Task) -> RunResult:
     """Run one task from scratch; a pure function of its arguments."""
+    try:
+        return _execute(task)
+    except ConfigError as err:
+        raise err.at(f"run {run_name(task.agent.value, task.run)}") from None
+
+
+def _execute(task: Task) -> RunResult:
     config, scenario, kind, k = task
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
@@ -135,6 +151,21 @@ class Executor(Protocol):
         ...
 
 
+def _ignore_interrupts() -> None:
+    """Worker initializer: Ctrl-C is the parent's to handle (workers would print tracebacks)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def _stop_workers(pool: ProcessPoolExecutor) -> None:
+    """End a pool's worker processes now (the parent was interrupted or a run failed)."""
+    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
+    if terminate is not None:
+        terminate()
+        return
+    for process in list((getattr(pool, "_processes", None) or {}).values()):
+        process.terminate()
+
+
 class LocalExecutor:
     """A local process pool (``workers`` processes; ``workers == 1`` runs in this process).
 
@@ -150,18 +181,67 @@ class LocalExecutor:
     def map_unordered(
         self, fn: Callable[[Task], RunResult], tasks: list[Task]
     ) -> Iterator[RunResult]:
-        """Yield results as runs finish."""
+        """Yield results as runs finish.
+
+        If a run raises, the runs not yet started are cancelled, those already running are
+        still yielded as they finish, and then the first error is raised (the same exception as
+        with one worker). On Ctrl-C the workers are stopped at once.
+        """
         if self.workers == 1:
             for task in tasks:
                 yield fn(task)
             return
-        with ProcessPoolExecutor(self.workers) as pool:
+        pool = ProcessPoolExecutor(self.workers, initializer=_ignore_interrupts)
+        try:
             futures = [pool.submit(fn, task) for task in tasks]
+            error: BaseException | None = None
             for future in as_completed(futures):
-                yield future.result()
+                if future.cancelled():
+                    continue
+                failure = future.exception()
+                if failure is None:
+                    yield future.result()
+                elif error is None:
+                    error = failure
+                    for other in futures:
+                        other.cancel()
+            if error is not None:
+                raise error
+        except BaseException:
+            _stop_workers(pool)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
 
     def close(self) -> None:
         """Nothing to release: the pool lives only inside :meth:`map_unordered`."""
+
+
+DASK_PROTOCOLS = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
+"""Address schemes a Dask scheduler listens on."""
+
+
+def check_scheduler_address(address: str) -> str:
+    """``address`` if it reads as ``PROTOCOL://HOST:PORT`` (``tcp://10.0.0.5:8786``).
+
+    Raises:
+        ConfigError: naming the address and the expected form.
+    """
+    from urllib.parse import urlsplit
+
+    expected = "must look like tcp://HOST:PORT"
+    try:
+        parts = urlsplit(address)
+        port = parts.port
+    except ValueError:
+        raise ConfigError("--scheduler", address, f"{expected} (bad port)") from None
+    if parts.scheme not in DASK_PROTOCOLS:
+        raise ConfigError(
+            "--scheduler", address, f"{expected}; protocols: {', '.join(DASK_PROTOCOLS)}"
+        )
+    if parts.scheme != "inproc" and (not parts.hostname or port is None):
+        raise ConfigError("--scheduler", address, expected)
+    return address
 
 
 class DaskExecutor:
@@ -169,9 +249,10 @@ class DaskExecutor:
 
     Args:
         address: the scheduler, ``tcp://HOST:PORT``; default ``$DASK_SCHEDULER_ADDRESS``.
+        timeout: seconds to wait for the scheduler to answer.
     """
 
-    def __init__(self, address: str | None = None) -> None:
+    def __init__(self, address: str | None = None, timeout: float = 10.0) -> None:
         try:
             from distributed import Client
         except ImportError:  # pragma: no cover - depends on the install
@@ -185,17 +266,32 @@ class DaskExecutor:
             raise ConfigError(
                 "--scheduler", address, "give --scheduler tcp://HOST:PORT or DASK_SCHEDULER_ADDRESS"
             )
-        self.client = Client(address, timeout=30)
+        if not (isinstance(timeout, int | float) and 0 < timeout < math.inf):
+            raise ConfigError("--connect-timeout", timeout, "must be a positive number of seconds")
+        check_scheduler_address(address)
+        try:
+            self.client = Client(address, timeout=timeout)
+        except (OSError, TimeoutError) as err:
+            raise ConfigError(
+                "--scheduler",
+                address,
+                f"no Dask scheduler answered within {timeout:g} s ({type(err).__name__}); "
+                "is it running? (--connect-timeout waits longer)",
+            ) from None
 
     def map_unordered(
         self, fn: Callable[[Task], RunResult], tasks: list[Task]
     ) -> Iterator[RunResult]:
-        """Yield results as runs finish on the cluster."""
+        """Yield results as runs finish on the cluster; a failed run cancels the rest."""
         from distributed import as_completed as dask_as_completed
 
         futures = [self.client.submit(fn, task, pure=False) for task in tasks]
-        for future in dask_as_completed(futures):
-            yield future.result()
+        try:
+            for future in dask_as_completed(futures):
+                yield future.result()
+        except BaseException:
+            self.client.cancel(futures)
+            raise
 
     def close(self) -> None:
         """Disconnect from the scheduler."""
@@ -203,9 +299,15 @@ class DaskExecutor:
 
 
 def load_results(out_dir: str | Path) -> list[RunResult]:
-    """Every finished run in ``out_dir/runs``."""
-    runs = Path(out_dir) / "runs"
-    return [load_run(p) for p in sorted(runs.glob("*.npz"))]
+    """Every finished run of the experiment in ``out_dir``, sorted by name.
+
+    Damaged run files are skipped with a warning.
+
+    Raises:
+        ConfigError: if ``out_dir`` is no experiment folder or holds a run of another experiment.
+    """
+    runs = read_runs(open_folder(out_dir))
+    return sorted(runs, key=lambda r: r.name)
 
 
 def _progress(total: int, initial: int) -> Any:
@@ -244,9 +346,9 @@ def run_experiment(
     out, runs_dir = folder.path, folder.runs_dir
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
         stale.unlink()
+    done = set(set_aside_damaged(folder))
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
     tasks = [Task(config, folder.scenario, a, k) for k in range(config.runs) for a in config.agents]
-    done = {p.stem for p in runs_dir.glob("*.npz")}
     todo = [t for t in tasks if run_name(t.agent.value, t.run) not in done]
     if len(todo) < len(tasks):
         log.info(

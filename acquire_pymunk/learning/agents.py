@@ -36,6 +36,7 @@ from acquire_pymunk.learning.values import ActionValues
 from acquire_pymunk.scenario import Scenario
 
 __all__ = [
+    "MAX_MACRO_TIMEOUT",
     "Agent",
     "DoorwayMacroAgent",
     "LearningConfig",
@@ -44,6 +45,10 @@ __all__ = [
     "ScriptedForager",
     "doorway_subgoals",
 ]
+
+
+MAX_MACRO_TIMEOUT = 1_000_000
+"""Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
 
 
 @dataclass(frozen=True)
@@ -89,12 +94,15 @@ class LearningConfig:
         if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
             raise ConfigError("initial_value", v, "must be a finite number")
         t = self.macro_timeout
-        if isinstance(t, bool) or not isinstance(t, int) or t < 1:
-            raise ConfigError("macro_timeout", t, "must be an integer >= 1")
+        if isinstance(t, bool) or not isinstance(t, int) or not 1 <= t <= MAX_MACRO_TIMEOUT:
+            raise ConfigError(
+                "macro_timeout", t, f"must be an integer in [1, {MAX_MACRO_TIMEOUT:,}]"
+            )
         if not isinstance(self.macro_off_policy, bool):
             raise ConfigError("macro_off_policy", self.macro_off_policy, "must be true or false")
-        if not isinstance(self.doorway_radius, int | float) or self.doorway_radius <= 0:
-            raise ConfigError("doorway_radius", self.doorway_radius, "must be positive")
+        r = self.doorway_radius
+        if isinstance(r, bool) or not isinstance(r, int | float) or not 0 < r < math.inf:
+            raise ConfigError("doorway_radius", r, "must be a positive finite number")
 
 
 @runtime_checkable

@@ -62,7 +62,9 @@ def test_cli_rejects_bad_settings_before_running(tmp_path, capsys):
     assert main(["run", "--set", "gamma=7", "--out", str(out), *TINY]) == 2
     assert "--set gamma" in capsys.readouterr().err
     assert main(["run", "--scenario", "nowhere", "--out", str(out), *TINY]) == 2
-    assert main(["run", "--runs", "0", "--out", str(out)]) == 2
+    with pytest.raises(SystemExit) as done:  # argparse: a one-line usage error
+        main(["run", "--runs", "0", "--out", str(out)])
+    assert done.value.code == 2
     assert not out.exists()  # nothing started
 
 

@@ -1,0 +1,527 @@
+"""Every bad input ends in one clear line, a non-zero exit, no traceback, and nothing written.
+
+The corpus: command lines, scenario files at the extremes, damaged and foreign result folders,
+errors inside worker processes, Ctrl-C, and the environment's API.
+"""
+
+from __future__ import annotations
+
+import glob
+import os
+import pickle
+import re
+import signal
+import socket
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from acquire_pymunk import ConfigError, ForagingEnv, ScenarioError, load_scenario
+from acquire_pymunk.cli import main
+from acquire_pymunk.experiments import ExperimentConfig, LocalExecutor, run_experiment
+from acquire_pymunk.experiments.runner import load_results
+from acquire_pymunk.scenario import bundled_scenario_dir
+
+TWO_ROOMS = (bundled_scenario_dir() / "two_rooms.toml").read_text()
+TINY = ["--runs", "2", "--steps", "3000", "--curve-stride", "500", "--workers", "1"]
+
+
+def exit_code(argv: list[str]) -> int:
+    try:
+        return main(argv)
+    except SystemExit as done:  # argparse
+        return int(done.code or 0)
+
+
+def files_under(path: Path) -> dict[str, bytes | None]:
+    """Every file below ``path`` with its content (None for non-files), to compare snapshots."""
+    out: dict[str, bytes | None] = {}
+    for p in sorted(path.rglob("*")):
+        rel = str(p.relative_to(path))
+        out[rel] = p.read_bytes() if p.is_file() and not p.is_symlink() else None
+    return out
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _world(tmp: Path, name: str, text: str) -> str:
+    path = tmp / f"{name}.toml"
+    path.write_text(text)
+    return str(path)
+
+
+def _sub(pattern: str, replacement: str) -> str:
+    changed = re.sub(pattern, replacement, TWO_ROOMS, count=1, flags=re.M)
+    assert changed != TWO_ROOMS, pattern
+    return changed
+
+
+BAD_WORLDS = {
+    "coordinate-1e308": (_sub(r"^max = \[20\.0, 10\.0\]", "max = [1e308, 10.0]"), "±10000"),
+    "span-overflow": (_sub(r"^min = \[0\.0, 0\.0\]", "min = [-1.7e308, 0.0]"), "±10000"),
+    "coordinate-nan": (_sub(r"^min = \[0\.0, 0\.0\]", "min = [nan, 0.0]"), "must be finite"),
+    "coordinate-inf": (_sub(r"^max = \[20\.0, 10\.0\]", "max = [inf, 10.0]"), "must be finite"),
+    "room-narrower-than-robot": (
+        _sub(r"^max = \[10\.0, 10\.0\]", "max = [10.0, 0.8]").replace(
+            "start = [5.0, 1.0]", "start = [5.0, 0.4]"
+        ),
+        "the robot needs more than its diameter",
+    ),
+    "room-too-small-for-random-food": (
+        _sub(r'^respawn = "room_centre"', 'respawn = "random_point"')
+        .replace("min = [10.0, 0.0]\nmax = [20.0, 10.0]", "min = [10.0, 3.0]\nmax = [11.9, 7.0]")
+        .replace("width = 3.0", "width = 1.5"),
+        "random_point food needs more than two robot diameters",
+    ),
+    "no-linear-accelerations": (
+        _sub(r"^linear_accelerations = \[.*\]", "linear_accelerations = []"),
+        "must list 1 to 16",
+    ),
+    "no-angular-accelerations": (
+        _sub(r"^angular_accelerations = \[.*\]", "angular_accelerations = []"),
+        "must list 1 to 16",
+    ),
+    "30000-sonars": (
+        _sub(
+            r"^sonar_bearings_deg = \[.*\]",
+            "sonar_bearings_deg = ["
+            + ", ".join(f"{-179.9 + i * 0.0119:.4f}" for i in range(30_000))
+            + "]",
+        ),
+        "at most 64 sonars",
+    ),
+    "huge-sonar-range": (
+        _sub(r"^sonar_range = 30\.0", "sonar_range = 1e300"),
+        "±20000",
+    ),
+    "huge-robot": (_sub(r"^radius = 0\.5", "radius = 1e200"), "±20000"),
+    "not-toml": ("rooms = [[[", "not valid TOML"),
+    "not-utf8": (None, "not valid TOML"),
+}
+
+
+# ---- scenario files -----------------------------------------------------------------------------
+
+
+@pytest.mark.parametrize("case", sorted(BAD_WORLDS), ids=str)
+def test_extreme_scenarios_are_refused_naming_the_file_and_field(case, tmp_path, capsys):
+    text, message = BAD_WORLDS[case]
+    path = tmp_path / f"{case}.toml"
+    if text is None:
+        path.write_bytes(b'name = "\xff\xfe"\n')
+    else:
+        path.write_text(text)
+    t0 = time.monotonic()
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(path)
+    assert time.monotonic() - t0 < 5.0
+    assert message in str(err.value) and str(path) in str(err.value)
+    before = files_under(tmp_path)
+    assert exit_code(["scenario", "show", str(path)]) == 2
+    assert exit_code(["validate", str(path), "--rollouts", "1", "--steps", "10"]) == 2
+    out = tmp_path / "exp"
+    assert exit_code(["run", "--scenario", str(path), *TINY, "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 3 and all(line.startswith("error: ") for line in lines)
+    assert files_under(tmp_path) == before  # nothing written, no experiment folder
+
+
+def test_a_byte_order_mark_is_accepted(tmp_path):
+    path = tmp_path / "bom.toml"
+    path.write_bytes(b"\xef\xbb\xbf" + TWO_ROOMS.encode())
+    assert load_scenario(path) == load_scenario("two_rooms")
+
+
+def test_a_world_of_too_many_rooms_is_refused_before_it_is_built():
+    from acquire_pymunk import n_room_scenario
+
+    with pytest.raises(ScenarioError, match="2 <= n <= 256"):
+        n_room_scenario(100_000, "grid")
+
+
+# ---- the command line ---------------------------------------------------------------------------
+
+CLI_CASES = {
+    "out-is-a-file": (["run", "--agent", "scripted", "--out", "{tmp}/afile"], "is a file"),
+    "out-under-a-file": (
+        ["run", "--agent", "scripted", "--out", "{tmp}/afile/sub"],
+        "which is a file",
+    ),
+    "out-dev-null": (["run", "--agent", "scripted", "--out", "/dev/null"], "is a file"),
+    "out-empty": (["run", "--agent", "scripted", "--out", ""], "must name a folder"),
+    "steps-1e13": (["run", "--steps", "10000000000000", "--out", "{tmp}/x"], "--steps"),
+    "steps-2^63": (["run", "--steps", "9223372036854775808", "--out", "{tmp}/x"], "--steps"),
+    "steps-over-limit": (["run", "--steps", "200000000", "--out", "{tmp}/x"], "steps = 200000000"),
+    "steps-zero": (["run", "--steps", "0", "--out", "{tmp}/x"], "--steps"),
+    "steps-text": (["run", "--steps", "many", "--out", "{tmp}/x"], "not an integer"),
+    "runs-zero": (["run", "--runs", "0", "--out", "{tmp}/x"], "--runs"),
+    "runs-over-limit": (["run", "--runs", "20000", "--out", "{tmp}/x"], "runs = 20000"),
+    "seed-negative": (["run", "--seed", "-1", "--out", "{tmp}/x"], "--seed"),
+    "stride-over-steps": (
+        ["run", "--steps", "1000", "--curve-stride", "2000", "--out", "{tmp}/x"],
+        "exceeds steps",
+    ),
+    "max-macros-1e30": (
+        ["run", "--set", "max_macros=1000000000000000000000000000000", "--out", "{tmp}/x"],
+        "max_macros",
+    ),
+    "macro-timeout-1e12": (
+        ["run", "--set", "macro_timeout=1000000000000", "--out", "{tmp}/x"],
+        "macro_timeout",
+    ),
+    "k-zero": (["run", "--set", "k=0", "--out", "{tmp}/x"], "--set k"),
+    "alpha-nan": (["run", "--set", "alpha=nan", "--out", "{tmp}/x"], "--set alpha"),
+    "set-unknown": (["run", "--set", "alhpa=0.1", "--out", "{tmp}/x"], "unknown parameter"),
+    "set-bare": (["run", "--set", "--out", "{tmp}/x"], "--set"),
+    "set-twice": (["run", "--set", "alpha=0.1", "alpha=0.2", "--out", "{tmp}/x"], "twice"),
+    "filter-contradiction": (
+        ["run", "--filter", "paper", "--set", "filter=auto", "--out", "{tmp}/x"],
+        "contradicts",
+    ),
+    "agent-unknown": (["run", "--agent", "wizard", "--out", "{tmp}/x"], "invalid choice"),
+    "preset-unknown": (["run", "--preset", "huge", "--out", "{tmp}/x"], "invalid choice"),
+    "scenario-unknown": (["run", "--scenario", "nowhere", "--out", "{tmp}/x"], "nowhere"),
+    "workers-zero": (["run", "--workers", "0", "--out", "{tmp}/x"], "--workers"),
+    "scheduler-not-a-url": (["run", "--scheduler", "not a url", "--out", "{tmp}/x"], "tcp://"),
+    "scheduler-http": (["run", "--scheduler", "http://h:80", "--out", "{tmp}/x"], "tcp://"),
+    "scheduler-no-port": (["run", "--scheduler", "tcp://host", "--out", "{tmp}/x"], "tcp://"),
+    "connect-timeout-zero": (
+        ["run", "--scheduler", "tcp://h:1", "--connect-timeout", "0", "--out", "{tmp}/x"],
+        "--connect-timeout",
+    ),
+    "validate-rollouts-zero": (["validate", "--rollouts", "0"], "--rollouts"),
+    "validate-steps-zero": (["validate", "--steps", "0"], "--steps"),
+    "validate-seed-negative": (["validate", "--seed", "-3"], "--seed"),
+    "validate-unknown-world": (["validate", "nowhere"], "nowhere"),
+    "simulate-frames-zero": (
+        ["simulate", "two_rooms", "--frames", "0", "--out", "{tmp}/a.gif"],
+        "--frames",
+    ),
+    "simulate-steps-zero": (
+        ["simulate", "two_rooms", "--steps", "0", "--out", "{tmp}/a.png"],
+        "--steps",
+    ),
+    "simulate-bad-suffix": (["simulate", "two_rooms", "--out", "{tmp}/a.txt"], ".png"),
+    "simulate-out-under-a-file": (
+        ["simulate", "two_rooms", "--steps", "5", "--out", "{tmp}/afile/a.png"],
+        "afile",
+    ),
+    "new-one-room": (["scenario", "new", "--rooms", "1", "-o", "{tmp}/w.toml"], "--rooms"),
+    "new-many-rooms": (["scenario", "new", "--rooms", "100000", "-o", "{tmp}/w.toml"], "--rooms"),
+    "new-room-size-nan": (
+        ["scenario", "new", "--rooms", "3", "--room-size", "nan", "-o", "{tmp}/w.toml"],
+        "--room-size",
+    ),
+    "new-room-size-negative": (
+        ["scenario", "new", "--rooms", "3", "--room-size", "-2", "-o", "{tmp}/w.toml"],
+        "--room-size",
+    ),
+    "new-door-wider-than-wall": (
+        ["scenario", "new", "--rooms", "3", "--door-width", "20", "-o", "{tmp}/w.toml"],
+        "width",
+    ),
+    "new-output-under-a-file": (
+        ["scenario", "new", "--rooms", "3", "-o", "{tmp}/afile/w.toml"],
+        "afile",
+    ),
+    "show-unknown": (["scenario", "show", "nowhere"], "nowhere"),
+    "plot-nowhere": (["plot", "{tmp}/nothing"], "not an experiment folder"),
+    "plot-a-file": (["plot", "{tmp}/afile"], "not an experiment folder"),
+    "no-subcommand": ([], "required"),
+    "unknown-subcommand": (["fly"], "invalid choice"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(CLI_CASES), ids=str)
+def test_bad_command_lines_fail_in_one_line_and_write_nothing(case, tmp_path, capsys):
+    argv, message = CLI_CASES[case]
+    (tmp_path / "afile").write_text("not a folder")
+    before = files_under(tmp_path)
+    t0 = time.monotonic()
+    code = exit_code([a.replace("{tmp}", str(tmp_path)) for a in argv])
+    assert time.monotonic() - t0 < 10.0
+    captured = capsys.readouterr()
+    assert code != 0
+    lines = captured.err.splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), captured.err
+    assert message in lines[0] and "Traceback" not in captured.err
+    assert files_under(tmp_path) == before
+
+
+def test_a_scheduler_with_nothing_listening_fails_within_ten_seconds(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the Dask extra is not installed")
+    address = f"tcp://127.0.0.1:{_free_port()}"
+    t0 = time.monotonic()
+    code = main(
+        ["run", "--agent", "scripted", "--scheduler", address, "--out", str(tmp_path / "x")]
+    )
+    assert time.monotonic() - t0 < 15.0  # 10 s of waiting, and the import of distributed
+    err = capsys.readouterr().err
+    assert code == 2 and "no Dask scheduler answered within 10 s" in err
+    assert err.count("\n") == 1 and not (tmp_path / "x").exists()
+
+
+def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
+    out = tmp_path / "exp"
+    args = ["run", "--agent", "primitive", "scripted", "--runs", "6", "--steps", "20000",
+            "--workers", "2", "--no-plot", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "acquire_pymunk.cli", *args],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
+    deadline = time.monotonic() + 120
+    while not glob.glob(str(out / "runs" / "*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)
+    _, err = proc.communicate(timeout=30)
+    kept = len(list((out / "runs").glob("*.npz")))
+    assert proc.returncode == 130
+    assert err.strip() == (
+        f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
+        "run the same command again to resume"
+    )
+    assert 1 <= kept < 12 and not list((out / "runs").glob(".*.tmp"))
+
+
+# ---- errors inside worker processes -------------------------------------------------------------
+
+
+def test_config_errors_survive_pickling_whole():
+    err = ScenarioError("rooms[1].max", [0, -1], "sizes must be positive", "w.toml")
+    back = pickle.loads(pickle.dumps(err))
+    assert type(back) is ScenarioError and str(back) == str(err)
+    assert (back.field, back.value, back.problem, back.source) == (
+        "rooms[1].max", [0, -1], "sizes must be positive", "w.toml",
+    )  # fmt: skip
+
+
+def _fails_on_odd(task: int) -> int:
+    if task % 2:
+        raise ConfigError("food", [task, 0], "must be a point inside the world", f"run {task}")
+    time.sleep(0.05 * task)
+    return task
+
+
+@pytest.mark.parametrize("workers", [1, 2], ids=["in-process", "process-pool"])
+def test_an_error_in_a_run_arrives_as_the_same_message(workers):
+    got: list[int] = []
+    with pytest.raises(ConfigError) as err:
+        for value in LocalExecutor(workers).map_unordered(_fails_on_odd, [0, 1, 2, 4]):
+            got.append(value)
+    assert str(err.value) == "run 1: food = [1, 0]: must be a point inside the world"
+    assert 0 in got  # the run finished before the failure is kept
+
+
+# ---- damaged and foreign result folders ---------------------------------------------------------
+
+
+def _tiny(tmp_path: Path, **kw) -> ExperimentConfig:
+    base = {"agents": ("primitive", "scripted"), "runs": 2, "steps": 3000, "curve_stride": 500}
+    return ExperimentConfig(**{**base, **kw})
+
+
+def _damage(runs: Path, how: str) -> str:
+    """Damage one run file in a way; return its name."""
+    target = runs / "primitive-1.npz"
+    if how == "truncated":
+        data = target.read_bytes()
+        target.write_bytes(data[: len(data) // 2])
+    elif how == "garbage":
+        target.write_bytes(os.urandom(300))
+    elif how == "empty":
+        target.write_bytes(b"")
+    elif how == "object-array":
+        target.unlink()
+        with open(target, "wb") as f:
+            np.savez(f, curve=np.array([{"a": 1}], dtype=object), meta=np.array("{}"))
+    elif how == "missing-key":
+        with np.load(target) as z:
+            arrays = {k: z[k] for k in z.files if k != "macro_histograms"}
+        with open(target, "wb") as f:
+            np.savez(f, **arrays)
+    elif how == "bad-meta":
+        with np.load(target) as z:
+            arrays = {k: z[k] for k in z.files}
+        arrays["meta"] = np.array("[1, 2]")
+        with open(target, "wb") as f:
+            np.savez(f, **arrays)
+    elif how == "short-curve":
+        with np.load(target) as z:
+            arrays = {k: z[k] for k in z.files}
+        arrays["curve"] = arrays["curve"][:3]
+        with open(target, "wb") as f:
+            np.savez(f, **arrays)
+    elif how == "directory":
+        target.unlink()
+        target.mkdir()
+    elif how == "dangling-link":
+        target.unlink()
+        target.symlink_to(runs / "gone.npz")
+    else:  # pragma: no cover
+        raise AssertionError(how)
+    return target.name
+
+
+DAMAGE = [
+    "truncated", "garbage", "empty", "object-array", "missing-key", "bad-meta", "short-curve",
+    "directory", "dangling-link",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("how", DAMAGE)
+def test_a_damaged_run_file_is_set_aside_and_redone(how, tmp_path, caplog):
+    cfg = _tiny(tmp_path)
+    reference = {r.name: r for r in run_experiment(cfg, tmp_path / "ref", LocalExecutor(1))}
+    out = tmp_path / "exp"
+    run_experiment(cfg, out, LocalExecutor(1))
+    name = _damage(out / "runs", how)
+    with caplog.at_level("WARNING", logger="acquire_pymunk"):
+        assert len(load_results(out)) == 3  # plot and summaries skip it, with a warning
+    assert name in caplog.text
+    caplog.clear()
+    with caplog.at_level("WARNING", logger="acquire_pymunk"):
+        results = run_experiment(cfg, out, LocalExecutor(1))
+    assert name in caplog.text and "moved to" in caplog.text
+    assert len(results) == 4
+    for r in results:
+        assert r.same_outcome(reference[r.name]), r.name
+    corrupt = list((out / "runs" / "corrupt").iterdir())
+    assert [p.name for p in corrupt] == [name]
+
+
+@pytest.mark.parametrize(
+    "how, reason",
+    [
+        ("other-steps", "3500 steps"),
+        ("renamed", "holds run primitive-0, not scripted-1"),
+        ("other-agent", "agent 'doorway' is not among"),
+        ("run-index-outside", "run index 5 is outside"),
+        ("other-seed", "has seed"),
+    ],
+)
+def test_a_foreign_run_file_is_refused_by_run_and_plot(how, reason, tmp_path, capsys):
+    cfg = _tiny(tmp_path)
+    out, other = tmp_path / "exp", tmp_path / "other"
+    run_experiment(cfg, out, LocalExecutor(1))
+    runs = out / "runs"
+    if how == "other-steps":
+        run_experiment(_tiny(tmp_path, steps=3500), other, LocalExecutor(1))
+        (runs / "primitive-1.npz").write_bytes((other / "runs" / "primitive-1.npz").read_bytes())
+    elif how == "renamed":
+        (runs / "scripted-1.npz").write_bytes((runs / "primitive-0.npz").read_bytes())
+    elif how == "other-agent":
+        run_experiment(_tiny(tmp_path, agents=("doorway",)), other, LocalExecutor(1))
+        (runs / "doorway-0.npz").write_bytes((other / "runs" / "doorway-0.npz").read_bytes())
+    elif how == "run-index-outside":
+        run_experiment(_tiny(tmp_path, runs=6, agents=("scripted",)), other, LocalExecutor(1))
+        (runs / "scripted-5.npz").write_bytes((other / "runs" / "scripted-5.npz").read_bytes())
+    else:
+        run_experiment(_tiny(tmp_path, seed=9), other, LocalExecutor(1))
+        (runs / "primitive-1.npz").write_bytes((other / "runs" / "primitive-1.npz").read_bytes())
+    before = files_under(out)
+    argv = ["run", "--agent", "primitive", "scripted", *TINY, "--out", str(out)]
+    assert exit_code(argv) == 2
+    assert exit_code(["plot", str(out)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and all(line.startswith("error: ") for line in lines)
+    assert all(reason in line and "does not belong" in line for line in lines)
+    assert files_under(out) == before  # nothing written, nothing moved
+
+
+def test_a_corrupt_config_is_named(tmp_path, capsys):
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    (out / "config.toml").write_text("runs = [")
+    before = files_under(out)
+    assert exit_code(["plot", str(out)]) == 2
+    assert exit_code(["run", "--agent", "scripted", *TINY, "--out", str(out)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and all("config.toml" in line for line in lines)
+    assert files_under(out) == before
+
+
+def test_a_folder_without_finished_runs_takes_a_corrected_config(tmp_path):
+    out = tmp_path / "exp"
+    (out / "runs").mkdir(parents=True)
+    from acquire_pymunk.experiments.config import config_to_toml
+
+    (out / "config.toml").write_text(config_to_toml(_tiny(tmp_path, steps=5000)))
+    results = run_experiment(_tiny(tmp_path), out, LocalExecutor(1))  # nothing to lose
+    assert {r.steps for r in results} == {3000}
+
+
+# ---- the environment's API ----------------------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "action", [None, float("nan"), np.array([3]), "a", True, 3.0, 13, -1, [1]],
+    ids=["None", "nan", "array-1", "str", "bool", "float", "too-big", "negative", "list"],
+)  # fmt: skip
+def test_a_bad_action_is_a_config_error_naming_the_action(action):
+    env = ForagingEnv()
+    env.reset(seed=0)
+    with pytest.raises(ConfigError) as err:
+        env.step(action)
+    assert err.value.field == "action" and "[0, 13)" in str(err.value)
+
+
+def test_numpy_integer_actions_work():
+    env = ForagingEnv()
+    env.reset(seed=0)
+    for action in (np.int64(3), np.int8(3), np.array(3), np.uint16(3), 3):
+        env.step(action)
+
+
+@pytest.mark.parametrize(
+    "options, field",
+    [
+        ({"food": ["a", "b"]}, "options.food[0]"),
+        ({"food": [5.0, None]}, "options.food[1]"),
+        ({"food": [np.nan, 5.0]}, "options.food[0]"),
+        ({"food": [40.0, 5.0]}, "food"),
+        ({"food": [[1.0, 2.0], [3.0, 4.0]]}, "options.food"),
+        ({"state": {"x": 5.0, "y": float("inf")}}, "options.state.y"),
+        ({"state": {"x": True, "y": 5.0}}, "options.state.x"),
+        ({"state": {"x": 5.0, "y": 0.2}}, "state"),
+        ({"state": [5.0, 5.0]}, "options.state"),
+    ],
+)
+def test_a_failed_reset_leaves_the_env_as_it_was(options, field):
+    env = ForagingEnv()
+    env.reset(seed=0)
+    for a in range(20):
+        env.step(a % 13)
+    state, food, rng = env.sim.state, env.task.food, env.np_random.bit_generator.state
+    with pytest.raises(ConfigError) as err:
+        env.reset(seed=7, options=options)
+    assert err.value.field == field
+    assert env.sim.state == state and env.task.food == food
+    assert env.np_random.bit_generator.state == rng
+
+
+def test_numpy_integer_and_float32_positions_both_work():
+    env = ForagingEnv()
+    _, info = env.reset(options={"state": {"x": np.int64(5), "y": np.float32(5.0)}})
+    assert (info["state"]["x"], info["state"]["y"]) == (5.0, 5.0)
+    _, info = env.reset(options={"food": [np.int32(15), np.float32(5.0)]})
+    assert info["food"] == (15.0, 5.0)
+
+
+def test_bad_env_construction_is_a_config_error():
+    with pytest.raises(ScenarioError, match="nowhere"):
+        ForagingEnv("nowhere")
+    with pytest.raises(ConfigError, match="backend"):
+        ForagingEnv(backend="bullet")
+    with pytest.raises(ConfigError, match="render_mode"):
+        ForagingEnv(render_mode="human")
