@@ -163,7 +163,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.workers)
     log.info(
         "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
-        config.runs, config.steps, [a.value for a in config.agents], config.scenario,
+        config.runs, config.steps, list(config.agents), config.scenario,
         config.backend.value, out,
     )  # fmt: skip
     try:
@@ -240,6 +240,7 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     from acquire_pymunk._version import package_version
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
 
     # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
     verbose = argparse.ArgumentParser(add_help=False)
@@ -313,7 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--scenario", help="bundled name or .toml path (default two_rooms)")
     p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics backend (pymunk)")
     p.add_argument(
-        "--agent", nargs="+", choices=["acquire", "primitive", "doorway", "scripted"],
+        "--agent", nargs="+", choices=list(AGENT_KINDS),
         help="one or more agents (acquire primitive)",
     )  # fmt: skip
     p.add_argument(

@@ -1,8 +1,8 @@
 """Experiment configuration: what to run, presets, ``--set KEY=VALUE`` overrides, TOML round trip.
 
 >>> cfg = preset("quick")
->>> cfg.runs, cfg.steps, [a.value for a in cfg.agents]
-(6, 100000, ['acquire', 'primitive', 'doorway', 'scripted'])
+>>> cfg.runs, cfg.steps, cfg.agents
+(6, 100000, ('acquire', 'primitive', 'doorway', 'scripted'))
 >>> with_overrides(cfg, ["alpha=0.1", "max_macros=5"]).learning.alpha
 0.1
 """
@@ -20,6 +20,7 @@ from acquire_pymunk._toml import toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.registry import agent_spec
 from acquire_pymunk.learning.agents import LearningConfig
 from acquire_pymunk.scenario import load_scenario
 
@@ -28,7 +29,6 @@ __all__ = [
     "MAX_SEED",
     "MAX_STEPS",
     "PRESETS",
-    "AgentKind",
     "ExperimentConfig",
     "config_from_toml",
     "config_to_toml",
@@ -36,28 +36,6 @@ __all__ = [
     "preset",
     "with_overrides",
 ]
-
-
-class AgentKind(StrEnum):
-    """The agents an experiment can run."""
-
-    ACQUIRE = "acquire"
-    PRIMITIVE = "primitive"
-    DOORWAY = "doorway"
-    SCRIPTED = "scripted"
-
-    @property
-    def description(self) -> str:
-        """What the agent is, for legends and reports."""
-        return _DESCRIPTIONS[self]
-
-
-_DESCRIPTIONS = {
-    AgentKind.ACQUIRE: "acQuire-macros",
-    AgentKind.PRIMITIVE: "primitive actions only",
-    AgentKind.DOORWAY: "hand-coded doorway macros",
-    AgentKind.SCRIPTED: "scripted forager (no learning)",
-}
 
 
 MAX_STEPS = 100_000_000
@@ -78,8 +56,8 @@ class ExperimentConfig:
     """Bundled scenario name or path to a scenario file."""
     backend: Backend = Backend.PYMUNK
     """Physics backend."""
-    agents: tuple[AgentKind, ...] = (AgentKind.ACQUIRE, AgentKind.PRIMITIVE)
-    """Agents to run, each ``runs`` times."""
+    agents: tuple[str, ...] = ("acquire", "primitive")
+    """Agents to run, each ``runs`` times: names in :data:`~.registry.AGENT_KINDS`."""
     runs: int = 30
     """Independent runs per agent."""
     steps: int = 1_000_000
@@ -93,13 +71,15 @@ class ExperimentConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "backend", _enum(Backend, "backend", self.backend))
-        if isinstance(self.agents, str | AgentKind):
+        if isinstance(self.agents, str):
             object.__setattr__(self, "agents", (self.agents,))
-        agents = tuple(_enum(AgentKind, "agents", a) for a in self.agents)
+        if not isinstance(self.agents, tuple | list):
+            raise ConfigError("agents", self.agents, "must be a list of agent names")
+        agents = tuple(agent_spec(a).name for a in self.agents)
         if not agents:
             raise ConfigError("agents", self.agents, "name at least one agent")
         if len(set(agents)) != len(agents):
-            raise ConfigError("agents", [a.value for a in agents], "lists an agent twice")
+            raise ConfigError("agents", list(agents), "lists an agent twice")
         object.__setattr__(self, "agents", agents)
         for name, hi in (("runs", MAX_RUNS), ("steps", MAX_STEPS), ("curve_stride", MAX_STEPS)):
             v = getattr(self, name)

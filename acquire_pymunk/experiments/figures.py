@@ -23,7 +23,7 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from acquire_pymunk.discovery.inverse import NEAR_DOORWAY, SUBGOAL_TILE_FRACTION, subgoal_tiles
-from acquire_pymunk.experiments.config import AgentKind
+from acquire_pymunk.experiments.registry import AgentRole, agent_spec
 from acquire_pymunk.experiments.results import RunResult
 from acquire_pymunk.render import draw_world
 from acquire_pymunk.scenario import Scenario
@@ -38,15 +38,10 @@ __all__ = [
     "subgoal_tile_counts",
 ]
 
-FREQUENT, OTHER = "acquire: frequent subgoals", "acquire: other"
-
-_STYLE = {  # colour, line width, line style: distinct styles keep overlapping means visible
-    FREQUENT: ("#d62828", 2.6, "-"),
-    OTHER: ("#f77f00", 1.6, (0, (5, 2))),
-    "primitive": ("#264653", 1.6, "-."),
-    "doorway": ("#2a9d8f", 1.6, (0, (1, 1.5))),
-    "scripted": ("#6c757d", 1.2, (0, (6, 3))),
-}
+# distinct line styles keep means that coincide visible (run k of every agent shares a seed)
+_LINE_STYLES = ("-", (0, (5, 2)), "-.", (0, (1, 1.5)), (0, (8, 2, 1, 2)), (0, (3, 1, 1, 1, 1, 1)))
+_OTHER_RUNS_COLOUR = "#f77f00"
+_REFERENCE_STYLE = (0, (6, 3))
 
 
 def _subgoal_masks(
@@ -202,31 +197,35 @@ def _mean_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _groups(
-    partition: SubgoalPartition | None, by_agent: dict[str, list[RunResult]]
-) -> list[tuple[str, str, list[RunResult]]]:
-    """(style key, legend label, runs) of every learner group to draw."""
+    partitions: dict[str, SubgoalPartition], by_agent: dict[str, list[RunResult]]
+) -> list[tuple[str, float, str, list[RunResult]]]:
+    """(colour, line width, legend label, runs) of every learner group to draw, in order."""
     groups = []
-    if partition is not None:
-        t = partition.threshold
-        both = partition.frequent and partition.other
+    for agent, runs in by_agent.items():
+        spec = agent_spec(agent)
+        if spec.role is AgentRole.REFERENCE:
+            continue
+        partition = partitions.get(agent)
+        if partition is None:
+            groups.append((spec.colour, 1.6, f"{spec.description} (n={len(runs)})", runs))
+            continue
+        t, both = partition.threshold, bool(partition.frequent and partition.other)
         if partition.frequent:
             label = (
-                f"acQuire, runs with a subgoal on a tile chosen ≥ {t}×"
+                f"{spec.description}, runs with a subgoal on a tile chosen ≥ {t}×"
                 if both
-                else f"acQuire (every run has a subgoal on a tile chosen ≥ {t}×)"
+                else f"{spec.description} (every run has a subgoal on a tile chosen ≥ {t}×)"
             )
-            groups.append((FREQUENT, f"{label} (n={len(partition.frequent)})", partition.frequent))
+            groups.append((spec.colour, 2.6, f"{label} (n={len(partition.frequent)})",
+                           partition.frequent))  # fmt: skip
         if partition.other:
             label = (
-                "acQuire, the other runs"
+                f"{spec.description}, the other runs"
                 if both
-                else f"acQuire (no run has a subgoal on a tile chosen ≥ {t}×)"
+                else f"{spec.description} (no run has a subgoal on a tile chosen ≥ {t}×)"
             )
-            groups.append((OTHER, f"{label} (n={len(partition.other)})", partition.other))
-    for kind in (AgentKind.PRIMITIVE, AgentKind.DOORWAY):
-        runs = by_agent.get(kind.value, [])
-        if runs:
-            groups.append((kind.value, f"{kind.description} (n={len(runs)})", runs))
+            groups.append((_OTHER_RUNS_COLOUR, 1.6, f"{label} (n={len(partition.other)})",
+                           partition.other))  # fmt: skip
     return groups
 
 
@@ -239,40 +238,51 @@ def _panels(runs: list[RunResult]) -> list[tuple[object, np.ndarray, np.ndarray]
 
 
 def fig2_right(
-    partition: SubgoalPartition | None,
+    partitions: dict[str, SubgoalPartition],
     by_agent: dict[str, list[RunResult]],
     *,
     log_scale: bool = False,
     scenario_name: str = "",
 ) -> Figure:
-    """Cumulative reward and reward per 10k steps by group, means with 95 % CI bands."""
+    """Cumulative reward and reward per 10k steps by group, means with 95 % CI bands.
+
+    Args:
+        partitions: the paper's split of each discovering agent's runs (by agent name).
+        by_agent: every agent's runs; reference agents (the scripted forager) become dashed
+            reference lines.
+    """
     fig = Figure(figsize=(13.0, 5.2), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, 2)
     ax_cum, ax_rate = axes
     top = {ax_cum: 0.0, ax_rate: 0.0}
-    for key, label, runs in _groups(partition, by_agent):
-        colour, lw, ls = _STYLE[key]
+    for i, (colour, lw, label, runs) in enumerate(_groups(partitions, by_agent)):
+        ls = _LINE_STYLES[i % len(_LINE_STYLES)]
         for slot, steps, series in _panels(runs):
             ax = axes[slot]
             mean, half = _mean_band(series)
             ax.plot(steps, mean, color=colour, lw=lw, ls=ls, label=label)
             ax.fill_between(steps, mean - half, mean + half, color=colour, alpha=0.18, lw=0)
             top[ax] = max(top[ax], float((mean + half).max(initial=0.0)))
-    scripted = by_agent.get(AgentKind.SCRIPTED.value, [])
     for ax in (ax_cum, ax_rate):
         ax.set_ylim(0.0 if not log_scale else None, top[ax] * 1.08 if top[ax] > 0 else None)
-    if scripted:
-        colour, lw, ls = _STYLE["scripted"]
-        for slot, steps, series in _panels(scripted):
+    for agent, runs in by_agent.items():
+        spec = agent_spec(agent)
+        if spec.role is not AgentRole.REFERENCE:
+            continue
+        for slot, steps, series in _panels(runs):
             ax = axes[slot]
             values = series.mean(axis=0)
-            label = f"{AgentKind.SCRIPTED.description}, reference: {values[-1]:,.0f} at the end"
-            ax.plot(steps, values, color=colour, lw=lw, ls=ls, scaley=False, label=label)
+            label = f"{spec.description}, reference: {values[-1]:,.0f} at the end"
+            ax.plot(
+                steps, values, color=spec.colour, lw=1.2, ls=_REFERENCE_STYLE, scaley=False,
+                label=label,
+            )  # fmt: skip
             if top[ax] > 0 and values[-1] > ax.get_ylim()[1]:
                 ax.text(
-                    0.99, 0.02, f"scripted forager ends at {values[-1]:,.0f}, above this axis",
-                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5, color=colour,
+                    0.99, 0.02, f"{spec.description} ends at {values[-1]:,.0f}, above this axis",
+                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5,
+                    color=spec.colour,
                 )  # fmt: skip
     if log_scale:
         ax_cum.set_yscale("log")
@@ -285,9 +295,9 @@ def fig2_right(
     ax_rate.set_title("Learning speed", fontsize=11)
     ax_cum.legend(loc="upper left", fontsize=8.5)
     world = f" on {scenario_name}" if scenario_name else ""
+    split = ", with acQuire-macros runs split by where their subgoals lie," if partitions else ""
     fig.suptitle(
-        f"Food eaten{world} by acQuire-macros runs, split by where their subgoals lie, and the "
-        "baselines (means over runs, shaded: 95 % confidence interval of the mean)",
+        f"Food eaten{world}{split} (means over runs; shaded: 95 % confidence interval of the mean)",
         fontsize=11,
     )
     return fig

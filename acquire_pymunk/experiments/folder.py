@@ -218,8 +218,8 @@ class RunScan:
 
 def _expected(config: ExperimentConfig, agent: str, k: int) -> str | None:
     """Why run ``agent-k`` does not belong to ``config`` (None if it does)."""
-    if agent not in {a.value for a in config.agents}:
-        return f"agent {agent!r} is not among this experiment's {[a.value for a in config.agents]}"
+    if agent not in config.agents:
+        return f"agent {agent!r} is not among this experiment's {list(config.agents)}"
     if not 0 <= k < config.runs:
         return f"run index {k} is outside this experiment's {config.runs} runs"
     return None

@@ -14,9 +14,10 @@ from pathlib import Path
 
 import numpy as np
 
-from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig
+from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.folder import Folder, open_folder
 from acquire_pymunk.experiments.provenance import read_provenance
+from acquire_pymunk.experiments.registry import AgentRole, agent_spec
 from acquire_pymunk.experiments.results import RunResult, write_tables, write_text_atomic
 from acquire_pymunk.experiments.runner import load_results
 from acquire_pymunk.experiments.stats import CONFIDENCE, compare, summarise
@@ -39,7 +40,7 @@ def command_for(config: ExperimentConfig, out_dir: str | Path) -> str:
         "acquire-pymunk run",
         f"--scenario {config.scenario}",
         f"--backend {config.backend.value}",
-        "--agent " + " ".join(a.value for a in config.agents),
+        "--agent " + " ".join(config.agents),
         f"--filter {config.discovery.filter.value}",
         f"--runs {config.runs}",
         f"--steps {config.steps}",
@@ -151,14 +152,15 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     out, config, scenario = folder.path, folder.config, folder.scenario
     results = load_results(out)
     write_tables(out, results, scenario)
-    order = [a.value for a in config.agents] + [a.value for a in AgentKind]
+    order = list(config.agents)
     by_agent: dict[str, list[RunResult]] = {}
     for r in sorted(results, key=lambda r: (order.index(r.agent), r.run)):
         by_agent.setdefault(r.agent, []).append(r)
-    acquire = by_agent.get(AgentKind.ACQUIRE.value, [])
-    partition = partition_runs(acquire, scenario) if acquire else None
-    fig2_left(scenario, acquire).savefig(out / FIGURES[0], dpi=110)
-    fig2_right(partition, by_agent, log_scale=log_scale, scenario_name=scenario.name).savefig(
+    discovering = [a for a in by_agent if agent_spec(a).role is AgentRole.DISCOVERS]
+    partitions = {a: partition_runs(by_agent[a], scenario) for a in discovering}
+    first = by_agent[discovering[0]] if discovering else []
+    fig2_left(scenario, first).savefig(out / FIGURES[0], dpi=110)
+    fig2_right(partitions, by_agent, log_scale=log_scale, scenario_name=scenario.name).savefig(
         out / FIGURES[1], dpi=110
     )
     pairs = len(by_agent) * (len(by_agent) - 1) // 2
@@ -198,13 +200,14 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
             "half), the Mann-Whitney U statistic over n·m.",
             "",
         ]
-    if partition is not None:
+    for agent, partition in partitions.items():
         near = partition.frequent_near_doorway
+        runs = by_agent[agent]
         lines += [
-            "## The paper's split of the acQuire runs",
+            f"## The paper's split of the {agent} runs",
             "",
-            f"acQuire runs with a macro ending in a tile chosen ≥ {partition.threshold} times: "
-            f"{len(partition.frequent)} of {len(acquire)}"
+            f"{agent} runs with a macro ending in a tile chosen ≥ {partition.threshold} times: "
+            f"{len(partition.frequent)} of {len(runs)}"
             + ("" if math.isnan(near) else f" ({near:.0%} of those macros near a doorway)")
             + ".",
         ]

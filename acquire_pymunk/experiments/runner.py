@@ -21,11 +21,10 @@ from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 
-from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
 from acquire_pymunk.discovery.inverse import SubgoalMap
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.config import AgentKind, ExperimentConfig
+from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.folder import (
     open_folder,
     prepare_folder,
@@ -33,13 +32,13 @@ from acquire_pymunk.experiments.folder import (
     record_finished,
     set_aside_damaged,
 )
+from acquire_pymunk.experiments.registry import agent_spec
 from acquire_pymunk.experiments.results import (
     RunResult,
     run_name,
     save_run,
     write_tables,
 )
-from acquire_pymunk.learning.agents import DoorwayMacroAgent, PrimitiveQAgent, ScriptedForager
 from acquire_pymunk.learning.run import run_agent
 from acquire_pymunk.scenario import Scenario
 
@@ -65,7 +64,8 @@ class Task(NamedTuple):
 
     config: ExperimentConfig
     scenario: Scenario
-    agent: AgentKind
+    agent: str
+    """A name in :data:`~acquire_pymunk.experiments.registry.AGENT_KINDS`."""
     run: int
 
 
@@ -75,16 +75,13 @@ def run_seed(root: int, k: int) -> int:
     return int(child.generate_state(1)[0])
 
 
-def make_agent(kind: AgentKind, env: ForagingEnv, config: ExperimentConfig) -> Any:
-    """Build an agent of ``kind`` for ``env``."""
-    s, names, n = env.scenario, env.observation_names, int(env.action_space.n)
-    if kind is AgentKind.ACQUIRE:
-        return AcquireMacrosAgent(s, names, n, config.learning, config.discovery)
-    if kind is AgentKind.PRIMITIVE:
-        return PrimitiveQAgent(s, names, n, config.learning)
-    if kind is AgentKind.DOORWAY:
-        return DoorwayMacroAgent(s, names, n, config.learning)
-    return ScriptedForager(names)
+def make_agent(kind: str, env: ForagingEnv, config: ExperimentConfig) -> Any:
+    """Build an agent of the registered ``kind`` for ``env``.
+
+    Raises:
+        ConfigError: for a kind that is not registered.
+    """
+    return agent_spec(kind).build(env, config)
 
 
 def execute_run(task: Task) -> RunResult:
@@ -92,7 +89,7 @@ def execute_run(task: Task) -> RunResult:
     try:
         return _execute(task)
     except ConfigError as err:
-        raise err.at(f"run {run_name(task.agent.value, task.run)}") from None
+        raise err.at(f"run {run_name(task.agent, task.run)}") from None
 
 
 def _execute(task: Task) -> RunResult:
@@ -101,7 +98,7 @@ def _execute(task: Task) -> RunResult:
     env = ForagingEnv(scenario, backend=config.backend)
     agent = make_agent(kind, env, config)
     smap = SubgoalMap(env.scenario)
-    observers = [] if kind is AgentKind.SCRIPTED or kind is AgentKind.PRIMITIVE else [smap]
+    observers = [smap] if agent_spec(kind).records_subgoals else []
     t0 = time.perf_counter()
     rec = run_agent(env, agent, config.steps, seed, observers=observers)
     seconds = time.perf_counter() - t0
@@ -117,7 +114,7 @@ def _execute(task: Task) -> RunResult:
     n = len(macros)
     hist_shape = (smap.ny, smap.nx)
     return RunResult(
-        agent=kind.value,
+        agent=kind,
         run=k,
         seed=seed,
         steps=config.steps,
@@ -349,7 +346,7 @@ def run_experiment(
     done = set(set_aside_damaged(folder))
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
     tasks = [Task(config, folder.scenario, a, k) for k in range(config.runs) for a in config.agents]
-    todo = [t for t in tasks if run_name(t.agent.value, t.run) not in done]
+    todo = [t for t in tasks if run_name(t.agent, t.run) not in done]
     if len(todo) < len(tasks):
         log.info(
             "resuming %s: %d of the %d runs asked for already finished",

@@ -1,0 +1,131 @@
+"""The registry of agent kinds: the one place an agent is named, described and built.
+
+The CLI's ``--agent`` choices, the config's validation, the runner, the figures and the report all
+read :data:`AGENT_KINDS`. A new kind is one :func:`register_agent` call::
+
+    register_agent(AgentSpec(
+        "eager", "primitive Q-learning with ε = 0.3",
+        lambda env, config: PrimitiveQAgent(env.scenario, env.observation_names,
+                                            int(env.action_space.n),
+                                            replace(config.learning, epsilon=0.3)),
+    ))
+
+>>> sorted(AGENT_KINDS)
+['acquire', 'doorway', 'primitive', 'scripted']
+>>> agent_spec("doorway").description
+'hand-coded doorway macros'
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import TYPE_CHECKING, Any
+
+from acquire_pymunk.errors import ConfigError
+
+if TYPE_CHECKING:  # the builders import the agents lazily: the registry is read by config.py
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.experiments.config import ExperimentConfig
+
+__all__ = ["AGENT_KINDS", "AgentRole", "AgentSpec", "agent_spec", "register_agent"]
+
+
+class AgentRole(StrEnum):
+    """How the figures and the report treat an agent's runs."""
+
+    DISCOVERS = "discovers"
+    """Grows its own macros: its runs are split by where their subgoals lie (Figure 2)."""
+    LEARNER = "learner"
+    """A learning baseline: a line with its confidence band."""
+    REFERENCE = "reference"
+    """A fixed controller: a reference line that does not set the scale."""
+
+
+@dataclass(frozen=True)
+class AgentSpec:
+    """One kind of agent an experiment can run."""
+
+    name: str
+    """The name used by ``--agent``, run files and tables."""
+    description: str
+    """What the agent is, for legends and reports."""
+    build: Callable[[ForagingEnv, ExperimentConfig], Any]
+    """Makes a fresh agent for an environment and an experiment's config."""
+    role: AgentRole = AgentRole.LEARNER
+    records_subgoals: bool = False
+    """Whether its macros' subgoals are mapped to the world (``SubgoalMap``) during a run."""
+    colour: str = "#6a4c93"
+    """Its colour in the figures."""
+
+    def __post_init__(self) -> None:
+        if not self.name or not self.name.replace("_", "").replace("-", "").isalnum():
+            raise ConfigError("name", self.name, "must be letters, digits, '-' or '_'")
+        object.__setattr__(self, "role", AgentRole(self.role))
+
+
+AGENT_KINDS: dict[str, AgentSpec] = {}
+"""Every registered agent kind, by name, in registration order."""
+
+
+def register_agent(spec: AgentSpec, *, replace: bool = False) -> AgentSpec:
+    """Add ``spec`` to :data:`AGENT_KINDS` (an existing name needs ``replace=True``)."""
+    if spec.name in AGENT_KINDS and not replace:
+        raise ConfigError("agent", spec.name, "is registered already (pass replace=True)")
+    AGENT_KINDS[spec.name] = spec
+    return spec
+
+
+def agent_spec(name: str) -> AgentSpec:
+    """The registered kind called ``name``.
+
+    Raises:
+        ConfigError: for a name no kind is registered under.
+    """
+    try:
+        return AGENT_KINDS[name]
+    except (KeyError, TypeError):
+        raise ConfigError("agents", name, f"unknown agent; known: {sorted(AGENT_KINDS)}") from None
+
+
+def _primitives(env: ForagingEnv) -> tuple[Any, tuple[str, ...], int]:
+    return env.scenario, env.observation_names, int(env.action_space.n)
+
+
+def _acquire(env: ForagingEnv, config: ExperimentConfig) -> Any:
+    from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
+
+    return AcquireMacrosAgent(*_primitives(env), config.learning, config.discovery)
+
+
+def _primitive(env: ForagingEnv, config: ExperimentConfig) -> Any:
+    from acquire_pymunk.learning.agents import PrimitiveQAgent
+
+    return PrimitiveQAgent(*_primitives(env), config.learning)
+
+
+def _doorway(env: ForagingEnv, config: ExperimentConfig) -> Any:
+    from acquire_pymunk.learning.agents import DoorwayMacroAgent
+
+    return DoorwayMacroAgent(*_primitives(env), config.learning)
+
+
+def _scripted(env: ForagingEnv, config: ExperimentConfig) -> Any:
+    from acquire_pymunk.learning.agents import ScriptedForager
+
+    return ScriptedForager(env.observation_names)
+
+
+register_agent(
+    AgentSpec("acquire", "acQuire-macros", _acquire, AgentRole.DISCOVERS, True, "#d62828")
+)
+register_agent(AgentSpec("primitive", "primitive actions only", _primitive, colour="#264653"))
+register_agent(
+    AgentSpec("doorway", "hand-coded doorway macros", _doorway, records_subgoals=True,
+              colour="#2a9d8f")
+)  # fmt: skip
+register_agent(
+    AgentSpec("scripted", "scripted forager (no learning)", _scripted, AgentRole.REFERENCE,
+              colour="#6c757d")
+)  # fmt: skip

@@ -1,0 +1,56 @@
+"""The agent registry: one place names, builds and describes every agent kind."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import pytest
+
+from acquire_pymunk import ConfigError
+from acquire_pymunk.cli import build_parser, main
+from acquire_pymunk.experiments import AGENT_KINDS, AgentSpec, ExperimentConfig, register_agent
+from acquire_pymunk.experiments.runner import make_agent
+from acquire_pymunk.learning.agents import PrimitiveQAgent
+
+
+@pytest.fixture
+def eager():
+    """A new kind, registered in one call (and removed afterwards)."""
+
+    def build(env, config):
+        learning = replace(config.learning, epsilon=0.3)
+        return PrimitiveQAgent(
+            env.scenario, env.observation_names, int(env.action_space.n), learning
+        )
+
+    spec = register_agent(AgentSpec("eager", "primitive Q-learning, ε = 0.3", build))
+    yield spec
+    del AGENT_KINDS["eager"]
+
+
+def test_a_registered_kind_runs_from_the_command_line(eager, tmp_path):
+    out = tmp_path / "x"
+    argv = ["run", "--agent", "eager", "primitive", "--runs", "1", "--steps", "3000",
+            "--curve-stride", "500", "--workers", "1", "--out", str(out)]  # fmt: skip
+    assert main(argv) == 0
+    runs = {r["agent"] for r in json.loads((out / "summary.json").read_text())["runs"]}
+    assert runs == {"eager", "primitive"}
+    assert "| eager | 1 |" in (out / "report.md").read_text()
+
+
+def test_cli_choices_come_from_the_registry(eager):
+    choices = next(
+        a for a in build_parser()._subparsers._group_actions[0].choices["run"]._actions
+        if a.dest == "agent"
+    ).choices  # fmt: skip
+    assert list(choices) == list(AGENT_KINDS) and "eager" in choices
+
+
+def test_unknown_kinds_are_errors_everywhere():
+    with pytest.raises(ConfigError, match="unknown agent"):
+        ExperimentConfig(agents=("wizard",))
+    with pytest.raises(ConfigError, match="unknown agent"):
+        make_agent("wizard", None, ExperimentConfig())
+    with pytest.raises(ConfigError, match="registered already"):
+        register_agent(AGENT_KINDS["primitive"])
