@@ -35,17 +35,20 @@ from acquire_pymunk.discovery.subgoals import (
 from acquire_pymunk.learning import _kernels as K
 from acquire_pymunk.learning.agents import LearningConfig, MacroQAgent
 from acquire_pymunk.learning.options import MacroRecord
-from acquire_pymunk.learning.tiles import FeatureSpec
+from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
 
 __all__ = ["AcquireMacrosAgent"]
 
 
-def _grid_dimensions(variables: tuple[str, ...]) -> np.ndarray:
+def _grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarray:
     """Positions in the clustering vector of the grid's dimensions: the room, the door distance,
-    and the first and fourth sonars (those that exist; else the first four entries)."""
-    sonars = [v for v in variables if v.startswith("sonar_")]
-    wanted = ["room", "door_distance", *sonars[:1], *sonars[3:4]]
+    the sonar ahead and the first rear sonar (those that exist; else the first four entries).
+
+    The grid only indexes the cluster centres for the nearest-centre search, which is exact
+    whatever the dimensions; they set its speed, not its answers."""
+    rear = [n for n in roles.names if n not in roles.forward]
+    wanted = ["room", "door_distance", *([roles.ahead] if roles.ahead else []), *rear[:1]]
     dims = [variables.index(v) for v in wanted if v in variables]
     return np.array(dims or range(min(4, len(variables))), dtype=np.int64)
 
@@ -107,7 +110,9 @@ class AcquireMacrosAgent(MacroQAgent):
         # the compiled nearest-cluster search indexes the centres in a grid over a few of the
         # vector's dimensions, with cells a little wider than the threshold's square root
         self._sf[K.F_INV_CELL] = 1.0 / (np.sqrt(d.cluster_threshold) * (1.0 + 1e-6))
-        self._grid_dims = _grid_dimensions(tuple(self.names[i] for i in self._cidx))
+        self._grid_dims = _grid_dimensions(
+            tuple(self.names[i] for i in self._cidx), SonarRoles.of(scenario.sensors)
+        )
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()

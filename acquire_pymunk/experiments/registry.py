@@ -113,8 +113,11 @@ def _doorway(env: ForagingEnv, config: ExperimentConfig) -> Any:
 
 def _scripted(env: ForagingEnv, config: ExperimentConfig) -> Any:
     from acquire_pymunk.learning.agents import ScriptedForager
+    from acquire_pymunk.learning.tiles import SonarRoles
 
-    return ScriptedForager(env.observation_names)
+    return ScriptedForager(
+        env.observation_names, ahead_sonar=SonarRoles.of(env.scenario.sensors).ahead
+    )
 
 
 register_agent(

@@ -191,13 +191,12 @@ class MacroQAgent:
         self.names = tuple(names)
         capacity = len(subgoals) if macro_capacity is None else macro_capacity
         self.n_primitives = n_primitives
-        sonar_names = scenario.sensors.sonar_names
         self.coder = TileCoder(
-            self.names, features or paper_features(sonar_names, scenario.n_rooms), kernels
+            self.names, features or paper_features(scenario.sensors, scenario.n_rooms), kernels
         )
         self.macro_coder = TileCoder(
             self.names,
-            macro_features_spec or macro_features(sonar_names, scenario.n_rooms),
+            macro_features_spec or macro_features(scenario.sensors, scenario.n_rooms),
             kernels,
         )
         self.q = ActionValues(
@@ -510,11 +509,14 @@ class ScriptedForager:
         names: the observation's entry names.
         turn_gain: desired angular velocity per radian of bearing error.
         cruise_speed: speed when the target is straight ahead, ft/step.
+        ahead_sonar: the sonar that says a wall is close ahead (default ``sonar_0`` where the
+            robot has one; with none, the controller does not slow down for walls).
     """
 
     names: tuple[str, ...]
     turn_gain: float = 0.5
     cruise_speed: float = 0.45
+    ahead_sonar: str | None = None
     macros: list[MacroRecord] = field(default_factory=list)
     running_macro: int = -1
 
@@ -522,8 +524,10 @@ class ScriptedForager:
         n = self.names
         self._i = {k: n.index(k) for k in (
             "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
-            "angular_velocity", "sonar_0", "food_distance", "food_eaten_in_room",
+            "angular_velocity", "food_distance", "food_eaten_in_room",
         )}  # fmt: skip
+        ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
+        self._ahead = n.index(ahead) if ahead is not None else -1
         self._angular = np.array([0.0, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15])
         self._angular_actions = np.array([0, 7, 8, 9, 10, 11, 12])
 
@@ -553,7 +557,7 @@ class ScriptedForager:
         k = int(np.argmin(np.abs(next_omega - want_omega)))
         turn_error = abs(next_omega[k] - want_omega)
         want_v = self.cruise_speed * max(0.0, math.cos(bearing)) ** 4
-        if obs[i["sonar_0"]] < 1.2:
+        if self._ahead >= 0 and obs[self._ahead] < 1.2:
             want_v = min(want_v, 0.1)
         if turn_error > 0.02 or abs(bearing) > 0.6:
             return int(self._angular_actions[k])

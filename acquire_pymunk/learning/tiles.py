@@ -27,8 +27,17 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels
+from acquire_pymunk.scenario import SensorSpec
 
-__all__ = ["FeatureSpec", "TileCoder", "TilingSpec", "macro_features", "paper_features"]
+__all__ = [
+    "FORWARD_ARC_DEG",
+    "FeatureSpec",
+    "SonarRoles",
+    "TileCoder",
+    "TilingSpec",
+    "macro_features",
+    "paper_features",
+]
 
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
 _MIX_A = np.uint64(0xBF58476D1CE4E5B9)
@@ -226,9 +235,54 @@ def _ranges(sonar_names: tuple[str, ...], sonar_cap: float) -> dict[str, tuple[f
     }
 
 
-def paper_features(
-    sonar_names: tuple[str, ...], n_rooms: int, sonar_cap: float = 10.0
-) -> FeatureSpec:
+FORWARD_ARC_DEG = 45.0
+"""A sonar within this many degrees of the heading looks forward; the others look back."""
+
+
+@dataclass(frozen=True)
+class SonarRoles:
+    """Which of a scenario's sonars look ahead, forward or back, for the tilings' resolutions.
+
+    The rule that makes the features work for any number of sonars: a sonar is *forward* when its
+    bearing is within ±45° of the heading, else *rear*; the forward sonar nearest the heading
+    (the first in the scenario's order on a tie) is the one *ahead*. For the paper's five
+    sonars (0°, 30°, −30°, −135°, 135°): ahead is ``sonar_0``, forward are the first three.
+
+    >>> from acquire_pymunk.scenario import SensorSpec
+    >>> r = SonarRoles.of(SensorSpec(sonar_bearings_deg=(90.0, 10.0, -5.0, 180.0)))
+    >>> r.ahead, r.forward
+    ('sonar_-5', ('sonar_10', 'sonar_-5'))
+    >>> r.resolutions(ahead=3, forward=2, rear=1)
+    (1, 2, 3, 1)
+    """
+
+    names: tuple[str, ...]
+    """Every sonar's observation name, in the scenario's order."""
+    forward: tuple[str, ...]
+    """The forward sonars, in the scenario's order."""
+    ahead: str | None
+    """The forward sonar nearest the heading (None without forward sonars)."""
+
+    @classmethod
+    def of(cls, sensors: SensorSpec) -> SonarRoles:
+        """The roles of ``sensors``' sonars."""
+        bearings = sensors.sonar_bearings_deg
+        names = sensors.sonar_names
+        forward = [i for i, b in enumerate(bearings) if abs(b) <= FORWARD_ARC_DEG]
+        ahead = min(forward, key=lambda i: abs(bearings[i])) if forward else None
+        return cls(names, tuple(names[i] for i in forward), None if ahead is None else names[ahead])
+
+    def resolutions(
+        self, *, ahead: int, forward: int, rear: int, only: tuple[str, ...] | None = None
+    ) -> tuple[int, ...]:
+        """Per sonar (of ``only``, default all): ``ahead``, ``forward`` or ``rear`` tiles."""
+        return tuple(
+            ahead if n == self.ahead else forward if n in self.forward else rear
+            for n in (self.names if only is None else only)
+        )
+
+
+def paper_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -> FeatureSpec:
     """The paper's Table 2: 10 tilings, memories 172,800, 180,000 and 8 × 81,000.
 
     The paper gives no resolutions or ranges; these were chosen by measurement (README, "Learning").
@@ -237,29 +291,31 @@ def paper_features(
     per sonar) made one-step-apart states share only ~4.5 of 10 tiles, so that nothing learnt in one
     state carried to the next and a primitive learner barely beat a random policy. The food tilings
     keep only what steering to the food needs: the slice's activation (4 tiles), speed (2), turn rate
-    (3) and whether a wall is close ahead (the forward sonar, 2); the other sonars get a single tile.
+    (3) and whether a wall is close ahead (the sonar ahead, 2); the other sonars get a single tile.
+    Which sonar gets how many tiles follows :class:`SonarRoles`, so any sonars work.
     """
-    s0, s30, sm30 = sonar_names[:3]
-    ranges = _ranges(sonar_names, sonar_cap)
+    roles = SonarRoles.of(sensors)
+    sonars_all = roles.names
+    ranges = _ranges(sonars_all, sonar_cap)
     discrete = {"room": n_rooms, "food_eaten_in_room": 2}
     door = TilingSpec(
         "door",
-        ("room", "door_distance", "door_bearing", s0, s30, sm30, "speed", "angular_velocity",
+        ("room", "door_distance", "door_bearing", *roles.forward, "speed", "angular_velocity",
          "food_eaten_in_room"),
-        (1, 4, 8, 3, 2, 2, 2, 3, 1),
+        (1, 4, 8, *roles.resolutions(ahead=3, forward=2, rear=1, only=roles.forward), 2, 3, 1),
         memory=172_800,
     )  # fmt: skip
     sonars = TilingSpec(
         "sonars",
-        (*sonar_names, "room", "speed", "angular_velocity", "food_eaten_in_room"),
-        (3, 2, 2, 1, 1, 1, 2, 3, 1),
+        (*sonars_all, "room", "speed", "angular_velocity", "food_eaten_in_room"),
+        (*roles.resolutions(ahead=3, forward=2, rear=1), 1, 2, 3, 1),
         memory=180_000,
     )
     food = tuple(
         TilingSpec(
             f"food_slice_{k}",
-            (f"food_slice_{k}", "speed", "angular_velocity", *sonar_names),
-            (4, 2, 3, 2, 1, 1, 1, 1),
+            (f"food_slice_{k}", "speed", "angular_velocity", *sonars_all),
+            (4, 2, 3, *roles.resolutions(ahead=2, forward=1, rear=1)),
             memory=81_000,
         )
         for k in range(8)
@@ -267,16 +323,15 @@ def paper_features(
     return FeatureSpec((door, sonars, *food), ranges, discrete)
 
 
-def macro_features(
-    sonar_names: tuple[str, ...], n_rooms: int, sonar_cap: float = 10.0
-) -> FeatureSpec:
+def macro_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -> FeatureSpec:
     """The smaller tile coding of a macro's own action values: where the door is, and the walls.
 
     Coarse for the same reason as :func:`paper_features`: with 8 × 12 door tiles and 4 tiles per
     sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
-    steps; with these, 30% (README, "Learning").
+    steps; with these, 30% (README, "Learning"). Forward sonars get 2 tiles, rear ones 1.
     """
-    ranges = _ranges(sonar_names, sonar_cap)
+    roles = SonarRoles.of(sensors)
+    ranges = _ranges(roles.names, sonar_cap)
     return FeatureSpec(
         (
             TilingSpec(
@@ -286,7 +341,10 @@ def macro_features(
                 memory=20_000,
             ),
             TilingSpec(
-                "sonars", (*sonar_names, "speed", "angular_velocity"), (2, 2, 2, 1, 1, 2, 3), 30_000
+                "sonars",
+                (*roles.names, "speed", "angular_velocity"),
+                (*roles.resolutions(ahead=2, forward=2, rear=1), 2, 3),
+                30_000,
             ),
         ),
         ranges,

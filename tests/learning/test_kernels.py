@@ -27,8 +27,8 @@ def test_tile_indices_match_numpy():
     env = ap.ForagingEnv(TWO, backend="analytic")
     low, high = env.observation_space.low, env.observation_space.high
     for spec in (
-        paper_features(TWO.sensors.sonar_names, 2),
-        macro_features(TWO.sensors.sonar_names, 2),
+        paper_features(TWO.sensors, 2),
+        macro_features(TWO.sensors, 2),
     ):
         fast, slow = TileCoder(NAMES, spec, kernels=True), TileCoder(NAMES, spec, kernels=False)
         assert fast.kernels and not slow.kernels

@@ -17,7 +17,7 @@ NAMES = ForagingEnv(TWO).observation_names
 
 @pytest.fixture(scope="module")
 def paper() -> TileCoder:
-    return TileCoder(NAMES, paper_features(TWO.sensors.sonar_names, TWO.n_rooms))
+    return TileCoder(NAMES, paper_features(TWO.sensors, TWO.n_rooms))
 
 
 @pytest.fixture(scope="module")
@@ -74,7 +74,7 @@ def test_features_are_the_same_in_another_process(paper, observations):
         "from acquire_pymunk.learning import TileCoder, paper_features\n"
         "s = ap.load_scenario('two_rooms')\n"
         "c = TileCoder(ap.ForagingEnv(s).observation_names,"
-        " paper_features(s.sensors.sonar_names, s.n_rooms))\n"
+        " paper_features(s.sensors, s.n_rooms))\n"
         f"print(c.indices(np.array({obs.tolist()})).tolist())\n"
     )
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
