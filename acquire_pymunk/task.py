@@ -35,8 +35,10 @@ from acquire_pymunk.scenario import RespawnRule, Scenario
 __all__ = [
     "N_FOOD_SLICES",
     "ForagingTask",
-    "StepOutcome",
+    "ObservationLayout",
+    "SensorBlock",
     "observation_bounds",
+    "observation_layout",
     "observation_names",
     "wrap_bearing",
 ]
@@ -55,6 +57,90 @@ def wrap_bearing(angle: float) -> float:
     return math.pi if angle <= -math.pi else angle
 
 
+@dataclass(frozen=True)
+class SensorBlock:
+    """A run of observation entries that one sensor writes."""
+
+    key: str
+    """What the block is (its offset is looked up by this)."""
+    names: tuple[str, ...]
+    low: tuple[float, ...]
+    """True lower bound of each entry."""
+    high: tuple[float, ...]
+    """True upper bound of each entry."""
+
+
+@dataclass(frozen=True)
+class ObservationLayout:
+    """The observation, written once: its sensor blocks, in order (SPEC §5).
+
+    Names, bounds and every block's offset derive from :attr:`blocks`; the task writes each block
+    at its offset (:meth:`ForagingTask.observe`).
+
+    >>> from acquire_pymunk import load_scenario
+    >>> layout = observation_layout(load_scenario("two_rooms"))
+    >>> [b.key for b in layout.blocks], layout.offset("door"), len(layout.names)
+    (['sonars', 'door', 'food', 'food_slices', 'place', 'motion'], 5, 22)
+    """
+
+    blocks: tuple[SensorBlock, ...]
+
+    @property
+    def names(self) -> tuple[str, ...]:
+        """Every entry's name, in order."""
+        return tuple(n for b in self.blocks for n in b.names)
+
+    @property
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """True lower and upper bounds of every entry."""
+        low = [v for b in self.blocks for v in b.low]
+        high = [v for b in self.blocks for v in b.high]
+        return np.array(low), np.array(high)
+
+    def offset(self, key: str) -> int:
+        """Index of the first entry of block ``key``."""
+        start = 0
+        for b in self.blocks:
+            if b.key == key:
+                return start
+            start += len(b.names)
+        raise KeyError(key)
+
+
+def observation_layout(scenario: Scenario) -> ObservationLayout:
+    """The sensor blocks of ``scenario``'s robot (the table in the module docstring)."""
+    sn, dyn = scenario.sensors, scenario.dynamics
+    x0, y0, x1, y1 = scenario.bounds
+    diagonal = math.hypot(x1 - x0, y1 - y0)
+    n_sonar, pi = len(sn.sonar_bearings_deg), math.pi
+    slices = tuple(f"food_slice_{k}" for k in range(N_FOOD_SLICES))
+    return ObservationLayout(
+        (
+            SensorBlock("sonars", sn.sonar_names, (0.0,) * n_sonar, (sn.sonar_range,) * n_sonar),
+            SensorBlock("door", ("door_distance", "door_bearing"), (0.0, -pi), (diagonal, pi)),
+            SensorBlock(
+                "food",
+                ("food_visible", "food_distance", "food_bearing"),
+                (0.0, 0.0, -pi),
+                (1.0, sn.food_range, pi),
+            ),
+            SensorBlock("food_slices", slices, (0.0,) * N_FOOD_SLICES, (1.0,) * N_FOOD_SLICES),
+            SensorBlock(
+                "place",
+                ("room", "food_eaten_in_room"),
+                (0.0, 0.0),
+                (float(scenario.n_rooms - 1), 1.0),
+            ),
+            SensorBlock(
+                "motion",
+                ("speed", "angular_velocity"),
+                (0.0, -dyn.max_angular_speed),
+                (dyn.max_speed, dyn.max_angular_speed),
+            ),
+        )
+    )
+
+
 def observation_names(scenario: Scenario) -> tuple[str, ...]:
     """Names of the observation entries, in order (SPEC §5).
 
@@ -62,43 +148,12 @@ def observation_names(scenario: Scenario) -> tuple[str, ...]:
     >>> observation_names(load_scenario("two_rooms"))[:7]
     ('sonar_0', 'sonar_30', 'sonar_-30', 'sonar_-135', 'sonar_135', 'door_distance', 'door_bearing')
     """
-    return (
-        *scenario.sensors.sonar_names,
-        "door_distance",
-        "door_bearing",
-        "food_visible",
-        "food_distance",
-        "food_bearing",
-        *(f"food_slice_{k}" for k in range(N_FOOD_SLICES)),
-        "room",
-        "food_eaten_in_room",
-        "speed",
-        "angular_velocity",
-    )
+    return observation_layout(scenario).names
 
 
 def observation_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
     """True lower and upper bounds of every observation entry."""
-    sn, dyn = scenario.sensors, scenario.dynamics
-    x0, y0, x1, y1 = scenario.bounds
-    diagonal = math.hypot(x1 - x0, y1 - y0)
-    n_sonar = len(sn.sonar_bearings_deg)
-    pi = math.pi
-    low = [0.0] * n_sonar + [0.0, -pi, 0.0, 0.0, -pi] + [0.0] * N_FOOD_SLICES
-    high = [sn.sonar_range] * n_sonar + [diagonal, pi, 1.0, sn.food_range, pi]
-    high += [1.0] * N_FOOD_SLICES
-    low += [0.0, 0.0, 0.0, -dyn.max_angular_speed]
-    high += [float(scenario.n_rooms - 1), 1.0, dyn.max_speed, dyn.max_angular_speed]
-    return np.array(low), np.array(high)
-
-
-@dataclass(frozen=True, slots=True)
-class StepOutcome:
-    """What one task step did."""
-
-    reward: float
-    collided: bool
-    ate: bool
+    return observation_layout(scenario).bounds
 
 
 class ForagingTask:
@@ -112,7 +167,9 @@ class ForagingTask:
         self.sim = sim
         s = sim.scenario
         self.scenario = s
-        self.names = observation_names(s)
+        layout = observation_layout(s)
+        self.layout = layout
+        self.names = layout.names
         self.n_obs = len(self.names)
         self._n_sonar = len(s.sensors.sonar_bearings_deg)
         self._bearings = np.array(s.sensors.sonar_bearings)
@@ -125,10 +182,11 @@ class ForagingTask:
         self._door_centres = tuple(
             tuple(s.door_openings[d].center for d in doors) for doors in s.room_doors
         )
-        self._i_door = self._n_sonar
-        self._i_food = self._n_sonar + 2
-        self._i_slice = self._n_sonar + 5
-        self._i_room = self._i_slice + N_FOOD_SLICES
+        self._i_door = layout.offset("door")
+        self._i_food = layout.offset("food")
+        self._i_slice = layout.offset("food_slices")
+        self._i_room = layout.offset("place")
+        self._i_motion = layout.offset("motion")
         self.obs = np.zeros(self.n_obs)
         self._sonar = self.obs[: self._n_sonar]
         self._lit = -1  # the food slice that is non-zero, if any (the others stay 0)
@@ -171,14 +229,10 @@ class ForagingTask:
         self._place_food(fx, fy)
         return self.observe()
 
-    def step(self, action: int) -> StepOutcome:
-        """Advance the world one step with a primitive action; eat and respawn food."""
-        reward = self.advance(action)
-        return StepOutcome(reward, self.collided, self.ate)
-
     def advance(self, action: int) -> float:
-        """:meth:`step` without the outcome object: returns the reward and sets :attr:`collided`
-        and :attr:`ate` (the hot path of a learning run)."""
+        """Advance the world one step with a primitive action; eat and respawn food.
+
+        Returns the reward and sets :attr:`collided` and :attr:`ate` (the hot path of a run)."""
         self.collided = collided = self.sim.step(action)
         x, y = self.sim.position
         if not collided:  # a reverted step stays in its room
@@ -233,8 +287,9 @@ class ForagingTask:
         i = self._i_room
         obs[i] = self.room
         obs[i + 1] = 1.0 if self.food_room != self.room else 0.0
-        obs[i + 2] = v
-        obs[i + 3] = omega
+        i = self._i_motion
+        obs[i] = v
+        obs[i + 1] = omega
         return obs
 
     # ---- food --------------------------------------------------------------------------------

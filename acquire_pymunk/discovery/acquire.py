@@ -116,8 +116,6 @@ class AcquireMacrosAgent(MacroQAgent):
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
-        self.proposals = 0
-        self.peaks_seen = 0
 
     @property
     def _subgoal_clusters(self) -> np.ndarray:
@@ -165,7 +163,6 @@ class AcquireMacrosAgent(MacroQAgent):
         """check-for-peak and what follows (and ``auto``'s pruning), then the next action."""
         changed = False
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
-            self.peaks_seen += 1
             self.trajectories.close()
             changed = self._discover()
         if self.discovery.filter is FilterKind.AUTO and self.t % self.discovery.prune_every == 0:
@@ -229,7 +226,6 @@ class AcquireMacrosAgent(MacroQAgent):
         created = False
         finished = self.trajectories.finished
         for g in find_common_subsequences(finished, d.k, d.min_support, d.edge_steps):
-            self.proposals += 1
             proposal = propose_new_subgoal_macro(
                 g, self.kmeans.centres, self.kmeans.counts, finished, self.t
             )

@@ -64,15 +64,10 @@ class TrajectoryBuffer:
         """Record the cluster of the newest step."""
         self._current.append(cluster)
 
-    def close(self, keep_last: int = 0) -> None:
-        """End the trajectory at a peak; the last ``keep_last`` steps start the next one.
-
-        Args:
-            keep_last: steps recorded after the peak (the detector reports peaks one step late).
-        """
-        cut = len(self._current) - keep_last
-        self.finished.append(np.array(self._current[:cut], dtype=np.int64))
-        self._current = self._current[cut:]
+    def close(self) -> None:
+        """End the trajectory at a peak; the next step starts a new one."""
+        self.finished.append(np.array(self._current, dtype=np.int64))
+        self._current = []
 
     @property
     def current_length(self) -> int:

@@ -26,6 +26,11 @@ I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO = 8, 9, 10, 11, 12, 13
 N_INT = 14
 F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
 N_FLOAT = 7
+MIX_A = np.uint64(0xBF58476D1CE4E5B9)
+MIX_B = np.uint64(0x94D049BB133111EB)
+"""SplitMix64's finaliser constants: the tilings' hash (here and in ``tiles._mix``)."""
+TO_DOUBLE = 1.0 / 9007199254740992.0
+"""2⁻⁵³: a 53-bit integer to a float in [0, 1), as NumPy does (here and in ``rng``)."""
 GRID_BUCKETS = 4096
 """Hash buckets of the cluster grid (a power of two)."""
 MODE_ACT, MODE_CLUSTER = 1, 2
@@ -33,8 +38,6 @@ MODE_ACT, MODE_CLUSTER = 1, 2
 if AVAILABLE:
     import numba
 
-    _MIX_A = np.uint64(0xBF58476D1CE4E5B9)
-    _MIX_B = np.uint64(0x94D049BB133111EB)
     _S30, _S27, _S31 = np.uint64(30), np.uint64(27), np.uint64(31)
 
     @numba.njit(cache=True, nogil=True)
@@ -57,8 +60,8 @@ if AVAILABLE:
                 out[i] = code + base[i]
             else:
                 z = np.uint64(code) ^ salt[i]
-                z = (z ^ (z >> _S30)) * _MIX_A
-                z = (z ^ (z >> _S27)) * _MIX_B
+                z = (z ^ (z >> _S30)) * MIX_A
+                z = (z ^ (z >> _S27)) * MIX_B
                 z = z ^ (z >> _S31)
                 out[i] = np.int64(z % memory[i]) + base[i]
         return out
@@ -111,7 +114,6 @@ if AVAILABLE:
                 w[b, idx[k], action] += delta
 
     # ---- the fused agent step ------------------------------------------------------------------
-    _TO_DOUBLE = 1.0 / 9007199254740992.0
     _M32 = np.uint64(0xFFFFFFFF)
     _S32, _S11 = np.uint64(32), np.uint64(11)
 
@@ -124,7 +126,7 @@ if AVAILABLE:
     @numba.njit(cache=True, nogil=True)
     def _random(raw, rs):
         """RandomStream.random."""
-        return np.float64(_next64(raw, rs) >> _S11) * _TO_DOUBLE
+        return np.float64(_next64(raw, rs) >> _S11) * TO_DOUBLE
 
     @numba.njit(cache=True, nogil=True)
     def _next32(raw, rs):
@@ -236,7 +238,7 @@ if AVAILABLE:
         """Hash bucket of integer cell coordinates ``q``."""
         z = np.uint64(0x9E3779B97F4A7C15)
         for g in range(q.shape[0]):
-            z = (z ^ np.uint64(q[g] + 0x40000000)) * _MIX_A
+            z = (z ^ np.uint64(q[g] + 0x40000000)) * MIX_A
             z = z ^ (z >> _S31)
         return np.int64(z & _GRID_MASK)
 

@@ -14,6 +14,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from acquire_pymunk.learning._kernels import TO_DOUBLE
+
 __all__ = ["RandomStream"]
 
 BLOCK = 4096
@@ -22,7 +24,6 @@ MARGIN = 256
 """Raw outputs kept available before a compiled step (one step uses a handful)."""
 # positions in RandomStream.state
 POS, END, HAS_HALF, HALF = 0, 1, 2, 3
-_TO_DOUBLE = 1.0 / 9007199254740992.0
 _MASK32 = 0xFFFFFFFF
 
 
@@ -72,7 +73,7 @@ class RandomStream:
 
     def random(self) -> float:
         """A double in [0, 1): ``Generator.random()``."""
-        return (self._next64() >> 11) * _TO_DOUBLE
+        return (self._next64() >> 11) * TO_DOUBLE
 
     def integers(self, n: int) -> int:
         """An integer in [0, n): ``Generator.integers(n)`` for ``1 <= n < 2**32``."""

@@ -40,8 +40,6 @@ __all__ = [
 ]
 
 _GOLDEN = (math.sqrt(5.0) - 1.0) / 2.0
-_MIX_A = np.uint64(0xBF58476D1CE4E5B9)
-_MIX_B = np.uint64(0x94D049BB133111EB)
 _TILING_SALT = np.uint64(0x9E3779B97F4A7C15)
 
 
@@ -217,8 +215,8 @@ class TileCoder:
 
 def _mix(z: np.ndarray) -> np.ndarray:
     """SplitMix64's finaliser: a fixed bijective 64-bit mixer (deterministic across processes)."""
-    z = (z ^ (z >> np.uint64(30))) * _MIX_A
-    z = (z ^ (z >> np.uint64(27))) * _MIX_B
+    z = (z ^ (z >> np.uint64(30))) * _kernels.MIX_A
+    z = (z ^ (z >> np.uint64(27))) * _kernels.MIX_B
     return z ^ (z >> np.uint64(31))
 
 

@@ -83,9 +83,8 @@ def test_trajectory_buffer_keeps_only_the_last_k():
     assert [t.tolist() for t in buf.finished] == [[0, 1, 2, 3], [0, 1, 2, 3, 4], [0, 1, 2, 3, 4, 5]]
     assert buf.current_length == 0
     buf.append(9)
-    buf.append(8)
-    buf.close(keep_last=1)
-    assert buf.finished[-1].tolist() == [9] and buf.current_length == 1
+    buf.close()
+    assert buf.finished[-1].tolist() == [9] and buf.current_length == 0
 
 
 def test_nearest_is_the_first_of_the_exact_smallest_distances():
