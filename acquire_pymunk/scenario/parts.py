@@ -1,0 +1,261 @@
+"""The parts of a scenario: rooms, doors, robot, food and sensors, each validated at construction.
+
+The package's limits on worlds (``MAX_*``) live here; see the README's "Bad input".
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from enum import StrEnum
+from typing import Literal
+
+from acquire_pymunk.dynamics import TWO_PI
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.geometry import Interval, Orientation
+
+__all__ = [
+    "MAX_COORDINATE",
+    "MAX_LENGTH",
+    "MAX_ROOMS",
+    "MAX_SONARS",
+    "Door",
+    "DoorOpening",
+    "FoodSpec",
+    "Layout",
+    "Point",
+    "RespawnRule",
+    "RobotSpec",
+    "Room",
+    "SensorSpec",
+]
+
+Point = tuple[float, float]
+Layout = Literal["row", "grid"]
+
+
+class RespawnRule(StrEnum):
+    """Where food reappears once eaten."""
+
+    ROOM_CENTRE = "room_centre"
+    """At the centre of a room the robot is not in, drawn uniformly among those rooms (the paper)."""
+    RANDOM_POINT = "random_point"
+    """At a uniform point of a room the robot is not in, at least one robot diameter from its walls."""
+
+
+MAX_COORDINATE = 10_000.0
+"""Feet: every coordinate of a world lies in [-MAX_COORDINATE, MAX_COORDINATE] (so sizes,
+squared distances and the 1 ft analysis grid stay finite and small)."""
+
+MAX_LENGTH = 2 * MAX_COORDINATE
+"""Feet: the largest range or radius (sonar range, food range, eat radius, robot radius)."""
+
+MAX_ROOMS = 256
+"""Rooms in one world (wall derivation compares every pair)."""
+
+MAX_SONARS = 64
+"""Sonars on the robot (each is a ray cast per step and a learning feature)."""
+
+
+def _number(
+    name: str, value: object, *, positive: bool = False, limit: float | None = None
+) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise ConfigError(name, value, "must be a number")
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond a float
+        raise ConfigError(name, value, "must be finite") from None
+    if not math.isfinite(value):
+        raise ConfigError(name, value, "must be finite")
+    if positive and value <= 0.0:
+        raise ConfigError(name, value, "must be positive")
+    if limit is not None and abs(value) > limit:
+        raise ConfigError(name, value, f"must lie within ±{limit:g} (the package's limit)")
+    return value
+
+
+def _point(name: str, value: object) -> Point:
+    if not isinstance(value, tuple | list) or len(value) != 2:
+        raise ConfigError(name, value, "must be a pair of numbers [x, y]")
+    return (
+        _number(name, value[0], limit=MAX_COORDINATE),
+        _number(name, value[1], limit=MAX_COORDINATE),
+    )
+
+
+@dataclass(frozen=True)
+class Room:
+    """An axis-aligned rectangular room; ``min``/``max`` are opposite corners, in feet."""
+
+    name: str
+    min: Point
+    max: Point
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name:
+            raise ConfigError("name", self.name, "must be a non-empty string")
+        object.__setattr__(self, "min", _point("min", self.min))
+        object.__setattr__(self, "max", _point("max", self.max))
+        if self.width <= 0.0 or self.height <= 0.0:
+            raise ConfigError(
+                "max", self.max, f"must exceed min {self.min} in both x and y (sizes are positive)"
+            )
+
+    @property
+    def width(self) -> float:
+        """Extent in x, feet."""
+        return self.max[0] - self.min[0]
+
+    @property
+    def height(self) -> float:
+        """Extent in y, feet."""
+        return self.max[1] - self.min[1]
+
+    @property
+    def centre(self) -> Point:
+        """Centre of the rectangle."""
+        return ((self.min[0] + self.max[0]) / 2.0, (self.min[1] + self.max[1]) / 2.0)
+
+    def contains(self, x: float, y: float) -> bool:
+        """Whether the closed rectangle holds the point."""
+        return self.min[0] <= x <= self.max[0] and self.min[1] <= y <= self.max[1]
+
+    def edges(self) -> list[tuple[Orientation, float, Interval]]:
+        """The four edges as ``(orientation, coordinate, span)``."""
+        (x0, y0), (x1, y1) = self.min, self.max
+        return [
+            ("horizontal", y0, (x0, x1)),
+            ("horizontal", y1, (x0, x1)),
+            ("vertical", x0, (y0, y1)),
+            ("vertical", x1, (y0, y1)),
+        ]
+
+
+@dataclass(frozen=True)
+class Door:
+    """An opening of ``width`` feet centred at ``center`` in the wall rooms ``rooms`` share."""
+
+    rooms: tuple[str, str]
+    center: Point
+    width: float
+
+    def __post_init__(self) -> None:
+        rooms = self.rooms
+        if (
+            not isinstance(rooms, tuple | list)
+            or len(rooms) != 2
+            or not all(isinstance(r, str) for r in rooms)
+        ):
+            raise ConfigError("rooms", rooms, "must be a pair of room names")
+        if rooms[0] == rooms[1]:
+            raise ConfigError("rooms", rooms, "a door joins two different rooms")
+        object.__setattr__(self, "rooms", (rooms[0], rooms[1]))
+        object.__setattr__(self, "center", _point("center", self.center))
+        object.__setattr__(self, "width", _number("width", self.width, positive=True))
+
+
+@dataclass(frozen=True)
+class DoorOpening:
+    """Where a door lies, derived from its rooms: the wall line and the open span on it."""
+
+    orientation: Orientation
+    coordinate: float
+    span: Interval
+    rooms: tuple[int, int]
+    center: Point
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """The robot's body and start pose."""
+
+    radius: float = 0.5
+    """Disk radius, feet."""
+    start: Point = (5.0, 1.0)
+    """Start position of the centre, feet."""
+    heading: float = math.pi / 2
+    """Start heading, radians in [0, 2π)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "radius", _number("radius", self.radius, positive=True, limit=MAX_LENGTH)
+        )
+        object.__setattr__(self, "start", _point("start", self.start))
+        heading = _number("heading", self.heading)
+        if not 0.0 <= heading < TWO_PI:
+            raise ConfigError("heading", heading, "must lie in [0, 2π) radians")
+        object.__setattr__(self, "heading", heading)
+
+
+@dataclass(frozen=True)
+class FoodSpec:
+    """The food object."""
+
+    start: Point = (5.0, 5.0)
+    """Position of the first piece, feet."""
+    eat_radius: float = 2.0
+    """The food is eaten when the robot's centre is within this distance, feet."""
+    respawn: RespawnRule = RespawnRule.ROOM_CENTRE
+    """Where food reappears once eaten."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "start", _point("start", self.start))
+        object.__setattr__(
+            self,
+            "eat_radius",
+            _number("eat_radius", self.eat_radius, positive=True, limit=MAX_LENGTH),
+        )
+        try:
+            object.__setattr__(self, "respawn", RespawnRule(self.respawn))
+        except ValueError:
+            allowed = ", ".join(repr(r.value) for r in RespawnRule)
+            raise ConfigError("respawn", self.respawn, f"must be one of {allowed}") from None
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """The robot's sensors."""
+
+    sonar_bearings_deg: tuple[float, ...] = (0.0, 30.0, -30.0, -135.0, 135.0)
+    """Sonar bearings relative to the heading, degrees in (−180, 180], positive to the left."""
+    sonar_range: float = 30.0
+    """Sonar readings are capped at this distance, feet."""
+    food_range: float = 10.0
+    """The food is visible within this distance of the robot's centre, feet."""
+
+    def __post_init__(self) -> None:
+        b = self.sonar_bearings_deg
+        if not isinstance(b, tuple | list) or not b:
+            raise ConfigError("sonar_bearings_deg", b, "must be a non-empty list of degrees")
+        if len(b) > MAX_SONARS:
+            raise ConfigError(
+                "sonar_bearings_deg", f"{len(b)} bearings", f"at most {MAX_SONARS} sonars"
+            )
+        bearings = tuple(_number(f"sonar_bearings_deg[{i}]", v) for i, v in enumerate(b))
+        for i, v in enumerate(bearings):
+            if not -180.0 < v <= 180.0:
+                raise ConfigError(f"sonar_bearings_deg[{i}]", v, "must lie in (-180, 180] degrees")
+        if len(set(bearings)) != len(bearings):
+            raise ConfigError("sonar_bearings_deg", bearings, "has duplicate bearings")
+        object.__setattr__(self, "sonar_bearings_deg", bearings)
+        object.__setattr__(
+            self,
+            "sonar_range",
+            _number("sonar_range", self.sonar_range, positive=True, limit=MAX_LENGTH),
+        )
+        object.__setattr__(
+            self,
+            "food_range",
+            _number("food_range", self.food_range, positive=True, limit=MAX_LENGTH),
+        )
+
+    @property
+    def sonar_bearings(self) -> tuple[float, ...]:
+        """Sonar bearings in radians."""
+        return tuple(math.radians(b) for b in self.sonar_bearings_deg)
+
+    @property
+    def sonar_names(self) -> tuple[str, ...]:
+        """Observation names of the sonars: ``sonar_0``, ``sonar_30``, ``sonar_-30``, …"""
+        return tuple(f"sonar_{b:g}" for b in self.sonar_bearings_deg)

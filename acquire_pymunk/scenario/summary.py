@@ -1,0 +1,44 @@
+"""The human-readable summary of a scenario (``acquire-pymunk scenario show``)."""
+
+from __future__ import annotations
+
+import math
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from acquire_pymunk.scenario.model import Scenario
+
+__all__ = ["scenario_summary"]
+
+
+def scenario_summary(s: Scenario) -> str:
+    """A short human-readable description of ``s``."""
+    x0, y0, x1, y1 = s.bounds
+    lines = [
+        f"scenario {s.name}" + (f" ({s.source})" if s.source else ""),
+        *([f"  {s.description}"] if s.description else []),
+        f"  world      [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] ft, "
+        f"{s.n_rooms} rooms, {s.n_doors} doors, {len(s.walls)} wall segments",
+    ]
+    for i, r in enumerate(s.rooms):
+        lines.append(
+            f"  room {i} {r.name:<4} [{r.min[0]:g}, {r.max[0]:g}] x [{r.min[1]:g}, {r.max[1]:g}]"
+            f"  doors {list(s.room_doors[i])}"
+        )
+    for i, d in enumerate(s.doors):
+        lines.append(
+            f"  door {i} {d.rooms[0]}-{d.rooms[1]} centre ({d.center[0]:g}, {d.center[1]:g}) "
+            f"width {d.width:g}"
+        )
+    rb, dy, fd, sn = s.robot, s.dynamics, s.food, s.sensors
+    lines += [
+        f"  robot      radius {rb.radius:g}, start ({rb.start[0]:g}, {rb.start[1]:g}), "
+        f"heading {math.degrees(rb.heading):g} deg",
+        f"  dynamics   friction {dy.friction:g}, max speed {dy.max_speed:g}, "
+        f"max turn {dy.max_angular_speed:.6g} rad/step, {dy.n_actions} actions",
+        f"  food       first ({fd.start[0]:g}, {fd.start[1]:g}), eat within {fd.eat_radius:g}, "
+        f"respawn {fd.respawn.value}",
+        f"  sensors    sonars {list(sn.sonar_bearings_deg)} deg, range {sn.sonar_range:g}; "
+        f"food range {sn.food_range:g}",
+    ]
+    return "\n".join(lines)
