@@ -7,8 +7,9 @@ One step from ``(x, y, θ, v, θ̇)`` with action ``(a, θ̈)``:
 3. if the disk at ``(x', y')`` overlaps a wall, the robot stays and ``v = θ̇ = 0``;
 4. otherwise it moves, ``v ← clip((1 − μ)v + a, 0, v_max)``, ``θ̇ ← clip((1 − μ)θ̇ + θ̈, ±θ̇_max)``.
 
-Both backends call :func:`propose_position`, :func:`wrap_heading` and :func:`next_speeds`, so their
-free motion is the same floating-point computation.
+Both backends use :func:`propose_position`, :func:`wrap_heading` and :func:`next_speeds` (the
+analytic backend's kernel compiles these same functions with numba), so their free motion is the
+same floating-point computation.
 
 >>> p = DynamicsParams()
 >>> p.n_actions, p.action_names[1], p.action_names[12]
@@ -159,15 +160,19 @@ def wrap_heading(theta: float) -> float:
     return 0.0 if theta >= TWO_PI else theta
 
 
+def capped_speeds(
+    v: float, omega: float, a: float, alpha: float, keep: float, max_speed: float, cap: float
+) -> tuple[float, float]:
+    """:func:`next_speeds` on plain numbers, ``keep = 1 − μ`` (the form the kernels compile)."""
+    return min(max(keep * v + a, 0.0), max_speed), min(max(keep * omega + alpha, -cap), cap)
+
+
 def next_speeds(
     v: float, omega: float, a: float, alpha: float, params: DynamicsParams
 ) -> tuple[float, float]:
     """Speeds after a step without collision: friction, then the acceleration, then the caps."""
     keep = 1.0 - params.friction
-    v = min(max(keep * v + a, 0.0), params.max_speed)
-    cap = params.max_angular_speed
-    omega = min(max(keep * omega + alpha, -cap), cap)
-    return v, omega
+    return capped_speeds(v, omega, a, alpha, keep, params.max_speed, params.max_angular_speed)
 
 
 def step(

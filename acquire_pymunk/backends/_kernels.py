@@ -1,8 +1,9 @@
 """Compiled (numba) versions of the analytic backend's step and ray casts.
 
-They perform the IEEE operations of :func:`acquire_pymunk.dynamics.step` and of
-:class:`~acquire_pymunk.geometry.WallSet` in the same order, so that the trajectories are identical
-(a test compares them step by step). Without numba, or with ``ACQUIRE_PYMUNK_KERNELS=numpy``, the
+The step compiles the dynamics' own pure functions (:func:`~acquire_pymunk.dynamics.propose_position`,
+:func:`~acquire_pymunk.dynamics.wrap_heading`, :func:`~acquire_pymunk.dynamics.capped_speeds`), and
+the wall test performs the IEEE operations of :class:`~acquire_pymunk.geometry.WallSet` in the same
+order, so that the trajectories are identical (a test compares them step by step). Without numba, or with ``ACQUIRE_PYMUNK_KERNELS=numpy``, the
 analytic backend runs the NumPy reference instead.
 """
 
@@ -17,18 +18,18 @@ __all__ = ["AVAILABLE", "default_enabled"]
 if AVAILABLE:
     import numba
 
-    TWO_PI = 2.0 * math.pi
+    from acquire_pymunk import dynamics
+
+    _propose = numba.njit(cache=True, nogil=True)(dynamics.propose_position)
+    _wrap = numba.njit(cache=True, nogil=True)(dynamics.wrap_heading)
+    _speeds = numba.njit(cache=True, nogil=True)(dynamics.capped_speeds)
 
     @numba.njit(cache=True, nogil=True)
     def analytic_step(s, a, alpha, keep, max_speed, cap, radius, bx, by, dx, dy, len2):
         """One step of the dynamics on state ``s = [x, y, θ, v, θ̇]`` in place; True on collision."""
         x, y, theta, v, omega = s[0], s[1], s[2], s[3], s[4]
-        nx = x + v * math.cos(theta)
-        ny = y + v * math.sin(theta)
-        theta = (theta + omega) % TWO_PI
-        if theta >= TWO_PI:
-            theta = 0.0
-        s[2] = theta
+        nx, ny = _propose(x, y, theta, v)
+        s[2] = _wrap(theta + omega)
         for k in range(bx.shape[0]):
             t = (dx[k] * (nx - bx[k]) + dy[k] * (ny - by[k])) / len2[k]
             t = min(max(t, 0.0), 1.0)
@@ -40,8 +41,7 @@ if AVAILABLE:
                 return True
         s[0] = nx
         s[1] = ny
-        s[3] = min(max(keep * v + a, 0.0), max_speed)
-        s[4] = min(max(keep * omega + alpha, -cap), cap)
+        s[3], s[4] = _speeds(v, omega, a, alpha, keep, max_speed, cap)
         return False
 
     @numba.njit(cache=True, nogil=True)
