@@ -10,7 +10,7 @@
 
 from acquire_pymunk._version import package_version
 from acquire_pymunk.backends import Backend, Simulator, make_simulator
-from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, FilterKind, SubgoalMap
+from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, SubgoalMap
 from acquire_pymunk.dynamics import DynamicsParams, RobotState
 from acquire_pymunk.env import ENV_ID, ForagingEnv, register_envs
 from acquire_pymunk.errors import ConfigError, ScenarioError
@@ -38,7 +38,6 @@ __all__ = [
     "DiscoveryConfig",
     "DoorwayMacroAgent",
     "DynamicsParams",
-    "FilterKind",
     "ForagingEnv",
     "LearningConfig",
     "MacroQAgent",

@@ -111,7 +111,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 def _experiment_config(args: argparse.Namespace):
     from dataclasses import replace
 
-    from acquire_pymunk.discovery.filters import FilterKind
     from acquire_pymunk.experiments.config import (
         ExperimentConfig,
         parse_overrides,
@@ -143,9 +142,7 @@ def _experiment_config(args: argparse.Namespace):
     if changes:
         config = replace(config, **changes)
     if args.filter:
-        config = replace(
-            config, discovery=replace(config.discovery, filter=FilterKind(args.filter))
-        )
+        config = replace(config, discovery=replace(config.discovery, filter=args.filter))
     return with_overrides(config, args.set or [])
 
 
@@ -240,6 +237,7 @@ def _formatter(prog: str) -> argparse.HelpFormatter:
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     from acquire_pymunk._version import package_version
+    from acquire_pymunk.discovery.filters import FILTERS
     from acquire_pymunk.experiments.registry import AGENT_KINDS
 
     # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
@@ -318,7 +316,7 @@ def build_parser() -> argparse.ArgumentParser:
         help="one or more agents (acquire primitive)",
     )  # fmt: skip
     p.add_argument(
-        "--filter", choices=["paper", "auto"], help="the acQuire agent's filter-macro (paper)"
+        "--filter", choices=list(FILTERS), help="the acQuire agent's filter-macro (paper)"
     )
     p.add_argument("--runs", type=_COUNT, help="runs per agent (30)")
     p.add_argument("--steps", type=_COUNT, help="steps per run (1000000)")

@@ -89,7 +89,7 @@ def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
     )
     ap.run_agent(env, agent, warmup, seed=1)
     km = agent.kmeans
-    taken = set(agent._subgoal_clusters.tolist())
+    taken = set(agent.subgoal_clusters.tolist())
     for c in np.argsort(-km.counts, kind="stable"):
         if agent.n_macros == 20:
             break

@@ -2,10 +2,12 @@
 
 from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
 from acquire_pymunk.discovery.filters import (
+    FILTERS,
     DiscoveryConfig,
-    FilterKind,
+    MacroFilter,
     chance_support,
     excess_support,
+    register_filter,
 )
 from acquire_pymunk.discovery.inverse import NEAR_DOORWAY, SubgoalMap, SubgoalSummary, near_doorway
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
@@ -19,12 +21,13 @@ from acquire_pymunk.discovery.subgoals import (
 )
 
 __all__ = [
+    "FILTERS",
     "NEAR_DOORWAY",
     "AcquireMacrosAgent",
     "AdaptiveKMeans",
     "ClusterSubgoal",
     "DiscoveryConfig",
-    "FilterKind",
+    "MacroFilter",
     "MacroProposal",
     "PeakDetector",
     "SubgoalMap",
@@ -37,4 +40,5 @@ __all__ = [
     "near_doorway",
     "paper_filter",
     "propose_new_subgoal_macro",
+    "register_filter",
 ]

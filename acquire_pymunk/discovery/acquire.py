@@ -22,14 +22,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind, excess_support
+from acquire_pymunk.discovery.filters import DiscoveryConfig, MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.subgoals import (
     ClusterSubgoal,
     MacroProposal,
     find_common_subsequences,
-    paper_filter,
     propose_new_subgoal_macro,
 )
 from acquire_pymunk.learning import _kernels as K
@@ -94,6 +93,7 @@ class AcquireMacrosAgent(MacroQAgent):
             kernels=kernels,
         )
         self.discovery = d
+        self.filter: MacroFilter = filter_named(d.filter)
         self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold)
         self.peaks = PeakDetector(d.peak_threshold)
@@ -105,7 +105,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self._subgoal_buffer = np.zeros(max(1, d.max_macros), dtype=np.int64)
         self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
         self._recent_success = np.zeros(0)
-        self._si[K.I_AUTO] = d.filter is FilterKind.AUTO
+        self._si[K.I_AUTO] = self.filter.counts_greedy_wins
         self._sf[K.F_THRESHOLD] = d.cluster_threshold
         # the compiled nearest-cluster search indexes the centres in a grid over a few of the
         # vector's dimensions, with cells a little wider than the threshold's square root
@@ -118,19 +118,30 @@ class AcquireMacrosAgent(MacroQAgent):
         self._banned: set[int] = set()
 
     @property
-    def _subgoal_clusters(self) -> np.ndarray:
+    def subgoal_clusters(self) -> np.ndarray:
         """The subgoal cluster of each macro (a view)."""
         return self._subgoal_buffer[: self.n_macros]
 
     @property
-    def _available_steps(self) -> np.ndarray:
-        """``auto``: per macro, steps at which it was available (a view)."""
+    def available_steps(self) -> np.ndarray:
+        """Per macro, steps at which it was available (a view; counted when the filter asks)."""
         return self._stats[0, : self.n_macros]
 
     @property
-    def _greedy_wins(self) -> np.ndarray:
-        """``auto``: per macro, available steps at which its main value beat every primitive's."""
+    def greedy_wins(self) -> np.ndarray:
+        """Per macro, available steps at which its main value beat every primitive's (a view;
+        counted when the filter asks)."""
         return self._stats[1, : self.n_macros]
+
+    @property
+    def recent_success(self) -> np.ndarray:
+        """Per macro, an exponential average of whether its last ~10 runs reached the subgoal."""
+        return self._recent_success
+
+    @property
+    def banned_clusters(self) -> set[int]:
+        """Subgoal clusters of dropped macros, never proposed again."""
+        return self._banned
 
     # ---- the paper's steps -----------------------------------------------------------------
     def _vector(self, obs: np.ndarray) -> np.ndarray:
@@ -151,12 +162,10 @@ class AcquireMacrosAgent(MacroQAgent):
         q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
         self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
         self._set_cluster(self.kmeans.observe(vec, nearest))  # cluster perceptual input
-        if (
-            available is not None and self.discovery.filter is FilterKind.AUTO
-        ):  # only auto reads them
+        if available is not None and self.filter.counts_greedy_wins:
             n_p = self.n_primitives
-            self._available_steps[:] += available
-            self._greedy_wins[:] += available & (q2[n_p:] > q2[:n_p].max())
+            self.available_steps[:] += available
+            self.greedy_wins[:] += available & (q2[n_p:] > q2[:n_p].max())
         return self._after_learning(reward, obs, q2, available, qm2)
 
     def _after_learning(self, reward, obs, q2, available, qm2) -> int:
@@ -165,7 +174,7 @@ class AcquireMacrosAgent(MacroQAgent):
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
             self.trajectories.close()
             changed = self._discover()
-        if self.discovery.filter is FilterKind.AUTO and self.t % self.discovery.prune_every == 0:
+        if self.filter.prunes and self.t % self.discovery.prune_every == 0:
             changed |= self._prune()
         if changed:  # columns came or went: the next choice must see them
             q2 = self.q.values(self._phi)
@@ -185,9 +194,7 @@ class AcquireMacrosAgent(MacroQAgent):
         if self._fused_args is None or km.version != self._grid_version:
             self._bind_fused()  # (re)indexes the centres
         peak = self.peaks.would_peak(reward)
-        prune = self.discovery.filter is FilterKind.AUTO and (
-            (self.t + 1) % self.discovery.prune_every == 0
-        )
+        prune = self.filter.prunes and (self.t + 1) % self.discovery.prune_every == 0
         slow = peak or prune
         self.trajectories.append(self._previous_cluster)
         action = self._fused_step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
@@ -217,7 +224,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self._previous_cluster = cluster
 
     def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        reached = self._subgoal_clusters == self._current[0]
+        reached = self.subgoal_clusters == self._current[0]
         return ~reached, reached
 
     def _discover(self) -> bool:
@@ -235,18 +242,8 @@ class AcquireMacrosAgent(MacroQAgent):
         return created
 
     def filter_macro(self, proposal: MacroProposal) -> bool:
-        """The configured filter-macro (``paper`` or ``auto``)."""
-        d = self.discovery
-        existing = [self.kmeans.centres[c] for c in self._subgoal_clusters]
-        clusters = self._subgoal_clusters.tolist()
-        if not paper_filter(proposal, existing, clusters, d.cluster_threshold, d.max_macros):
-            return False
-        if d.filter is FilterKind.PAPER:
-            return True
-        if proposal.cluster in self._banned:
-            return False
-        lengths = [max(0, len(t) - 2 * d.edge_steps) for t in self.trajectories.finished]
-        return excess_support(proposal, float(np.median(lengths))) >= d.min_excess_support
+        """The configured filter-macro (:data:`~acquire_pymunk.discovery.filters.FILTERS`)."""
+        return self.filter.accept(self, proposal)
 
     def create_new_macro(self, proposal: MacroProposal) -> int:
         """Add a macro whose subgoal is the proposal's cluster; learning goes on."""
@@ -272,28 +269,13 @@ class AcquireMacrosAgent(MacroQAgent):
         self._recent_success[m] += 0.1 * (float(reached) - self._recent_success[m])
 
     def _prune(self) -> bool:
-        """``auto``: drop macros that seldom succeed or are never worth choosing."""
-        d = self.discovery
-        drop = []
-        for m, rec in enumerate(self.bank.records):
-            if self.t - rec.created_at < d.prune_age:
-                continue  # too young to judge: its own values are still being learnt
-            fails = (
-                rec.executions >= d.prune_min_executions
-                and self._recent_success[m] < d.prune_min_success
-            )
-            share = self._greedy_wins[m] / max(1, self._available_steps[m])
-            useless = share < d.prune_min_greedy
-            if fails or useless:
-                rec.extra.update(
-                    dropped_at=self.t,
-                    reason="seldom reaches its subgoal" if fails else "never beats the primitives",
-                    greedy_share=float(share),
-                )
-                drop.append(m)
-        for m in reversed(drop):
-            self.dropped.append(self.bank.records[m])
-            self._banned.add(int(self._subgoal_clusters[m]))
+        """Drop the macros the filter condemns; a dropped subgoal is never proposed again."""
+        drop = self.filter.prune(self)
+        for m, reason in reversed(drop):
+            rec = self.bank.records[m]
+            rec.extra.update(dropped_at=self.t, reason=reason)
+            self.dropped.append(rec)
+            self._banned.add(int(self.subgoal_clusters[m]))
             n = self.n_macros
             self._subgoal_buffer[m : n - 1] = self._subgoal_buffer[m + 1 : n].copy()
             self._stats[:, m : n - 1] = self._stats[:, m + 1 : n].copy()

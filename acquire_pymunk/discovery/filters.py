@@ -18,33 +18,142 @@ there are fewer than ``max_macros`` macros.
    than ``prune_min_greedy`` of the states where it was available. A dropped subgoal is not
    proposed again. (Judging the lifetime success rate, as a first version did, dropped every macro
    within 300k steps: they all fail while untrained.)
+
+Each filter is a :class:`MacroFilter` in :data:`FILTERS`, the one registry that the config, the
+CLI's ``--filter`` choices and the agent read; a third filter is one :func:`register_filter` call.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
+from typing import TYPE_CHECKING, ClassVar
 
-from acquire_pymunk.discovery.subgoals import MacroProposal
+import numpy as np
+
+from acquire_pymunk.discovery.subgoals import MacroProposal, paper_filter
 from acquire_pymunk.errors import ConfigError
 
+if TYPE_CHECKING:
+    from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
+
 __all__ = [
+    "FILTERS",
     "MAX_COUNT",
     "MAX_MACROS",
     "MAX_TRAJECTORIES",
+    "AutoFilter",
     "DiscoveryConfig",
-    "FilterKind",
+    "MacroFilter",
+    "PaperFilter",
     "chance_support",
     "excess_support",
+    "filter_named",
+    "register_filter",
 ]
 
 
-class FilterKind(StrEnum):
-    """Which filter-macro runs."""
+class MacroFilter:
+    """A filter-macro: which proposed macros to create and, optionally, which to drop later.
 
-    PAPER = "paper"
-    AUTO = "auto"
+    Subclasses set :attr:`name` and override :meth:`accept` (and, to prune, :attr:`prunes` and
+    :meth:`prune`). The agent calls :meth:`accept` for every proposal and, every
+    ``prune_every`` steps when :attr:`prunes`, :meth:`prune`.
+    """
+
+    name: ClassVar[str] = ""
+    description: ClassVar[str] = ""
+    prunes: ClassVar[bool] = False
+    """Whether :meth:`prune` is called (every ``prune_every`` steps)."""
+    counts_greedy_wins: ClassVar[bool] = False
+    """Whether the agent counts, per macro, the available steps at which its main value beat
+    every primitive's (``AcquireMacrosAgent.greedy_wins``; it costs a little every step)."""
+
+    def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
+        """Whether to create a macro for ``proposal``."""
+        raise NotImplementedError
+
+    def prune(self, agent: AcquireMacrosAgent) -> list[tuple[int, str]]:
+        """The macros to drop now, as ``(index, reason)``, in increasing index order."""
+        return []
+
+
+class PaperFilter(MacroFilter):
+    """The paper's filter-macro: a new subgoal while there are fewer than ``max_macros`` macros."""
+
+    name = "paper"
+    description = "the paper's: a new subgoal, away from the existing ones"
+
+    def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
+        d, clusters = agent.discovery, agent.subgoal_clusters
+        existing = [agent.kmeans.centres[c] for c in clusters]
+        return paper_filter(
+            proposal, existing, clusters.tolist(), d.cluster_threshold, d.max_macros
+        )
+
+
+class AutoFilter(PaperFilter):
+    """``auto``: the paper's test, then support above chance; later, prune failing macros."""
+
+    name = "auto"
+    description = "the paper's next step: support above chance, then pruning"
+    prunes = True
+    counts_greedy_wins = True
+
+    def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
+        if not super().accept(agent, proposal) or proposal.cluster in agent.banned_clusters:
+            return False
+        d = agent.discovery
+        lengths = [max(0, len(t) - 2 * d.edge_steps) for t in agent.trajectories.finished]
+        return excess_support(proposal, float(np.median(lengths))) >= d.min_excess_support
+
+    def prune(self, agent: AcquireMacrosAgent) -> list[tuple[int, str]]:
+        d, drop = agent.discovery, []
+        for m, rec in enumerate(agent.macros):
+            if agent.t - rec.created_at < d.prune_age:
+                continue  # too young to judge: its own values are still being learnt
+            fails = (
+                rec.executions >= d.prune_min_executions
+                and agent.recent_success[m] < d.prune_min_success
+            )
+            share = agent.greedy_wins[m] / max(1, agent.available_steps[m])
+            if fails or share < d.prune_min_greedy:
+                rec.extra["greedy_share"] = float(share)
+                drop.append(
+                    (m, "seldom reaches its subgoal" if fails else "never beats the primitives")
+                )
+        return drop
+
+
+FILTERS: dict[str, MacroFilter] = {}
+"""Every registered filter-macro, by name."""
+
+
+def register_filter(f: MacroFilter, *, replace: bool = False) -> MacroFilter:
+    """Add ``f`` to :data:`FILTERS` (an existing name needs ``replace=True``)."""
+    if not f.name:
+        raise ConfigError("filter", f, "a filter needs a name")
+    if f.name in FILTERS and not replace:
+        raise ConfigError("filter", f.name, "is registered already (pass replace=True)")
+    FILTERS[f.name] = f
+    return f
+
+
+def filter_named(name: str) -> MacroFilter:
+    """The registered filter called ``name``.
+
+    Raises:
+        ConfigError: for a name no filter is registered under.
+    """
+    try:
+        return FILTERS[name]
+    except (KeyError, TypeError):
+        allowed = ", ".join(repr(k) for k in FILTERS)
+        raise ConfigError("filter", name, f"must be one of {allowed}") from None
+
+
+register_filter(PaperFilter())
+register_filter(AutoFilter())
 
 
 MAX_MACROS = 200
@@ -75,8 +184,8 @@ class DiscoveryConfig:
     """A reward peak must exceed this."""
     max_macros: int = 20
     """No macro is created beyond this many."""
-    filter: FilterKind = FilterKind.PAPER
-    """``paper`` or ``auto``."""
+    filter: str = "paper"
+    """A filter-macro in :data:`FILTERS`: ``paper`` or ``auto``."""
     min_excess_support: float = 0.3
     """``auto``: support above chance a subgoal needs."""
     prune_every: int = 1000
@@ -91,10 +200,7 @@ class DiscoveryConfig:
     """``auto``: lowest acceptable share of available states where the macro is the best choice."""
 
     def __post_init__(self) -> None:
-        try:
-            object.__setattr__(self, "filter", FilterKind(self.filter))
-        except ValueError:
-            raise ConfigError("filter", self.filter, "must be 'paper' or 'auto'") from None
+        object.__setattr__(self, "filter", filter_named(self.filter).name)
         for name in ("cluster_threshold", "room_weight"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:

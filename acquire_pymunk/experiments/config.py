@@ -18,7 +18,7 @@ from typing import Any
 
 from acquire_pymunk._toml import toml_document
 from acquire_pymunk.backends import Backend
-from acquire_pymunk.discovery.filters import DiscoveryConfig, FilterKind
+from acquire_pymunk.discovery.filters import DiscoveryConfig
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.registry import agent_spec
 from acquire_pymunk.learning.agents import LearningConfig
@@ -93,7 +93,7 @@ class ExperimentConfig:
         load_scenario(self.scenario)  # a bad scenario fails here, before anything runs
 
     @property
-    def filter(self) -> FilterKind:
+    def filter(self) -> str:
         """The acQuire agent's filter."""
         return self.discovery.filter
 
@@ -142,6 +142,8 @@ def _coerce(name: str, current: object, text: str) -> object:
             raise ValueError
         if isinstance(current, StrEnum):
             return type(current)(text)
+        if isinstance(current, str):  # a registry name: its config checks it
+            return text
         if isinstance(current, int):
             return int(text)
         if isinstance(current, float):

@@ -41,7 +41,7 @@ def command_for(config: ExperimentConfig, out_dir: str | Path) -> str:
         f"--scenario {config.scenario}",
         f"--backend {config.backend.value}",
         "--agent " + " ".join(config.agents),
-        f"--filter {config.discovery.filter.value}",
+        f"--filter {config.discovery.filter}",
         f"--runs {config.runs}",
         f"--steps {config.steps}",
         f"--seed {config.seed}",
@@ -176,7 +176,7 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
         "```",
         "",
         *_provenance_line(folder),
-        f"{config.runs} runs x {config.steps:,} steps per agent; filter `{config.filter.value}`; "
+        f"{config.runs} runs x {config.steps:,} steps per agent; filter `{config.filter}`; "
         f"root seed {config.seed}; run k of every agent has the same seed. Finished runs: "
         + ", ".join(f"{a} {len(rs)}/{expected}" for a, rs in by_agent.items())
         + ".",

@@ -44,7 +44,7 @@ def test_presets():
 
 def test_overrides_are_validated():
     cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false"])
-    assert cfg.learning.alpha == 0.1 and cfg.filter.value == "auto"
+    assert cfg.learning.alpha == 0.1 and cfg.filter == "auto"
     assert cfg.learning.macro_off_policy is False
     for bad, text in [
         (["alpah=0.1"], "unknown parameter"),

@@ -9,6 +9,8 @@ import pytest
 
 from acquire_pymunk import ConfigError
 from acquire_pymunk.cli import build_parser, main
+from acquire_pymunk.discovery import DiscoveryConfig
+from acquire_pymunk.discovery.filters import FILTERS, MacroFilter, register_filter
 from acquire_pymunk.experiments import AGENT_KINDS, AgentSpec, ExperimentConfig, register_agent
 from acquire_pymunk.experiments.runner import make_agent
 from acquire_pymunk.learning.agents import PrimitiveQAgent
@@ -54,3 +56,31 @@ def test_unknown_kinds_are_errors_everywhere():
         make_agent("wizard", None, ExperimentConfig())
     with pytest.raises(ConfigError, match="registered already"):
         register_agent(AGENT_KINDS["primitive"])
+
+
+class _Nothing(MacroFilter):
+    """A third filter: accept no proposal (a control whose runs never grow a macro)."""
+
+    name = "nothing"
+    description = "accepts no macro"
+
+    def accept(self, agent, proposal) -> bool:
+        self.seen += 1
+        return False
+
+    seen = 0
+
+
+def test_a_registered_filter_runs_from_the_command_line(tmp_path):
+    f = register_filter(_Nothing())
+    try:
+        out = tmp_path / "x"
+        argv = ["run", "--agent", "acquire", "--filter", "nothing", "--runs", "1", "--steps",
+                "60000", "--curve-stride", "1000", "--workers", "1", "--out", str(out)]  # fmt: skip
+        assert main(argv) == 0
+        run = json.loads((out / "summary.json").read_text())["runs"][0]
+        assert run["macros"] == [] and f.seen > 0  # it was asked, and it said no
+        with pytest.raises(ConfigError, match="must be one of 'paper', 'auto', 'nothing'"):
+            ExperimentConfig(discovery=DiscoveryConfig(filter="nope"))
+    finally:
+        del FILTERS["nothing"]
