@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import re
 import shlex
+import textwrap
 from pathlib import Path
 
 import pytest
@@ -11,11 +12,14 @@ import pytest
 from acquire_pymunk.cli import build_parser
 
 README = Path(__file__).resolve().parent.parent / "README.md"
-BLOCK = re.compile(r"^```(\w*)\n(.*?)^```", re.M | re.S)
+BLOCK = re.compile(r"^( *)```(\w*)\n(.*?)^\1```", re.M | re.S)
 
 
 def _blocks(lang: str) -> list[str]:
-    return [body for kind, body in BLOCK.findall(README.read_text()) if kind == lang]
+    """The bodies of the README's ``lang`` code blocks (those inside lists dedented)."""
+    return [
+        textwrap.dedent(body) for _, kind, body in BLOCK.findall(README.read_text()) if kind == lang
+    ]
 
 
 def _commands() -> list[str]:
@@ -29,8 +33,21 @@ def _commands() -> list[str]:
     return commands
 
 
+@pytest.fixture
+def registries():
+    """The agent and filter registries as they were (a README block may register into them)."""
+    from acquire_pymunk.discovery.filters import FILTERS
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
+
+    saved = dict(AGENT_KINDS), dict(FILTERS)
+    yield
+    for live, old in zip((AGENT_KINDS, FILTERS), saved, strict=True):
+        live.clear()
+        live.update(old)
+
+
 @pytest.mark.parametrize("index", range(len(_blocks("python"))), ids=lambda i: f"python-{i}")
-def test_python_block_runs(index, tmp_path, monkeypatch, capsys):
+def test_python_block_runs(index, tmp_path, monkeypatch, capsys, registries):
     monkeypatch.chdir(tmp_path)
     exec(compile(_blocks("python")[index], f"README.md python block {index}", "exec"), {})
 
