@@ -1,0 +1,69 @@
+"""Golden digests of short runs, one per agent kind: what "the same behaviour" means in a test.
+
+``python -m tests.learning.golden`` prints the digests of the current code (to update
+``golden.json`` after an intended change of behaviour; say so in the commit).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+GOLDEN = Path(__file__).with_name("golden.json")
+SEED = 7
+
+CASES = {  # name: (steps, DiscoveryConfig overrides)
+    "primitive": (20_000, {}),
+    "doorway": (20_000, {}),
+    "acquire-paper": (80_000, {"filter": "paper"}),
+    "acquire-auto": (80_000, {"filter": "auto", "prune_every": 500, "prune_age": 5000,
+                              "min_excess_support": 0.0, "prune_min_greedy": 0.05}),
+}  # fmt: skip
+
+
+def _digest(*arrays: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for a in arrays:
+        a = np.ascontiguousarray(a)
+        h.update(str((a.dtype.str, a.shape)).encode())
+        h.update(a.tobytes())
+    return h.hexdigest()[:16]
+
+
+def digests(case: str) -> dict[str, object]:
+    """Run ``case`` (:data:`CASES`) on two_rooms (Pymunk) and digest what it did."""
+    import acquire_pymunk as ap
+
+    env = ap.ForagingEnv("two_rooms", backend="pymunk")
+    names, n = env.observation_names, int(env.action_space.n)
+    if case == "primitive":
+        agent = ap.PrimitiveQAgent(env.scenario, names, n)
+    elif case == "doorway":
+        agent = ap.DoorwayMacroAgent(env.scenario, names, n)
+    else:
+        discovery = ap.DiscoveryConfig(**CASES[case][1])
+        agent = ap.AcquireMacrosAgent(env.scenario, names, n, discovery=discovery)
+    rec = ap.run_agent(env, agent, CASES[case][0], SEED)
+    touched = np.flatnonzero(agent.q.touched)
+    main = agent.q._w[touched, : agent.q.n_actions]
+    bank = agent.bank._w[: agent.n_macros]
+    return {
+        "total_reward": float(rec.total_reward),
+        "rewards": _digest(rec.rewards),
+        "running_macro": _digest(rec.running_macro),
+        "main_weights": _digest(touched, main),
+        "macro_weights": _digest(bank),
+        "macros": [m.name for m in agent.macros],
+        "executions": [m.executions for m in agent.macros],
+        "successes": [m.successes for m in agent.macros],
+        "dropped": [m.name for m in getattr(agent, "dropped", [])],
+    }
+
+
+if __name__ == "__main__":
+    json.dump({c: digests(c) for c in CASES}, sys.stdout, indent=1)
+    print()
