@@ -295,9 +295,9 @@ def fig2_right(
     ax_rate.set_title("Learning speed", fontsize=11)
     ax_cum.legend(loc="upper left", fontsize=8.5)
     world = f" on {scenario_name}" if scenario_name else ""
-    split = ", with acQuire-macros runs split by where their subgoals lie," if partitions else ""
+    split = "; acQuire-macros runs split by where their subgoals lie" if partitions else ""
     fig.suptitle(
-        f"Food eaten{world}{split} (means over runs; shaded: 95 % confidence interval of the mean)",
+        f"Food eaten{world}{split} (means over runs; shaded: 95 % confidence intervals of the mean)",
         fontsize=11,
     )
     return fig
