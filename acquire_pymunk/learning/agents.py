@@ -22,6 +22,7 @@ One step of :class:`MacroQAgent`, on arriving in ``s'`` with reward ``r`` after 
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -141,6 +142,18 @@ def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) 
     ]
 
 
+_PER_STEP_METHODS = ("_learn", "_act", "_choose", "_select", "_take", "_greedy", "_macro_status")
+"""MacroQAgent's per-step methods, which the fused compiled step replaces."""
+
+
+def _overrides(cls: type, name: str) -> bool:
+    """Whether ``cls`` defines ``name`` differently from MacroQAgent or the package's agents."""
+    for klass in cls.__mro__:
+        if name in vars(klass):
+            return not klass.__module__.startswith("acquire_pymunk.")
+    return False
+
+
 class _Slot:
     """An attribute held in one of the agent's state arrays, which the fused kernel shares."""
 
@@ -230,6 +243,15 @@ class MacroQAgent:
         use = K.default_enabled() if kernels is None else kernels and K.AVAILABLE
         # the fused step replicates NumPy's sums for up to 128 main and 7 macro features
         self.fused = bool(use and self.coder.n_active <= 128 and self.macro_coder.n_active < 8)
+        overridden = [m for m in _PER_STEP_METHODS if _overrides(type(self), m)]
+        if self.fused and overridden:
+            # the fused kernel runs none of these: an override must not be skipped silently
+            warnings.warn(
+                f"{type(self).__name__} overrides {', '.join(overridden)}: it runs on the "
+                "reference Python path (bit-identical, 3-4x slower), where overrides take effect",
+                stacklevel=2,
+            )
+            self.fused = False
         self._fused_args: tuple | None = None
         for g in subgoals:
             self.add_macro(g)

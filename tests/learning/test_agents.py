@@ -159,3 +159,18 @@ def test_progress_is_reported_every_so_many_steps():
     assert seen == [1000, 2000, 2500]
     with pytest.raises(ConfigError, match="progress_every"):
         run_agent(env, ap.ScriptedForager(env.observation_names), 10, progress_every=0)
+
+
+def test_an_overridden_choice_is_not_skipped_by_the_fused_step():
+
+    class Lazy(ap.PrimitiveQAgent):
+        def _select(self, q, available):
+            return 0  # never accelerate, never turn
+
+    env = ForagingEnv("two_rooms")
+    with pytest.warns(UserWarning, match="overrides _select"):
+        agent = Lazy(env.scenario, env.observation_names, 13)
+    assert not agent.fused
+    rec = run_agent(env, agent, 300, seed=0)
+    assert rec.total_reward == 0 and env.sim.state.v == 0.0  # the override took effect
+    assert ap.PrimitiveQAgent(env.scenario, env.observation_names, 13).fused
