@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import operator
 from typing import Any, ClassVar, SupportsFloat
 
 import gymnasium as gym
@@ -68,6 +69,7 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         self.task = ForagingTask(self.sim)
         self.render_mode = render_mode
         self.action_space = spaces.Discrete(self.scenario.dynamics.n_actions)
+        self._n_actions = int(self.action_space.n)
         low, high = observation_bounds(self.scenario)
         self.observation_space = spaces.Box(low, high, dtype=np.float64)
         self._renderer: Any = None
@@ -125,15 +127,13 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
     # ---- helpers ---------------------------------------------------------------------------
     def _action(self, action: Any) -> int:
         """``action`` as an int: a Python or NumPy integer, or a 0-d integer array."""
-        value = action.item() if isinstance(action, np.ndarray) and action.shape == () else action
-        n = int(self.action_space.n)
-        if (
-            isinstance(value, bool | np.bool_)
-            or not isinstance(value, numbers.Integral)
-            or not 0 <= int(value) < n
-        ):
-            raise ConfigError("action", action, f"must be an integer in [0, {n})")
-        return int(value)
+        try:  # exactly the integer types (floats, None, strings and 1-element arrays fail)
+            a = operator.index(action)
+        except TypeError:
+            a = -1
+        if not 0 <= a < self._n_actions or action is True or action is False:
+            raise ConfigError("action", action, f"must be an integer in [0, {self._n_actions})")
+        return a
 
     def _info(self) -> dict[str, Any]:
         s = self.sim.state
