@@ -18,7 +18,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from acquire_pymunk.scenario import Scenario
 
@@ -67,6 +66,8 @@ def subgoal_doorways(
 
     The histogram's grid starts at the scenario's lower-left bound, ``tile`` feet per cell.
     """
+    from scipy import ndimage  # here, not at import: SciPy costs every agent process ~20 MB
+
     labels, regions = ndimage.label(subgoal_tiles(histogram, tile_fraction), _EIGHT_NEIGHBOURS)
     if regions == 0:
         return ()
