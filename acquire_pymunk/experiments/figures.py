@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -266,6 +267,7 @@ def fig2_right(
             top[ax] = max(top[ax], float((mean + half).max(initial=0.0)))
     for ax in (ax_cum, ax_rate):
         ax.set_ylim(0.0 if not log_scale else None, top[ax] * 1.08 if top[ax] > 0 else None)
+    off_scale: dict[Any, list[str]] = {ax_cum: [], ax_rate: []}
     for agent, runs in by_agent.items():
         spec = agent_spec(agent)
         if spec.role is not AgentRole.REFERENCE:
@@ -279,11 +281,7 @@ def fig2_right(
                 label=label,
             )  # fmt: skip
             if top[ax] > 0 and values[-1] > ax.get_ylim()[1]:
-                ax.text(
-                    0.99, 0.02, f"{spec.description} ends at {values[-1]:,.0f}, above this axis",
-                    transform=ax.transAxes, ha="right", va="bottom", fontsize=8.5,
-                    color=spec.colour,
-                )  # fmt: skip
+                off_scale[ax].append(f"{spec.description} ends at {values[-1]:,.0f}, off the scale")
     if log_scale:
         ax_cum.set_yscale("log")
     ax_cum.set_ylabel("cumulative reward (food eaten)" + (", log scale" if log_scale else ""))
@@ -291,8 +289,9 @@ def fig2_right(
     for ax in (ax_cum, ax_rate):
         ax.set_xlabel("step")
         ax.grid(alpha=0.3)
-    ax_cum.set_title("Cumulative reward", fontsize=11)
-    ax_rate.set_title("Learning speed", fontsize=11)
+    for ax, title in ((ax_cum, "Cumulative reward"), (ax_rate, "Learning speed")):
+        notes = off_scale[ax]
+        ax.set_title(title + (f"\n({'; '.join(notes)})" if notes else ""), fontsize=10.5)
     ax_cum.legend(loc="upper left", fontsize=8.5)
     world = f" on {scenario_name}" if scenario_name else ""
     split = "; acQuire-macros runs split by where their subgoals lie" if partitions else ""
