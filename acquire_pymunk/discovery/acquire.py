@@ -169,18 +169,22 @@ class AcquireMacrosAgent(MacroQAgent):
         return self._after_learning(reward, obs, q2, available, qm2)
 
     def _after_learning(self, reward, obs, q2, available, qm2) -> int:
-        """check-for-peak and what follows (and ``auto``'s pruning), then the next action."""
+        """check-for-peak and what follows (and the filter's pruning), then the next action."""
+        if self._discover_and_prune(reward):  # columns came or went: the choice must see them
+            q2 = self.q.values(self._phi)
+            available = self._macro_status(obs)[0] if self.n_macros else None
+            qm2 = self.bank.values(self._phi_m) if self.n_macros else None
+        return self._act(q2, available, qm2)
+
+    def _discover_and_prune(self, reward: float) -> bool:
+        """check-for-peak and what follows, and the filter's pruning; whether macros changed."""
         changed = False
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
             self.trajectories.close()
             changed = self._discover()
         if self.filter.prunes and self.t % self.discovery.prune_every == 0:
             changed |= self._prune()
-        if changed:  # columns came or went: the next choice must see them
-            q2 = self.q.values(self._phi)
-            available = self._macro_status(obs)[0] if self.n_macros else None
-            qm2 = self.bank.values(self._phi_m) if self.n_macros else None
-        return self._act(q2, available, qm2)
+        return changed
 
     def _step_fused(self, reward: float, obs: np.ndarray) -> int:
         """:meth:`step` with the learning, the clustering and (mostly) the choice compiled.
@@ -203,7 +207,13 @@ class AcquireMacrosAgent(MacroQAgent):
         if not slow:
             self.peaks.push(reward)  # no peak: nothing else to do
             return action
-        return self._after_learning(reward, obs, *self._fused_outputs())
+        if not self._discover_and_prune(reward):
+            return self._fused_act(obs, 0)  # from the values the step left
+        self._bind_fused()  # columns came or went
+        n = self.n_macros
+        if n:
+            self._available[:n], self._reached[:n] = self._macro_status(obs)
+        return self._fused_act(obs, K.ACT_VALUES)
 
     def _cluster_arrays(self, cols: int) -> tuple:
         km = self.kmeans

@@ -34,6 +34,9 @@ TO_DOUBLE = 1.0 / 9007199254740992.0
 GRID_BUCKETS = 4096
 """Hash buckets of the cluster grid (a power of two)."""
 MODE_ACT, MODE_CLUSTER = 1, 2
+ACT_FEATURES, ACT_VALUES = 4, 8
+"""``agent_act``: code the observation into the current features first; recompute the values
+before choosing."""
 
 if AVAILABLE:
     import numba
@@ -450,7 +453,16 @@ if AVAILABLE:
                             stats[1, m] += 1
         if not (mode & MODE_ACT):
             return -1
-        # 4. the next action
+        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi,
+                              macro_phi, n_p, n_m, running)  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
+    def _choose_action(
+        si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi, macro_phi, n_p, n_m,
+        running,
+    ):  # fmt: skip
+        """4. The next primitive action: the running macro's greedy one, else ε-greedy over the
+        primitives and the available macros (ties at random); a macro chosen starts now."""
         if running >= 0:
             action = _greedy(qm2[running], n_p, raw, rs, ties)
         else:
@@ -480,3 +492,37 @@ if AVAILABLE:
                 action = _greedy(qm2[m], n_p, raw, rs, ties)
         si[I_ACTION] = action
         return action
+
+    @numba.njit(cache=True, nogil=True)
+    def agent_act(
+        obs, mode, si, sf, raw, rs,
+        w, touched, column_init, bank_w,
+        cf, ci, ct, cu, mf, mi, mt, mu,
+        phi, phi_m, macro_phi, phi2, phi2_m,
+        q2, qm2, options, ties, available, reached,
+        centres, counts, scratch, cidx, cweight, vec, subgoal_clusters, stats,
+        grid_dims, grid_head, grid_links, grid_q,
+    ):  # fmt: skip
+        """Choose the next action outside a learning step: the first one (``ACT_FEATURES |
+        ACT_VALUES``), or after discovery changed the macros (``ACT_VALUES``). Without
+        ``ACT_VALUES`` it chooses from the values ``agent_step`` left in ``q2`` and ``qm2``.
+        The macros' status (``available``) is the caller's. Same arguments as ``agent_step``
+        (without the reward)."""
+        n_p = si[I_NP]
+        ncol = si[I_NCOL]
+        n_m = ncol - n_p
+        si[I_START] = -1
+        if mode & ACT_FEATURES:
+            # both codings, with or without macros: agent_step updates phi_m only while there
+            # are macros, so a first macro created later starts from these (kept as it was)
+            tile_indices(obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1],
+                         cu[1], phi)  # fmt: skip
+            tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
+                         mu[1], phi_m)  # fmt: skip
+        if mode & ACT_VALUES:
+            _touch(w, touched, column_init, phi, ncol)
+            row_sums(w, phi, ncol, q2)
+            if n_m:
+                bank_values(bank_w, phi_m, n_m, qm2)
+        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi,
+                              macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip

@@ -302,6 +302,14 @@ class MacroQAgent:
 
     def start(self, obs: np.ndarray) -> int:
         """Choose the first action."""
+        if self.fused:
+            self.running_macro = -1
+            if self._fused_args is None:
+                self._bind_fused()
+            n = self.n_macros
+            if n:
+                self._available[:n], self._reached[:n] = self._macro_status(obs)
+            return self._fused_act(obs, K.ACT_FEATURES | K.ACT_VALUES)
         self._phi[:] = self.coder.indices(obs)
         self._phi_m[:] = self.macro_coder.indices(obs)
         self.running_macro = -1
@@ -367,13 +375,14 @@ class MacroQAgent:
             self.bank.records[int(si[K.I_START])].executions += 1
         return action
 
-    def _fused_outputs(self) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """What ``_learn`` returns, from the fused step's buffers (copies)."""
-        n = self.n_macros
-        q2 = self._q2[: self.q.n_actions].copy()
-        if not n:
-            return q2, None, None
-        return q2, self._available[:n].copy(), self._qm2[:n].copy()
+    def _fused_act(self, obs: np.ndarray, mode: int) -> int:
+        """A choice outside a learning step (``_kernels.agent_act``), then its record."""
+        args = self._fused_args or self._bind_fused()
+        self._rng.reserve()
+        action = K.agent_act(obs, mode, *args)
+        if self._si[K.I_START] >= 0:
+            self.bank.records[int(self._si[K.I_START])].executions += 1
+        return action
 
     def _on_macro_end(self, m: int, reached: bool) -> None:
         """Called when macro ``m`` ends (a hook for agents that judge their macros)."""
