@@ -95,7 +95,10 @@ class AcquireMacrosAgent(MacroQAgent):
         self.discovery = d
         self.filter: MacroFilter = filter_named(d.filter)
         self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)
-        self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold)
+        grid_dims = _grid_dimensions(
+            tuple(self.names[i] for i in self._cidx), SonarRoles.of(scenario.sensors)
+        )
+        self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)
         self.peaks = PeakDetector(d.peak_threshold)
         self.trajectories = TrajectoryBuffer(d.k)
         self._current = [-1]  # cluster of the newest observation, shared with the subgoals
@@ -107,12 +110,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self._recent_success = np.zeros(0)
         self._si[K.I_AUTO] = self.filter.counts_greedy_wins
         self._sf[K.F_THRESHOLD] = d.cluster_threshold
-        # the compiled nearest-cluster search indexes the centres in a grid over a few of the
-        # vector's dimensions, with cells a little wider than the threshold's square root
-        self._sf[K.F_INV_CELL] = 1.0 / (np.sqrt(d.cluster_threshold) * (1.0 + 1e-6))
-        self._grid_dims = _grid_dimensions(
-            tuple(self.names[i] for i in self._cidx), SonarRoles.of(scenario.sensors)
-        )
+        self._sf[K.F_INV_CELL] = self.kmeans.inv_cell  # the k-means grid's, shared
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
@@ -150,6 +148,7 @@ class AcquireMacrosAgent(MacroQAgent):
     def start(self, obs: np.ndarray) -> int:
         """Cluster the first observation and choose the first action."""
         self._set_cluster(self.kmeans.observe(self._vector(obs)))
+        self._si[K.I_NCLUSTERS] = self.kmeans.n
         return super().start(obs)
 
     def step(self, reward: float, obs: np.ndarray) -> int:
@@ -157,11 +156,10 @@ class AcquireMacrosAgent(MacroQAgent):
         if self.fused:
             return self._step_fused(reward, obs)
         vec = self._vector(obs)
-        nearest = self.kmeans.nearest(vec)  # one search serves the query and the update
-        self._current[0] = nearest[0] if nearest[1] <= self.kmeans.threshold else -1
+        self._current[0] = self.kmeans.query(vec)
         q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
         self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
-        self._set_cluster(self.kmeans.observe(vec, nearest))  # cluster perceptual input
+        self._set_cluster(self.kmeans.observe(vec))  # cluster perceptual input
         if available is not None and self.filter.counts_greedy_wins:
             n_p = self.n_primitives
             self.available_steps[:] += available
@@ -217,16 +215,12 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def _cluster_arrays(self, cols: int) -> tuple:
         km = self.kmeans
-        head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-        links = np.full((3, km.capacity), -1, dtype=np.int64)
-        q = np.zeros((2, len(self._grid_dims)), dtype=np.int64)
-        inv_cell = float(self._sf[K.F_INV_CELL])
-        K.grid_rebuild(km._centres, km.n, self._grid_dims, inv_cell, head, links, q)
         self._grid_version = km.version
         self._si[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
+        dims, _, head, links, q = km.grid
         return (km._centres, km._counts, np.zeros(cols), self._cidx,
                 self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats,
-                self._grid_dims, head, links, q)  # fmt: skip
+                dims, head, links, q)  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster

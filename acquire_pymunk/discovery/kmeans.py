@@ -1,11 +1,13 @@
 """Adaptive k-means (MacQueen 1967; Moody & Darken 1989), online, in the space of sensations.
 
 Each vector joins the nearest centre if its squared Euclidean distance is within ``threshold``,
-moving that centre to the running mean of its members; otherwise it founds a new cluster. Centres
-live in one preallocated array that doubles when full, so the nearest-centre search is one
-vectorised pass however many clusters there are. The distances are computed exactly as
-``np.square(centres - x).sum(axis=1)`` (NumPy's pairwise sum per row), an order the compiled
-agent step reproduces bit for bit; the nearest centre is the first of the smallest.
+moving that centre to the running mean of its members; otherwise it founds a new cluster. The
+rule is one compiled function, ``_kernels.cluster_update``, which acQuire's compiled step calls
+too. The centres are indexed in a hashed grid over a few of the vector's dimensions, with cells a
+little wider than the threshold's square root, so every centre within the threshold of a vector is
+in its cell or a neighbouring one: the search is exact and does not slow down as clusters
+accumulate. Distances are added as ``np.square(centres - x).sum(axis=1)`` adds them (NumPy's
+pairwise sum per row); the nearest centre is the first of the smallest.
 
 >>> km = AdaptiveKMeans(dim=2, threshold=5.0)
 >>> km.observe(np.array([0.0, 0.0])), km.observe(np.array([1.0, 1.0])), km.observe(np.array([9.0, 0.0]))
@@ -19,6 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning import _kernels as K
 
 __all__ = ["AdaptiveKMeans", "clustering_vector_indices"]
 
@@ -53,21 +56,34 @@ class AdaptiveKMeans:
         dim: length of the vectors.
         threshold: a vector joins a cluster if its squared distance to the centre is at most this.
         capacity: initial room for centres (grows by doubling).
+        grid_dims: the vector's dimensions the grid index uses (default: the first four); they
+            set the search's speed, never its answers.
     """
 
-    def __init__(self, dim: int, threshold: float = 5.0, capacity: int = 256) -> None:
+    def __init__(
+        self,
+        dim: int,
+        threshold: float = 5.0,
+        capacity: int = 256,
+        grid_dims: np.ndarray | None = None,
+    ) -> None:
         if not threshold > 0:
             raise ConfigError("threshold", threshold, "must be positive")
         self.dim = dim
         self.threshold = float(threshold)
+        self.grid_dims = np.asarray(
+            range(min(4, dim)) if grid_dims is None else grid_dims, dtype=np.int64
+        )
+        self.inv_cell = 1.0 / (np.sqrt(self.threshold) * (1.0 + 1e-6))
+        """1 / the grid's cell width (a little more than the threshold's square root)."""
         self._centres = np.zeros((capacity, dim))
         self._counts = np.zeros(capacity, dtype=np.int64)
         self.n = 0
         self.version = 0
-        """Counts the changes made here (compiled code that also changes the centres and keeps
-        an index of them notices the others by it)."""
-        self._scores = np.zeros(capacity)
-        self._diff = np.zeros((capacity, dim))
+        """Counts reallocations of the arrays (compiled code that holds them notices by it)."""
+        self._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
+        self._links = np.full((3, capacity), -1, dtype=np.int64)
+        self._q = np.zeros((2, len(self.grid_dims)), dtype=np.int64)
 
     @property
     def centres(self) -> np.ndarray:
@@ -84,44 +100,42 @@ class AdaptiveKMeans:
         """Centres that fit before the arrays grow."""
         return len(self._centres)
 
+    @property
+    def grid(self) -> tuple[np.ndarray, float, np.ndarray, np.ndarray, np.ndarray]:
+        """``(grid_dims, inv_cell, head, links, q)``: the index, for compiled callers."""
+        return self.grid_dims, self.inv_cell, self._head, self._links, self._q
+
     def nearest(self, x: np.ndarray) -> tuple[int, float]:
-        """Index of the nearest centre and its squared distance (``(-1, inf)`` with no clusters)."""
-        n = self.n
-        if n == 0:
-            return -1, float("inf")
-        d2 = np.square(self._centres[:n] - x, out=self._diff[:n]).sum(axis=1, out=self._scores[:n])
-        j = int(d2.argmin())
-        return j, float(d2[j])
+        """The nearest centre over all of them and its squared distance (``(-1, inf)`` with no
+        clusters); for analysis: clustering only needs the centres within the threshold."""
+        j, d2 = K.nearest_centre(self._centres, self.n, np.asarray(x, dtype=np.float64))
+        return int(j), float(d2)
+
+    def _within(self, x: np.ndarray) -> tuple[int, float]:
+        dims, inv_cell, head, links, q = self.grid
+        j, d2 = K.grid_nearest(self._centres, x, dims, inv_cell, head, links, q)
+        return int(j), float(d2)
 
     def query(self, x: np.ndarray) -> int:
         """The cluster ``x`` falls in (nearest centre within the threshold), or -1; no update."""
-        j, d2 = self.nearest(x)
+        j, d2 = self._within(np.asarray(x, dtype=np.float64))
         return j if d2 <= self.threshold else -1
 
-    def observe(self, x: np.ndarray, nearest: tuple[int, float] | None = None) -> int:
-        """Assign ``x`` (joining and moving the nearest centre, or founding a cluster); its id.
-
-        Args:
-            x: the vector.
-            nearest: ``self.nearest(x)``, if the caller already has it.
-        """
-        j, d2 = self.nearest(x) if nearest is None else nearest
-        self.version += 1
-        if d2 <= self.threshold:
-            self._counts[j] += 1
-            c = self._centres[j]
-            c += (x - c) / self._counts[j]
-            return j
+    def observe(self, x: np.ndarray) -> int:
+        """Assign ``x`` (joining and moving the nearest centre, or founding a cluster); its id."""
         if self.n == len(self._centres):
             self.grow()
-        j = self.n
-        self._centres[j] = x
-        self._counts[j] = 1
-        self.n += 1
-        return j
+        x = np.asarray(x, dtype=np.float64)
+        j, d2 = self._within(x)
+        dims, inv_cell, head, links, q = self.grid
+        cluster, self.n = K.cluster_update(
+            self._centres, self._counts, self.n, x, j, d2, self.threshold, dims, inv_cell, head,
+            links, q,
+        )  # fmt: skip
+        return int(cluster)
 
     def grow(self) -> None:
-        """Double the capacity (the arrays are reallocated)."""
+        """Double the capacity (the arrays are reallocated and the grid rebuilt)."""
         cap = 2 * len(self._centres)
         n = self.n
         self.version += 1
@@ -130,5 +144,10 @@ class AdaptiveKMeans:
         counts = np.zeros(cap, dtype=np.int64)
         counts[:n] = self._counts[:n]
         self._centres, self._counts = centres, counts
-        self._scores = np.zeros(cap)
-        self._diff = np.zeros((cap, self.dim))
+        self._links = np.full((3, cap), -1, dtype=np.int64)
+        self.reindex()
+
+    def reindex(self) -> None:
+        """Rebuild the grid from the centres (after they were changed from outside)."""
+        dims, inv_cell, head, links, q = self.grid
+        K.grid_rebuild(self._centres, self.n, dims, inv_cell, head, links, q)

@@ -307,6 +307,42 @@ if AVAILABLE:
         return best_j, best
 
     @numba.njit(cache=True, nogil=True)
+    def cluster_update(centres, counts, n, x, j_near, d_near, threshold, grid_dims, inv_cell,
+                       head, links, q):  # fmt: skip
+        """Adaptive k-means' rule for ``x``, whose nearest centre is ``j_near`` at squared
+        distance ``d_near``: within ``threshold`` it joins that cluster, whose centre moves to
+        the running mean ``c += (x − c) / count``; otherwise ``x`` founds cluster ``n``. Keeps
+        the grid index current. Returns ``(cluster, number of clusters)``."""
+        if d_near <= threshold:
+            counts[j_near] += 1
+            cnt = counts[j_near]
+            for k in range(x.shape[0]):
+                centres[j_near, k] += (x[k] - centres[j_near, k]) / cnt
+            b = _bucket(_cell(centres[j_near], grid_dims, inv_cell, q[0]))
+            if b != links[2, j_near]:  # the centre moved to another cell
+                _unlink(j_near, head, links)
+                _link(j_near, b, head, links)
+            return j_near, n
+        for k in range(x.shape[0]):
+            centres[n, k] = x[k]
+        counts[n] = 1
+        _link(n, _bucket(_cell(x, grid_dims, inv_cell, q[0])), head, links)
+        return n, n + 1
+
+    @numba.njit(cache=True, nogil=True)
+    def nearest_centre(centres, n, x):
+        """The nearest of centres ``0..n-1`` to ``x`` over all of them (the first of the
+        smallest), with its squared distance; ``(-1, inf)`` for ``n == 0``."""
+        best_j = -1
+        best = np.inf
+        for j in range(n):
+            d = _row_distance(centres, j, x)
+            if d < best:
+                best = d
+                best_j = j
+        return best_j, best
+
+    @numba.njit(cache=True, nogil=True)
     def _touch(w, touched, column_init, rows, ncol):
         for k in range(rows.shape[0]):
             r = rows[k]
@@ -427,24 +463,10 @@ if AVAILABLE:
             phi_m[:] = phi2_m
         phi[:] = phi2
         if cluster_mode:  # cluster perceptual input (AdaptiveKMeans.observe)
-            if d_near <= sf[F_THRESHOLD]:
-                counts[j_near] += 1
-                cnt = counts[j_near]
-                for k in range(vec.shape[0]):
-                    centres[j_near, k] += (vec[k] - centres[j_near, k]) / cnt
-                b = _bucket(_cell(centres[j_near], grid_dims, inv_cell, grid_q[0]))
-                if b != grid_links[2, j_near]:  # the centre moved to another cell
-                    _unlink(j_near, grid_head, grid_links)
-                    _link(j_near, b, grid_head, grid_links)
-                si[I_CLUSTER] = j_near
-            else:
-                j = si[I_NCLUSTERS]
-                for k in range(vec.shape[0]):
-                    centres[j, k] = vec[k]
-                counts[j] = 1
-                _link(j, _bucket(_cell(vec, grid_dims, inv_cell, grid_q[0])), grid_head, grid_links)
-                si[I_NCLUSTERS] = j + 1
-                si[I_CLUSTER] = j
+            si[I_CLUSTER], si[I_NCLUSTERS] = cluster_update(
+                centres, counts, si[I_NCLUSTERS], vec, j_near, d_near, sf[F_THRESHOLD],
+                grid_dims, inv_cell, grid_head, grid_links, grid_q,
+            )  # fmt: skip
             if si[I_AUTO] and n_m:
                 for m in range(n_m):
                     if available[m]:
