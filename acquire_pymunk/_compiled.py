@@ -1,7 +1,8 @@
-"""Whether the compiled (numba) kernels are used: one switch for the backends and the learners.
+"""Whether the analytic backend uses its compiled kernels.
 
-numba is a dependency, but every kernel has a NumPy/Python reference it is tested against, and
-``ACQUIRE_PYMUNK_KERNELS=numpy`` selects the references everywhere (e.g. to check a result).
+numba is a dependency. The learners' rules exist only as compiled kernels (``learning/_kernels``;
+``NUMBA_DISABLE_JIT=1`` runs them interpreted). The analytic backend keeps its NumPy reference
+(``geometry.WallSet``), which ``ACQUIRE_PYMUNK_KERNELS=numpy`` selects, e.g. to check a result.
 """
 
 from __future__ import annotations
@@ -19,5 +20,5 @@ except ImportError:  # pragma: no cover - numba is a dependency, but the code ru
 
 
 def default_enabled() -> bool:
-    """Whether new simulators, coders, value tables and macro banks use the compiled kernels."""
+    """Whether new analytic simulators use the compiled kernels."""
     return AVAILABLE and os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba") != "numpy"

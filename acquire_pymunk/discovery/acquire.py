@@ -4,9 +4,9 @@ Each step, in the paper's order::
 
     given s_t, select a_t (ε-greedy)        -> returned by the previous step
     transition to s_{t+1}, receive r_t      -> the arguments of step()
-    update Q-values using Macro Q-learning  -> MacroQAgent._learn
+    update Q-values using Macro Q-learning  -> _kernels.agent_step, steps 1-3
     save (s_t, a_t, r_t)                    -> the cluster of s_t joins the current trajectory
-    cluster perceptual input                -> adaptive k-means on s_{t+1}'s clustering vector
+    cluster perceptual input                -> adaptive k-means (_kernels.cluster_update)
     if check-for-peak(r):                   -> a reward peak closes the trajectory
         sg = find-common-subsequences(k)
         foreach subgoal g in sg:
@@ -16,6 +16,9 @@ Each step, in the paper's order::
 Macro Q-learning needs to know, before the clusters move, whether ``s_{t+1}`` lies in a macro's
 subgoal: that is a read-only query of the k-means (the same answer the update gives, except that a
 vector founding a new cluster is in no subgoal yet).
+
+The learning, the clustering and the choice run as one compiled step; Python takes over only on
+the steps that discover or prune macros (known beforehand: peaks depend on the rewards alone).
 """
 
 from __future__ import annotations
@@ -64,7 +67,6 @@ class AcquireMacrosAgent(MacroQAgent):
         features: main tile coding.
         macro_features_spec: the macros' own tile coding.
         seed: seeds the agent's generator.
-        kernels: use the compiled kernels (bit-identical); default: where numba is installed.
     """
 
     def __init__(
@@ -77,7 +79,6 @@ class AcquireMacrosAgent(MacroQAgent):
         features: FeatureSpec | None = None,
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
-        kernels: bool | None = None,
     ) -> None:
         d = discovery or DiscoveryConfig()
         super().__init__(
@@ -90,7 +91,6 @@ class AcquireMacrosAgent(MacroQAgent):
             macro_features_spec,
             seed,
             macro_capacity=d.max_macros,
-            kernels=kernels,
         )
         self.discovery = d
         self.filter: MacroFilter = filter_named(d.filter)
@@ -151,29 +151,6 @@ class AcquireMacrosAgent(MacroQAgent):
         self._si[K.I_NCLUSTERS] = self.kmeans.n
         return super().start(obs)
 
-    def step(self, reward: float, obs: np.ndarray) -> int:
-        """One pass of Table 1; returns the next primitive action."""
-        if self.fused:
-            return self._step_fused(reward, obs)
-        vec = self._vector(obs)
-        self._current[0] = self.kmeans.query(vec)
-        q2, available, qm2 = self._learn(reward, obs)  # Macro Q-learning
-        self.trajectories.append(self._previous_cluster)  # save (s_t, a_t, r_t)
-        self._set_cluster(self.kmeans.observe(vec))  # cluster perceptual input
-        if available is not None and self.filter.counts_greedy_wins:
-            n_p = self.n_primitives
-            self.available_steps[:] += available
-            self.greedy_wins[:] += available & (q2[n_p:] > q2[:n_p].max())
-        return self._after_learning(reward, obs, q2, available, qm2)
-
-    def _after_learning(self, reward, obs, q2, available, qm2) -> int:
-        """check-for-peak and what follows (and the filter's pruning), then the next action."""
-        if self._discover_and_prune(reward):  # columns came or went: the choice must see them
-            q2 = self.q.values(self._phi)
-            available = self._macro_status(obs)[0] if self.n_macros else None
-            qm2 = self.bank.values(self._phi_m) if self.n_macros else None
-        return self._act(q2, available, qm2)
-
     def _discover_and_prune(self, reward: float) -> bool:
         """check-for-peak and what follows, and the filter's pruning; whether macros changed."""
         changed = False
@@ -184,8 +161,8 @@ class AcquireMacrosAgent(MacroQAgent):
             changed |= self._prune()
         return changed
 
-    def _step_fused(self, reward: float, obs: np.ndarray) -> int:
-        """:meth:`step` with the learning, the clustering and (mostly) the choice compiled.
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """One pass of Table 1; returns the next primitive action.
 
         Peaks depend on the rewards alone, so whether discovery (or pruning) runs this step is
         known beforehand; only then does the choice wait for Python.

@@ -1,14 +1,18 @@
-"""Compiled (numba) versions of the learning stack's hot loops, bit-identical to the NumPy code.
+"""The learning stack's per-step rules, each written once, compiled by numba.
 
-Each kernel performs the same IEEE operations in the same order as the NumPy reference it replaces,
-so results are identical, not just close; the tests compare both paths. NumPy's orders: an axis-0
-sum adds the rows in sequence from the first; a 1-D sum (and a sum over a contiguous last axis) is
-sequential from 0.0 below 8 terms and pairwise over 8 lanes from 8 on (``_pairwise``).
+These functions *are* the implementation: tile coding (``tile_indices``), value sums
+(``row_sums``, ``column_sum``, ``bank_values``), the TD updates (``add_to_column``,
+``bank_learn``), adaptive k-means (``cluster_update`` over the ``grid_*`` index), the choice
+(``_choose_action``) and whole agent steps (``agent_step``, ``agent_act``). The Python classes
+(``TileCoder``, ``ActionValues``, ``MacroBank``, ``AdaptiveKMeans``, the agents) call them. With
+``NUMBA_DISABLE_JIT=1`` the same source runs interpreted, for debugging (a test checks it gives
+the same run).
 
-``agent_step`` is one whole step of :class:`~acquire_pymunk.learning.MacroQAgent` (and of
-acQuire-macros' clustering), drawing from the agent's
-:class:`~acquire_pymunk.learning.rng.RandomStream` buffer. The Python path is used where numba is
-not installed, or when ``ACQUIRE_PYMUNK_KERNELS=numpy``.
+The sums add in NumPy's orders, so that the numbers are those the NumPy code of earlier versions
+gave (the golden digests in ``tests/learning/golden.json`` pin them): an axis-0 sum adds the rows
+in sequence from the first; a 1-D sum is sequential from 0.0 below 8 terms and pairwise over 8
+lanes from 8 on (``column_sum``). Random draws come from the agent's
+:class:`~acquire_pymunk.learning.rng.RandomStream` buffer.
 """
 
 from __future__ import annotations
@@ -22,13 +26,13 @@ __all__ = ["AVAILABLE", "default_enabled"]
 # Positions in MacroQAgent's integer and float state arrays, shared by the Python reference path
 # and the fused kernel (``agent_step``).
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
-I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO = 8, 9, 10, 11, 12, 13
-N_INT = 14
+I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO, I_FORCE = 8, 9, 10, 11, 12, 13, 14
+N_INT = 15
 F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
 N_FLOAT = 7
 MIX_A = np.uint64(0xBF58476D1CE4E5B9)
 MIX_B = np.uint64(0x94D049BB133111EB)
-"""SplitMix64's finaliser constants: the tilings' hash (here and in ``tiles._mix``)."""
+"""SplitMix64's finaliser constants: the tilings' hash and the cluster grid's buckets."""
 TO_DOUBLE = 1.0 / 9007199254740992.0
 """2⁻⁵³: a 53-bit integer to a float in [0, 1), as NumPy does (here and in ``rng``)."""
 GRID_BUCKETS = 4096
@@ -97,8 +101,9 @@ if AVAILABLE:
 
     @numba.njit(cache=True, nogil=True)
     def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
-        """MacroBank.learn for macros ``first..last-1`` (pseudo-reward 1 and terminal where
-        reached); each current value is NumPy's sum of a few terms, from 0."""
+        """One-step Q-learning of macros ``first..last-1`` on ``(s, a, s')``: target 1 where the
+        subgoal is reached in ``s'`` (terminal), else ``γ max_b Q_m(s', b)``; each current value
+        is the sum of the active weights in order from 0."""
         n_a = values_next.shape[1]
         for b in range(first, last):
             if reached[b]:
@@ -157,8 +162,9 @@ if AVAILABLE:
         return np.int64(m >> _S32)
 
     @numba.njit(cache=True, nogil=True)
-    def _pairwise(w, rows, col):
-        """``float(w[rows, col].sum())`` exactly as NumPy adds a 1-D array (pairwise, 8 lanes)."""
+    def column_sum(w, rows, col):
+        """``Σ_k w[rows[k], col]``: one action's value, added as NumPy adds a 1-D array
+        (sequential below 8 terms, pairwise over 8 lanes from 8 on)."""
         n = rows.shape[0]
         if n < 8:
             res = 0.0
@@ -343,7 +349,14 @@ if AVAILABLE:
         return best_j, best
 
     @numba.njit(cache=True, nogil=True)
-    def _touch(w, touched, column_init, rows, ncol):
+    def add_to_column(w, rows, col, delta):
+        """The TD update of one action: ``w[rows, col] += delta`` (delta = α/n · TD error)."""
+        for k in range(rows.shape[0]):
+            w[rows[k], col] += delta
+
+    @numba.njit(cache=True, nogil=True)
+    def touch_rows(w, touched, column_init, rows, ncol):
+        """Give the rows not yet used their columns' initial weights (values start lazily)."""
         for k in range(rows.shape[0]):
             r = rows[k]
             if not touched[r]:
@@ -408,7 +421,7 @@ if AVAILABLE:
         tile_indices(
             obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1], cu[1], phi2
         )
-        _touch(w, touched, column_init, phi2, ncol)
+        touch_rows(w, touched, column_init, phi2, ncol)
         row_sums(w, phi2, ncol, q2)
         best_p = q2[0]
         for j in range(1, n_p):
@@ -426,11 +439,9 @@ if AVAILABLE:
                 if q2[j] > best_next:
                     best_next = q2[j]
         # 1. the primitive taken
-        _touch(w, touched, column_init, phi, ncol)
-        current_q = _pairwise(w, phi, a)
-        delta = sf[F_STEP] * (reward + gamma * best_next - current_q)
-        for k in range(phi.shape[0]):
-            w[phi[k], a] += delta
+        touch_rows(w, touched, column_init, phi, ncol)
+        current_q = column_sum(w, phi, a)
+        add_to_column(w, phi, a, sf[F_STEP] * (reward + gamma * best_next - current_q))
         running = si[I_RUNNING]
         if n_m:
             tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
@@ -450,12 +461,10 @@ if AVAILABLE:
                 done = reached[m]
                 if done or si[I_AGE] >= si[I_TIMEOUT]:
                     col = n_p + m
-                    _touch(w, touched, column_init, macro_phi, ncol)
-                    current_q = _pairwise(w, macro_phi, col)
+                    touch_rows(w, touched, column_init, macro_phi, ncol)
+                    current_q = column_sum(w, macro_phi, col)
                     target = sf[F_RETURN] + gamma ** np.float64(si[I_AGE]) * best_next
-                    delta = sf[F_STEP] * (target - current_q)
-                    for k in range(macro_phi.shape[0]):
-                        w[macro_phi[k], col] += delta
+                    add_to_column(w, macro_phi, col, sf[F_STEP] * (target - current_q))
                     si[I_END] = m
                     si[I_REACHED] = 1 if done else 0
                     running = -1
@@ -496,7 +505,10 @@ if AVAILABLE:
                 if available[m]:
                     options[n_o] = n_p + m
                     n_o += 1
-            if _random(raw, rs) < sf[F_EPSILON]:
+            if si[I_FORCE] >= 0:  # a scripted choice (MacroQAgent.force_choices): no draw
+                col = si[I_FORCE]
+                si[I_FORCE] = -1
+            elif _random(raw, rs) < sf[F_EPSILON]:
                 col = options[_integers(raw, rs, n_o)]
             else:
                 for k in range(n_o):
@@ -542,7 +554,7 @@ if AVAILABLE:
             tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
                          mu[1], phi_m)  # fmt: skip
         if mode & ACT_VALUES:
-            _touch(w, touched, column_init, phi, ncol)
+            touch_rows(w, touched, column_init, phi, ncol)
             row_sums(w, phi, ncol, q2)
             if n_m:
                 bank_values(bank_w, phi_m, n_m, qm2)

@@ -17,12 +17,17 @@ One step of :class:`MacroQAgent`, on arriving in ``s'`` with reward ``r`` after 
    out: ``Q(s_t, m) += α/n [Σ γ^i r_{t+1+i} + γ^n max_b Q(s', b) − Q(s_t, m)]``;
 4. the next action: the running macro's greedy primitive, or ε-greedy over primitives and available
    macros (ties broken at random); a chosen macro starts in ``s'``.
+
+The four steps are one compiled function, ``_kernels.agent_step`` (its choice,
+``_kernels._choose_action``, also makes the first choice and the ones ``agent_act`` makes outside
+a step); the agent classes hold the state, the macros' subgoals and their records.
 """
 
 from __future__ import annotations
 
 import math
-import warnings
+from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Protocol, runtime_checkable
 
@@ -142,18 +147,6 @@ def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) 
     ]
 
 
-_PER_STEP_METHODS = ("_learn", "_act", "_choose", "_select", "_take", "_greedy", "_macro_status")
-"""MacroQAgent's per-step methods, which the fused compiled step replaces."""
-
-
-def _overrides(cls: type, name: str) -> bool:
-    """Whether ``cls`` defines ``name`` differently from MacroQAgent or the package's agents."""
-    for klass in cls.__mro__:
-        if name in vars(klass):
-            return not klass.__module__.startswith("acquire_pymunk.")
-    return False
-
-
 class _Slot:
     """An attribute held in one of the agent's state arrays, which the fused kernel shares."""
 
@@ -182,9 +175,6 @@ class MacroQAgent:
         macro_features_spec: the macros' own tile coding (default: :func:`macro_features`).
         seed: seeds the agent's generator (ε-greedy draws and tie-breaking).
         macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
-        kernels: run each step as one compiled kernel (``_kernels.agent_step``), bit-identical to
-            the Python reference path (``False``); default: where numba is installed and
-            ``ACQUIRE_PYMUNK_KERNELS`` is not ``numpy``.
     """
 
     def __init__(
@@ -198,19 +188,16 @@ class MacroQAgent:
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
         macro_capacity: int | None = None,
-        kernels: bool | None = None,
     ) -> None:
         self.config = config or LearningConfig()
         self.names = tuple(names)
         capacity = len(subgoals) if macro_capacity is None else macro_capacity
         self.n_primitives = n_primitives
         self.coder = TileCoder(
-            self.names, features or paper_features(scenario.sensors, scenario.n_rooms), kernels
+            self.names, features or paper_features(scenario.sensors, scenario.n_rooms)
         )
         self.macro_coder = TileCoder(
-            self.names,
-            macro_features_spec or macro_features(scenario.sensors, scenario.n_rooms),
-            kernels,
+            self.names, macro_features_spec or macro_features(scenario.sensors, scenario.n_rooms)
         )
         self.q = ActionValues(
             self.coder.size,
@@ -218,16 +205,16 @@ class MacroQAgent:
             self.coder.n_active,
             self.config.initial_value,
             capacity=n_primitives + capacity,
-            kernels=kernels,
         )
         self.bank = MacroBank(
-            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity, kernels
+            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity
         )
         cfg = self.config
         # the agent's scalars, in arrays the fused kernel shares (see _kernels.I_* and F_*)
         self._si = np.zeros(K.N_INT, dtype=np.int64)
         self._sf = np.zeros(K.N_FLOAT)
         self._si[K.I_RUNNING] = -1
+        self._si[K.I_FORCE] = -1
         self._si[K.I_NP] = n_primitives
         self._si[K.I_NCOL] = n_primitives
         self._si[K.I_TIMEOUT] = cfg.macro_timeout
@@ -240,18 +227,7 @@ class MacroQAgent:
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)
         self._macro_phi = np.zeros(self.coder.n_active, dtype=np.int64)
-        use = K.default_enabled() if kernels is None else kernels and K.AVAILABLE
-        # the fused step replicates NumPy's sums for up to 128 main and 7 macro features
-        self.fused = bool(use and self.coder.n_active <= 128 and self.macro_coder.n_active < 8)
-        overridden = [m for m in _PER_STEP_METHODS if _overrides(type(self), m)]
-        if self.fused and overridden:
-            # the fused kernel runs none of these: an override must not be skipped silently
-            warnings.warn(
-                f"{type(self).__name__} overrides {', '.join(overridden)}: it runs on the "
-                "reference Python path (bit-identical, 3-4x slower), where overrides take effect",
-                stacklevel=2,
-            )
-            self.fused = False
+        self._forced: deque[int] = deque()
         self._fused_args: tuple | None = None
         for g in subgoals:
             self.add_macro(g)
@@ -302,34 +278,33 @@ class MacroQAgent:
 
     def start(self, obs: np.ndarray) -> int:
         """Choose the first action."""
-        if self.fused:
-            self.running_macro = -1
-            if self._fused_args is None:
-                self._bind_fused()
-            n = self.n_macros
-            if n:
-                self._available[:n], self._reached[:n] = self._macro_status(obs)
-            return self._fused_act(obs, K.ACT_FEATURES | K.ACT_VALUES)
-        self._phi[:] = self.coder.indices(obs)
-        self._phi_m[:] = self.macro_coder.indices(obs)
         self.running_macro = -1
-        q = self.q.values(self._phi)
-        available = self._macro_status(obs)[0] if self.n_macros else None
-        qm = self.bank.values(self._phi_m) if self.n_macros else None
-        self._action = self._choose(q, available, qm)
-        return self._action
+        if self._fused_args is None:
+            self._bind_fused()
+        n = self.n_macros
+        if n:
+            self._available[:n], self._reached[:n] = self._macro_status(obs)
+        return self._fused_act(obs, K.ACT_FEATURES | K.ACT_VALUES)
 
     def step(self, reward: float, obs: np.ndarray) -> int:
         """Learn from ``(s, a, r, s')`` and return the next primitive action."""
-        if self.fused:
-            if self.n_macros:
-                n = self.n_macros
-                if self._fused_args is None:
-                    self._bind_fused()
-                self._available[:n], self._reached[:n] = self._macro_status(obs)
-            return self._fused_step(reward, obs, K.MODE_ACT)
-        q2, available, qm2 = self._learn(reward, obs)
-        return self._act(q2, available, qm2)
+        if self.n_macros:
+            n = self.n_macros
+            if self._fused_args is None:
+                self._bind_fused()
+            self._available[:n], self._reached[:n] = self._macro_status(obs)
+        return self._fused_step(reward, obs, K.MODE_ACT)
+
+    def force_choices(self, columns: Iterable[int]) -> None:
+        """Script the next ε-greedy choices: each of ``columns`` (a primitive, or
+        ``n_primitives + m`` to start macro ``m``) replaces one choice, in order, and draws no
+        random number. For tests and demonstrations; choices made by a running macro are not
+        replaced."""
+        self._forced.extend(int(c) for c in columns)
+
+    def _next_forced(self) -> None:
+        if self._forced and self._si[K.I_FORCE] < 0:
+            self._si[K.I_FORCE] = self._forced.popleft()
 
     # ---- the fused path ----------------------------------------------------------------------
     def _bind_fused(self) -> tuple:
@@ -365,6 +340,7 @@ class MacroQAgent:
         """One step of ``_kernels.agent_step``, then the records its events call for."""
         args = self._fused_args or self._bind_fused()
         self._rng.reserve()
+        self._next_forced()
         action = K.agent_step(obs, float(reward), mode, *args)
         si = self._si
         if si[K.I_END] >= 0:
@@ -379,6 +355,7 @@ class MacroQAgent:
         """A choice outside a learning step (``_kernels.agent_act``), then its record."""
         args = self._fused_args or self._bind_fused()
         self._rng.reserve()
+        self._next_forced()
         action = K.agent_act(obs, mode, *args)
         if self._si[K.I_START] >= 0:
             self.bank.records[int(self._si[K.I_START])].executions += 1
@@ -390,96 +367,6 @@ class MacroQAgent:
     def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Per macro: may it start in ``obs``, and does its subgoal hold there."""
         return self.bank.available(obs), self.bank.reached(obs)
-
-    def _learn(
-        self, reward: float, obs: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray | None, np.ndarray | None]:
-        """Steps 1–3 of the module docstring; returns what choosing the next action needs."""
-        cfg = self.config
-        self.t += 1
-        phi2 = self.coder.indices(obs)
-        q2 = self.q.values(phi2)
-        n_p = self.n_primitives
-        a = self._action
-        if self.n_macros:
-            available, reached = self._macro_status(obs)
-            best_next = max(q2[:n_p].max(), q2[n_p:][available].max(initial=-np.inf))
-        else:
-            available = reached = None
-            best_next = q2.max()
-        # 1. the primitive taken
-        current = self.q.value(self._phi, a)
-        self.q.update(self._phi, a, self._step * (reward + cfg.gamma * best_next - current))
-        qm2 = None
-        if self.n_macros:
-            phi2_m = self.macro_coder.indices(obs)
-            qm2 = self.bank.values(phi2_m)
-            # 2. the macros' own values
-            if cfg.macro_off_policy:
-                which: np.ndarray | slice = slice(None)
-            else:
-                which = np.array([self.running_macro] if self.running_macro >= 0 else [], int)
-            self.bank.learn(self._phi_m, a, reached, qm2, self._macro_step, cfg.gamma, which)
-            # 3. the running macro
-            if self.running_macro >= 0:
-                m = self.running_macro
-                self._macro_return += cfg.gamma**self._macro_age * reward
-                self._macro_age += 1
-                done = bool(reached[m])
-                if done or self._macro_age >= cfg.macro_timeout:
-                    col = n_p + m
-                    current = self.q.value(self._macro_phi, col)
-                    target = self._macro_return + cfg.gamma**self._macro_age * best_next
-                    self.q.update(self._macro_phi, col, self._step * (target - current))
-                    self.bank.records[m].successes += done
-                    self.running_macro = -1
-                    self._on_macro_end(m, done)
-            self._phi_m[:] = phi2_m
-        self._phi[:] = phi2
-        return q2, available, qm2
-
-    def _act(self, q2: np.ndarray, available: np.ndarray | None, qm2: np.ndarray | None) -> int:
-        """Step 4: the running macro's greedy primitive, or an ε-greedy choice."""
-        if self.running_macro >= 0:
-            assert qm2 is not None
-            self._action = self._greedy(qm2[self.running_macro])
-        else:
-            self._action = self._choose(q2, available, qm2)
-        return self._action
-
-    # ---- choosing ------------------------------------------------------------------------------
-    def _greedy(self, values: np.ndarray) -> int:
-        best = np.flatnonzero(values == values.max())
-        return int(best[0] if len(best) == 1 else best[self._rng.integers(len(best))])
-
-    def _choose(self, q: np.ndarray, available: np.ndarray | None, qm: np.ndarray | None) -> int:
-        """Pick a column (:meth:`_select`) and turn it into a primitive (:meth:`_take`)."""
-        return self._take(self._select(q, available), qm)
-
-    def _select(self, q: np.ndarray, available: np.ndarray | None) -> int:
-        """ε-greedy over primitives and available macros; returns a column of the main values."""
-        n_p = self.n_primitives
-        if available is not None and available.any():
-            options = np.concatenate([np.arange(n_p), n_p + np.flatnonzero(available)])
-        else:
-            options = np.arange(n_p)
-        if self._rng.random() < self.config.epsilon:
-            return int(options[self._rng.integers(len(options))])
-        return int(options[self._greedy(q[options])])
-
-    def _take(self, col: int, qm: np.ndarray | None) -> int:
-        """The primitive for column ``col``: itself, or the first action of a macro started now."""
-        n_p = self.n_primitives
-        if col < n_p:
-            return col
-        m = col - n_p
-        self.running_macro = m
-        self._macro_phi[:] = self._phi
-        self._macro_return = 0.0
-        self._macro_age = 0
-        self.bank.records[m].executions += 1
-        assert qm is not None
-        return self._greedy(qm[m])
 
 
 class PrimitiveQAgent(MacroQAgent):
@@ -493,11 +380,8 @@ class PrimitiveQAgent(MacroQAgent):
         config: LearningConfig | None = None,
         features: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
-        kernels: bool | None = None,
     ) -> None:
-        super().__init__(
-            scenario, names, n_primitives, config, (), features, None, seed, kernels=kernels
-        )
+        super().__init__(scenario, names, n_primitives, config, (), features, None, seed)
 
 
 class DoorwayMacroAgent(MacroQAgent):
@@ -512,20 +396,11 @@ class DoorwayMacroAgent(MacroQAgent):
         features: FeatureSpec | None = None,
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
-        kernels: bool | None = None,
     ) -> None:
         config = config or LearningConfig()
         subgoals = doorway_subgoals(scenario, tuple(names), config.doorway_radius)
         super().__init__(
-            scenario,
-            names,
-            n_primitives,
-            config,
-            subgoals,
-            features,
-            macro_features_spec,
-            seed,
-            kernels=kernels,
+            scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
         )
 
 

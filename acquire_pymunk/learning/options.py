@@ -88,12 +88,7 @@ class MacroBank:
         n_primitives: int,
         n_active: int,
         capacity: int = 0,
-        kernels: bool | None = None,
     ) -> None:
-        use = _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
-        # the compiled learn adds the active weights in order from 0, as NumPy's sum does below 8
-        # terms; beyond that the NumPy path is kept for exactness
-        self.kernels = use and n_active < 8
         self.size = size
         self.n_primitives = n_primitives
         self.n_active = n_active
@@ -142,10 +137,9 @@ class MacroBank:
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """``(macros, primitives)`` values in the state with active features ``idx``."""
-        if self.kernels:
-            m = len(self.subgoals)
-            return _kernels.bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
-        return self.w[:, idx, :].sum(axis=1)
+        m = len(self.subgoals)
+        idx = np.ascontiguousarray(idx, dtype=np.int64)
+        return _kernels.bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
 
     def learn(
         self,
@@ -155,20 +149,16 @@ class MacroBank:
         values_next: np.ndarray,
         step: float,
         gamma: float,
-        which: np.ndarray | slice = slice(None),
+        which: range | None = None,
     ) -> None:
-        """One-step Q-learning of every (or ``which``) macro on the transition ``(s, a, s')``.
+        """One-step Q-learning of every macro (or those in ``which``) on ``(s, a, s')``
+        (``_kernels.bank_learn``, the agents' compiled rule).
 
         The pseudo-reward is 1 where the subgoal is reached in ``s'``, which is then terminal.
         """
-        if self.kernels and isinstance(which, slice) and which == slice(None):
-            _kernels.bank_learn(
-                self._w, idx, action, reached_next, values_next, step, gamma, 0, len(self)
-            )
-            return
-        target = np.where(reached_next, 1.0, gamma * values_next.max(axis=1))[which]
-        w = self.w[which]
-        current = w[:, idx, action].sum(axis=1)
-        w[:, idx, action] += (step * (target - current))[:, None]
-        if not isinstance(which, slice):
-            self.w[which] = w
+        span = range(len(self)) if which is None else which
+        _kernels.bank_learn(
+            self._w, np.ascontiguousarray(idx, dtype=np.int64), action,
+            np.ascontiguousarray(reached_next, dtype=np.bool_), values_next, float(step),
+            float(gamma), span.start, span.stop,
+        )  # fmt: skip

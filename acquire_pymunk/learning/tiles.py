@@ -120,15 +120,11 @@ class TileCoder:
     Args:
         names: observation entry names, in observation order.
         spec: the tilings and ranges.
-        kernels: use the compiled kernel (bit-identical); default: where numba is installed.
+
+    The coding itself is ``_kernels.tile_indices``, which the agents' compiled step calls too.
     """
 
-    def __init__(
-        self, names: tuple[str, ...], spec: FeatureSpec, kernels: bool | None = None
-    ) -> None:
-        self.kernels = (
-            _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
-        )
+    def __init__(self, names: tuple[str, ...], spec: FeatureSpec) -> None:
         self.names = tuple(names)
         self.spec = spec
         position = {n: i for i, n in enumerate(self.names)}
@@ -180,7 +176,6 @@ class TileCoder:
             base += t.memory
         self.size = base
         self.n_active = n_t
-        self._obs = np.zeros(len(self.names) + 1)
 
     def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """The coder's tables for the fused agent kernel: floats ``(low, scale, offset, top)``,
@@ -192,32 +187,13 @@ class TileCoder:
             np.stack([self._memory, self._salt]),
         )
 
-    def coordinates(self, obs: np.ndarray) -> np.ndarray:
-        """Integer tile coordinates, shape ``(n_tilings, max_variables)`` (0 on padding)."""
-        self._obs[:-1] = obs
-        x = self._obs[self._gather]
-        q = np.floor((x - self._low) * self._scale + self._offset)
-        np.clip(q, 0.0, self._top, out=q)
-        return q.astype(np.int64)
-
     def indices(self, obs: np.ndarray) -> np.ndarray:
         """Global feature index per tiling (offset by the tiling's place in the full vector)."""
-        if self.kernels:
-            return _kernels.tile_indices(
-                np.asarray(obs, dtype=np.float64), self._gather, self._low, self._scale,
-                self._offset, self._top, self._stride, self._exact, self._memory, self._base,
-                self._salt, np.empty(self.n_active, dtype=np.int64),
-            )  # fmt: skip
-        code = (self.coordinates(obs) * self._stride).sum(axis=1)
-        hashed = _mix(code.astype(np.uint64) ^ self._salt) % self._memory
-        return np.where(self._exact, code, hashed.astype(np.int64)) + self._base
-
-
-def _mix(z: np.ndarray) -> np.ndarray:
-    """SplitMix64's finaliser: a fixed bijective 64-bit mixer (deterministic across processes)."""
-    z = (z ^ (z >> np.uint64(30))) * _kernels.MIX_A
-    z = (z ^ (z >> np.uint64(27))) * _kernels.MIX_B
-    return z ^ (z >> np.uint64(31))
+        return _kernels.tile_indices(
+            np.asarray(obs, dtype=np.float64), self._gather, self._low, self._scale,
+            self._offset, self._top, self._stride, self._exact, self._memory, self._base,
+            self._salt, np.empty(self.n_active, dtype=np.int64),
+        )  # fmt: skip
 
 
 def _ranges(sonar_names: tuple[str, ...], sonar_cap: float) -> dict[str, tuple[float, float]]:

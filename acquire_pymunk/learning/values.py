@@ -34,9 +34,9 @@ class ActionValues:
         n_active: active features per state (to spread ``initial_value`` over them).
         initial_value: ``Q(s, a)`` of every state and action before learning.
         capacity: columns to reserve, so that adding actions up to it copies nothing.
-        dtype: weight dtype.
-        kernels: sum the values with the compiled kernel (bit-identical); default: where numba
-            is installed.
+
+    The sums and updates are the compiled rules of ``_kernels`` (``row_sums``, ``column_sum``,
+    ``add_to_column``), which the agents' compiled step uses too.
     """
 
     def __init__(
@@ -46,15 +46,11 @@ class ActionValues:
         n_active: int,
         initial_value: float = 0.0,
         capacity: int | None = None,
-        dtype: type = np.float64,
-        kernels: bool | None = None,
     ) -> None:
-        use = _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
-        self.kernels = use and dtype is np.float64
         self.n_active = n_active
         self.initial_value = float(initial_value)
         capacity = max(n_actions, capacity or n_actions)
-        self._w = np.zeros((size, capacity), dtype=dtype)  # zero pages stay unmapped until used
+        self._w = np.zeros((size, capacity))  # zero pages stay unmapped until used
         self.touched = np.zeros(size, dtype=np.uint8)
         """Per row, whether it has been initialised."""
         self.column_init = np.zeros(capacity)
@@ -75,27 +71,25 @@ class ActionValues:
         return self._n
 
     def _touch(self, idx: np.ndarray) -> None:
-        rows = idx[self.touched[idx] == 0]
-        if len(rows):
-            self._w[rows, : self._n] = self.column_init[: self._n]
-            self.touched[rows] = 1
+        _kernels.touch_rows(self._w, self.touched, self.column_init, _rows(idx), self._n)
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """Values of every action in the state with active features ``idx``."""
+        idx = _rows(idx)
         self._touch(idx)
-        if self.kernels:
-            return _kernels.row_sums(self._w, idx, self._n, np.empty(self._n))
-        return self._w[idx, : self._n].sum(axis=0)
+        return _kernels.row_sums(self._w, idx, self._n, np.empty(self._n))
 
     def value(self, idx: np.ndarray, action: int) -> float:
         """Value of one action."""
+        idx = _rows(idx)
         self._touch(idx)
-        return float(self._w[idx, action].sum())
+        return float(_kernels.column_sum(self._w, idx, action))
 
     def update(self, idx: np.ndarray, action: int, step: float) -> None:
         """Add ``step`` to each active weight of ``action`` (the TD error times the step size)."""
+        idx = _rows(idx)
         self._touch(idx)
-        self._w[idx, action] += step
+        _kernels.add_to_column(self._w, idx, action, float(step))
 
     def add_action(self, initial_value: float | None = None) -> int:
         """Append a column whose values start at ``initial_value`` (default: the primitives')."""
@@ -119,3 +113,7 @@ class ActionValues:
         self._w[rows, column : n - 1] = self._w[rows, column + 1 : n]
         self.column_init[column : n - 1] = self.column_init[column + 1 : n].copy()
         self._n -= 1
+
+
+def _rows(idx: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(idx, dtype=np.int64)

@@ -161,16 +161,21 @@ def test_progress_is_reported_every_so_many_steps():
         run_agent(env, ap.ScriptedForager(env.observation_names), 10, progress_every=0)
 
 
-def test_an_overridden_choice_is_not_skipped_by_the_fused_step():
+def test_the_macro_status_hook_runs_on_the_default_path():
+    """The agents' Python hooks (the macros' status, i.e. the subgoal kind) are called by the
+    compiled path: a doorway agent whose macros are never available never starts one."""
 
-    class Lazy(ap.PrimitiveQAgent):
-        def _select(self, q, available):
-            return 0  # never accelerate, never turn
+    class Never(ap.DoorwayMacroAgent):
+        def _macro_status(self, obs):
+            n = self.n_macros
+            return np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
 
     env = ForagingEnv("two_rooms")
-    with pytest.warns(UserWarning, match="overrides _select"):
-        agent = Lazy(env.scenario, env.observation_names, 13)
-    assert not agent.fused
-    rec = run_agent(env, agent, 300, seed=0)
-    assert rec.total_reward == 0 and env.sim.state.v == 0.0  # the override took effect
-    assert ap.PrimitiveQAgent(env.scenario, env.observation_names, 13).fused
+    never = Never(env.scenario, env.observation_names, 13, ap.LearningConfig(epsilon=1.0))
+    run_agent(env, never, 3000, seed=0)
+    assert [m.executions for m in never.macros] == [0, 0]
+    usual = ap.DoorwayMacroAgent(
+        env.scenario, env.observation_names, 13, ap.LearningConfig(epsilon=1.0)
+    )
+    run_agent(env, usual, 3000, seed=0)
+    assert sum(m.executions for m in usual.macros) > 0

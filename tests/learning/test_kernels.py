@@ -1,4 +1,5 @@
-"""The compiled kernels give bit-identical results to the NumPy reference path."""
+"""The compiled rules against NumPy expressions written here as references (the package has no
+second implementation: the golden digests pin whole runs)."""
 
 from __future__ import annotations
 
@@ -6,7 +7,6 @@ import numpy as np
 import pytest
 
 import acquire_pymunk as ap
-from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
 from acquire_pymunk.learning import (
     ActionValues,
     MacroBank,
@@ -16,124 +16,73 @@ from acquire_pymunk.learning import (
     paper_features,
 )
 
-pytestmark = pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba is not installed")
-
 TWO = ap.load_scenario("two_rooms")
 NAMES = ap.ForagingEnv(TWO).observation_names
 
 
-def test_tile_indices_match_numpy():
+def _numpy_indices(coder: TileCoder, obs: np.ndarray) -> np.ndarray:
+    """Tile coding as the module docstring of tiles.py states it, in NumPy."""
+    x = np.append(obs, 0.0)[coder._gather]
+    q = np.clip(np.floor((x - coder._low) * coder._scale + coder._offset), 0.0, coder._top)
+    code = (q.astype(np.int64) * coder._stride).sum(axis=1)
+    z = code.astype(np.uint64) ^ coder._salt
+    z = (z ^ (z >> np.uint64(30))) * _kernels.MIX_A
+    z = (z ^ (z >> np.uint64(27))) * _kernels.MIX_B
+    z = z ^ (z >> np.uint64(31))
+    hashed = (z % coder._memory).astype(np.int64)
+    return np.where(coder._exact, code, hashed) + coder._base
+
+
+def test_tile_indices_match_the_stated_coding():
     rng = np.random.default_rng(0)
     env = ap.ForagingEnv(TWO, backend="analytic")
     low, high = env.observation_space.low, env.observation_space.high
-    for spec in (
-        paper_features(TWO.sensors, 2),
-        macro_features(TWO.sensors, 2),
-    ):
-        fast, slow = TileCoder(NAMES, spec, kernels=True), TileCoder(NAMES, spec, kernels=False)
-        assert fast.kernels and not slow.kernels
+    for spec in (paper_features(TWO.sensors, 2), macro_features(TWO.sensors, 2)):
+        coder = TileCoder(NAMES, spec)
         for _ in range(3000):
             obs = rng.uniform(low - 1, high + 1)  # also outside the ranges: clipping
             obs[NAMES.index("room")] = rng.integers(2)
-            np.testing.assert_array_equal(fast.indices(obs), slow.indices(obs))
+            with np.errstate(over="ignore"):
+                expected = _numpy_indices(coder, obs)
+            np.testing.assert_array_equal(coder.indices(obs), expected)
 
 
-def test_value_sums_match_numpy():
+def test_value_sums_are_numpys_to_the_bit():
     rng = np.random.default_rng(1)
-    fast = ActionValues(1000, 13, 10, 1.0, capacity=33, kernels=True)
-    slow = ActionValues(1000, 13, 10, 1.0, capacity=33, kernels=False)
+    q = ActionValues(1000, 13, 10, 1.0, capacity=33)
     w = rng.standard_normal((1000, 33)) * 10.0 ** rng.integers(-8, 8, size=(1000, 33))
-    fast._w[:] = w
-    slow._w[:] = w
+    q._w[:] = w
+    q.touched[:] = 1
     for n in (13, 20, 33):
-        fast._n = slow._n = n
+        q._n = n
         for _ in range(500):
             idx = rng.choice(1000, 10, replace=False)
-            np.testing.assert_array_equal(fast.values(idx), slow.values(idx))
+            np.testing.assert_array_equal(q.values(idx), w[idx, :n].sum(axis=0))
+            a = int(rng.integers(n))
+            assert q.value(idx, a) == float(w[idx, a].sum())
 
 
-def test_bank_values_and_learning_match_numpy():
+def test_bank_values_and_learning_by_the_stated_rule():
     rng = np.random.default_rng(2)
 
     class Goal:
         name = "g"
 
-    fast, slow = (MacroBank(500, 13, 2, capacity=6, kernels=k) for k in (True, False))
-    for bank in (fast, slow):
-        for _ in range(5):
-            bank.add(Goal())
-    w = rng.standard_normal(fast._w.shape)
-    fast._w[:] = w
-    slow._w[:] = w
+    bank = MacroBank(500, 13, 2, capacity=6)
+    for _ in range(5):
+        bank.add(Goal())
+    bank._w[:] = rng.standard_normal(bank._w.shape)
     for _ in range(500):
         idx, idx2 = rng.choice(500, 2, replace=False), rng.choice(500, 2, replace=False)
-        np.testing.assert_array_equal(fast.values(idx), slow.values(idx))
+        w = bank.w.copy()
+        np.testing.assert_array_equal(bank.values(idx), w[:, idx, :].sum(axis=1))
         reached = rng.random(5) < 0.3
         a = int(rng.integers(13))
-        fast.learn(idx, a, reached, fast.values(idx2), 0.1, 0.99)
-        slow.learn(idx, a, reached, slow.values(idx2), 0.1, 0.99)
-        np.testing.assert_array_equal(fast.w, slow.w)
-
-
-def test_a_learning_run_is_bit_identical_on_both_paths():
-    """The optimised path reproduces the reference path's learning curve and weights exactly."""
-
-    def run(kernels: bool):
-        env = ap.ForagingEnv(TWO, backend="analytic")
-        discovery = DiscoveryConfig(k=3, min_support=0.6)  # macros early: the bank is exercised
-        agent = AcquireMacrosAgent(
-            env.scenario, env.observation_names, 13, discovery=discovery, kernels=kernels
-        )
-        rec = ap.run_agent(env, agent, 30_000, seed=3)
-        return rec, agent
-
-    (fast, fa), (slow, sa) = run(True), run(False)
-    assert len(fast.macros) == 20 and (fast.running_macro >= 0).sum() > 10_000
-    np.testing.assert_array_equal(fast.rewards, slow.rewards)
-    np.testing.assert_array_equal(fast.running_macro, slow.running_macro)
-    assert [m.name for m in fast.macros] == [m.name for m in slow.macros]
-    np.testing.assert_array_equal(fa.q.w, sa.q.w)
-    np.testing.assert_array_equal(fa.bank.w, sa.bank.w)
-
-
-def _agent(kind: str, env, kernels: bool):
-    s, names = env.scenario, env.observation_names
-    if kind == "primitive":
-        return ap.PrimitiveQAgent(s, names, 13, kernels=kernels)
-    if kind == "doorway":
-        return ap.DoorwayMacroAgent(s, names, 13, kernels=kernels)
-    if kind == "doorway-on-policy":
-        cfg = ap.LearningConfig(macro_off_policy=False, epsilon=0.3)
-        return ap.DoorwayMacroAgent(s, names, 13, cfg, kernels=kernels)
-    auto = DiscoveryConfig(k=3, min_support=0.6, filter="auto", min_excess_support=0.0,
-                           prune_every=1000, prune_age=3000, prune_min_executions=1,
-                           prune_min_success=0.9)  # fmt: skip
-    return AcquireMacrosAgent(s, names, 13, discovery=auto, kernels=kernels)
-
-
-@pytest.mark.parametrize("kind", ["primitive", "doorway", "doorway-on-policy", "acquire-auto"])
-def test_every_agent_learns_bit_identically_on_both_paths(kind):
-    """Fused compiled step and Python reference: same choices, weights, macros and records."""
-    runs = []
-    for kernels in (True, False):
-        env = ap.ForagingEnv(TWO, backend="analytic")
-        agent = _agent(kind, env, kernels)
-        assert agent.fused is kernels
-        runs.append((ap.run_agent(env, agent, 12_000, seed=5), agent))
-    (fast, fa), (slow, sa) = runs
-    np.testing.assert_array_equal(fast.rewards, slow.rewards)
-    np.testing.assert_array_equal(fast.running_macro, slow.running_macro)
-    np.testing.assert_array_equal(fa.q.w, sa.q.w)
-    np.testing.assert_array_equal(fa.bank.w, sa.bank.w)
-    assert [(m.name, m.executions, m.successes) for m in fast.macros] == [
-        (m.name, m.executions, m.successes) for m in slow.macros
-    ]
-    if kind == "acquire-auto":
-        assert fa.dropped and [m.name for m in fa.dropped] == [m.name for m in sa.dropped]
-        np.testing.assert_array_equal(fa.kmeans.centres, sa.kmeans.centres)
-        np.testing.assert_array_equal(fa._stats, sa._stats)
-    if kind != "primitive":
-        assert (fast.running_macro >= 0).sum() > 500  # the macro code paths did run
+        nxt = bank.values(idx2)
+        bank.learn(idx, a, reached, nxt, 0.1, 0.99)
+        target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))
+        w[:, idx, a] += (0.1 * (target - w[:, idx, a].sum(axis=1)))[:, None]
+        np.testing.assert_array_equal(bank.w, w)
 
 
 @pytest.mark.parametrize("dim", [3, 7, 8, 9, 16, 20])

@@ -2,9 +2,8 @@
 
 A tiny world: the observation is ``(x, y)`` with x ∈ {0, 1, 2} and y ∈ {0, 1}, one tiling per
 variable (features x and 3 + y), two primitives, α = 0.5 (0.25 per weight), γ = 0.9. The agent's
-choices are scripted so that every number below can be checked on paper. Scripting replaces the
-Python choice, so these tests run the reference path; tests/learning/test_kernels.py checks that the
-fused compiled step gives the same numbers.
+choices are scripted (``force_choices``) so that every number below can be checked on paper; the
+agent runs its one compiled step, as always.
 """
 
 from __future__ import annotations
@@ -51,14 +50,12 @@ def make_agent(subgoals=(), **cfg) -> MacroQAgent:
         SPEC,
         SPEC,
         seed=0,
-        kernels=False,
     )
 
 
 def script(agent: MacroQAgent, columns: list[int]) -> None:
     """Make the agent's ε-greedy choices follow ``columns``."""
-    it = iter(columns)
-    agent._select = lambda q, available: next(it)
+    agent.force_choices(columns)
 
 
 def s(x, y):
@@ -154,20 +151,47 @@ def test_a_macro_is_not_available_where_its_subgoal_holds():
     assert chosen == {0, 1}
 
 
+def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: int) -> list[int]:
+    """``n`` columns chosen by the compiled choice (``_kernels._choose_action``) for values
+    ``q`` over 2 primitives and ``len(available)`` macros."""
+    from acquire_pymunk.learning import _kernels as K
+    from acquire_pymunk.learning.rng import RandomStream
+
+    rng = RandomStream(np.random.SeedSequence(seed))
+    si, sf = np.zeros(K.N_INT, dtype=np.int64), np.zeros(K.N_FLOAT)
+    sf[K.F_EPSILON] = epsilon
+    n_m = len(available)
+    qm = np.zeros((max(1, n_m), 2))
+    buf = [np.zeros(2 + n_m, dtype=np.int64) for _ in range(2)]
+    phi = np.zeros(2, dtype=np.int64)
+    picked = []
+    for _ in range(n):
+        si[K.I_RUNNING] = si[K.I_START] = si[K.I_FORCE] = -1
+        rng.reserve()
+        a = K._choose_action(si, sf, rng.raw, rng.state, q, qm, buf[0], buf[1], np.zeros(2 + n_m),
+                             available, phi, phi.copy(), 2, n_m, -1)  # fmt: skip
+        picked.append(2 + int(si[K.I_START]) if si[K.I_START] >= 0 else int(a))
+    return picked
+
+
 def test_epsilon_one_explores_primitives_and_macros_uniformly():
-    agent = make_agent([ReachX(2)], epsilon=1.0)
-    agent.seed(np.random.SeedSequence(3))
-    q = np.zeros(3)
-    picks = np.bincount([agent._select(q, np.array([True])) for _ in range(3000)], minlength=3)
+    picks = np.bincount(choices(np.zeros(3), np.array([True]), 1.0, 3, 3000), minlength=3)
     assert np.all(np.abs(picks / 3000 - 1 / 3) < 0.04)
+    assert set(choices(np.zeros(3), np.array([False]), 1.0, 3, 300)) == {0, 1}  # not available
 
 
 def test_greedy_ties_are_broken_at_random():
-    agent = make_agent()
-    agent.seed(np.random.SeedSequence(5))
-    picks = {agent._select(np.array([1.0, 1.0]), None) for _ in range(100)}
-    assert picks == {0, 1}
-    assert {agent._select(np.array([1.0, 2.0]), None) for _ in range(50)} == {1}
+    none = np.zeros(0, dtype=bool)
+    assert set(choices(np.array([1.0, 1.0]), none, 0.0, 5, 100)) == {0, 1}
+    assert set(choices(np.array([1.0, 2.0]), none, 0.0, 5, 50)) == {1}
+
+
+def test_a_forced_choice_draws_no_random_number():
+    forced, free = make_agent(epsilon=1.0), make_agent(epsilon=1.0)
+    forced.force_choices([1])
+    assert forced.start(s(0, 0)) == 1
+    free.start(s(0, 0))
+    assert forced._rng.state[0] == 0 < free._rng.state[0]  # the read position in the stream
 
 
 def test_removing_a_macro_drops_its_column():

@@ -112,6 +112,13 @@ def test_discrete_variables_get_one_tile_per_value():
     assert [int(coder.indices(np.array([float(r)]))[0]) for r in range(4)] == [0, 1, 2, 3]
 
 
+def _coordinates(coder: TileCoder, obs: np.ndarray) -> tuple[int, ...]:
+    """The first tiling's integer tile coordinates, by the module docstring's rule."""
+    x = np.append(obs, 0.0)[coder._gather[0]]
+    q = np.floor((x - coder._low[0]) * coder._scale[0] + coder._offset[0])
+    return tuple(np.clip(q, 0.0, coder._top[0]).astype(np.int64).tolist())
+
+
 def test_exact_tilings_have_no_collisions():
     spec = FeatureSpec(
         (TilingSpec("t", ("a", "b"), (9, 9), memory=100),), ranges={"a": (0, 1), "b": (0, 1)}
@@ -120,7 +127,7 @@ def test_exact_tilings_have_no_collisions():
     seen = {}
     for a in np.linspace(0, 1, 60):
         for b in np.linspace(0, 1, 60):
-            coords = tuple(coder.coordinates(np.array([a, b]))[0])
+            coords = _coordinates(coder, np.array([a, b]))
             idx = int(coder.indices(np.array([a, b]))[0])
             assert seen.setdefault(idx, coords) == coords
 
@@ -134,7 +141,7 @@ def test_hashing_spreads_over_the_memory():
     rng = np.random.default_rng(0)
     codes: dict[tuple, int] = {}
     for x in rng.random((60_000, 3)):
-        codes[tuple(coder.coordinates(x)[0])] = int(coder.indices(x)[0])
+        codes[_coordinates(coder, x)] = int(coder.indices(x)[0])
     counts = np.bincount(list(codes.values()), minlength=997)
     # ~25 distinct codes per bucket: as even as a random assignment (chi-square within 5 sigma)
     expected = counts.mean()
