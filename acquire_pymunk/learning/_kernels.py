@@ -27,9 +27,13 @@ __all__ = ["AVAILABLE", "default_enabled"]
 # and the fused kernel (``agent_step``).
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
 I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO, I_FORCE = 8, 9, 10, 11, 12, 13, 14
-N_INT = 15
+I_EXPLORE, I_INTERRUPT = 15, 16
+N_INT = 17
 F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
-N_FLOAT = 7
+F_MARGIN = 7
+N_FLOAT = 8
+EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
+"""``si[I_EXPLORE]``: what an ε-random choice picks from (see ``_choose_action``)."""
 MIX_A = np.uint64(0xBF58476D1CE4E5B9)
 MIX_B = np.uint64(0x94D049BB133111EB)
 """SplitMix64's finaliser constants: the tilings' hash and the cluster grid's buckets."""
@@ -459,7 +463,8 @@ if AVAILABLE:
                 sf[F_RETURN] += gamma ** np.float64(si[I_AGE]) * reward
                 si[I_AGE] += 1
                 done = reached[m]
-                if done or si[I_AGE] >= si[I_TIMEOUT]:
+                if _macro_ends(done, si[I_AGE], si[I_TIMEOUT], si[I_INTERRUPT], q2[n_p + m],
+                               best_next, sf[F_MARGIN]):  # fmt: skip
                     col = n_p + m
                     touch_rows(w, touched, column_init, macro_phi, ncol)
                     current_q = column_sum(w, macro_phi, col)
@@ -488,12 +493,24 @@ if AVAILABLE:
                               macro_phi, n_p, n_m, running)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
+    def _macro_ends(reached, age, timeout, interrupt, q_macro, best_next, margin):
+        """The termination rule of a running macro, after ``age`` steps, in ``s'``: it ends in
+        its subgoal or at the timeout; with interruption (Sutton, Singh, Precup & Ravindran
+        1998) also where another choice is worth more than continuing by more than ``margin``:
+        ``max_b Q(s', b) > Q(s', m) + margin``."""
+        if reached or age >= timeout:
+            return True
+        return interrupt != 0 and best_next > q_macro + margin
+
+    @numba.njit(cache=True, nogil=True)
     def _choose_action(
         si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi, macro_phi, n_p, n_m,
         running,
     ):  # fmt: skip
         """4. The next primitive action: the running macro's greedy one, else ε-greedy over the
-        primitives and the available macros (ties at random); a macro chosen starts now."""
+        primitives and the available macros (ties at random); a macro chosen starts now. The
+        ε-random pick is over the same options (``EXPLORE_ALL``, the paper's) or over the
+        primitives only (``EXPLORE_PRIMITIVES``)."""
         if running >= 0:
             action = _greedy(qm2[running], n_p, raw, rs, ties)
         else:
@@ -509,7 +526,8 @@ if AVAILABLE:
                 col = si[I_FORCE]
                 si[I_FORCE] = -1
             elif _random(raw, rs) < sf[F_EPSILON]:
-                col = options[_integers(raw, rs, n_o)]
+                n_pick = n_p if si[I_EXPLORE] == EXPLORE_PRIMITIVES else n_o
+                col = options[_integers(raw, rs, n_pick)]
             else:
                 for k in range(n_o):
                     scratch[k] = q2[options[k]]

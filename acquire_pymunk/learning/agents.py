@@ -29,7 +29,7 @@ import math
 from collections import deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -82,6 +82,15 @@ class LearningConfig:
     doorway_radius: float = 1.5
     """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
     (half the paper's 3 ft opening)."""
+    exploration: Literal["all", "primitives"] = "all"
+    """What an ε-random choice picks from: primitives and available macros alike (``all``, the
+    paper's), or the primitives only (``primitives``; the greedy choice still sees the macros)."""
+    interruption: bool = False
+    """End a running macro early where another choice's main value beats its own by more than
+    ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update then
+    bootstraps from there, as at a timeout."""
+    interruption_margin: float = 0.0
+    """How much better another choice must be to interrupt (value units, ≥ 0)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -109,6 +118,13 @@ class LearningConfig:
         r = self.doorway_radius
         if isinstance(r, bool) or not isinstance(r, int | float) or not 0 < r < math.inf:
             raise ConfigError("doorway_radius", r, "must be a positive finite number")
+        if self.exploration not in ("all", "primitives"):
+            raise ConfigError("exploration", self.exploration, "must be 'all' or 'primitives'")
+        if not isinstance(self.interruption, bool):
+            raise ConfigError("interruption", self.interruption, "must be true or false")
+        g = self.interruption_margin
+        if isinstance(g, bool) or not isinstance(g, int | float) or not 0 <= g < math.inf:
+            raise ConfigError("interruption_margin", g, "must be a finite number >= 0")
 
 
 @runtime_checkable
@@ -223,6 +239,11 @@ class MacroQAgent:
         self._sf[K.F_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
         self._sf[K.F_GAMMA] = cfg.gamma
         self._sf[K.F_EPSILON] = cfg.epsilon
+        self._si[K.I_EXPLORE] = (
+            K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
+        )
+        self._si[K.I_INTERRUPT] = cfg.interruption
+        self._sf[K.F_MARGIN] = cfg.interruption_margin
         self._rng = RandomStream(seed)
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)

@@ -200,3 +200,40 @@ def test_removing_a_macro_drops_its_column():
     agent.remove_macro(0)
     assert agent.q.n_actions == 3 and np.all(agent.q.w[:, 2] == 7.0)
     assert [m.name for m in agent.macros] == ["x==1"]
+
+
+def test_exploring_primitives_only_never_starts_a_macro_at_random():
+    runs = {}
+    for rule in ("all", "primitives"):
+        agent = make_agent([ReachX(2)], epsilon=1.0, exploration=rule, macro_timeout=1)
+        agent.seed(np.random.SeedSequence(7))
+        chosen = {agent.start(s(0, 0))}
+        for _ in range(400):
+            chosen.add(agent.step(0.0, s(0, 0)))
+        runs[rule] = (agent.macros[0].executions, chosen)
+    assert runs["primitives"] == (0, {0, 1})
+    assert runs["all"][0] > 50  # about a third of the choices start the macro
+
+
+def test_interruption_ends_a_macro_where_a_primitive_is_worth_more_by_hand():
+    for margin, interrupted in ((0.0, True), (0.4, True), (0.6, False)):
+        agent = make_agent([ReachX(2)], interruption=True, interruption_margin=margin)
+        agent.q.w[1, 1] = 0.5  # Q((1, y), 1) = 0.5; the macro's main value is 0 everywhere
+        script(agent, [2, 0])  # start the macro in (0, 0); after it ends, primitive 0
+        agent.start(s(0, 0))
+        agent.step(1.0, s(1, 0))  # in (1, 0): max Q = 0.5 against Q((1, 0), m) = 0
+        assert (agent.running_macro == -1) is interrupted, margin
+        if interrupted:
+            # eq. 1 with n = 1: Q(s0, m) = 0 -> r + γ max Q(s1, .) = 1 + 0.9 * 0.5 = 1.45
+            np.testing.assert_allclose(agent.q.w[[0, 3], 2], [0.25 * 1.45] * 2)
+            assert (agent.macros[0].executions, agent.macros[0].successes) == (1, 0)
+        else:
+            assert np.all(agent.q.w[:, 2] == 0.0)
+
+
+def test_the_new_options_are_validated():
+    from acquire_pymunk import ConfigError
+
+    for bad in ({"exploration": "macros"}, {"interruption": 1}, {"interruption_margin": -0.1}):
+        with pytest.raises(ConfigError, match=next(iter(bad))):
+            LearningConfig(**bad)
