@@ -32,7 +32,7 @@ from acquire_pymunk.experiments.folder import (
     record_finished,
     set_aside_damaged,
 )
-from acquire_pymunk.experiments.registry import agent_spec
+from acquire_pymunk.experiments.registry import AgentSpec, agent_spec
 from acquire_pymunk.experiments.results import (
     RunResult,
     run_name,
@@ -67,6 +67,9 @@ class Task(NamedTuple):
     agent: str
     """A name in :data:`~acquire_pymunk.experiments.registry.AGENT_KINDS`."""
     run: int
+    spec: AgentSpec | None = None
+    """The agent kind itself, so that a worker needs no registry (a kind registered in the
+    caller's script is unknown to a Dask worker); default: looked up by name."""
 
 
 def run_seed(root: int, k: int) -> int:
@@ -93,12 +96,13 @@ def execute_run(task: Task) -> RunResult:
 
 
 def _execute(task: Task) -> RunResult:
-    config, scenario, kind, k = task
+    config, scenario, kind, k, spec = task
+    spec = spec or agent_spec(kind)
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
-    agent = make_agent(kind, env, config)
+    agent = spec.build(env, config)
     smap = SubgoalMap(env.scenario)
-    observers = [smap] if agent_spec(kind).records_subgoals else []
+    observers = [smap] if spec.records_subgoals else []
     t0 = time.perf_counter()
     rec = run_agent(env, agent, config.steps, seed, observers=observers)
     seconds = time.perf_counter() - t0
@@ -345,7 +349,12 @@ def run_experiment(
         stale.unlink()
     done = set(set_aside_damaged(folder))
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
-    tasks = [Task(config, folder.scenario, a, k) for k in range(config.runs) for a in config.agents]
+    specs = {a: agent_spec(a) for a in config.agents}
+    tasks = [
+        Task(config, folder.scenario, a, k, specs[a])
+        for k in range(config.runs)
+        for a in config.agents
+    ]
     todo = [t for t in tasks if run_name(t.agent, t.run) not in done]
     if len(todo) < len(tasks):
         log.info(

@@ -84,3 +84,21 @@ def test_a_registered_filter_runs_from_the_command_line(tmp_path):
             ExperimentConfig(discovery=DiscoveryConfig(filter="nope"))
     finally:
         del FILTERS["nothing"]
+
+
+def _patient(env, config):
+    """A module-level builder: picklable, so its kind can travel to any worker."""
+    return PrimitiveQAgent(env.scenario, env.observation_names, int(env.action_space.n))
+
+
+def test_a_run_carries_its_kind_so_workers_need_no_registry(tmp_path):
+    from acquire_pymunk import load_scenario
+    from acquire_pymunk.experiments import LocalExecutor
+    from acquire_pymunk.experiments.runner import Task, execute_run
+
+    spec = register_agent(AgentSpec("patient", "primitive Q-learning", _patient))
+    config = ExperimentConfig(agents=("patient",), runs=2, steps=2000, curve_stride=500)
+    tasks = [Task(config, load_scenario("two_rooms"), "patient", k, spec) for k in range(2)]
+    del AGENT_KINDS["patient"]  # the workers, forked from here on, do not know the name
+    results = list(LocalExecutor(2).map_unordered(execute_run, tasks))
+    assert sorted(r.name for r in results) == ["patient-0", "patient-1"]
