@@ -394,11 +394,12 @@ if AVAILABLE:
         centres, counts, scratch, cidx, cweight, vec, subgoal_clusters, stats,
         grid_dims, grid_head, grid_links, grid_q,
     ):  # fmt: skip
-        """One MacroQAgent step (and AcquireMacrosAgent's clustering) in the reference order.
+        """One MacroQAgent step (and AcquireMacrosAgent's clustering): steps 1-4 of the
+        ``learning.agents`` module docstring, in that order.
 
         Learns from ``(s, a, reward, s' = obs)``; chooses the next action if ``mode & MODE_ACT``
-        (else returns -1 and the caller chooses). Events (a macro ended or started) are left in
-        ``si`` for the caller's records. See agents.py and acquire.py for the reference code.
+        (else returns -1 and the caller chooses, with ``agent_act``). Events (a macro ended or
+        started) are left in ``si`` for the caller's records.
         """
         n_p = si[I_NP]
         ncol = si[I_NCOL]
