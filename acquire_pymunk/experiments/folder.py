@@ -73,10 +73,6 @@ class Folder:
         return self.path / "runs"
 
 
-def _world_text(scenario: Scenario) -> str:
-    return scenario_to_toml(scenario)
-
-
 def open_folder(out_dir: str | Path) -> Folder:
     """Read an existing experiment folder (its config and world).
 
@@ -117,7 +113,7 @@ def prepare_folder(
     """
     out = Path(out_dir)
     scenario = load_scenario(config.scenario)
-    text = _world_text(scenario)
+    text = scenario_to_toml(scenario)
     stored = config
     cfg_path, world_path = out / CONFIG_FILE, out / SCENARIO_FILE
     has_runs = any((out / "runs").glob("*.npz")) if (out / "runs").is_dir() else False
@@ -125,7 +121,7 @@ def prepare_folder(
         log.info("%s holds no finished run: it is set up afresh", out)
     elif cfg_path.exists():
         old_folder = open_folder(out)
-        old, old_world = old_folder.config, _world_text(old_folder.scenario)
+        old, old_world = old_folder.config, scenario_to_toml(old_folder.scenario)
         if old_world != text and not force:
             raise ConfigError(
                 "--scenario",

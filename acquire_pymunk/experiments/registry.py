@@ -1,14 +1,14 @@
 """The registry of agent kinds: the one place an agent is named, described and built.
 
 The CLI's ``--agent`` choices, the config's validation, the runner, the figures and the report all
-read :data:`AGENT_KINDS`. A new kind is one :func:`register_agent` call::
+read :data:`AGENT_KINDS`. A new kind is one :func:`register_agent` call, with a module-level
+builder (each run carries its spec to the worker, pickled, so a lambda would not travel)::
 
-    register_agent(AgentSpec(
-        "eager", "primitive Q-learning with ε = 0.3",
-        lambda env, config: PrimitiveQAgent(env.scenario, env.observation_names,
-                                            int(env.action_space.n),
-                                            replace(config.learning, epsilon=0.3)),
-    ))
+    def eager(env, config):
+        learning = replace(config.learning, epsilon=0.3)
+        return PrimitiveQAgent(env.scenario, env.observation_names, 13, learning)
+
+    register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
 ['acquire', 'doorway', 'primitive', 'scripted']

@@ -94,7 +94,7 @@ class RunResult:
 
     def doorways_with_subgoal(self, scenario: Scenario) -> int:
         """How many distinct doorways have some macro's subgoal near them."""
-        return len({d for doors in self.macro_doorways(scenario) for d in doors})
+        return _distinct(self.macro_doorways(scenario))
 
     def same_outcome(self, other: RunResult) -> bool:
         """Equal in everything but the wall time."""
@@ -116,6 +116,11 @@ class RunResult:
             and all(np.array_equal(getattr(self, a), getattr(other, a)) for a in arrays)
             and np.array_equal(self.macro_subgoal_xy, other.macro_subgoal_xy, equal_nan=True)
         )
+
+
+def _distinct(doorways: list[tuple[int, ...]]) -> int:
+    """How many distinct doorways the macros' subgoals are near, together."""
+    return len({d for doors in doorways for d in doors})
 
 
 def run_name(agent: str, run: int) -> str:
@@ -247,7 +252,7 @@ def summary_dict(results: list[RunResult], scenario: Scenario) -> dict:
                 "total_reward": r.total_reward,
                 "curve_stride": r.curve_stride,
                 "reward_per_10k_last_10pct": r.reward_per_10k(0.9),
-                "doorways_with_subgoal": len({d for ds in doorways for d in ds}),
+                "doorways_with_subgoal": _distinct(doorways),
                 "seconds": r.seconds,
                 "macros": macros,
             }
@@ -275,7 +280,7 @@ def runs_rows(results: list[RunResult], scenario: Scenario) -> list[tuple]:
     for r in _ordered(results):
         doorways = r.macro_doorways(scenario)
         near = sum(bool(d) for d in doorways)
-        distinct = len({d for ds in doorways for d in ds})
+        distinct = _distinct(doorways)
         row = (r.agent, r.run, r.seed, r.steps, r.total_reward, r.reward_per_10k(0.9))
         rows.append((*row, len(r.macro_names), near, distinct, r.seconds))
     return rows
