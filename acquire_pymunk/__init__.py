@@ -15,6 +15,7 @@ from acquire_pymunk.dynamics import DynamicsParams, RobotState
 from acquire_pymunk.env import ENV_ID, ForagingEnv, register_envs
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.learning import (
+    BandSubgoal,
     DoorwayMacroAgent,
     LearningConfig,
     MacroQAgent,
@@ -34,6 +35,7 @@ __all__ = [
     "ENV_ID",
     "AcquireMacrosAgent",
     "Backend",
+    "BandSubgoal",
     "ConfigError",
     "DiscoveryConfig",
     "DoorwayMacroAgent",

@@ -238,6 +238,7 @@ def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     from acquire_pymunk._version import package_version
     from acquire_pymunk.discovery.filters import FILTERS
+    from acquire_pymunk.experiments.config import PRESETS
     from acquire_pymunk.experiments.registry import AGENT_KINDS
 
     # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
@@ -308,7 +309,7 @@ def build_parser() -> argparse.ArgumentParser:
         "without a default shown take the preset's value.",
         **common,
     )
-    p.add_argument("--preset", choices=["quick", "paper"], help="a named configuration")
+    p.add_argument("--preset", choices=sorted(PRESETS), help="a named configuration")
     p.add_argument("--scenario", help="bundled name or .toml path (default two_rooms)")
     p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics backend (pymunk)")
     p.add_argument(

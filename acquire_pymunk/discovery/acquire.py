@@ -34,9 +34,10 @@ from acquire_pymunk.discovery.subgoals import (
     find_common_subsequences,
     propose_new_subgoal_macro,
 )
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels as K
 from acquire_pymunk.learning.agents import LearningConfig, MacroQAgent
-from acquire_pymunk.learning.options import MacroRecord
+from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
 
@@ -53,6 +54,25 @@ def _grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarra
     wanted = ["room", "door_distance", *([roles.ahead] if roles.ahead else []), *rear[:1]]
     dims = [variables.index(v) for v in wanted if v in variables]
     return np.array(dims or range(min(4, len(variables))), dtype=np.int64)
+
+
+def _band_positions(
+    names: tuple[str, ...], cidx: np.ndarray, cweight: np.ndarray, d: DiscoveryConfig
+) -> tuple[int, int, int, int]:
+    """Where ``room`` and ``door_distance`` are in the clustering vector and the observation
+    (band subgoals are read from a cluster's centre along those two entries)."""
+    if d.subgoal == "cluster":
+        return -1, -1, -1, -1
+    vector = [names[i] for i in cidx]
+    missing = [v for v in ("room", "door_distance") if v not in vector]
+    if missing:
+        raise ConfigError(
+            "subgoal", d.subgoal, f"needs {missing} in the clustering vector {vector}"
+        )
+    return (
+        vector.index("room"), vector.index("door_distance"),
+        names.index("room"), names.index("door_distance"),
+    )  # fmt: skip
 
 
 class AcquireMacrosAgent(MacroQAgent):
@@ -105,8 +125,8 @@ class AcquireMacrosAgent(MacroQAgent):
         self.current_cluster = -1
         self._previous_cluster = -1
         # per macro, in column order (room for max_macros; the views below show the live ones)
-        self._subgoal_buffer = np.zeros(max(1, d.max_macros), dtype=np.int64)
         self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
+        self._band = _band_positions(self.names, self._cidx, self._cweight, d)
         self._recent_success = np.zeros(0)
         self._si[K.I_AUTO] = self.filter.counts_greedy_wins
         self._sf[K.F_THRESHOLD] = d.cluster_threshold
@@ -117,8 +137,9 @@ class AcquireMacrosAgent(MacroQAgent):
 
     @property
     def subgoal_clusters(self) -> np.ndarray:
-        """The subgoal cluster of each macro (a view)."""
-        return self._subgoal_buffer[: self.n_macros]
+        """The subgoal cluster of each macro (the one it was derived from, for band subgoals;
+        a view)."""
+        return self.bank.subgoal_codes[0][K.SG_CLUSTER, : self.n_macros]
 
     @property
     def available_steps(self) -> np.ndarray:
@@ -185,9 +206,6 @@ class AcquireMacrosAgent(MacroQAgent):
         if not self._discover_and_prune(reward):
             return self._fused_act(obs, 0)  # from the values the step left
         self._bind_fused()  # columns came or went
-        n = self.n_macros
-        if n:
-            self._available[:n], self._reached[:n] = self._macro_status(obs)
         return self._fused_act(obs, K.ACT_VALUES)
 
     def _cluster_arrays(self, cols: int) -> tuple:
@@ -196,17 +214,14 @@ class AcquireMacrosAgent(MacroQAgent):
         self._si[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
         dims, _, head, links, q = km.grid
         return (km._centres, km._counts, np.zeros(cols), self._cidx,
-                self._cweight, np.zeros(len(self._cidx)), self._subgoal_buffer, self._stats,
+                self._cweight, np.zeros(len(self._cidx)), self._stats,
                 dims, head, links, q)  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster
+        self._si[K.I_CLUSTER] = cluster
         self.current_cluster = cluster
         self._previous_cluster = cluster
-
-    def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        reached = self.subgoal_clusters == self._current[0]
-        return ~reached, reached
 
     def _discover(self) -> bool:
         """find-common-subsequences, then propose, filter and create per subgoal."""
@@ -229,9 +244,8 @@ class AcquireMacrosAgent(MacroQAgent):
     def create_new_macro(self, proposal: MacroProposal) -> int:
         """Add a macro whose subgoal is the proposal's cluster; learning goes on."""
         g = proposal.cluster
-        m = self.add_macro(ClusterSubgoal(g, f"cluster-{g}", self._current))
-        if m >= len(self._subgoal_buffer):  # only when called beyond max_macros by hand
-            self._subgoal_buffer = np.concatenate([self._subgoal_buffer, np.zeros(m + 1, np.int64)])
+        m = self.add_macro(self._subgoal_of(proposal))
+        if m >= self._stats.shape[1]:  # only when called beyond max_macros by hand
             self._stats = np.concatenate([self._stats, np.zeros((2, m + 1), np.int64)], axis=1)
         self.bank.records[m].extra.update(
             cluster=g,
@@ -239,10 +253,41 @@ class AcquireMacrosAgent(MacroQAgent):
             support=proposal.support,
             visit_share=proposal.visit_share,
         )
-        self._subgoal_buffer[m] = g
         self._stats[:, m] = 0
         self._recent_success = np.append(self._recent_success, 1.0)  # the benefit of the doubt
         return m
+
+    def _subgoal_of(self, proposal: MacroProposal) -> ClusterSubgoal | BandSubgoal:
+        """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``).
+
+        - ``cluster`` (the paper's): the proposal's cluster;
+        - ``approach``: in the cluster's room, at most ``r`` farther from the door than the
+          cluster's centre (``door_distance ≤ d_c + r``): where the cluster lies, whatever the
+          robot's heading, and everywhere nearer the door;
+        - ``region``: in that room, ``|door_distance − d_c| ≤ r`` (a ring around the door);
+        - ``unreachable`` (a control): the approach band made empty, so the macro never
+          succeeds but is otherwise the same.
+
+        ``r`` is ``subgoal_radius_scale · √cluster_threshold`` (the cluster's own radius), and
+        ``d_c`` and the room are read from the cluster's centre. With ``subgoal_initiation =
+        "room"`` a band macro may start only in its room.
+        """
+        g, kind = proposal.cluster, self.discovery.subgoal
+        if kind == "cluster":
+            return ClusterSubgoal(g, f"cluster-{g}", self._current)
+        room_pos, door_pos, room_index, door_index = self._band
+        room = round(float(proposal.centre[room_pos]) / self._cweight[room_pos])
+        d_c = float(proposal.centre[door_pos]) / self._cweight[door_pos]
+        r = self.discovery.subgoal_radius_scale * float(np.sqrt(self.discovery.cluster_threshold))
+        low, high = {
+            "approach": (-np.inf, d_c + r),
+            "region": (d_c - r, d_c + r),
+            "unreachable": (np.inf, -np.inf),
+        }[kind]
+        return BandSubgoal(
+            f"{kind}-{g}", door_index, low, high, room_index=room_index, room=room,
+            in_room_only=self.discovery.subgoal_initiation == "room", cluster=g,
+        )  # fmt: skip
 
     def _on_macro_end(self, m: int, reached: bool) -> None:
         # an exponential average over the last ~10 runs: early failures, while the macro's own
@@ -258,7 +303,6 @@ class AcquireMacrosAgent(MacroQAgent):
             self.dropped.append(rec)
             self._banned.add(int(self.subgoal_clusters[m]))
             n = self.n_macros
-            self._subgoal_buffer[m : n - 1] = self._subgoal_buffer[m + 1 : n].copy()
             self._stats[:, m : n - 1] = self._stats[:, m + 1 : n].copy()
             self.remove_macro(m)
             self._recent_success = np.delete(self._recent_success, m)

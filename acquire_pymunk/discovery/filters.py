@@ -27,7 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar
+from typing import TYPE_CHECKING, ClassVar, Literal
 
 import numpy as np
 
@@ -166,9 +166,14 @@ MAX_COUNT = 1_000_000_000
 """Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
+SUBGOAL_KINDS = ("cluster", "approach", "region", "unreachable")
+"""The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
+
+
 @dataclass(frozen=True)
 class DiscoveryConfig:
-    """Parameters of acQuire-macros (SPEC §7 defaults)."""
+    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``: the paper's is
+    ``cluster``, see ``PAPER_DISCOVERY``)."""
 
     cluster_threshold: float = 5.0
     """Squared Euclidean distance within which an observation joins a cluster."""
@@ -198,10 +203,28 @@ class DiscoveryConfig:
     """``auto``: steps after creation before the greedy share is judged."""
     prune_min_greedy: float = 0.002
     """``auto``: lowest acceptable share of available states where the macro is the best choice."""
+    subgoal: Literal["cluster", "approach", "region", "unreachable"] = "cluster"
+    """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
+    paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
+    as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
+    ``unreachable`` is a control whose band is empty."""
+    subgoal_initiation: Literal["anywhere", "room"] = "anywhere"
+    """Where a macro with a band subgoal may start: wherever its subgoal does not hold (the
+    paper's rule for every macro), or only in its subgoal's room (the hand-coded doorway macros'
+    initiation set)."""
+    subgoal_radius_scale: float = 1.0
+    """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
+    ``√cluster_threshold``."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
-        for name in ("cluster_threshold", "room_weight"):
+        if self.subgoal not in SUBGOAL_KINDS:
+            raise ConfigError("subgoal", self.subgoal, f"must be one of {list(SUBGOAL_KINDS)}")
+        if self.subgoal_initiation not in ("anywhere", "room"):
+            raise ConfigError(
+                "subgoal_initiation", self.subgoal_initiation, "must be 'anywhere' or 'room'"
+            )
+        for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             v = getattr(self, name)
             if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
                 raise ConfigError(name, v, "must be a positive finite number")

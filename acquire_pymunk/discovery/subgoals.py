@@ -10,6 +10,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acquire_pymunk.learning import _kernels
+from acquire_pymunk.learning.options import SubgoalCode, _Compiled
+
 __all__ = [
     "ClusterSubgoal",
     "MacroProposal",
@@ -117,10 +120,12 @@ def paper_filter(
 
 @dataclass
 class ClusterSubgoal:
-    """Reach a cluster of sensory space: the observation's nearest centre is ``cluster``.
+    """Reach a cluster of sensory space: the observation's nearest centre is ``cluster`` (the
+    paper's subgoal).
 
-    The agent computes the observation's cluster once per step and sets :attr:`current`; the
-    subgoal only compares.
+    The agent computes the observation's cluster once per step; the compiled step compares it
+    with ``cluster``. :attr:`current` (shared with the agent) lets :meth:`reached` and
+    :meth:`available` answer outside the step, by the same test.
     """
 
     cluster: int
@@ -128,10 +133,17 @@ class ClusterSubgoal:
     current: list[int]
     """A one-element list shared with the agent: the current observation's cluster (-1: none)."""
 
+    def code(self) -> SubgoalCode:
+        """The cluster subgoal as the compiled step tests it."""
+        return SubgoalCode(_kernels.KIND_CLUSTER, self.cluster)
+
+    def _status(self, obs: np.ndarray) -> tuple[bool, bool]:
+        return _Compiled._status(self, obs, self.current[0])  # type: ignore[arg-type]
+
     def reached(self, obs: np.ndarray) -> bool:
         """Whether the current observation fell in the cluster."""
-        return self.current[0] == self.cluster
+        return self._status(obs)[1]
 
     def available(self, obs: np.ndarray) -> bool:
         """Anywhere but in the subgoal."""
-        return self.current[0] != self.cluster
+        return self._status(obs)[0]

@@ -20,7 +20,7 @@ from acquire_pymunk._toml import toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.filters import DiscoveryConfig
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.registry import agent_spec
+from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING, agent_spec
 from acquire_pymunk.learning.agents import LearningConfig
 from acquire_pymunk.scenario import load_scenario
 
@@ -106,9 +106,28 @@ PRESETS: dict[str, dict[str, Any]] = {
         "steps": 100_000,
         "curve_stride": 500,
     },
-    # the paper's experiment (SPEC §8): 30 runs x 1,000,000 steps per agent
+    # the paper's experiment (SPEC §8): 30 runs x 1,000,000 steps per agent, in the paper's
+    # configuration (the macro levers of issue 12 as the paper has them)
     "paper": {
         "agents": ("acquire", "primitive", "doorway", "scripted"),
+        "runs": 30,
+        "steps": 1_000_000,
+        "curve_stride": 1000,
+        "learning": LearningConfig(**PAPER_LEARNING),
+        "discovery": DiscoveryConfig(**PAPER_DISCOVERY),
+    },
+    # the paper's experiment with the improved defaults, beside the paper's configuration and
+    # the control whose subgoals are never reached
+    "improved": {
+        "agents": (
+            "acquire",
+            "acquire-unreachable",
+            "acquire-paper",
+            "primitive",
+            "doorway",
+            "doorway-paper",
+            "scripted",
+        ),
         "runs": 30,
         "steps": 1_000_000,
         "curve_stride": 1000,
@@ -117,7 +136,7 @@ PRESETS: dict[str, dict[str, Any]] = {
 
 
 def preset(name: str) -> ExperimentConfig:
-    """The named preset (``quick`` or ``paper``)."""
+    """The named preset (:data:`PRESETS`: ``quick``, ``paper`` or ``improved``)."""
     if name not in PRESETS:
         raise ConfigError("preset", name, f"must be one of {sorted(PRESETS)}")
     return ExperimentConfig(**PRESETS[name])

@@ -11,15 +11,15 @@ builder (each run carries its spec to the worker, pickled, so a lambda would not
     register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'doorway', 'primitive', 'scripted']
+['acquire', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_spec("doorway").description
 'hand-coded doorway macros'
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass, field, replace
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
@@ -29,7 +29,16 @@ if TYPE_CHECKING:  # the builders import the agents lazily: the registry is read
     from acquire_pymunk.env import ForagingEnv
     from acquire_pymunk.experiments.config import ExperimentConfig
 
-__all__ = ["AGENT_KINDS", "AgentRole", "AgentSpec", "agent_spec", "register_agent"]
+__all__ = [
+    "AGENT_KINDS",
+    "PAPER_DISCOVERY",
+    "PAPER_LEARNING",
+    "AgentRole",
+    "AgentSpec",
+    "Variant",
+    "agent_spec",
+    "register_agent",
+]
 
 
 class AgentRole(StrEnum):
@@ -89,6 +98,45 @@ def agent_spec(name: str) -> AgentSpec:
         raise ConfigError("agents", name, f"unknown agent; known: {sorted(AGENT_KINDS)}") from None
 
 
+@dataclass(frozen=True)
+class Variant:
+    """A builder: the registered kind ``base`` with some learning and discovery parameters
+    replaced (picklable, so a variant registered in a script runs on any worker).
+
+    >>> spec = AgentSpec("eager", "primitive, ε = 0.3", Variant("primitive", {"epsilon": 0.3}))
+    """
+
+    base: str
+    learning: Mapping[str, Any] = field(default_factory=dict)
+    discovery: Mapping[str, Any] = field(default_factory=dict)
+
+    def __call__(self, env: ForagingEnv, config: ExperimentConfig) -> Any:
+        """Build ``base`` for ``env`` under ``config`` with the replacements."""
+        try:
+            varied = replace(
+                config,
+                learning=replace(config.learning, **self.learning),
+                discovery=replace(config.discovery, **self.discovery),
+            )
+        except TypeError as err:  # an unknown parameter name
+            raise ConfigError("variant", self.base, str(err)) from None
+        return agent_spec(self.base).build(env, varied)
+
+
+PAPER_LEARNING: dict[str, Any] = {
+    "macro_values": "smdp",
+    "interruption": False,
+    "interruption_margin": 0.0,
+    "exploration": "all",
+    "new_macro_value": "initial",
+    "macro_timeout": 100,
+}
+"""The paper's configuration of the macro levers (issue 12) that the defaults change:
+``LearningConfig(**PAPER_LEARNING)`` is the configuration ``--preset paper`` runs."""
+PAPER_DISCOVERY: dict[str, Any] = {"subgoal": "cluster"}
+"""The paper's subgoal kind (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
+
+
 def _primitives(env: ForagingEnv) -> tuple[Any, tuple[str, ...], int]:
     return env.scenario, env.observation_names, int(env.action_space.n)
 
@@ -127,6 +175,20 @@ register_agent(AgentSpec("primitive", "primitive actions only", _primitive, colo
 register_agent(
     AgentSpec("doorway", "hand-coded doorway macros", _doorway, records_subgoals=True,
               colour="#2a9d8f")
+)  # fmt: skip
+register_agent(
+    AgentSpec("acquire-paper", "acQuire-macros, the paper's configuration",
+              Variant("acquire", PAPER_LEARNING, PAPER_DISCOVERY), AgentRole.DISCOVERS, True,
+              "#f4a261")
+)  # fmt: skip
+register_agent(
+    AgentSpec("acquire-unreachable", "CONTROL: acQuire-macros whose subgoals are never reached",
+              Variant("acquire", {}, {"subgoal": "unreachable"}), records_subgoals=True,
+              colour="#9d4edd")
+)  # fmt: skip
+register_agent(
+    AgentSpec("doorway-paper", "hand-coded doorway macros, the paper's configuration",
+              Variant("doorway", PAPER_LEARNING), records_subgoals=True, colour="#8ab17d")
 )  # fmt: skip
 register_agent(
     AgentSpec("scripted", "scripted forager (no learning)", _scripted, AgentRole.REFERENCE,

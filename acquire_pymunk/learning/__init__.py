@@ -9,7 +9,14 @@ from acquire_pymunk.learning.agents import (
     ScriptedForager,
     doorway_subgoals,
 )
-from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.options import (
+    BandSubgoal,
+    DoorwaySubgoal,
+    MacroBank,
+    MacroRecord,
+    Subgoal,
+    SubgoalCode,
+)
 from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.run import RunRecord, run_agent
 from acquire_pymunk.learning.tiles import (
@@ -24,6 +31,7 @@ from acquire_pymunk.learning.values import ActionValues
 __all__ = [
     "ActionValues",
     "Agent",
+    "BandSubgoal",
     "DoorwayMacroAgent",
     "DoorwaySubgoal",
     "FeatureSpec",
@@ -36,6 +44,7 @@ __all__ = [
     "RunRecord",
     "ScriptedForager",
     "Subgoal",
+    "SubgoalCode",
     "TileCoder",
     "TilingSpec",
     "doorway_subgoals",

@@ -27,13 +27,22 @@ __all__ = ["AVAILABLE", "default_enabled"]
 # and the fused kernel (``agent_step``).
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
 I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO, I_FORCE = 8, 9, 10, 11, 12, 13, 14
-I_EXPLORE, I_INTERRUPT = 15, 16
-N_INT = 17
+I_EXPLORE, I_INTERRUPT, I_MACRO_VALUES = 15, 16, 17
+N_INT = 18
 F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
 F_MARGIN = 7
 N_FLOAT = 8
 EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
 """``si[I_EXPLORE]``: what an ε-random choice picks from (see ``_choose_action``)."""
+MV_SMDP, MV_INTRA, MV_BOTH = 0, 1, 2
+"""``si[I_MACRO_VALUES]``: how the macros' main values learn (see ``agent_step``)."""
+SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_IN_ROOM_ONLY = 0, 1, 2, 3, 4, 5
+N_SG_INT = 6
+SG_LOW, SG_HIGH = 0, 1
+N_SG_FLOAT = 2
+"""Rows of a macro bank's subgoal tables (``MacroBank.subgoal_codes``: integers, floats)."""
+KIND_CLUSTER, KIND_BAND = 0, 1
+"""Subgoal kinds the kernel tests (see ``subgoal_status``)."""
 MIX_A = np.uint64(0xBF58476D1CE4E5B9)
 MIX_B = np.uint64(0x94D049BB133111EB)
 """SplitMix64's finaliser constants: the tilings' hash and the cluster grid's buckets."""
@@ -369,6 +378,38 @@ if AVAILABLE:
                 touched[r] = 1
 
     @numba.njit(cache=True, nogil=True)
+    def subgoal_status(obs, current, sg_i, sg_f, m):
+        """Macro ``m``'s status in ``obs``: ``(may start here, subgoal reached)``.
+
+        - ``KIND_CLUSTER``: reached where the observation's cluster ``current`` is the subgoal
+          cluster ``sg_i[SG_CLUSTER, m]`` (the paper's subgoal);
+        - ``KIND_BAND``: reached where ``low ≤ obs[value index] ≤ high`` and, if a room index is
+          given (≥ 0), ``obs[room index] == room`` (the hand-coded doorways, the heading-free
+          regions of discovered subgoals, the controls whose band is empty).
+
+        A macro may start wherever its subgoal does not hold, and with ``SG_IN_ROOM_ONLY`` only
+        inside its room (the hand-coded doorway macros' initiation set).
+        """
+        if sg_i[SG_KIND, m] == KIND_CLUSTER:
+            reached = sg_i[SG_CLUSTER, m] == current
+            return not reached, reached
+        ri = sg_i[SG_ROOM_INDEX, m]
+        in_room = ri < 0 or obs[ri] == sg_i[SG_ROOM, m]
+        x = obs[sg_i[SG_VALUE_INDEX, m]]
+        inside = sg_f[SG_LOW, m] <= x and x <= sg_f[SG_HIGH, m]
+        reached = in_room and inside
+        if sg_i[SG_IN_ROOM_ONLY, m]:
+            return in_room and not inside, reached
+        return not reached, reached
+
+    @numba.njit(cache=True, nogil=True)
+    def macro_status(obs, current, sg_i, sg_f, n_m, status):
+        """Every macro's status in ``obs`` (``subgoal_status``) into ``status[0]`` (may start)
+        and ``status[1]`` (reached)."""
+        for m in range(n_m):
+            status[0, m], status[1, m] = subgoal_status(obs, current, sg_i, sg_f, m)
+
+    @numba.njit(cache=True, nogil=True)
     def _greedy(values, n, raw, rs, ties):
         """MacroQAgent._greedy: the first maximum, or a random one of several."""
         best = values[0]
@@ -390,8 +431,8 @@ if AVAILABLE:
         w, touched, column_init, bank_w,
         cf, ci, ct, cu, mf, mi, mt, mu,
         phi, phi_m, macro_phi, phi2, phi2_m,
-        q2, qm2, options, ties, available, reached,
-        centres, counts, scratch, cidx, cweight, vec, subgoal_clusters, stats,
+        q2, qm2, options, ties, status, sg_i, sg_f,
+        centres, counts, scratch, cidx, cweight, vec, stats,
         grid_dims, grid_head, grid_links, grid_q,
     ):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering): steps 1-4 of the
@@ -400,6 +441,19 @@ if AVAILABLE:
         Learns from ``(s, a, reward, s' = obs)``; chooses the next action if ``mode & MODE_ACT``
         (else returns -1 and the caller chooses, with ``agent_act``). Events (a macro ended or
         started) are left in ``si`` for the caller's records.
+
+        How the macros' main values learn (``si[I_MACRO_VALUES]``):
+
+        - ``MV_SMDP`` (the paper's eq. 1): when the running macro ``m``, started in ``s_t``,
+          ends after ``n`` steps, ``Q(s_t, m) += α/n [Σ γⁱ r_{t+1+i} + γⁿ max_b Q(s', b) −
+          Q(s_t, m)]``;
+        - ``MV_INTRA``: intra-option learning (Sutton, Precup & Singh 1998), on every step and
+          for every macro ``m`` that could have started in ``s`` and whose own greedy policy
+          takes ``a`` there (``Q_m(s, a) = max_c Q_m(s, c)``), running or not:
+          ``Q(s, m) += α/n [r + γ U(s', m) − Q(s, m)]`` with ``U(s', m) = max_b Q(s', b)``
+          where ``m``'s subgoal holds in ``s'`` (it terminates) and ``Q(s', m)`` elsewhere;
+          no SMDP update;
+        - ``MV_BOTH``: the intra-option updates, then the SMDP update.
         """
         n_p = si[I_NP]
         ncol = si[I_NCOL]
@@ -414,15 +468,19 @@ if AVAILABLE:
         inv_cell = sf[F_INV_CELL]
         j_near = -1
         d_near = np.inf
+        current = -1
         if cluster_mode:
             for k in range(cidx.shape[0]):
                 vec[k] = obs[cidx[k]] * cweight[k]
             j_near, d_near = grid_nearest(centres, vec, grid_dims, inv_cell, grid_head,
                                           grid_links, grid_q)  # fmt: skip
+            # s' is in a cluster's subgoal before the clusters move (a founding vector: none)
             current = j_near if d_near <= sf[F_THRESHOLD] else -1
+        if n_m:
             for m in range(n_m):
-                reached[m] = subgoal_clusters[m] == current
-                available[m] = not reached[m]
+                status[2, m] = status[0, m]  # could m have started in s
+            macro_status(obs, current, sg_i, sg_f, n_m, status)
+        available, reached = status[0], status[1]
         tile_indices(
             obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1], cu[1], phi2
         )
@@ -448,6 +506,14 @@ if AVAILABLE:
         current_q = column_sum(w, phi, a)
         add_to_column(w, phi, a, sf[F_STEP] * (reward + gamma * best_next - current_q))
         running = si[I_RUNNING]
+        macro_values = si[I_MACRO_VALUES]
+        if n_m and macro_values != MV_SMDP:  # intra-option: qm2 still holds Q_m(s, ·)
+            for m in range(n_m):
+                if status[2, m] and _takes(qm2[m], n_p, a):
+                    col = n_p + m
+                    u = best_next if reached[m] else q2[col]
+                    current_q = column_sum(w, phi, col)
+                    add_to_column(w, phi, col, sf[F_STEP] * (reward + gamma * u - current_q))
         if n_m:
             tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
                          mu[1], phi2_m)  # fmt: skip
@@ -466,11 +532,12 @@ if AVAILABLE:
                 done = reached[m]
                 if _macro_ends(done, si[I_AGE], si[I_TIMEOUT], si[I_INTERRUPT], q2[n_p + m],
                                best_next, sf[F_MARGIN]):  # fmt: skip
-                    col = n_p + m
-                    touch_rows(w, touched, column_init, macro_phi, ncol)
-                    current_q = column_sum(w, macro_phi, col)
-                    target = sf[F_RETURN] + gamma ** np.float64(si[I_AGE]) * best_next
-                    add_to_column(w, macro_phi, col, sf[F_STEP] * (target - current_q))
+                    if macro_values != MV_INTRA:
+                        col = n_p + m
+                        touch_rows(w, touched, column_init, macro_phi, ncol)
+                        current_q = column_sum(w, macro_phi, col)
+                        target = sf[F_RETURN] + gamma ** np.float64(si[I_AGE]) * best_next
+                        add_to_column(w, macro_phi, col, sf[F_STEP] * (target - current_q))
                     si[I_END] = m
                     si[I_REACHED] = 1 if done else 0
                     running = -1
@@ -492,6 +559,15 @@ if AVAILABLE:
             return -1
         return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi,
                               macro_phi, n_p, n_m, running)  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
+    def _takes(values, n, a):
+        """Whether ``a`` is one of the greedy choices over ``values[:n]`` (ties included)."""
+        va = values[a]
+        for b in range(n):  # noqa: SIM110 (a loop numba compiles)
+            if values[b] > va:
+                return False
+        return True
 
     @numba.njit(cache=True, nogil=True)
     def _macro_ends(reached, age, timeout, interrupt, q_macro, best_next, margin):
@@ -552,15 +628,16 @@ if AVAILABLE:
         w, touched, column_init, bank_w,
         cf, ci, ct, cu, mf, mi, mt, mu,
         phi, phi_m, macro_phi, phi2, phi2_m,
-        q2, qm2, options, ties, available, reached,
-        centres, counts, scratch, cidx, cweight, vec, subgoal_clusters, stats,
+        q2, qm2, options, ties, status, sg_i, sg_f,
+        centres, counts, scratch, cidx, cweight, vec, stats,
         grid_dims, grid_head, grid_links, grid_q,
     ):  # fmt: skip
         """Choose the next action outside a learning step: the first one (``ACT_FEATURES |
         ACT_VALUES``), or after discovery changed the macros (``ACT_VALUES``). Without
-        ``ACT_VALUES`` it chooses from the values ``agent_step`` left in ``q2`` and ``qm2``.
-        The macros' status (``available``) is the caller's. Same arguments as ``agent_step``
-        (without the reward)."""
+        ``ACT_VALUES`` it chooses from the values and the macros' status ``agent_step`` left;
+        with it, both are recomputed in ``obs`` (a cluster subgoal compares with
+        ``si[I_CLUSTER]``, the cluster after this step's k-means update). Same arguments as
+        ``agent_step`` (without the reward)."""
         n_p = si[I_NP]
         ncol = si[I_NCOL]
         n_m = ncol - n_p
@@ -577,5 +654,6 @@ if AVAILABLE:
             row_sums(w, phi, ncol, q2)
             if n_m:
                 bank_values(bank_w, phi_m, n_m, qm2)
-        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi,
+                macro_status(obs, si[I_CLUSTER], sg_i, sg_f, n_m, status)
+        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, status[0], phi,
                               macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip

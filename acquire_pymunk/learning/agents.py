@@ -57,9 +57,13 @@ MAX_MACRO_TIMEOUT = 1_000_000
 """Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
 
 
+_MACRO_VALUES = {"smdp": K.MV_SMDP, "intra_option": K.MV_INTRA, "both": K.MV_BOTH}
+
+
 @dataclass(frozen=True)
 class LearningConfig:
-    """Parameters of Macro Q-learning (SPEC §6 defaults)."""
+    """Parameters of Macro Q-learning (SPEC §6 defaults; the macro levers of issue 12 default to
+    the improved configuration, and ``LearningConfig(**PAPER_LEARNING)`` is the paper's)."""
 
     alpha: float = 0.05
     """Effective step size of the main values, split over the active tilings (α/n per weight)."""
@@ -87,10 +91,17 @@ class LearningConfig:
     paper's), or the primitives only (``primitives``; the greedy choice still sees the macros)."""
     interruption: bool = False
     """End a running macro early where another choice's main value beats its own by more than
-    ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update then
-    bootstraps from there, as at a timeout."""
+    ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update (if any)
+    then bootstraps from there, as at a timeout. The paper: off."""
     interruption_margin: float = 0.0
     """How much better another choice must be to interrupt (value units, ≥ 0)."""
+    macro_values: Literal["smdp", "intra_option", "both"] = "smdp"
+    """How the macros' main values ``Q(s, m)`` learn: from each finished run of the macro
+    (``smdp``, the paper's eq. 1), on every step whose primitive the macro's own greedy policy
+    would have taken (``intra_option``, Sutton, Precup & Singh 1998), or both."""
+    new_macro_value: Literal["initial", "zero"] = "initial"
+    """A new macro's main values start at ``initial_value`` like the primitives' (SPEC §6) or
+    at zero (below every primitive: it is chosen greedily only once it has earned it)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -122,6 +133,14 @@ class LearningConfig:
             raise ConfigError("exploration", self.exploration, "must be 'all' or 'primitives'")
         if not isinstance(self.interruption, bool):
             raise ConfigError("interruption", self.interruption, "must be true or false")
+        if self.macro_values not in _MACRO_VALUES:
+            raise ConfigError(
+                "macro_values", self.macro_values, f"must be one of {list(_MACRO_VALUES)}"
+            )
+        if self.new_macro_value not in ("initial", "zero"):
+            raise ConfigError(
+                "new_macro_value", self.new_macro_value, "must be 'initial' or 'zero'"
+            )
         g = self.interruption_margin
         if isinstance(g, bool) or not isinstance(g, int | float) or not 0 <= g < math.inf:
             raise ConfigError("interruption_margin", g, "must be a finite number >= 0")
@@ -243,6 +262,8 @@ class MacroQAgent:
             K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
         )
         self._si[K.I_INTERRUPT] = cfg.interruption
+        self._si[K.I_MACRO_VALUES] = _MACRO_VALUES[cfg.macro_values]
+        self._si[K.I_CLUSTER] = -1
         self._sf[K.F_MARGIN] = cfg.interruption_margin
         self._rng = RandomStream(seed)
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
@@ -274,8 +295,9 @@ class MacroQAgent:
         return len(self.bank)
 
     def add_macro(self, subgoal: Subgoal) -> int:
-        """Add a macro: own values all zero, main values like the primitives' (SPEC §6)."""
-        self.q.add_action()
+        """Add a macro: own values all zero, main values like the primitives' (SPEC §6) or
+        zero (``new_macro_value``)."""
+        self.q.add_action(0.0 if self.config.new_macro_value == "zero" else None)
         self._si[K.I_NCOL] = self.q.n_actions
         self._fused_args = None
         return self.bank.add(subgoal, created_at=self.t)
@@ -300,20 +322,10 @@ class MacroQAgent:
     def start(self, obs: np.ndarray) -> int:
         """Choose the first action."""
         self.running_macro = -1
-        if self._fused_args is None:
-            self._bind_fused()
-        n = self.n_macros
-        if n:
-            self._available[:n], self._reached[:n] = self._macro_status(obs)
         return self._fused_act(obs, K.ACT_FEATURES | K.ACT_VALUES)
 
     def step(self, reward: float, obs: np.ndarray) -> int:
         """Learn from ``(s, a, r, s')`` and return the next primitive action."""
-        if self.n_macros:
-            n = self.n_macros
-            if self._fused_args is None:
-                self._bind_fused()
-            self._available[:n], self._reached[:n] = self._macro_status(obs)
         return self._fused_step(reward, obs, K.MODE_ACT)
 
     def force_choices(self, columns: Iterable[int]) -> None:
@@ -337,15 +349,16 @@ class MacroQAgent:
         self._qm2 = np.zeros((cap, self.n_primitives))
         self._options = np.zeros(cols, dtype=np.int64)
         self._ties = np.zeros(max(cols, self.n_primitives), dtype=np.int64)
-        self._available = np.zeros(cap, dtype=np.bool_)
-        self._reached = np.zeros(cap, dtype=np.bool_)
+        # per macro: may start in s', reached in s', could have started in s
+        self._status = np.zeros((3, cap), dtype=np.bool_)
         self._fused_args = (
             self._si, self._sf, self._rng.raw, self._rng.state,
             self.q._w, self.q.touched, self.q.column_init, self.bank._w,
             *self.coder.packed(), *self.macro_coder.packed(),
             self._phi, self._phi_m, self._macro_phi,
             np.zeros_like(self._phi), np.zeros_like(self._phi_m),
-            self._q2, self._qm2, self._options, self._ties, self._available, self._reached,
+            self._q2, self._qm2, self._options, self._ties, self._status,
+            *self.bank.subgoal_codes,
             *self._cluster_arrays(cols),
         )  # fmt: skip
         return self._fused_args
@@ -353,7 +366,7 @@ class MacroQAgent:
     def _cluster_arrays(self, cols: int) -> tuple:
         """The clustering arrays of the fused step (placeholders: this agent does not cluster)."""
         z = np.zeros(1, dtype=np.int64)
-        return (np.zeros((1, 1)), z, np.zeros(cols), z, np.zeros(1), np.zeros(1), z,
+        return (np.zeros((1, 1)), z, np.zeros(cols), z, np.zeros(1), np.zeros(1),
                 np.zeros((2, 1), dtype=np.int64), z, z, np.zeros((3, 1), dtype=np.int64),
                 np.zeros((2, 1), dtype=np.int64))  # fmt: skip
 
@@ -384,10 +397,6 @@ class MacroQAgent:
 
     def _on_macro_end(self, m: int, reached: bool) -> None:
         """Called when macro ``m`` ends (a hook for agents that judge their macros)."""
-
-    def _macro_status(self, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Per macro: may it start in ``obs``, and does its subgoal hold there."""
-        return self.bank.available(obs), self.bank.reached(obs)
 
 
 class PrimitiveQAgent(MacroQAgent):

@@ -9,33 +9,101 @@ macro learns off-policy from every primitive transition in one vectorised update
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
-from typing import Protocol, runtime_checkable
+from typing import NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels
 
-__all__ = ["DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal"]
+__all__ = ["BandSubgoal", "DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal", "SubgoalCode"]
+
+
+class SubgoalCode(NamedTuple):
+    """A subgoal as the compiled step tests it (``_kernels.subgoal_status``)."""
+
+    kind: int
+    """``_kernels.KIND_CLUSTER`` or ``_kernels.KIND_BAND``."""
+    cluster: int = -1
+    """The subgoal cluster (cluster kind; kept as provenance by discovered band subgoals)."""
+    room: int = -1
+    """The room the band holds in (band kind, with ``room_index``)."""
+    room_index: int = -1
+    """Position of ``room`` in the observation, or -1: any room."""
+    value_index: int = 0
+    """Position in the observation of the entry the band bounds."""
+    in_room_only: bool = False
+    """The macro may start only inside ``room`` (else: wherever its subgoal does not hold)."""
+    low: float = 0.0
+    high: float = 0.0
+    """The band: ``low ≤ obs[value_index] ≤ high`` (empty when ``low > high``: never reached)."""
 
 
 @runtime_checkable
 class Subgoal(Protocol):
-    """A region of sensory space a macro tries to reach."""
+    """A region of sensory space a macro tries to reach, described for the compiled step.
+
+    Every macro's status is computed each step by ``_kernels.subgoal_status`` from
+    :meth:`code`; a subgoal kind is a :class:`SubgoalCode` (``reached``/``available`` are for
+    analysis and run the same compiled test).
+    """
 
     name: str
 
+    def code(self) -> SubgoalCode:
+        """The subgoal as the compiled step tests it."""
+        ...
+
+
+class _Compiled:
+    """``reached``/``available`` of a subgoal, by the compiled test the agents run."""
+
+    def _status(self, obs: np.ndarray, current: int = -1) -> tuple[bool, bool]:
+        sg_i, sg_f = _tables([self.code()])  # type: ignore[attr-defined]
+        obs = np.ascontiguousarray(obs, dtype=np.float64)
+        available, reached = _kernels.subgoal_status(obs, current, sg_i, sg_f, 0)
+        return bool(available), bool(reached)
+
     def reached(self, obs: np.ndarray) -> bool:
         """Whether the observation lies in the subgoal region."""
-        ...
+        return self._status(obs)[1]
 
     def available(self, obs: np.ndarray) -> bool:
         """Whether the macro may start here (at least: the subgoal does not hold)."""
-        ...
+        return self._status(obs)[0]
 
 
 @dataclass(frozen=True)
-class DoorwaySubgoal:
+class BandSubgoal(_Compiled):
+    """Reach ``low ≤ obs[value_index] ≤ high`` (in room ``room`` if ``room_index ≥ 0``).
+
+    The heading-free subgoals: a band of one entry that does not turn with the robot (the door
+    distance), within a room. ``low > high`` is a band no observation is in (the controls'
+    unreachable subgoals).
+    """
+
+    name: str
+    value_index: int
+    low: float
+    high: float
+    room_index: int = -1
+    room: int = -1
+    in_room_only: bool = False
+    cluster: int = -1
+    """The cluster the subgoal was derived from (-1: none), kept for the records."""
+
+    def code(self) -> SubgoalCode:
+        """The band as the compiled step tests it."""
+        return SubgoalCode(
+            _kernels.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
+            self.in_room_only, float(self.low), float(self.high),
+        )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class DoorwaySubgoal(_Compiled):
     """Reach the doorway of room ``room``: ``door_distance ≤ radius`` while in that room.
 
     The macro may start anywhere in that room outside the doorway region, as in the earlier
@@ -50,13 +118,27 @@ class DoorwaySubgoal:
     """Position of ``door_distance`` in the observation."""
     name: str = ""
 
-    def reached(self, obs: np.ndarray) -> bool:
-        """In the room and within ``radius`` of its nearest doorway's centre."""
-        return obs[self.room_index] == self.room and obs[self.door_distance_index] <= self.radius
+    def code(self) -> SubgoalCode:
+        """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it."""
+        return SubgoalCode(
+            _kernels.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index, True,
+            -math.inf, float(self.radius),
+        )  # fmt: skip
 
-    def available(self, obs: np.ndarray) -> bool:
-        """In the room, outside the doorway region."""
-        return obs[self.room_index] == self.room and obs[self.door_distance_index] > self.radius
+
+def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """The integer and float tables of ``codes`` (one column per subgoal)."""
+    n = max(1, capacity, len(codes))
+    sg_i = np.zeros((_kernels.N_SG_INT, n), dtype=np.int64)
+    sg_f = np.zeros((_kernels.N_SG_FLOAT, n))
+    for m, c in enumerate(codes):
+        _write(sg_i, sg_f, m, c)
+    return sg_i, sg_f
+
+
+def _write(sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode) -> None:
+    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, int(c.in_room_only))
+    sg_f[:, m] = (c.low, c.high)
 
 
 @dataclass
@@ -97,6 +179,9 @@ class MacroBank:
         self._used = 0  # slots below this may hold a removed macro's weights; above, still zero
         self.subgoals: list[Subgoal] = []
         self.records: list[MacroRecord] = []
+        self.subgoal_codes = _tables([], capacity)
+        """Every macro's subgoal as the compiled step tests it: ``(integers, floats)``, one
+        column per macro (rows ``_kernels.SG_*``), kept in column order with the weights."""
 
     @property
     def w(self) -> np.ndarray:
@@ -107,12 +192,31 @@ class MacroBank:
         return len(self.subgoals)
 
     def add(self, subgoal: Subgoal, created_at: int = 0) -> int:
-        """Add a macro with all-zero values; return its index."""
+        """Add a macro with all-zero values; return its index.
+
+        Raises:
+            ConfigError: for a subgoal without a :meth:`~Subgoal.code` (the compiled step could
+                not test it, and would silently never use its Python methods).
+        """
+        code = getattr(subgoal, "code", None)
+        if not callable(code):
+            raise ConfigError(
+                "subgoal", type(subgoal).__name__,
+                "has no code(): describe it as a BandSubgoal, DoorwaySubgoal or ClusterSubgoal "
+                "(the macros' status is computed in the compiled step)",
+            )  # fmt: skip
         n = len(self.subgoals)
         if n == len(self._w):
             grown = np.zeros((max(1, 2 * n), self.size, self.n_primitives))
             grown[:n] = self._w[:n]
             self._w = grown
+        sg_i, sg_f = self.subgoal_codes
+        if n == sg_i.shape[1]:
+            self.subgoal_codes = sg_i, sg_f = (
+                np.concatenate([sg_i, np.zeros_like(sg_i)], axis=1),
+                np.concatenate([sg_f, np.zeros_like(sg_f)], axis=1),
+            )
+        _write(sg_i, sg_f, n, code())
         if n < self._used:  # zeroing a fresh slot would make all its pages resident
             self._w[n] = 0.0
         self._used = max(self._used, n + 1)
@@ -124,16 +228,27 @@ class MacroBank:
         """Drop a macro (its record goes with it; callers keep what they need first)."""
         n = len(self.subgoals)
         self._w[index : n - 1] = self._w[index + 1 : n]
+        for table in self.subgoal_codes:
+            table[:, index : n - 1] = table[:, index + 1 : n].copy()
         del self.subgoals[index]
         del self.records[index]
 
-    def reached(self, obs: np.ndarray) -> np.ndarray:
-        """Per macro, whether its subgoal holds."""
-        return np.fromiter((g.reached(obs) for g in self.subgoals), bool, len(self.subgoals))
+    def status(self, obs: np.ndarray, current: int = -1) -> np.ndarray:
+        """Per macro, ``(may start here, subgoal reached)`` in ``obs`` (rows of a ``(2, n)``
+        array), by the compiled step's test; ``current`` is the observation's cluster."""
+        n = len(self.subgoals)
+        out = np.zeros((2, n), dtype=np.bool_)
+        obs = np.ascontiguousarray(obs, dtype=np.float64)
+        _kernels.macro_status(obs, int(current), *self.subgoal_codes, n, out)
+        return out
 
-    def available(self, obs: np.ndarray) -> np.ndarray:
+    def reached(self, obs: np.ndarray, current: int = -1) -> np.ndarray:
+        """Per macro, whether its subgoal holds."""
+        return self.status(obs, current)[1]
+
+    def available(self, obs: np.ndarray, current: int = -1) -> np.ndarray:
         """Per macro, whether it may start here."""
-        return np.fromiter((g.available(obs) for g in self.subgoals), bool, len(self.subgoals))
+        return self.status(obs, current)[0]
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """``(macros, primitives)`` values in the state with active features ``idx``."""

@@ -225,3 +225,69 @@ def test_recent_success_forgets_early_failures():
     for _ in range(30):
         agent._on_macro_end(0, True)  # ... then learns to succeed
     assert agent._recent_success[0] > 0.95
+
+
+def _centre(agent, room, door_distance):
+    """A clustering-space centre in ``room`` at ``door_distance`` (other entries 1.0)."""
+    names = [agent.names[i] for i in agent._cidx]
+    centre = np.ones(len(names))
+    centre[names.index("room")] = room * agent.discovery.room_weight
+    centre[names.index("door_distance")] = door_distance
+    return centre
+
+
+def _obs(env, room, door_distance):
+    obs = np.zeros(len(env.observation_names))
+    obs[env.observation_names.index("room")] = room
+    obs[env.observation_names.index("door_distance")] = door_distance
+    return obs
+
+
+@pytest.mark.parametrize(
+    ("kind", "inside", "outside"),
+    [
+        ("approach", [0.0, 3.0, 3.0 + 5**0.5], [3.0 + 5**0.5 + 1e-9, 9.0]),
+        ("region", [3.0 - 5**0.5, 3.0, 3.0 + 5**0.5], [0.0, 6.0]),
+        ("unreachable", [], [0.0, 3.0, 9.0]),
+    ],
+)
+def test_band_subgoals_are_read_from_the_clusters_centre(kind, inside, outside):
+    """A discovered subgoal of a heading-free kind holds by door distance in the cluster's room
+    (radius √cluster_threshold = √5), whatever the sonars and the bearing say."""
+    env, agent = make_agent(subgoal=kind)
+    agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
+    (goal,) = agent.bank.subgoals
+    assert goal.name == f"{kind}-7" and agent.subgoal_clusters.tolist() == [7]
+    for d in inside:
+        assert goal.reached(_obs(env, 1, d)) and not goal.available(_obs(env, 1, d)), d
+    for d in outside:
+        assert not goal.reached(_obs(env, 1, d)) and goal.available(_obs(env, 1, d)), d
+    assert not goal.reached(_obs(env, 0, 3.0))  # the other room
+
+
+def test_the_cluster_subgoal_compares_the_current_cluster():
+    env, agent = make_agent(subgoal="cluster")
+    agent.create_new_macro(MacroProposal(4, _centre(agent, 0, 2.0), 1.0, 0.01, 0))
+    (goal,) = agent.bank.subgoals
+    obs = _obs(env, 0, 2.0)
+    agent._set_cluster(4)
+    assert goal.reached(obs) and agent.bank.reached(obs, 4).tolist() == [True]
+    agent._set_cluster(5)
+    assert not goal.reached(obs) and goal.available(obs)
+
+
+def test_the_subgoal_options_are_validated():
+    with pytest.raises(ConfigError, match="subgoal"):
+        DiscoveryConfig(subgoal="doorway")
+    with pytest.raises(ConfigError, match="subgoal_radius_scale"):
+        DiscoveryConfig(subgoal_radius_scale=0.0)
+
+
+def test_band_macros_can_be_limited_to_their_room():
+    env, agent = make_agent(subgoal="approach", subgoal_initiation="room")
+    agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
+    (goal,) = agent.bank.subgoals
+    assert goal.available(_obs(env, 1, 8.0)) and not goal.available(_obs(env, 0, 8.0))
+    assert goal.reached(_obs(env, 1, 1.0)) and not goal.available(_obs(env, 1, 1.0))
+    with pytest.raises(ConfigError, match="subgoal_initiation"):
+        DiscoveryConfig(subgoal_initiation="door")

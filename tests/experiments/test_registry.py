@@ -102,3 +102,34 @@ def test_a_run_carries_its_kind_so_workers_need_no_registry(tmp_path):
     del AGENT_KINDS["patient"]  # the workers, forked from here on, do not know the name
     results = list(LocalExecutor(2).map_unordered(execute_run, tasks))
     assert sorted(r.name for r in results) == ["patient-0", "patient-1"]
+
+
+def test_a_variant_is_a_picklable_builder_with_replaced_parameters():
+    import pickle
+
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.experiments.registry import Variant
+
+    variant = pickle.loads(pickle.dumps(Variant("acquire", {"epsilon": 0.2}, {"k": 7})))
+    agent = variant(ForagingEnv("two_rooms", backend="analytic"), ExperimentConfig())
+    assert agent.config.epsilon == 0.2 and agent.discovery.k == 7
+    with pytest.raises(ConfigError, match="variant"):
+        Variant("primitive", {"epsilonn": 0.2})(ForagingEnv("two_rooms"), ExperimentConfig())
+
+
+def test_the_paper_kinds_and_preset_hold_the_papers_configuration():
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.experiments.config import preset
+    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
+
+    paper = preset("paper")
+    for key, value in PAPER_LEARNING.items():
+        assert getattr(paper.learning, key) == value, key
+    assert paper.discovery.subgoal == PAPER_DISCOVERY["subgoal"]
+    env = ForagingEnv("two_rooms", backend="analytic")
+    improved = preset("improved")
+    built = make_agent("acquire-paper", env, improved)
+    assert built.config == replace(improved.learning, **PAPER_LEARNING)
+    assert built.discovery == replace(improved.discovery, **PAPER_DISCOVERY)
+    door = make_agent("doorway-paper", env, improved)
+    assert door.config == replace(improved.learning, **PAPER_LEARNING)

@@ -16,7 +16,8 @@ import numpy as np
 GOLDEN = Path(__file__).with_name("golden.json")
 SEED = 7
 
-CASES = {  # name: (steps, DiscoveryConfig overrides)
+CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default configuration,
+    # the others the paper's (PAPER_LEARNING, PAPER_DISCOVERY)
     "primitive": (20_000, {}),
     "doorway": (20_000, {}),
     "acquire-paper": (80_000, {"filter": "paper"}),
@@ -37,16 +38,19 @@ def _digest(*arrays: np.ndarray) -> str:
 def digests(case: str) -> dict[str, object]:
     """Run ``case`` (:data:`CASES`) on two_rooms (Pymunk) and digest what it did."""
     import acquire_pymunk as ap
+    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
 
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
     names, n = env.observation_names, int(env.action_space.n)
+    paper = not case.endswith("-improved")
+    learning = ap.LearningConfig(**(PAPER_LEARNING if paper else {}))
+    discovery = ap.DiscoveryConfig(**{**(PAPER_DISCOVERY if paper else {}), **CASES[case][1]})
     if case == "primitive":
-        agent = ap.PrimitiveQAgent(env.scenario, names, n)
-    elif case == "doorway":
-        agent = ap.DoorwayMacroAgent(env.scenario, names, n)
+        agent = ap.PrimitiveQAgent(env.scenario, names, n, learning)
+    elif case.startswith("doorway"):
+        agent = ap.DoorwayMacroAgent(env.scenario, names, n, learning)
     else:
-        discovery = ap.DiscoveryConfig(**CASES[case][1])
-        agent = ap.AcquireMacrosAgent(env.scenario, names, n, discovery=discovery)
+        agent = ap.AcquireMacrosAgent(env.scenario, names, n, learning, discovery)
     rec = ap.run_agent(env, agent, CASES[case][0], SEED)
     touched = np.flatnonzero(agent.q.touched)
     main = agent.q._w[touched, : agent.q.n_actions]

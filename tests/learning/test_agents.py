@@ -161,21 +161,29 @@ def test_progress_is_reported_every_so_many_steps():
         run_agent(env, ap.ScriptedForager(env.observation_names), 10, progress_every=0)
 
 
-def test_the_macro_status_hook_runs_on_the_default_path():
-    """The agents' Python hooks (the macros' status, i.e. the subgoal kind) are called by the
-    compiled path: a doorway agent whose macros are never available never starts one."""
-
-    class Never(ap.DoorwayMacroAgent):
-        def _macro_status(self, obs):
-            n = self.n_macros
-            return np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
-
+def test_the_subgoal_kind_runs_on_the_default_path():
+    """A macro's status is its subgoal's code, tested in the compiled step: a macro whose band
+    lies in a room that does not exist is never available and never starts; a subgoal with only
+    Python methods is refused (it would be silently ignored)."""
     env = ForagingEnv("two_rooms")
-    never = Never(env.scenario, env.observation_names, 13, ap.LearningConfig(epsilon=1.0))
-    run_agent(env, never, 3000, seed=0)
-    assert [m.executions for m in never.macros] == [0, 0]
-    usual = ap.DoorwayMacroAgent(
-        env.scenario, env.observation_names, 13, ap.LearningConfig(epsilon=1.0)
-    )
+    names = env.observation_names
+    nowhere = ap.BandSubgoal("nowhere", names.index("door_distance"), 0.0, 1.0,
+                             room_index=names.index("room"), room=99, in_room_only=True)  # fmt: skip
+    agent = ap.MacroQAgent(env.scenario, names, 13, ap.LearningConfig(epsilon=1.0), [nowhere])
+    run_agent(env, agent, 3000, seed=0)
+    assert [m.executions for m in agent.macros] == [0]
+    usual = ap.DoorwayMacroAgent(env.scenario, names, 13, ap.LearningConfig(epsilon=1.0))
     run_agent(env, usual, 3000, seed=0)
     assert sum(m.executions for m in usual.macros) > 0
+
+    class PythonOnly:
+        name = "python"
+
+        def reached(self, obs):
+            return False
+
+        def available(self, obs):
+            return True
+
+    with pytest.raises(ConfigError, match=r"subgoal.*code"):
+        ap.MacroQAgent(env.scenario, names, 13, None, [PythonOnly()])

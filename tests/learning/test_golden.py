@@ -1,8 +1,9 @@
 """Golden digests pin each agent kind's behaviour (rewards, the running-macro trace, the weights);
 an interpreted run (``NUMBA_DISABLE_JIT=1``) equals the compiled one.
 
-The digests were computed on the commit before the experiment-folder and agent-registry work of
-2026-12-13 and again after it: identical. Update ``golden.json`` (``python -m
+The paper-configuration digests were computed on the commit before the experiment-folder and
+agent-registry work of 2026-12-13 and again after it, and after issue 12's levers: identical. The
+``-improved`` cases pin the default configuration (issue 12). Update ``golden.json`` (``python -m
 tests.learning.golden``) only for an intended change of behaviour, and say so in the commit.
 """
 

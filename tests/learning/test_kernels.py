@@ -9,6 +9,7 @@ import pytest
 import acquire_pymunk as ap
 from acquire_pymunk.learning import (
     ActionValues,
+    BandSubgoal,
     MacroBank,
     TileCoder,
     _kernels,
@@ -65,12 +66,9 @@ def test_value_sums_are_numpys_to_the_bit():
 def test_bank_values_and_learning_by_the_stated_rule():
     rng = np.random.default_rng(2)
 
-    class Goal:
-        name = "g"
-
     bank = MacroBank(500, 13, 2, capacity=6)
     for _ in range(5):
-        bank.add(Goal())
+        bank.add(BandSubgoal("g", 0, 0.0, 1.0))
     bank._w[:] = rng.standard_normal(bank._w.shape)
     for _ in range(500):
         idx, idx2 = rng.choice(500, 2, replace=False), rng.choice(500, 2, replace=False)

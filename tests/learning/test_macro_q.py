@@ -8,13 +8,17 @@ agent runs its one compiled step, as always.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 import pytest
 
 from acquire_pymunk import load_scenario
-from acquire_pymunk.learning import FeatureSpec, LearningConfig, MacroQAgent, TilingSpec
+from acquire_pymunk.learning import (
+    BandSubgoal,
+    FeatureSpec,
+    LearningConfig,
+    MacroQAgent,
+    TilingSpec,
+)
 
 NAMES = ("x", "y")
 SPEC = FeatureSpec(
@@ -24,22 +28,15 @@ SPEC = FeatureSpec(
 GAMMA = 0.9
 
 
-@dataclass(frozen=True)
-class ReachX:
-    """Subgoal: x == target."""
-
-    target: int
-    name: str = "x==2"
-
-    def reached(self, obs):
-        return obs[0] == self.target
-
-    def available(self, obs):
-        return obs[0] != self.target
+def ReachX(target: int, name: str = "x==2") -> BandSubgoal:
+    """Subgoal: x == target (a band [target, target] of x, any room)."""
+    return BandSubgoal(name, value_index=0, low=target, high=target)
 
 
 def make_agent(subgoals=(), **cfg) -> MacroQAgent:
-    base = {"alpha": 0.5, "gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0}
+    # the paper's eq. 1 (SMDP updates, no interruption) unless a test says otherwise
+    base = {"alpha": 0.5, "gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0,
+            "macro_values": "smdp", "interruption": False}  # fmt: skip
     config = LearningConfig(**{**base, **cfg})
     return MacroQAgent(
         load_scenario("two_rooms"),
@@ -235,5 +232,63 @@ def test_the_new_options_are_validated():
     from acquire_pymunk import ConfigError
 
     for bad in ({"exploration": "macros"}, {"interruption": 1}, {"interruption_margin": -0.1}):
+        with pytest.raises(ConfigError, match=next(iter(bad))):
+            LearningConfig(**bad)
+
+
+def test_intra_option_learning_by_hand():
+    """Every step whose primitive is the macro's own greedy choice updates Q(s, m) towards
+    r + γ U(s', m): U = max_b Q(s', b) where the subgoal holds in s' (it terminates), else
+    Q(s', m) (Sutton, Precup & Singh 1998); the macro need not be running."""
+    agent = make_agent([ReachX(2)], macro_values="intra_option")
+    agent.bank.w[0, :, 0] = 0.05  # the macro's greedy choice is primitive 0 everywhere
+    script(agent, [0])
+    agent.start(s(1, 0))
+    agent.step(1.0, s(2, 0))  # primitive 0 reaches the subgoal: U = max Q(s', .) = 0
+    # Q((1, 0), m) = 0 -> 1 + 0.9 * 0: features 1 and 3 gain 0.25; the primitive likewise
+    np.testing.assert_allclose(agent.q.w[:, 2], [0, 0.25, 0, 0.25, 0])
+    np.testing.assert_allclose(agent.q.w[:, 0], [0, 0.25, 0, 0.25, 0])
+
+    agent = make_agent([ReachX(2)], macro_values="intra_option")
+    agent.bank.w[0, :, 0] = 0.05
+    agent.q.w[1, 2] = 0.4  # Q((1, y), m) = 0.4
+    script(agent, [0])
+    agent.start(s(0, 0))
+    agent.step(0.0, s(1, 0))  # not in the subgoal: U = Q(s', m) = 0.4
+    # Q((0, 0), m) = 0 -> 0 + 0.9 * 0.4 = 0.36: features 0 and 3 gain 0.09
+    np.testing.assert_allclose(agent.q.w[:, 2], [0.09, 0.4, 0, 0.09, 0])
+
+    agent = make_agent([ReachX(2)], macro_values="intra_option")
+    agent.bank.w[0, :, 0] = 0.05
+    script(agent, [1])  # not the macro's choice: no update of its column
+    agent.start(s(1, 0))
+    agent.step(1.0, s(2, 0))
+    assert np.all(agent.q.w[:, 2] == 0.0)
+
+
+@pytest.mark.parametrize(("mode", "expected"), [("smdp", 0.1125), ("intra_option", 0.0),
+                                                ("both", 0.1125)])  # fmt: skip
+def test_which_updates_a_finished_macro_run_makes(mode, expected):
+    agent = make_agent([ReachX(2)], macro_timeout=1, macro_values=mode)
+    agent.q.w[1, 1] = 0.5  # max Q((1, y), .) = 0.5, Q((1, y), m) = 0
+    agent.bank.w[0, :, 0] = 0.05
+    script(agent, [2])
+    agent.start(s(0, 0))
+    agent.step(0.0, s(1, 0))  # the macro times out after one step
+    assert agent.running_macro == -1
+    # SMDP: 0 -> 0 + 0.9 * 0.5 = 0.45 (0.1125 per feature); intra-option: 0 -> 0.9 * Q(s', m) = 0
+    np.testing.assert_allclose(agent.q.w[[0, 3], 2], [expected] * 2)
+
+
+def test_new_macros_can_start_at_zero():
+    agent = make_agent(initial_value=2.0, new_macro_value="zero")
+    agent.add_macro(ReachX(2))
+    np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(1, 0))), [2.0, 2.0, 0.0])
+
+
+def test_the_macro_levers_are_validated():
+    from acquire_pymunk import ConfigError
+
+    for bad in ({"macro_values": "td"}, {"new_macro_value": 0.0}):
         with pytest.raises(ConfigError, match=next(iter(bad))):
             LearningConfig(**bad)

@@ -1,0 +1,232 @@
+"""Issue 12's ablation: each macro lever alone and combined, with controls, paired with primitive.
+
+    python benchmarks/macro_levers.py --out results/levers [--runs 10] [--steps 300000]
+        [--seed 1] [--scenario two_rooms] [--workers 2] [--only NAME ...]
+
+Every variant is a registered agent kind (a :class:`~acquire_pymunk.experiments.Variant` of
+``acquire``, ``doorway`` or ``primitive``) over the *paper's* configuration, so one lever is
+changed at a time; all of them run in one experiment folder, so run k of every variant has the
+same seed (same world, same food, same first exploration draws). The folder resumes like any
+other. ``levers.md`` in the folder gives, per variant: total food with its 95 % bootstrap CI, the
+paired difference from primitive (CI, wins), the ratio of means, macro runs and their success rate.
+
+The controls answer "why": ``*-unreachable`` variants are the same agents whose subgoals can never
+be reached (a discovered macro's band is empty; the doorway macros' radius is 0.01 ft), so any
+gain they keep comes from the levers themselves, not from reaching useful subgoals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from acquire_pymunk.discovery import DiscoveryConfig
+from acquire_pymunk.experiments import ExperimentConfig, LocalExecutor, run_experiment
+from acquire_pymunk.experiments.registry import (
+    AGENT_KINDS,
+    PAPER_DISCOVERY,
+    PAPER_LEARNING,
+    AgentRole,
+    AgentSpec,
+    Variant,
+    register_agent,
+)
+from acquire_pymunk.experiments.stats import compare, summarise
+from acquire_pymunk.learning import LearningConfig
+
+MARGIN = 0.05
+INTRA = {"macro_values": "intra_option"}
+INTERRUPT = {"interruption": True, "interruption_margin": MARGIN}
+APPROACH = {"subgoal": "approach"}
+
+# name: (base, learning changes, discovery changes, what it is)
+VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
+    "primitive": ("primitive", {}, {}, "primitive actions only"),
+    "acq-paper": ("acquire", {}, {}, "acQuire, the paper's configuration"),
+    "acq-intra": ("acquire", INTRA, {}, "+ intra-option macro values"),
+    "acq-interrupt": ("acquire", INTERRUPT, {}, f"+ interruption (margin {MARGIN})"),
+    "acq-explore": ("acquire", {"exploration": "primitives"}, {}, "+ ε over primitives only"),
+    "acq-zero": ("acquire", {"new_macro_value": "zero"}, {}, "+ new macros' value 0"),
+    "acq-timeout20": ("acquire", {"macro_timeout": 20}, {}, "+ macro timeout 20"),
+    "acq-approach": ("acquire", {}, APPROACH, "+ approach subgoals"),
+    "acq-region": ("acquire", {}, {"subgoal": "region"}, "+ region subgoals"),
+    "acq-combo": ("acquire", {**INTRA, **INTERRUPT}, APPROACH, "intra + interrupt + approach"),
+    "acq-combo-no-intra": ("acquire", INTERRUPT, APPROACH, "combo without intra-option"),
+    "acq-combo-no-interrupt": ("acquire", INTRA, APPROACH, "combo without interruption"),
+    "acq-combo-cluster": ("acquire", {**INTRA, **INTERRUPT}, {}, "combo, cluster subgoals"),
+    "acq-combo-explore": (
+        "acquire", {**INTRA, **INTERRUPT, "exploration": "primitives"}, APPROACH,
+        "combo + ε over primitives",
+    ),
+    "acq-combo-unreachable": (
+        "acquire", {**INTRA, **INTERRUPT}, {"subgoal": "unreachable"},
+        "CONTROL: combo, subgoals never reached",
+    ),
+    # round 2: variations of the combination (chosen after round 1's table)
+    "acq-combo-room": (
+        "acquire", {**INTRA, **INTERRUPT}, {**APPROACH, "subgoal_initiation": "room"},
+        "combo, band macros start only in their room",
+    ),
+    "acq-combo-r2": (
+        "acquire", {**INTRA, **INTERRUPT}, {**APPROACH, "subgoal_radius_scale": 2.0},
+        "combo, band radius 2√5",
+    ),
+    "acq-combo-margin0": (
+        "acquire", {**INTRA, "interruption": True}, APPROACH, "combo, interruption margin 0",
+    ),
+    "acq-combo-margin02": (
+        "acquire", {**INTRA, "interruption": True, "interruption_margin": 0.2}, APPROACH,
+        "combo, interruption margin 0.2",
+    ),
+    "acq-combo-zero": (
+        "acquire", {**INTRA, **INTERRUPT, "new_macro_value": "zero"}, APPROACH,
+        "combo + new macros' value 0",
+    ),
+    "acq-combo-both": (
+        "acquire", {"macro_values": "both", **INTERRUPT}, APPROACH, "combo, intra-option + SMDP",
+    ),
+    "acq-combo-auto": (
+        "acquire", {**INTRA, **INTERRUPT}, {**APPROACH, "filter": "auto"}, "combo + auto filter",
+    ),
+    "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
+    "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
+    "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
+    "door-intra-unreachable": (
+        "doorway", {**INTRA, "doorway_radius": 0.01}, {},
+        "CONTROL: doorway + intra, doorway radius 0.01 ft",
+    ),
+}  # fmt: skip
+
+
+def register_variants() -> None:
+    """Register every variant as an agent kind (idempotent)."""
+    for name, (base, learning, discovery, text) in VARIANTS.items():
+        if name == "primitive":
+            continue
+        role = AGENT_KINDS[base].role
+        register_agent(
+            AgentSpec(
+                name, text, Variant(base, learning, discovery),
+                AgentRole.LEARNER if role is AgentRole.REFERENCE else role,
+                records_subgoals=AGENT_KINDS[base].records_subgoals,
+            ),
+            replace=True,
+        )  # fmt: skip
+
+
+def table(results, names: list[str], seed: int) -> list[str]:
+    """The ablation table (markdown lines), every variant paired with primitive."""
+    by = {n: sorted((r for r in results if r.agent == n), key=lambda r: r.run) for n in names}
+    seeds = np.random.SeedSequence(seed, spawn_key=(12,))
+    prim = np.array([r.total_reward for r in by["primitive"]], dtype=float)
+    lines = [
+        "| variant | what | total food (95 % CI) | vs primitive: paired diff (95 % CI) | wins "
+        "| ratio | macro runs / run | success |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for n in names:
+        runs = by[n]
+        if not runs:
+            continue
+        x = np.array([r.total_reward for r in runs], dtype=float)
+        st = summarise(x, seeds.spawn(1)[0])
+        cell = f"{st.mean:,.0f} [{st.ci[0]:,.0f}, {st.ci[1]:,.0f}]"
+        if n == "primitive" or len(x) != len(prim):
+            diff = wins = ratio = "–"
+        else:
+            c = compare(prim, x, seeds.spawn(1)[0], paired=True)
+            diff = f"{c.difference:+,.0f} [{c.ci[0]:+,.0f}, {c.ci[1]:+,.0f}]"
+            wins = f"{int((x > prim).sum())}/{len(x)}"
+            ratio = f"{x.mean() / prim.mean():.2f}" if prim.mean() > 0 else "–"
+        ex = sum(int(r.macro_executions.sum()) for r in runs)
+        ok = sum(int(r.macro_successes.sum()) for r in runs)
+        macro = f"{ex / len(runs):,.0f}" if ex else "0"
+        success = f"{ok / ex:.1%}" if ex else "–"
+        lines.append(
+            f"| {n} | {VARIANTS[n][3]} | {cell} | {diff} | {wins} | {ratio} | {macro} | {success} |"
+        )
+    return lines
+
+
+PAIRS = [  # (A, B, what B against A shows)
+    ("acq-combo-unreachable", "acq-combo", "reaching the subgoals (the control: same levers)"),
+    ("acq-combo-cluster", "acq-combo", "approach subgoals instead of the paper's clusters"),
+    ("acq-paper", "acq-combo", "the combination against the paper's configuration"),
+    ("door-intra-unreachable", "door-intra", "reaching the doorway (the control)"),
+    ("door-paper", "door-intra", "intra-option learning for the hand-coded macros"),
+    ("door-intra", "acq-combo", "discovered against hand-coded macros"),
+]
+
+
+def pair_table(results, seed: int) -> list[str]:
+    """Paired comparisons that say why a gain happens (markdown lines)."""
+    by: dict[str, np.ndarray] = {}
+    for n in {n for pair in PAIRS for n in pair[:2]}:
+        runs = sorted((r for r in results if r.agent == n), key=lambda r: r.run)
+        by[n] = np.array([r.total_reward for r in runs], dtype=float)
+    seeds = np.random.SeedSequence(seed, spawn_key=(13,))
+    lines = [
+        "| A | B | what it shows | B − A, paired (95 % CI) | B wins |",
+        "|---|---|---|---|---|",
+    ]
+    for a, b, text in PAIRS:
+        if len(by[a]) == 0 or len(by[a]) != len(by[b]):
+            continue
+        c = compare(by[a], by[b], seeds.spawn(1)[0], paired=True)
+        lines.append(
+            f"| {a} | {b} | {text} | {c.difference:+,.0f} [{c.ci[0]:+,.0f}, {c.ci[1]:+,.0f}] "
+            f"| {int((by[b] > by[a]).sum())}/{len(by[a])} |"
+        )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--out", type=Path, required=True)
+    ap.add_argument("--runs", type=int, default=10)
+    ap.add_argument("--steps", type=int, default=300_000)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--scenario", default="two_rooms")
+    ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--only", nargs="+", choices=list(VARIANTS), help="a subset of variants")
+    args = ap.parse_args(argv)
+    register_variants()
+    names = list(args.only or VARIANTS)
+    if "primitive" not in names:
+        names.insert(0, "primitive")
+    config = ExperimentConfig(
+        scenario=args.scenario,
+        agents=tuple(names),
+        runs=args.runs,
+        steps=args.steps,
+        seed=args.seed,
+        curve_stride=min(1000, args.steps),
+        learning=LearningConfig(**PAPER_LEARNING),
+        discovery=DiscoveryConfig(**PAPER_DISCOVERY),
+    )
+    results = run_experiment(config, args.out, LocalExecutor(args.workers), command_line=sys.argv)
+    lines = [
+        f"# Macro levers on {args.scenario}: {args.runs} runs x {args.steps:,} steps, "
+        f"root seed {args.seed}",
+        "",
+        "Each variant changes the paper's configuration as its row says; run k of every variant "
+        "has the same seed. CIs: 95 % percentile bootstrap (10,000 resamples); the paired "
+        "difference is per seed. Success: the share of macro runs that ended in their subgoal.",
+        "",
+        *table(results, names, args.seed),
+        "",
+        "Why: paired comparisons between variants (same seeds).",
+        "",
+        *pair_table(results, args.seed),
+        "",
+    ]
+    (args.out / "levers.md").write_text("\n".join(lines), encoding="utf-8")
+    print("\n".join(lines))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
