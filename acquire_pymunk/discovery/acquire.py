@@ -208,14 +208,15 @@ class AcquireMacrosAgent(MacroQAgent):
         self._bind_fused()  # columns came or went
         return self._fused_act(obs, K.ACT_VALUES)
 
-    def _cluster_arrays(self, cols: int) -> tuple:
+    def _clusters(self) -> K.Clusters:
         km = self.kmeans
         self._grid_version = km.version
         self._si[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
         dims, _, head, links, q = km.grid
-        return (km._centres, km._counts, np.zeros(cols), self._cidx,
-                self._cweight, np.zeros(len(self._cidx)), self._stats,
-                dims, head, links, q)  # fmt: skip
+        return K.Clusters(
+            km._centres, km._counts, self._cidx, self._cweight, np.zeros(len(self._cidx)),
+            self._stats, dims, head, links, q,
+        )  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster

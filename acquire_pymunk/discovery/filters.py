@@ -203,7 +203,7 @@ class DiscoveryConfig:
     """``auto``: steps after creation before the greedy share is judged."""
     prune_min_greedy: float = 0.002
     """``auto``: lowest acceptable share of available states where the macro is the best choice."""
-    subgoal: Literal["cluster", "approach", "region", "unreachable"] = "cluster"
+    subgoal: Literal["cluster", "approach", "region", "unreachable"] = "approach"
     """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);

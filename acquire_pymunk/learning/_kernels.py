@@ -17,11 +17,21 @@ lanes from 8 on (``column_sum``). Random draws come from the agent's
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 
 from acquire_pymunk._compiled import AVAILABLE, default_enabled
 
-__all__ = ["AVAILABLE", "default_enabled"]
+__all__ = [
+    "AVAILABLE",
+    "Clusters",
+    "Coding",
+    "Subgoals",
+    "Values",
+    "Workspace",
+    "default_enabled",
+]
 
 # Positions in MacroQAgent's integer and float state arrays, shared by the Python reference path
 # and the fused kernel (``agent_step``).
@@ -55,6 +65,87 @@ ACT_FEATURES, ACT_VALUES = 4, 8
 """``agent_act``: code the observation into the current features first; recompute the values
 before choosing."""
 
+
+class Coding(NamedTuple):
+    """A tile coder's tables (``TileCoder.packed``)."""
+
+    floats: np.ndarray
+    """``(4, tilings, variables)``: low, scale, offset, top."""
+    ints: np.ndarray
+    """``(2, tilings, variables)``: the observation entry gathered, the mixed-radix stride."""
+    tilings: np.ndarray
+    """``(2, tilings)``: whether the codes fit (exact), the tiling's first feature."""
+    hashing: np.ndarray
+    """``(2, tilings)``, unsigned: the tiling's memory and its hash salt."""
+
+
+class Values(NamedTuple):
+    """The learnt weights."""
+
+    w: np.ndarray
+    """Main values ``(features, columns)``: primitives, then one column per macro."""
+    touched: np.ndarray
+    """Per main feature row, whether it holds its columns' initial weights yet."""
+    column_init: np.ndarray
+    """Per column, the weight an untouched row starts with."""
+    bank_w: np.ndarray
+    """The macros' own values ``(macros, macro features, primitives)``."""
+
+
+class Workspace(NamedTuple):
+    """One step's features, values and buffers (rewritten every step)."""
+
+    phi: np.ndarray
+    """Active main features of ``s`` (then of ``s'``)."""
+    phi_m: np.ndarray
+    """Active macro features of ``s`` (then of ``s'``)."""
+    macro_phi: np.ndarray
+    """Active main features where the running macro started."""
+    phi2: np.ndarray
+    phi2_m: np.ndarray
+    """Features of ``s'`` while ``phi``, ``phi_m`` still hold ``s``'s."""
+    q2: np.ndarray
+    """Main values in ``s'`` (before this step's updates)."""
+    qm2: np.ndarray
+    """Every macro's own values in ``s'`` (before this step's updates), ``(macros, primitives)``."""
+    status: np.ndarray
+    """Per macro (columns): may start in ``s'``, reached in ``s'``, could have started in ``s``."""
+    options: np.ndarray
+    ties: np.ndarray
+    choice: np.ndarray
+    """Buffers of the choice: the candidate columns, tied maxima, the candidates' values."""
+
+
+class Subgoals(NamedTuple):
+    """Every macro's subgoal as ``subgoal_status`` tests it (``MacroBank.subgoal_codes``)."""
+
+    ints: np.ndarray
+    """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_IN_ROOM_ONLY``."""
+    floats: np.ndarray
+    """``(N_SG_FLOAT, macros)``: the band's low and high."""
+
+
+class Clusters(NamedTuple):
+    """acQuire's adaptive k-means, its grid index and the filter's counts (placeholders of size
+    1 for agents that do not cluster)."""
+
+    centres: np.ndarray
+    counts: np.ndarray
+    cidx: np.ndarray
+    """Observation entries of the clustering vector."""
+    cweight: np.ndarray
+    """Their weights."""
+    vec: np.ndarray
+    """The current clustering vector."""
+    stats: np.ndarray
+    """``(2, macros)``: steps available, steps its value beat every primitive's."""
+    grid_dims: np.ndarray
+    head: np.ndarray
+    links: np.ndarray
+    q: np.ndarray
+    """The grid index of the centres (``grid_*``)."""
+
+
 if AVAILABLE:
     import numba
 
@@ -85,6 +176,13 @@ if AVAILABLE:
                 z = z ^ (z >> _S31)
                 out[i] = np.int64(z % memory[i]) + base[i]
         return out
+
+    @numba.njit(cache=True, nogil=True)
+    def code_observation(obs, c, out):
+        """``tile_indices`` with a :class:`Coding`'s tables."""
+        return tile_indices(obs, c.ints[0], c.floats[0], c.floats[1], c.floats[2], c.floats[3],
+                            c.ints[1], c.tilings[0], c.hashing[0], c.tilings[1], c.hashing[1],
+                            out)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
     def row_sums(w, idx, n, out):
@@ -426,21 +524,17 @@ if AVAILABLE:
         return ties[_integers(raw, rs, k)]
 
     @numba.njit(cache=True, nogil=True)
-    def agent_step(
-        obs, reward, mode, si, sf, raw, rs,
-        w, touched, column_init, bank_w,
-        cf, ci, ct, cu, mf, mi, mt, mu,
-        phi, phi_m, macro_phi, phi2, phi2_m,
-        q2, qm2, options, ties, status, sg_i, sg_f,
-        centres, counts, scratch, cidx, cweight, vec, stats,
-        grid_dims, grid_head, grid_links, grid_q,
-    ):  # fmt: skip
+    def agent_step(obs, reward, mode, si, sf, raw, rs, values, coding, macro_coding, work,
+                   subgoals, clusters):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering): steps 1-4 of the
         ``learning.agents`` module docstring, in that order.
 
         Learns from ``(s, a, reward, s' = obs)``; chooses the next action if ``mode & MODE_ACT``
         (else returns -1 and the caller chooses, with ``agent_act``). Events (a macro ended or
-        started) are left in ``si`` for the caller's records.
+        started) are left in ``si`` for the caller's records. The state comes in records:
+        ``si``/``sf`` (the agent's scalars, ``I_*``/``F_*``), the random stream ``raw``/``rs``,
+        then :class:`Values`, the two :class:`Coding` tables, :class:`Workspace`,
+        :class:`Subgoals` and :class:`Clusters` (``MacroQAgent._bind_fused`` assembles them).
 
         How the macros' main values learn (``si[I_MACRO_VALUES]``):
 
@@ -455,6 +549,12 @@ if AVAILABLE:
           no SMDP update;
         - ``MV_BOTH``: the intra-option updates, then the SMDP update.
         """
+        w, touched, column_init, bank_w = values
+        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, scratch = work
+        sg_i, sg_f = subgoals
+        centres, counts, cidx, cweight, vec, stats, grid_dims, grid_head, grid_links, grid_q = (
+            clusters
+        )
         n_p = si[I_NP]
         ncol = si[I_NCOL]
         n_m = ncol - n_p
@@ -481,9 +581,7 @@ if AVAILABLE:
                 status[2, m] = status[0, m]  # could m have started in s
             macro_status(obs, current, sg_i, sg_f, n_m, status)
         available, reached = status[0], status[1]
-        tile_indices(
-            obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1], cu[1], phi2
-        )
+        code_observation(obs, coding, phi2)
         touch_rows(w, touched, column_init, phi2, ncol)
         row_sums(w, phi2, ncol, q2)
         best_p = q2[0]
@@ -515,8 +613,7 @@ if AVAILABLE:
                     current_q = column_sum(w, phi, col)
                     add_to_column(w, phi, col, sf[F_STEP] * (reward + gamma * u - current_q))
         if n_m:
-            tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
-                         mu[1], phi2_m)  # fmt: skip
+            code_observation(obs, macro_coding, phi2_m)
             bank_values(bank_w, phi2_m, n_m, qm2)
             # 2. the macros' own values: all of them, or only the running one
             if si[I_OFF_POLICY]:
@@ -623,21 +720,16 @@ if AVAILABLE:
         return action
 
     @numba.njit(cache=True, nogil=True)
-    def agent_act(
-        obs, mode, si, sf, raw, rs,
-        w, touched, column_init, bank_w,
-        cf, ci, ct, cu, mf, mi, mt, mu,
-        phi, phi_m, macro_phi, phi2, phi2_m,
-        q2, qm2, options, ties, status, sg_i, sg_f,
-        centres, counts, scratch, cidx, cweight, vec, stats,
-        grid_dims, grid_head, grid_links, grid_q,
-    ):  # fmt: skip
+    def agent_act(obs, mode, si, sf, raw, rs, values, coding, macro_coding, work, subgoals,
+                  clusters):  # fmt: skip
         """Choose the next action outside a learning step: the first one (``ACT_FEATURES |
         ACT_VALUES``), or after discovery changed the macros (``ACT_VALUES``). Without
         ``ACT_VALUES`` it chooses from the values and the macros' status ``agent_step`` left;
         with it, both are recomputed in ``obs`` (a cluster subgoal compares with
         ``si[I_CLUSTER]``, the cluster after this step's k-means update). Same arguments as
         ``agent_step`` (without the reward)."""
+        w, touched, column_init, bank_w = values
+        phi, phi_m, q2, qm2, status = work.phi, work.phi_m, work.q2, work.qm2, work.status
         n_p = si[I_NP]
         ncol = si[I_NCOL]
         n_m = ncol - n_p
@@ -645,15 +737,13 @@ if AVAILABLE:
         if mode & ACT_FEATURES:
             # both codings, with or without macros: agent_step updates phi_m only while there
             # are macros, so a first macro created later starts from these (kept as it was)
-            tile_indices(obs, ci[0], cf[0], cf[1], cf[2], cf[3], ci[1], ct[0], cu[0], ct[1],
-                         cu[1], phi)  # fmt: skip
-            tile_indices(obs, mi[0], mf[0], mf[1], mf[2], mf[3], mi[1], mt[0], mu[0], mt[1],
-                         mu[1], phi_m)  # fmt: skip
+            code_observation(obs, coding, phi)
+            code_observation(obs, macro_coding, phi_m)
         if mode & ACT_VALUES:
             touch_rows(w, touched, column_init, phi, ncol)
             row_sums(w, phi, ncol, q2)
             if n_m:
                 bank_values(bank_w, phi_m, n_m, qm2)
-                macro_status(obs, si[I_CLUSTER], sg_i, sg_f, n_m, status)
-        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, status[0], phi,
-                              macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip
+                macro_status(obs, si[I_CLUSTER], subgoals.ints, subgoals.floats, n_m, status)
+        return _choose_action(si, sf, raw, rs, q2, qm2, work.options, work.ties, work.choice,
+                              status[0], phi, work.macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip

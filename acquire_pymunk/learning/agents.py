@@ -89,13 +89,13 @@ class LearningConfig:
     exploration: Literal["all", "primitives"] = "all"
     """What an ε-random choice picks from: primitives and available macros alike (``all``, the
     paper's), or the primitives only (``primitives``; the greedy choice still sees the macros)."""
-    interruption: bool = False
+    interruption: bool = True
     """End a running macro early where another choice's main value beats its own by more than
     ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update (if any)
     then bootstraps from there, as at a timeout. The paper: off."""
-    interruption_margin: float = 0.0
+    interruption_margin: float = 0.05
     """How much better another choice must be to interrupt (value units, ≥ 0)."""
-    macro_values: Literal["smdp", "intra_option", "both"] = "smdp"
+    macro_values: Literal["smdp", "intra_option", "both"] = "intra_option"
     """How the macros' main values ``Q(s, m)`` learn: from each finished run of the macro
     (``smdp``, the paper's eq. 1), on every step whose primitive the macro's own greedy policy
     would have taken (``intra_option``, Sutton, Precup & Singh 1998), or both."""
@@ -341,34 +341,38 @@ class MacroQAgent:
 
     # ---- the fused path ----------------------------------------------------------------------
     def _bind_fused(self) -> tuple:
-        """The arrays of one fused step, in ``_kernels.agent_step``'s order (rebuilt when any of
-        them is reallocated)."""
+        """The state records of the compiled step (``_kernels.Values``, ``Coding``,
+        ``Workspace``, ``Subgoals``, ``Clusters``), in ``agent_step``'s order: the one place
+        they are assembled, rebuilt whenever an array in them was reallocated (new columns,
+        more macros or clusters), which is what ``_fused_args = None`` asks for."""
         cap = max(1, self.bank._w.shape[0])
         cols = self.q._w.shape[1]
-        self._q2 = np.zeros(cols)
-        self._qm2 = np.zeros((cap, self.n_primitives))
-        self._options = np.zeros(cols, dtype=np.int64)
-        self._ties = np.zeros(max(cols, self.n_primitives), dtype=np.int64)
-        # per macro: may start in s', reached in s', could have started in s
-        self._status = np.zeros((3, cap), dtype=np.bool_)
+        work = K.Workspace(
+            phi=self._phi, phi_m=self._phi_m, macro_phi=self._macro_phi,
+            phi2=np.zeros_like(self._phi), phi2_m=np.zeros_like(self._phi_m),
+            q2=np.zeros(cols), qm2=np.zeros((cap, self.n_primitives)),
+            status=np.zeros((3, cap), dtype=np.bool_),
+            options=np.zeros(cols, dtype=np.int64),
+            ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
+        )  # fmt: skip
+        self._work = work
         self._fused_args = (
             self._si, self._sf, self._rng.raw, self._rng.state,
-            self.q._w, self.q.touched, self.q.column_init, self.bank._w,
-            *self.coder.packed(), *self.macro_coder.packed(),
-            self._phi, self._phi_m, self._macro_phi,
-            np.zeros_like(self._phi), np.zeros_like(self._phi_m),
-            self._q2, self._qm2, self._options, self._ties, self._status,
-            *self.bank.subgoal_codes,
-            *self._cluster_arrays(cols),
+            K.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
+            self.coder.packed(), self.macro_coder.packed(), work,
+            K.Subgoals(*self.bank.subgoal_codes), self._clusters(),
         )  # fmt: skip
         return self._fused_args
 
-    def _cluster_arrays(self, cols: int) -> tuple:
-        """The clustering arrays of the fused step (placeholders: this agent does not cluster)."""
+    def _clusters(self) -> K.Clusters:
+        """The clustering record of the compiled step (placeholders: this agent does not
+        cluster)."""
         z = np.zeros(1, dtype=np.int64)
-        return (np.zeros((1, 1)), z, np.zeros(cols), z, np.zeros(1), np.zeros(1),
-                np.zeros((2, 1), dtype=np.int64), z, z, np.zeros((3, 1), dtype=np.int64),
-                np.zeros((2, 1), dtype=np.int64))  # fmt: skip
+        return K.Clusters(
+            centres=np.zeros((1, 1)), counts=z, cidx=z, cweight=np.zeros(1), vec=np.zeros(1),
+            stats=np.zeros((2, 1), dtype=np.int64), grid_dims=z, head=z,
+            links=np.zeros((3, 1), dtype=np.int64), q=np.zeros((2, 1), dtype=np.int64),
+        )  # fmt: skip
 
     def _fused_step(self, reward: float, obs: np.ndarray, mode: int) -> int:
         """One step of ``_kernels.agent_step``, then the records its events call for."""

@@ -177,10 +177,9 @@ class TileCoder:
         self.size = base
         self.n_active = n_t
 
-    def packed(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """The coder's tables for the fused agent kernel: floats ``(low, scale, offset, top)``,
-        integers ``(gather, stride)``, per tiling ``(exact, base)`` and ``(memory, salt)``."""
-        return (
+    def packed(self) -> _kernels.Coding:
+        """The coder's tables for the agents' compiled step."""
+        return _kernels.Coding(
             np.stack([self._low, self._scale, self._offset, self._top]),
             np.stack([self._gather.astype(np.int64), self._stride]),
             np.stack([self._exact.astype(np.int64), self._base]),

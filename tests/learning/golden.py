@@ -23,6 +23,8 @@ CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default 
     "acquire-paper": (80_000, {"filter": "paper"}),
     "acquire-auto": (80_000, {"filter": "auto", "prune_every": 500, "prune_age": 5000,
                               "min_excess_support": 0.0, "prune_min_greedy": 0.05}),
+    "doorway-improved": (20_000, {}),
+    "acquire-improved": (80_000, {}),
 }  # fmt: skip
 
 

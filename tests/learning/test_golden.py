@@ -31,7 +31,8 @@ def test_each_agent_kind_matches_its_golden_digests(case):
 _SHORT = (
     "import json, sys\n"
     "from tests.learning import golden\n"
-    "golden.CASES = {'doorway': (1500, {}), 'acquire-paper': (1500, {'filter': 'paper'})}\n"
+    "golden.CASES = {'doorway': (1500, {}), 'acquire-paper': (1500, {'filter': 'paper'}),\n"
+    "                'doorway-improved': (1500, {})}\n"
     "print(json.dumps({c: golden.digests(c) for c in golden.CASES}))\n"
 )
 
@@ -47,3 +48,4 @@ def test_an_interpreted_run_equals_the_compiled_one():
         runs[mode] = json.loads(done.stdout)
     assert runs["interpreted"] == runs["compiled"]
     assert runs["compiled"]["doorway"]["executions"] != [0, 0]  # the macros did run
+    assert runs["compiled"]["doorway-improved"]["executions"] != [0, 0]
