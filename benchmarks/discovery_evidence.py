@@ -3,7 +3,9 @@
     python benchmarks/discovery_evidence.py [--seeds 5] [--steps 300000] [--workers 2]
 
 Runs the acQuire agent with the ``paper`` and ``auto`` filters and the primitive and doorway-macro
-baselines on ``two_rooms`` (Pymunk backend), one process per run, and prints one table.
+baselines on ``two_rooms`` (Pymunk backend), one process per run, and prints one table. All in
+the paper's configuration (``PAPER_LEARNING``, ``PAPER_DISCOVERY``): the README's table of what the
+paper's acQuire does here; ``macro_levers.py`` measures the improved defaults.
 """
 
 from __future__ import annotations
@@ -17,20 +19,21 @@ import numpy as np
 
 import acquire_pymunk as ap
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, SubgoalMap
+from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
 
 
 def one_run(kind: str, seed: int, steps: int) -> dict:
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
     s, names = env.scenario, env.observation_names
     smap = SubgoalMap(s)
+    paper = ap.LearningConfig(**PAPER_LEARNING)
     if kind.startswith("acquire"):
-        agent = AcquireMacrosAgent(
-            s, names, 13, discovery=DiscoveryConfig(filter=kind.split("-")[1])
-        )
+        discovery = DiscoveryConfig(**PAPER_DISCOVERY, filter=kind.split("-")[1])
+        agent = AcquireMacrosAgent(s, names, 13, paper, discovery)
     elif kind == "primitive":
-        agent = ap.PrimitiveQAgent(s, names, 13)
+        agent = ap.PrimitiveQAgent(s, names, 13, paper)
     else:
-        agent = ap.DoorwayMacroAgent(s, names, 13)
+        agent = ap.DoorwayMacroAgent(s, names, 13, paper)
     t0 = time.perf_counter()
     rec = ap.run_agent(
         env, agent, steps, seed=seed, observers=[smap] if kind.startswith("acq") else []

@@ -34,7 +34,7 @@ import sys
 import tempfile
 import time
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -65,6 +65,19 @@ def env_rate(backend: str, steps: int) -> float:
     return best
 
 
+def _configs():
+    """The learning and discovery configs of the acquire rows: the paper's (the README's table)
+    or, with ``--levers default``, the package defaults (read from the environment, so that the
+    isolated processes see it)."""
+    from acquire_pymunk.discovery import DiscoveryConfig
+    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
+    from acquire_pymunk.learning import LearningConfig
+
+    if os.environ.get("ACQUIRE_BENCH_LEVERS", "paper") == "paper":
+        return LearningConfig(**PAPER_LEARNING), DiscoveryConfig(**PAPER_DISCOVERY)
+    return LearningConfig(), DiscoveryConfig()
+
+
 def primitive_rate(steps: int) -> tuple[float, float]:
     """Steps/s and peak MB of the primitive learner with its env."""
     import acquire_pymunk as ap
@@ -80,12 +93,13 @@ def primitive_rate(steps: int) -> tuple[float, float]:
 def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
     """Steps/s and peak MB of acQuire-macros with 20 macros alive, and its cluster count."""
     import acquire_pymunk as ap
-    from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
+    from acquire_pymunk.discovery import AcquireMacrosAgent
     from acquire_pymunk.discovery.subgoals import propose_new_subgoal_macro
 
     env = ap.ForagingEnv(SCENARIO, backend="pymunk")
+    learning, discovery = _configs()
     agent = AcquireMacrosAgent(
-        env.scenario, env.observation_names, 13, discovery=DiscoveryConfig(max_macros=20)
+        env.scenario, env.observation_names, 13, learning, replace(discovery, max_macros=20)
     )
     ap.run_agent(env, agent, warmup, seed=1)
     km = agent.kmeans
@@ -129,7 +143,7 @@ def long_run(steps: int, snapshots: bool) -> dict:
     from acquire_pymunk.discovery import AcquireMacrosAgent
 
     env = ap.ForagingEnv(SCENARIO, backend="pymunk")
-    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13)
+    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13, *_configs())
     window = steps // 10
     marks: dict[int, float] = {}
     saved: dict[int, bytes] = {}
@@ -208,12 +222,18 @@ def main() -> None:
     parser.add_argument("--quick", action="store_true", help="shorter runs (200k-step long run)")
     parser.add_argument("--paper", action="store_true", help="also run the real paper preset")
     parser.add_argument("--paper-out", help="keep the paper preset's results in this new folder")
+    parser.add_argument(
+        "--levers", choices=["paper", "default"], default="paper",
+        help="the acquire rows' configuration: the paper's (as in the README) or the defaults",
+    )  # fmt: skip
     args = parser.parse_args()
+    os.environ["ACQUIRE_BENCH_LEVERS"] = args.levers
     env_steps = 20_000 if args.quick else 50_000
     agent_steps = 20_000 if args.quick else 50_000
     long_steps = 200_000 if args.quick else 1_000_000
     kernels = os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba")
-    print(f"# {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, kernels: {kernels}", flush=True)
+    print(f"# {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, kernels: {kernels}, "
+          f"acquire levers: {args.levers}", flush=True)  # fmt: skip
 
     rows: list[Row] = []
     pym = isolated(env_rate, "pymunk", env_steps)

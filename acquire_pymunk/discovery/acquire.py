@@ -128,9 +128,10 @@ class AcquireMacrosAgent(MacroQAgent):
         self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
         self._band = _band_positions(self.names, self._cidx, self._cweight, d)
         self._recent_success = np.zeros(0)
-        self._si[K.I_AUTO] = self.filter.counts_greedy_wins
-        self._sf[K.F_THRESHOLD] = d.cluster_threshold
-        self._sf[K.F_INV_CELL] = self.kmeans.inv_cell  # the k-means grid's, shared
+        ki, kf = self._settings
+        ki[K.C_AUTO] = self.filter.counts_greedy_wins
+        kf[K.G_THRESHOLD] = d.cluster_threshold
+        kf[K.G_INV_CELL] = self.kmeans.inv_cell  # the k-means grid's, shared
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()

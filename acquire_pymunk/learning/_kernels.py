@@ -27,25 +27,30 @@ __all__ = [
     "AVAILABLE",
     "Clusters",
     "Coding",
+    "Settings",
     "Subgoals",
     "Values",
     "Workspace",
     "default_enabled",
 ]
 
-# Positions in MacroQAgent's integer and float state arrays, shared by the Python reference path
-# and the fused kernel (``agent_step``).
-I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_NP, I_TIMEOUT, I_OFF_POLICY = 0, 1, 2, 3, 4, 5, 6, 7
-I_END, I_REACHED, I_START, I_CLUSTER, I_NCLUSTERS, I_AUTO, I_FORCE = 8, 9, 10, 11, 12, 13, 14
-I_EXPLORE, I_INTERRUPT, I_MACRO_VALUES = 15, 16, 17
-N_INT = 18
-F_RETURN, F_STEP, F_MACRO_STEP, F_GAMMA, F_EPSILON, F_THRESHOLD, F_INV_CELL = 0, 1, 2, 3, 4, 5, 6
-F_MARGIN = 7
-N_FLOAT = 8
+# Positions in the agent's settings record (set once, at construction) ...
+C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = range(7)
+N_CONFIG_INT = 7
+G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
+N_CONFIG_FLOAT = 7
+# ... and in its state arrays (``si``, ``sf``: what changes step by step, and the step's events)
+I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
+I_END, I_REACHED, I_START = 8, 9, 10
+"""Events of the last call: the macro that ended (or -1), whether in its subgoal, the macro
+that started (or -1)."""
+N_INT = 11
+F_RETURN = 0
+N_FLOAT = 1
 EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
-"""``si[I_EXPLORE]``: what an ε-random choice picks from (see ``_choose_action``)."""
+"""``settings.ints[C_EXPLORE]``: what an ε-random choice picks from (``_choose_action``)."""
 MV_SMDP, MV_INTRA, MV_BOTH = 0, 1, 2
-"""``si[I_MACRO_VALUES]``: how the macros' main values learn (see ``agent_step``)."""
+"""``settings.ints[C_MACRO_VALUES]``: how the macros' main values learn (``agent_step``)."""
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_IN_ROOM_ONLY = 0, 1, 2, 3, 4, 5
 N_SG_INT = 6
 SG_LOW, SG_HIGH = 0, 1
@@ -64,6 +69,17 @@ MODE_ACT, MODE_CLUSTER = 1, 2
 ACT_FEATURES, ACT_VALUES = 4, 8
 """``agent_act``: code the observation into the current features first; recompute the values
 before choosing."""
+
+
+class Settings(NamedTuple):
+    """The agent's configuration as the compiled step reads it (set once, at construction)."""
+
+    ints: np.ndarray
+    """Rows ``C_*``: primitives, macro timeout, off-policy macros, count greedy wins,
+    exploration rule, interruption, how macro values learn."""
+    floats: np.ndarray
+    """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
+    grid's inverse cell size, the interruption margin."""
 
 
 class Coding(NamedTuple):
@@ -524,19 +540,20 @@ if AVAILABLE:
         return ties[_integers(raw, rs, k)]
 
     @numba.njit(cache=True, nogil=True)
-    def agent_step(obs, reward, mode, si, sf, raw, rs, values, coding, macro_coding, work,
-                   subgoals, clusters):  # fmt: skip
+    def agent_step(obs, reward, mode, settings, si, sf, raw, rs, values, coding, macro_coding,
+                   work, subgoals, clusters):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering): steps 1-4 of the
         ``learning.agents`` module docstring, in that order.
 
         Learns from ``(s, a, reward, s' = obs)``; chooses the next action if ``mode & MODE_ACT``
         (else returns -1 and the caller chooses, with ``agent_act``). Events (a macro ended or
         started) are left in ``si`` for the caller's records. The state comes in records:
-        ``si``/``sf`` (the agent's scalars, ``I_*``/``F_*``), the random stream ``raw``/``rs``,
+        :class:`Settings` (the configuration), ``si``/``sf`` (the state that changes step by
+        step and the step's events, ``I_*``/``F_*``), the random stream ``raw``/``rs``,
         then :class:`Values`, the two :class:`Coding` tables, :class:`Workspace`,
         :class:`Subgoals` and :class:`Clusters` (``MacroQAgent._bind_fused`` assembles them).
 
-        How the macros' main values learn (``si[I_MACRO_VALUES]``):
+        How the macros' main values learn (``settings.ints[C_MACRO_VALUES]``):
 
         - ``MV_SMDP`` (the paper's eq. 1): when the running macro ``m``, started in ``s_t``,
           ends after ``n`` steps, ``Q(s_t, m) += α/n [Σ γⁱ r_{t+1+i} + γⁿ max_b Q(s', b) −
@@ -549,23 +566,24 @@ if AVAILABLE:
           no SMDP update;
         - ``MV_BOTH``: the intra-option updates, then the SMDP update.
         """
+        ki, kf = settings.ints, settings.floats
         w, touched, column_init, bank_w = values
         phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, scratch = work
         sg_i, sg_f = subgoals
         centres, counts, cidx, cweight, vec, stats, grid_dims, grid_head, grid_links, grid_q = (
             clusters
         )
-        n_p = si[I_NP]
+        n_p = ki[C_NP]
         ncol = si[I_NCOL]
         n_m = ncol - n_p
         a = si[I_ACTION]
-        gamma = sf[F_GAMMA]
+        gamma = kf[G_GAMMA]
         si[I_T] += 1
         si[I_END] = -1
         si[I_REACHED] = 0
         si[I_START] = -1
         cluster_mode = (mode & MODE_CLUSTER) != 0
-        inv_cell = sf[F_INV_CELL]
+        inv_cell = kf[G_INV_CELL]
         j_near = -1
         d_near = np.inf
         current = -1
@@ -575,7 +593,7 @@ if AVAILABLE:
             j_near, d_near = grid_nearest(centres, vec, grid_dims, inv_cell, grid_head,
                                           grid_links, grid_q)  # fmt: skip
             # s' is in a cluster's subgoal before the clusters move (a founding vector: none)
-            current = j_near if d_near <= sf[F_THRESHOLD] else -1
+            current = j_near if d_near <= kf[G_THRESHOLD] else -1
         if n_m:
             for m in range(n_m):
                 status[2, m] = status[0, m]  # could m have started in s
@@ -602,39 +620,39 @@ if AVAILABLE:
         # 1. the primitive taken
         touch_rows(w, touched, column_init, phi, ncol)
         current_q = column_sum(w, phi, a)
-        add_to_column(w, phi, a, sf[F_STEP] * (reward + gamma * best_next - current_q))
+        add_to_column(w, phi, a, kf[G_STEP] * (reward + gamma * best_next - current_q))
         running = si[I_RUNNING]
-        macro_values = si[I_MACRO_VALUES]
+        macro_values = ki[C_MACRO_VALUES]
         if n_m and macro_values != MV_SMDP:  # intra-option: qm2 still holds Q_m(s, ·)
             for m in range(n_m):
                 if status[2, m] and _takes(qm2[m], n_p, a):
                     col = n_p + m
                     u = best_next if reached[m] else q2[col]
                     current_q = column_sum(w, phi, col)
-                    add_to_column(w, phi, col, sf[F_STEP] * (reward + gamma * u - current_q))
+                    add_to_column(w, phi, col, kf[G_STEP] * (reward + gamma * u - current_q))
         if n_m:
             code_observation(obs, macro_coding, phi2_m)
             bank_values(bank_w, phi2_m, n_m, qm2)
             # 2. the macros' own values: all of them, or only the running one
-            if si[I_OFF_POLICY]:
+            if ki[C_OFF_POLICY]:
                 first, last = 0, n_m
             else:
                 first, last = (running, running + 1) if running >= 0 else (0, 0)
-            bank_learn(bank_w, phi_m, a, reached, qm2, sf[F_MACRO_STEP], gamma, first, last)
+            bank_learn(bank_w, phi_m, a, reached, qm2, kf[G_MACRO_STEP], gamma, first, last)
             # 3. the running macro
             if running >= 0:
                 m = running
                 sf[F_RETURN] += gamma ** np.float64(si[I_AGE]) * reward
                 si[I_AGE] += 1
                 done = reached[m]
-                if _macro_ends(done, si[I_AGE], si[I_TIMEOUT], si[I_INTERRUPT], q2[n_p + m],
-                               best_next, sf[F_MARGIN]):  # fmt: skip
+                if _macro_ends(done, si[I_AGE], ki[C_TIMEOUT], ki[C_INTERRUPT], q2[n_p + m],
+                               best_next, kf[G_MARGIN]):  # fmt: skip
                     if macro_values != MV_INTRA:
                         col = n_p + m
                         touch_rows(w, touched, column_init, macro_phi, ncol)
                         current_q = column_sum(w, macro_phi, col)
                         target = sf[F_RETURN] + gamma ** np.float64(si[I_AGE]) * best_next
-                        add_to_column(w, macro_phi, col, sf[F_STEP] * (target - current_q))
+                        add_to_column(w, macro_phi, col, kf[G_STEP] * (target - current_q))
                     si[I_END] = m
                     si[I_REACHED] = 1 if done else 0
                     running = -1
@@ -643,10 +661,10 @@ if AVAILABLE:
         phi[:] = phi2
         if cluster_mode:  # cluster perceptual input (AdaptiveKMeans.observe)
             si[I_CLUSTER], si[I_NCLUSTERS] = cluster_update(
-                centres, counts, si[I_NCLUSTERS], vec, j_near, d_near, sf[F_THRESHOLD],
+                centres, counts, si[I_NCLUSTERS], vec, j_near, d_near, kf[G_THRESHOLD],
                 grid_dims, inv_cell, grid_head, grid_links, grid_q,
             )  # fmt: skip
-            if si[I_AUTO] and n_m:
+            if ki[C_AUTO] and n_m:
                 for m in range(n_m):
                     if available[m]:
                         stats[0, m] += 1
@@ -654,7 +672,8 @@ if AVAILABLE:
                             stats[1, m] += 1
         if not (mode & MODE_ACT):
             return -1
-        return _choose_action(si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi,
+        return _choose_action(settings, si, sf, raw, rs, q2, qm2, options, ties, scratch,
+                              available, phi,
                               macro_phi, n_p, n_m, running)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
@@ -678,8 +697,8 @@ if AVAILABLE:
 
     @numba.njit(cache=True, nogil=True)
     def _choose_action(
-        si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi, macro_phi, n_p, n_m,
-        running,
+        settings, si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi, macro_phi,
+        n_p, n_m, running,
     ):  # fmt: skip
         """4. The next primitive action: the running macro's greedy one, else ε-greedy over the
         primitives and the available macros (ties at random); a macro chosen starts now. The
@@ -699,8 +718,8 @@ if AVAILABLE:
             if si[I_FORCE] >= 0:  # a scripted choice (MacroQAgent.force_choices): no draw
                 col = si[I_FORCE]
                 si[I_FORCE] = -1
-            elif _random(raw, rs) < sf[F_EPSILON]:
-                n_pick = n_p if si[I_EXPLORE] == EXPLORE_PRIMITIVES else n_o
+            elif _random(raw, rs) < settings.floats[G_EPSILON]:
+                n_pick = n_p if settings.ints[C_EXPLORE] == EXPLORE_PRIMITIVES else n_o
                 col = options[_integers(raw, rs, n_pick)]
             else:
                 for k in range(n_o):
@@ -720,17 +739,18 @@ if AVAILABLE:
         return action
 
     @numba.njit(cache=True, nogil=True)
-    def agent_act(obs, mode, si, sf, raw, rs, values, coding, macro_coding, work, subgoals,
-                  clusters):  # fmt: skip
+    def agent_act(obs, mode, settings, si, sf, raw, rs, values, coding, macro_coding, work,
+                  subgoals, clusters):  # fmt: skip
         """Choose the next action outside a learning step: the first one (``ACT_FEATURES |
         ACT_VALUES``), or after discovery changed the macros (``ACT_VALUES``). Without
         ``ACT_VALUES`` it chooses from the values and the macros' status ``agent_step`` left;
         with it, both are recomputed in ``obs`` (a cluster subgoal compares with
         ``si[I_CLUSTER]``, the cluster after this step's k-means update). Same arguments as
         ``agent_step`` (without the reward)."""
+        ki = settings.ints
         w, touched, column_init, bank_w = values
         phi, phi_m, q2, qm2, status = work.phi, work.phi_m, work.q2, work.qm2, work.status
-        n_p = si[I_NP]
+        n_p = ki[C_NP]
         ncol = si[I_NCOL]
         n_m = ncol - n_p
         si[I_START] = -1
@@ -745,5 +765,6 @@ if AVAILABLE:
             if n_m:
                 bank_values(bank_w, phi_m, n_m, qm2)
                 macro_status(obs, si[I_CLUSTER], subgoals.ints, subgoals.floats, n_m, status)
-        return _choose_action(si, sf, raw, rs, q2, qm2, work.options, work.ties, work.choice,
+        return _choose_action(settings, si, sf, raw, rs, q2, qm2, work.options, work.ties,
+                              work.choice,
                               status[0], phi, work.macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip

@@ -245,26 +245,29 @@ class MacroQAgent:
             self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity
         )
         cfg = self.config
-        # the agent's scalars, in arrays the fused kernel shares (see _kernels.I_* and F_*)
+        # the agent's configuration and scalar state, in the arrays the compiled step reads
+        # (_kernels.Settings, and the I_*/F_* slots of the state)
+        self._settings = K.Settings(
+            np.zeros(K.N_CONFIG_INT, dtype=np.int64), np.zeros(K.N_CONFIG_FLOAT)
+        )
+        ki, kf = self._settings
+        ki[K.C_NP] = n_primitives
+        ki[K.C_TIMEOUT] = cfg.macro_timeout
+        ki[K.C_OFF_POLICY] = cfg.macro_off_policy
+        ki[K.C_EXPLORE] = K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
+        ki[K.C_INTERRUPT] = cfg.interruption
+        ki[K.C_MACRO_VALUES] = _MACRO_VALUES[cfg.macro_values]
+        kf[K.G_STEP] = cfg.alpha / self.coder.n_active
+        kf[K.G_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
+        kf[K.G_GAMMA] = cfg.gamma
+        kf[K.G_EPSILON] = cfg.epsilon
+        kf[K.G_MARGIN] = cfg.interruption_margin
         self._si = np.zeros(K.N_INT, dtype=np.int64)
         self._sf = np.zeros(K.N_FLOAT)
         self._si[K.I_RUNNING] = -1
         self._si[K.I_FORCE] = -1
-        self._si[K.I_NP] = n_primitives
         self._si[K.I_NCOL] = n_primitives
-        self._si[K.I_TIMEOUT] = cfg.macro_timeout
-        self._si[K.I_OFF_POLICY] = cfg.macro_off_policy
-        self._sf[K.F_STEP] = cfg.alpha / self.coder.n_active
-        self._sf[K.F_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
-        self._sf[K.F_GAMMA] = cfg.gamma
-        self._sf[K.F_EPSILON] = cfg.epsilon
-        self._si[K.I_EXPLORE] = (
-            K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
-        )
-        self._si[K.I_INTERRUPT] = cfg.interruption
-        self._si[K.I_MACRO_VALUES] = _MACRO_VALUES[cfg.macro_values]
         self._si[K.I_CLUSTER] = -1
-        self._sf[K.F_MARGIN] = cfg.interruption_margin
         self._rng = RandomStream(seed)
         self._phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._phi_m = np.zeros(self.macro_coder.n_active, dtype=np.int64)
@@ -274,14 +277,22 @@ class MacroQAgent:
         for g in subgoals:
             self.add_macro(g)
 
-    # ---- scalar state (views of the arrays the fused kernel shares) ----------------------------
+    # ---- scalar state (views of the state arrays the compiled step shares) ---------------------
     t = _Slot("_si", K.I_T, int, "Steps learnt from.")
     running_macro = _Slot("_si", K.I_RUNNING, int, "Index of the running macro, or -1.")
     _action = _Slot("_si", K.I_ACTION, int, "The last primitive action chosen.")
     _macro_age = _Slot("_si", K.I_AGE, int, "Steps the running macro has run.")
     _macro_return = _Slot("_sf", K.F_RETURN, float, "The running macro's discounted return so far.")
-    _step = _Slot("_sf", K.F_STEP, float, "α per active main feature.")
-    _macro_step = _Slot("_sf", K.F_MACRO_STEP, float, "α_m per active macro feature.")
+
+    @property
+    def _step(self) -> float:
+        """α per active main feature."""
+        return float(self._settings.floats[K.G_STEP])
+
+    @property
+    def _macro_step(self) -> float:
+        """α_m per active macro feature."""
+        return float(self._settings.floats[K.G_MACRO_STEP])
 
     # ---- macros ------------------------------------------------------------------------------
     @property
@@ -341,7 +352,7 @@ class MacroQAgent:
 
     # ---- the fused path ----------------------------------------------------------------------
     def _bind_fused(self) -> tuple:
-        """The state records of the compiled step (``_kernels.Values``, ``Coding``,
+        """The state records of the compiled step (``_kernels.Settings``, ``Values``, ``Coding``,
         ``Workspace``, ``Subgoals``, ``Clusters``), in ``agent_step``'s order: the one place
         they are assembled, rebuilt whenever an array in them was reallocated (new columns,
         more macros or clusters), which is what ``_fused_args = None`` asks for."""
@@ -357,7 +368,7 @@ class MacroQAgent:
         )  # fmt: skip
         self._work = work
         self._fused_args = (
-            self._si, self._sf, self._rng.raw, self._rng.state,
+            self._settings, self._si, self._sf, self._rng.raw, self._rng.state,
             K.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
             self.coder.packed(), self.macro_coder.packed(), work,
             K.Subgoals(*self.bank.subgoal_codes), self._clusters(),

@@ -42,6 +42,33 @@ def test_presets():
         preset("huge")
 
 
+def test_the_improved_preset_runs_every_kind_with_the_macro_levers_set(tmp_path):
+    improved = preset("improved")
+    assert (improved.runs, improved.steps) == (30, 1_000_000)
+    assert (
+        improved.learning.macro_values == "intra_option"
+        and improved.discovery.subgoal == "approach"
+    )
+    assert {"acquire-paper", "acquire-unreachable", "doorway-paper"} <= set(improved.agents)
+    out = tmp_path / "imp"
+    assert main(["run", "--preset", "improved", "--out", str(out), "--runs", "1", "--steps",
+                 "2000", "--curve-stride", "500", "--workers", "1", "--no-plot"]) == 0  # fmt: skip
+    runs = {r["agent"] for r in json.loads((out / "summary.json").read_text())["runs"]}
+    assert runs == set(improved.agents)
+    assert 'macro_values = "intra_option"' in (out / "config.toml").read_text()
+
+
+def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
+    cfg = with_overrides(ExperimentConfig(), ["macro_values=both", "subgoal=region",
+                                              "new_macro_value=zero", "subgoal_initiation=room"])  # fmt: skip
+    path = tmp_path / "c.toml"
+    path.write_text(config_to_toml(cfg))
+    back = config_from_toml(path)
+    assert back.learning == cfg.learning and back.discovery == cfg.discovery
+    with pytest.raises(ConfigError, match="subgoal"):
+        with_overrides(ExperimentConfig(), ["subgoal=doorway"])
+
+
 def test_overrides_are_validated():
     cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false"])
     assert cfg.learning.alpha == 0.1 and cfg.filter == "auto"

@@ -156,7 +156,8 @@ def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: 
 
     rng = RandomStream(np.random.SeedSequence(seed))
     si, sf = np.zeros(K.N_INT, dtype=np.int64), np.zeros(K.N_FLOAT)
-    sf[K.F_EPSILON] = epsilon
+    settings = K.Settings(np.zeros(K.N_CONFIG_INT, dtype=np.int64), np.zeros(K.N_CONFIG_FLOAT))
+    settings.floats[K.G_EPSILON] = epsilon
     n_m = len(available)
     qm = np.zeros((max(1, n_m), 2))
     buf = [np.zeros(2 + n_m, dtype=np.int64) for _ in range(2)]
@@ -165,7 +166,8 @@ def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: 
     for _ in range(n):
         si[K.I_RUNNING] = si[K.I_START] = si[K.I_FORCE] = -1
         rng.reserve()
-        a = K._choose_action(si, sf, rng.raw, rng.state, q, qm, buf[0], buf[1], np.zeros(2 + n_m),
+        a = K._choose_action(settings, si, sf, rng.raw, rng.state, q, qm, buf[0], buf[1],
+                             np.zeros(2 + n_m),
                              available, phi, phi.copy(), 2, n_m, -1)  # fmt: skip
         picked.append(2 + int(si[K.I_START]) if si[K.I_START] >= 0 else int(a))
     return picked
