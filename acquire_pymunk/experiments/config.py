@@ -248,7 +248,10 @@ def config_to_toml(config: ExperimentConfig, scenario_file: str | None = None) -
 def config_from_toml(path: str | Path) -> ExperimentConfig:
     """Read a config written by :func:`config_to_toml` (names the file on any error).
 
-    A relative ``scenario`` path that names a file beside the config is taken from there.
+    A relative ``scenario`` path that names a file beside the config is taken from there. A
+    macro lever the file does not name (:data:`~.registry.PAPER_LEARNING`,
+    :data:`~.registry.PAPER_DISCOVERY`) takes the paper's value: such a file was written before
+    the lever existed, when every run had the paper's configuration.
     """
     path = Path(path)
     try:
@@ -259,8 +262,10 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
             beside = path.parent / world
             if beside.is_file():
                 data["scenario"] = str(beside)
-        learning = LearningConfig(**data.pop("learning", {}))
-        discovery = DiscoveryConfig(**data.pop("discovery", {}))
+        # a file without the macro levers predates them: its runs had the paper's values, not
+        # today's defaults (reading them as defaults would let a resume mix configurations)
+        learning = LearningConfig(**{**PAPER_LEARNING, **data.pop("learning", {})})
+        discovery = DiscoveryConfig(**{**PAPER_DISCOVERY, **data.pop("discovery", {})})
         if "agents" in data:
             data["agents"] = tuple(data["agents"])
         return ExperimentConfig(**data, learning=learning, discovery=discovery)

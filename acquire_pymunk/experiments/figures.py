@@ -42,6 +42,8 @@ __all__ = [
 # distinct line styles keep means that coincide visible (run k of every agent shares a seed)
 _LINE_STYLES = ("-", (0, (5, 2)), "-.", (0, (1, 1.5)), (0, (8, 2, 1, 2)), (0, (3, 1, 1, 1, 1, 1)))
 _OTHER_RUNS_COLOUR = "#f77f00"
+"""The colour of the runs without frequent-tile subgoals, for the first discovering agent (the
+others get a lighter shade of their own colour)."""
 _REFERENCE_STYLE = (0, (6, 3))
 
 
@@ -187,6 +189,14 @@ def reward_rate(result: RunResult, window: int = RATE_WINDOW) -> tuple[np.ndarra
     return steps[k:], rate
 
 
+def _lighter(colour: str, amount: float = 0.45) -> tuple[float, float, float]:
+    """``colour`` mixed with white."""
+    from matplotlib.colors import to_rgb
+
+    r, g, b = to_rgb(colour)
+    return (r + (1 - r) * amount, g + (1 - g) * amount, b + (1 - b) * amount)
+
+
 def _mean_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Mean over runs (axis 0) and the half-width of its 95 % Student-t interval."""
     mean = series.mean(axis=0)
@@ -225,7 +235,8 @@ def _groups(
                 if both
                 else f"{spec.description} (no run has a subgoal on a tile chosen ≥ {t}×)"
             )
-            groups.append((_OTHER_RUNS_COLOUR, 1.6, f"{label} (n={len(partition.other)})",
+            other = _OTHER_RUNS_COLOUR if agent == next(iter(partitions)) else _lighter(spec.colour)
+            groups.append((other, 1.6, f"{label} (n={len(partition.other)})",
                            partition.other))  # fmt: skip
     return groups
 
@@ -252,12 +263,15 @@ def fig2_right(
         by_agent: every agent's runs; reference agents (the scripted forager) become dashed
             reference lines.
     """
-    fig = Figure(figsize=(13.0, 5.2), layout="constrained")
+    groups = _groups(partitions, by_agent)
+    references = sum(agent_spec(a).role is AgentRole.REFERENCE for a in by_agent)
+    legend_rows = math.ceil((len(groups) + references) / 2)
+    fig = Figure(figsize=(13.0, 4.9 + 0.2 * legend_rows), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, 2)
     ax_cum, ax_rate = axes
     top = {ax_cum: 0.0, ax_rate: 0.0}
-    for i, (colour, lw, label, runs) in enumerate(_groups(partitions, by_agent)):
+    for i, (colour, lw, label, runs) in enumerate(groups):
         ls = _LINE_STYLES[i % len(_LINE_STYLES)]
         for slot, steps, series in _panels(runs):
             ax = axes[slot]
@@ -292,7 +306,9 @@ def fig2_right(
     for ax, title in ((ax_cum, "Cumulative reward"), (ax_rate, "Learning speed")):
         notes = off_scale[ax]
         ax.set_title(title + (f"\n({'; '.join(notes)})" if notes else ""), fontsize=10.5)
-    ax_cum.legend(loc="upper left", fontsize=8.5)
+    handles, labels = ax_cum.get_legend_handles_labels()
+    # below the panels, so that no legend hides a curve however many groups there are
+    fig.legend(handles, labels, loc="outside lower center", ncols=2, fontsize=8.5, frameon=False)
     world = f" on {scenario_name}" if scenario_name else ""
     split = "; acQuire-macros runs split by where their subgoals lie" if partitions else ""
     fig.suptitle(

@@ -292,3 +292,20 @@ def test_dask_scheduler_from_the_environment(dask_scheduler, tmp_path, monkeypat
     monkeypatch.setenv("DASK_SCHEDULER_ADDRESS", dask_scheduler)
     assert main(["run", "--agent", "scripted", *TINY, "--no-plot", "--out", str(tmp_path)]) == 0
     assert len(load_results(tmp_path)) == 2
+
+
+def test_a_config_written_before_the_macro_levers_reads_as_the_papers(tmp_path):
+    """An experiment folder from before issue 12 ran the paper's configuration: its config.toml
+    lacks the levers, and reading them as today's defaults would let a resume mix the two."""
+    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
+
+    text = config_to_toml(preset("paper"))
+    kept = [
+        line for line in text.splitlines()
+        if line.split(" = ")[0] not in {*PAPER_LEARNING, *PAPER_DISCOVERY}
+    ]  # fmt: skip
+    path = tmp_path / "config.toml"
+    path.write_text("\n".join(kept) + "\n")
+    old = config_from_toml(path)
+    assert old == preset("paper")
+    assert old.learning.macro_values == "smdp" and old.discovery.subgoal == "cluster"
