@@ -768,3 +768,53 @@ if AVAILABLE:
         return _choose_action(settings, si, sf, raw, rs, q2, qm2, work.options, work.ties,
                               work.choice,
                               status[0], phi, work.macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip
+
+    # ---- the Python boundary ---------------------------------------------------------------
+    # numba's dispatcher types array arguments in C but tuple arguments in Python, which cost
+    # the primitive agent 30 % of its speed with the records passed whole; so Python passes
+    # the records' arrays one by one (``flat_records``) and these two rebuild them (free).
+    @numba.njit(cache=True, nogil=True)
+    def step_flat(
+        obs, reward, mode, k_ints, k_floats, si, sf, raw, rs,
+        w, touched, column_init, bank_w,
+        c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
+        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+        g_ints, g_floats,
+        centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
+    ):  # fmt: skip
+        """``agent_step`` with the records' arrays one by one, in ``flat_records`` order."""
+        return agent_step(
+            obs, reward, mode, Settings(k_ints, k_floats), si, sf, raw, rs,
+            Values(w, touched, column_init, bank_w),
+            Coding(c_floats, c_ints, c_tilings, c_hashing),
+            Coding(m_floats, m_ints, m_tilings, m_hashing),
+            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice),
+            Subgoals(g_ints, g_floats),
+            Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
+        )  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
+    def act_flat(
+        obs, mode, k_ints, k_floats, si, sf, raw, rs,
+        w, touched, column_init, bank_w,
+        c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
+        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+        g_ints, g_floats,
+        centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
+    ):  # fmt: skip
+        """``agent_act`` with the records' arrays one by one, in ``flat_records`` order."""
+        return agent_act(
+            obs, mode, Settings(k_ints, k_floats), si, sf, raw, rs,
+            Values(w, touched, column_init, bank_w),
+            Coding(c_floats, c_ints, c_tilings, c_hashing),
+            Coding(m_floats, m_ints, m_tilings, m_hashing),
+            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice),
+            Subgoals(g_ints, g_floats),
+            Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
+        )  # fmt: skip
+
+
+def flat_records(*parts: object) -> tuple:
+    """The arrays of ``parts`` (records and plain arrays), in order: ``step_flat``'s and
+    ``act_flat``'s arguments after the observation, reward and mode."""
+    return tuple(a for p in parts for a in (p if isinstance(p, tuple) else (p,)))

@@ -355,7 +355,9 @@ class MacroQAgent:
         """The state records of the compiled step (``_kernels.Settings``, ``Values``, ``Coding``,
         ``Workspace``, ``Subgoals``, ``Clusters``), in ``agent_step``'s order: the one place
         they are assembled, rebuilt whenever an array in them was reallocated (new columns,
-        more macros or clusters), which is what ``_fused_args = None`` asks for."""
+        more macros or clusters), which is what ``_fused_args = None`` asks for. The compiled
+        step gets their arrays one by one (``_kernels.flat_records``: numba dispatches arrays
+        faster than tuples)."""
         cap = max(1, self.bank._w.shape[0])
         cols = self.q._w.shape[1]
         work = K.Workspace(
@@ -367,12 +369,13 @@ class MacroQAgent:
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
         )  # fmt: skip
         self._work = work
-        self._fused_args = (
+        self._records = (
             self._settings, self._si, self._sf, self._rng.raw, self._rng.state,
             K.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
             self.coder.packed(), self.macro_coder.packed(), work,
             K.Subgoals(*self.bank.subgoal_codes), self._clusters(),
         )  # fmt: skip
+        self._fused_args = K.flat_records(*self._records)
         return self._fused_args
 
     def _clusters(self) -> K.Clusters:
@@ -390,7 +393,7 @@ class MacroQAgent:
         args = self._fused_args or self._bind_fused()
         self._rng.reserve()
         self._next_forced()
-        action = K.agent_step(obs, float(reward), mode, *args)
+        action = K.step_flat(obs, float(reward), mode, *args)
         si = self._si
         if si[K.I_END] >= 0:
             m, done = int(si[K.I_END]), bool(si[K.I_REACHED])
@@ -405,7 +408,7 @@ class MacroQAgent:
         args = self._fused_args or self._bind_fused()
         self._rng.reserve()
         self._next_forced()
-        action = K.agent_act(obs, mode, *args)
+        action = K.act_flat(obs, mode, *args)
         if self._si[K.I_START] >= 0:
             self.bank.records[int(self._si[K.I_START])].executions += 1
         return action

@@ -116,3 +116,23 @@ def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
                 assert gd2 > threshold
             km.observe(x)
         assert km.n > 10
+
+
+def test_the_flat_boundary_takes_every_array_of_the_records_in_order():
+    """step_flat/act_flat rebuild the records from their arrays: one parameter per field."""
+    import inspect
+
+    from acquire_pymunk.learning import _kernels as K
+
+    fields = [
+        *(f"k_{f}" for f in K.Settings._fields), "si", "sf", "raw", "rs", *K.Values._fields,
+        *(f"c_{f}" for f in K.Coding._fields), *(f"m_{f}" for f in K.Coding._fields),
+        *K.Workspace._fields, *(f"g_{f}" for f in K.Subgoals._fields), *K.Clusters._fields,
+    ]  # fmt: skip
+    for fn, lead in ((K.step_flat, ["obs", "reward", "mode"]), (K.act_flat, ["obs", "mode"])):
+        params = list(inspect.signature(getattr(fn, "py_func", fn)).parameters)
+        assert params == lead + fields
+    agent = ap.PrimitiveQAgent(
+        ap.load_scenario("two_rooms"), ap.ForagingEnv().observation_names, 13
+    )
+    assert len(agent._bind_fused()) == len(fields)
