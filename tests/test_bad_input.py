@@ -271,7 +271,10 @@ def test_a_scheduler_with_nothing_listening_fails_within_ten_seconds(tmp_path, c
 
 def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
     out = tmp_path / "exp"
-    args = ["run", "--agent", "primitive", "scripted", "--runs", "6", "--steps", "20000",
+    # with 12 runs of 20k steps this once exited 0 on a fresh clone (cause not found; a race
+    # with the end of the experiment is one candidate): more work rules that one out, and the
+    # assertion's message records what happened if it recurs
+    args = ["run", "--agent", "primitive", "scripted", "--runs", "8", "--steps", "100000",
             "--workers", "2", "--no-plot", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(
         [sys.executable, "-m", "acquire_pymunk.cli", *args],
@@ -286,12 +289,12 @@ def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
     os.killpg(proc.pid, signal.SIGINT)
     _, err = proc.communicate(timeout=30)
     kept = len(list((out / "runs").glob("*.npz")))
-    assert proc.returncode == 130
+    assert proc.returncode == 130, f"exit {proc.returncode} with {kept} runs kept: {err[-500:]}"
     assert err.strip() == (
         f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
         "run the same command again to resume"
     )
-    assert 1 <= kept < 12 and not list((out / "runs").glob(".*.tmp"))
+    assert 1 <= kept < 16 and not list((out / "runs").glob(".*.tmp"))
 
 
 # ---- errors inside worker processes -------------------------------------------------------------
