@@ -271,10 +271,7 @@ def test_a_scheduler_with_nothing_listening_fails_within_ten_seconds(tmp_path, c
 
 def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
     out = tmp_path / "exp"
-    # with 12 runs of 20k steps this once exited 0 on a fresh clone (cause not found; a race
-    # with the end of the experiment is one candidate): more work rules that one out, and the
-    # assertion's message records what happened if it recurs
-    args = ["run", "--agent", "primitive", "scripted", "--runs", "8", "--steps", "100000",
+    args = ["run", "--agent", "primitive", "scripted", "--runs", "6", "--steps", "20000",
             "--workers", "2", "--no-plot", "--out", str(out)]  # fmt: skip
     proc = subprocess.Popen(
         [sys.executable, "-m", "acquire_pymunk.cli", *args],
@@ -282,6 +279,9 @@ def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
         stderr=subprocess.PIPE,
         text=True,
         start_new_session=True,
+        # a test run started in the background (`make test &`) ignores SIGINT, and a child
+        # inherits that: give the child the default, as a terminal would
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
     )
     deadline = time.monotonic() + 120
     while not glob.glob(str(out / "runs" / "*.npz")) and time.monotonic() < deadline:
@@ -294,7 +294,7 @@ def test_ctrl_c_says_how_many_runs_are_kept_and_exits_130(tmp_path):
         f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
         "run the same command again to resume"
     )
-    assert 1 <= kept < 16 and not list((out / "runs").glob(".*.tmp"))
+    assert 1 <= kept < 12 and not list((out / "runs").glob(".*.tmp"))
 
 
 # ---- errors inside worker processes -------------------------------------------------------------
