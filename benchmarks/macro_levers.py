@@ -29,7 +29,6 @@ from acquire_pymunk.experiments.registry import (
     AGENT_KINDS,
     PAPER_DISCOVERY,
     PAPER_LEARNING,
-    AgentRole,
     AgentSpec,
     Variant,
     register_agent,
@@ -106,13 +105,10 @@ def register_variants() -> None:
     for name, (base, learning, discovery, text) in VARIANTS.items():
         if name == "primitive":
             continue
-        role = AGENT_KINDS[base].role
+        spec = AGENT_KINDS[base]
         register_agent(
-            AgentSpec(
-                name, text, Variant(base, learning, discovery),
-                AgentRole.LEARNER if role is AgentRole.REFERENCE else role,
-                records_subgoals=AGENT_KINDS[base].records_subgoals,
-            ),
+            AgentSpec(name, text, Variant(base, learning, discovery), spec.role,
+                      records_subgoals=spec.records_subgoals),
             replace=True,
         )  # fmt: skip
 

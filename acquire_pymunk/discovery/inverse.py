@@ -136,7 +136,9 @@ class SubgoalMap:
                 return
             if self.macro_counts is None or len(self.macro_counts) != len(bank):
                 self.macro_counts = np.zeros((len(bank), self.ny, self.nx), dtype=np.int32)
-            self.macro_counts[bank.reached(obs), iy, ix] += 1
+            # the agent's compiled step has just tested every subgoal in obs
+            reached = getattr(agent, "macros_reached", None)
+            self.macro_counts[bank.reached(obs) if reached is None else reached, iy, ix] += 1
             return
         if cluster < 0:
             return

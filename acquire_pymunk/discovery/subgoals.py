@@ -119,7 +119,7 @@ def paper_filter(
 
 
 @dataclass
-class ClusterSubgoal:
+class ClusterSubgoal(_Compiled):
     """Reach a cluster of sensory space: the observation's nearest centre is ``cluster`` (the
     paper's subgoal).
 
@@ -137,13 +137,5 @@ class ClusterSubgoal:
         """The cluster subgoal as the compiled step tests it."""
         return SubgoalCode(_kernels.KIND_CLUSTER, self.cluster)
 
-    def _status(self, obs: np.ndarray) -> tuple[bool, bool]:
-        return _Compiled._status(self, obs, self.current[0])  # type: ignore[arg-type]
-
-    def reached(self, obs: np.ndarray) -> bool:
-        """Whether the current observation fell in the cluster."""
-        return self._status(obs)[1]
-
-    def available(self, obs: np.ndarray) -> bool:
-        """Anywhere but in the subgoal."""
-        return self._status(obs)[0]
+    def _status(self, obs: np.ndarray, current: int = -1) -> tuple[bool, bool]:
+        return super()._status(obs, self.current[0])

@@ -281,18 +281,14 @@ class MacroQAgent:
     t = _Slot("_si", K.I_T, int, "Steps learnt from.")
     running_macro = _Slot("_si", K.I_RUNNING, int, "Index of the running macro, or -1.")
     _action = _Slot("_si", K.I_ACTION, int, "The last primitive action chosen.")
-    _macro_age = _Slot("_si", K.I_AGE, int, "Steps the running macro has run.")
-    _macro_return = _Slot("_sf", K.F_RETURN, float, "The running macro's discounted return so far.")
 
     @property
-    def _step(self) -> float:
-        """α per active main feature."""
-        return float(self._settings.floats[K.G_STEP])
-
-    @property
-    def _macro_step(self) -> float:
-        """α_m per active macro feature."""
-        return float(self._settings.floats[K.G_MACRO_STEP])
+    def macros_reached(self) -> np.ndarray:
+        """Per macro, whether its subgoal holds in the observation of the last choice, as the
+        compiled step found it (a view; for observers, which need not test it again)."""
+        if self._fused_args is None:
+            self._bind_fused()
+        return self._work.status[1, : self.n_macros]
 
     # ---- macros ------------------------------------------------------------------------------
     @property
@@ -369,13 +365,12 @@ class MacroQAgent:
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
         )  # fmt: skip
         self._work = work
-        self._records = (
+        self._fused_args = K.flat_records(
             self._settings, self._si, self._sf, self._rng.raw, self._rng.state,
             K.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
             self.coder.packed(), self.macro_coder.packed(), work,
             K.Subgoals(*self.bank.subgoal_codes), self._clusters(),
         )  # fmt: skip
-        self._fused_args = K.flat_records(*self._records)
         return self._fused_args
 
     def _clusters(self) -> K.Clusters:
