@@ -127,6 +127,7 @@ class AcquireMacrosAgent(MacroQAgent):
         # per macro, in column order (room for max_macros; the views below show the live ones)
         self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
         self._band = _band_positions(self.names, self._cidx, self._cweight, d)
+        self._room_pos = [self.names[i] for i in self._cidx].index("room")
         self._recent_success = np.zeros(0)
         ki, kf = self._settings
         ki[K.C_AUTO] = self.filter.counts_greedy_wins
@@ -254,10 +255,16 @@ class AcquireMacrosAgent(MacroQAgent):
             centre=proposal.centre.tolist(),
             support=proposal.support,
             visit_share=proposal.visit_share,
+            room=self.room_of(proposal),
         )
         self._stats[:, m] = 0
         self._recent_success = np.append(self._recent_success, 1.0)  # the benefit of the doubt
         return m
+
+    def room_of(self, proposal: MacroProposal) -> int:
+        """The room of a proposal's cluster, read from its centre."""
+        pos = self._room_pos
+        return round(float(proposal.centre[pos]) / self._cweight[pos])
 
     def _subgoal_of(self, proposal: MacroProposal) -> ClusterSubgoal | BandSubgoal:
         """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``).
@@ -277,8 +284,8 @@ class AcquireMacrosAgent(MacroQAgent):
         g, kind = proposal.cluster, self.discovery.subgoal
         if kind == "cluster":
             return ClusterSubgoal(g, f"cluster-{g}", self._current)
-        room_pos, door_pos, room_index, door_index = self._band
-        room = round(float(proposal.centre[room_pos]) / self._cweight[room_pos])
+        _, door_pos, room_index, door_index = self._band
+        room = self.room_of(proposal)
         d_c = float(proposal.centre[door_pos]) / self._cweight[door_pos]
         r = self.discovery.subgoal_radius_scale * float(np.sqrt(self.discovery.cluster_threshold))
         low, high = {

@@ -3,6 +3,8 @@
 ``paper``: a subgoal is new (no existing macro has it or one within the cluster distance of it) and
 there are fewer than ``max_macros`` macros.
 
+``room``: the paper's test, and at most one macro per room (:class:`RoomFilter`).
+
 ``auto`` keeps only the macros whose subgoals look like bottlenecks, in two stages:
 
 1. **at proposal, a contrast** (in the spirit of diverse density): a cluster that fills much of the
@@ -46,6 +48,7 @@ __all__ = [
     "DiscoveryConfig",
     "MacroFilter",
     "PaperFilter",
+    "RoomFilter",
     "chance_support",
     "excess_support",
     "filter_named",
@@ -90,6 +93,25 @@ class PaperFilter(MacroFilter):
         return paper_filter(
             proposal, existing, clusters.tolist(), d.cluster_threshold, d.max_macros
         )
+
+
+class RoomFilter(PaperFilter):
+    """``room``: the paper's test, and at most one macro per room, the first subgoal found there.
+
+    acQuire proposes many subgoals around one doorway (up to ``max_macros`` in two_rooms, most
+    within 2 ft of each other): each takes a share of the exploration and of the choices while
+    its own policy learns. With heading-free ``approach`` subgoals every such macro of a room
+    reaches the same band of door distance, so one per room keeps what they share.
+    """
+
+    name = "room"
+    description = "the paper's, and at most one macro per room (the first subgoal found there)"
+
+    def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
+        if not super().accept(agent, proposal):
+            return False
+        room = agent.room_of(proposal)
+        return all(rec.extra.get("room") != room for rec in agent.macros)
 
 
 class AutoFilter(PaperFilter):
@@ -154,6 +176,7 @@ def filter_named(name: str) -> MacroFilter:
 
 register_filter(PaperFilter())
 register_filter(AutoFilter())
+register_filter(RoomFilter())
 
 
 MAX_MACROS = 200
@@ -190,7 +213,7 @@ class DiscoveryConfig:
     max_macros: int = 20
     """No macro is created beyond this many."""
     filter: str = "paper"
-    """A filter-macro in :data:`FILTERS`: ``paper`` or ``auto``."""
+    """A filter-macro in :data:`FILTERS`: ``paper``, ``auto`` or ``room``."""
     min_excess_support: float = 0.3
     """``auto``: support above chance a subgoal needs."""
     prune_every: int = 1000

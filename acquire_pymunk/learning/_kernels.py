@@ -36,9 +36,11 @@ __all__ = [
 
 # Positions in the agent's settings record (set once, at construction) ...
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = range(7)
-N_CONFIG_INT = 7
+C_INTRA_WEIGHT = 7
+N_CONFIG_INT = 8
 G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
-N_CONFIG_FLOAT = 7
+G_MACRO_GAMMA = 7
+N_CONFIG_FLOAT = 8
 # ... and in its state arrays (``si``, ``sf``: what changes step by step, and the step's events)
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -51,6 +53,8 @@ EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
 """``settings.ints[C_EXPLORE]``: what an ε-random choice picks from (``_choose_action``)."""
 MV_SMDP, MV_INTRA, MV_BOTH = 0, 1, 2
 """``settings.ints[C_MACRO_VALUES]``: how the macros' main values learn (``agent_step``)."""
+IW_GREEDY, IW_PROBABILITY = 0, 1
+"""``settings.ints[C_INTRA_WEIGHT]``: how much an intra-option update counts (``agent_step``)."""
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_IN_ROOM_ONLY = 0, 1, 2, 3, 4, 5
 N_SG_INT = 6
 SG_LOW, SG_HIGH = 0, 1
@@ -76,10 +80,10 @@ class Settings(NamedTuple):
 
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, count greedy wins,
-    exploration rule, interruption, how macro values learn."""
+    exploration rule, interruption, how macro values learn, the intra-option weight."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
-    grid's inverse cell size, the interruption margin."""
+    grid's inverse cell size, the interruption margin, the macros' own discount γ_m."""
 
 
 class Coding(NamedTuple):
@@ -561,9 +565,12 @@ if AVAILABLE:
         - ``MV_INTRA``: intra-option learning (Sutton, Precup & Singh 1998), on every step and
           for every macro ``m`` that could have started in ``s`` and whose own greedy policy
           takes ``a`` there (``Q_m(s, a) = max_c Q_m(s, c)``), running or not:
-          ``Q(s, m) += α/n [r + γ U(s', m) − Q(s, m)]`` with ``U(s', m) = max_b Q(s', b)``
+          ``Q(s, m) += w α/n [r + γ U(s', m) − Q(s, m)]`` with ``U(s', m) = max_b Q(s', b)``
           where ``m``'s subgoal holds in ``s'`` (it terminates) and ``Q(s', m)`` elsewhere;
-          no SMDP update;
+          no SMDP update. ``w`` is 1 (``IW_GREEDY``) or the probability that ``m``'s policy,
+          breaking ties at random, takes ``a`` (``IW_PROBABILITY``: ``1/k`` for ``k`` tied
+          maxima, so that an untrained macro, whose values all tie, does not learn from every
+          step as if each action were its own);
         - ``MV_BOTH``: the intra-option updates, then the SMDP update.
         """
         ki, kf = settings.ints, settings.floats
@@ -624,12 +631,16 @@ if AVAILABLE:
         running = si[I_RUNNING]
         macro_values = ki[C_MACRO_VALUES]
         if n_m and macro_values != MV_SMDP:  # intra-option: qm2 still holds Q_m(s, ·)
+            by_probability = ki[C_INTRA_WEIGHT] == IW_PROBABILITY
             for m in range(n_m):
-                if status[2, m] and _takes(qm2[m], n_p, a):
+                share = _policy_share(qm2[m], n_p, a) if status[2, m] else 0.0
+                if share > 0.0:
+                    weight = share if by_probability else 1.0
                     col = n_p + m
                     u = best_next if reached[m] else q2[col]
                     current_q = column_sum(w, phi, col)
-                    add_to_column(w, phi, col, kf[G_STEP] * (reward + gamma * u - current_q))
+                    delta = kf[G_STEP] * (reward + gamma * u - current_q)
+                    add_to_column(w, phi, col, weight * delta)
         if n_m:
             code_observation(obs, macro_coding, phi2_m)
             bank_values(bank_w, phi2_m, n_m, qm2)
@@ -638,7 +649,8 @@ if AVAILABLE:
                 first, last = 0, n_m
             else:
                 first, last = (running, running + 1) if running >= 0 else (0, 0)
-            bank_learn(bank_w, phi_m, a, reached, qm2, kf[G_MACRO_STEP], gamma, first, last)
+            bank_learn(bank_w, phi_m, a, reached, qm2, kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], first,
+                       last)  # fmt: skip
             # 3. the running macro
             if running >= 0:
                 m = running
@@ -677,13 +689,17 @@ if AVAILABLE:
                               macro_phi, n_p, n_m, running)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
-    def _takes(values, n, a):
-        """Whether ``a`` is one of the greedy choices over ``values[:n]`` (ties included)."""
+    def _policy_share(values, n, a):
+        """The probability that the greedy choice over ``values[:n]`` (ties at random) is
+        ``a``: 0 where another value is higher, else 1 / (number of tied maxima)."""
         va = values[a]
-        for b in range(n):  # noqa: SIM110 (a loop numba compiles)
+        ties = 0
+        for b in range(n):
             if values[b] > va:
-                return False
-        return True
+                return 0.0
+            if values[b] == va:
+                ties += 1
+        return 1.0 / ties
 
     @numba.njit(cache=True, nogil=True)
     def _macro_ends(reached, age, timeout, interrupt, q_macro, best_next, margin):

@@ -81,6 +81,10 @@ class LearningConfig:
     macros' policies fastest of 0.05 and 0.2)."""
     macro_timeout: int = 100
     """A running macro ends after this many primitive steps."""
+    macro_gamma: float = 0.99
+    """Discount per step of the macros' own values, in their pseudo-reward task (the paper has
+    one discount, γ = 0.99, for both). A smaller one widens the gap between a step towards the subgoal and a step away (with
+    γ_m = 0.99 it is about 1 % of the value), which tile-coded greedy policies need."""
     macro_off_policy: bool = True
     """Every macro learns from every primitive transition (else only the running one)."""
     doorway_radius: float = 1.5
@@ -99,6 +103,11 @@ class LearningConfig:
     """How the macros' main values ``Q(s, m)`` learn: from each finished run of the macro
     (``smdp``, the paper's eq. 1), on every step whose primitive the macro's own greedy policy
     would have taken (``intra_option``, Sutton, Precup & Singh 1998), or both."""
+    intra_option_weight: Literal["greedy", "probability"] = "greedy"
+    """How much an intra-option update of ``Q(s, m)`` counts on a step whose action ``a`` is one
+    of the macro's greedy choices: fully (``greedy``), or by the probability that the macro's
+    policy, breaking ties at random, takes ``a`` (``probability``: ``1/k`` for ``k`` tied best
+    actions; an untrained macro's 13 equal values then count 1/13, not 1, per step)."""
     new_macro_value: Literal["initial", "zero"] = "initial"
     """A new macro's main values start at ``initial_value`` like the primitives' (SPEC §6) or
     at zero (below every primitive: it is chosen greedily only once it has earned it)."""
@@ -107,6 +116,7 @@ class LearningConfig:
         checks = {
             "alpha": (0.0, 1.0, False),
             "gamma": (0.0, 1.0, True),
+            "macro_gamma": (0.0, 1.0, True),
             "epsilon": (0.0, 1.0, True),
             "macro_alpha": (0.0, 1.0, False),
         }
@@ -136,6 +146,12 @@ class LearningConfig:
         if self.macro_values not in _MACRO_VALUES:
             raise ConfigError(
                 "macro_values", self.macro_values, f"must be one of {list(_MACRO_VALUES)}"
+            )
+        if self.intra_option_weight not in ("greedy", "probability"):
+            raise ConfigError(
+                "intra_option_weight",
+                self.intra_option_weight,
+                "must be 'greedy' or 'probability'",
             )
         if self.new_macro_value not in ("initial", "zero"):
             raise ConfigError(
@@ -257,11 +273,15 @@ class MacroQAgent:
         ki[K.C_EXPLORE] = K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
         ki[K.C_INTERRUPT] = cfg.interruption
         ki[K.C_MACRO_VALUES] = _MACRO_VALUES[cfg.macro_values]
+        ki[K.C_INTRA_WEIGHT] = (
+            K.IW_PROBABILITY if cfg.intra_option_weight == "probability" else K.IW_GREEDY
+        )
         kf[K.G_STEP] = cfg.alpha / self.coder.n_active
         kf[K.G_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
         kf[K.G_GAMMA] = cfg.gamma
         kf[K.G_EPSILON] = cfg.epsilon
         kf[K.G_MARGIN] = cfg.interruption_margin
+        kf[K.G_MACRO_GAMMA] = cfg.macro_gamma
         self._si = np.zeros(K.N_INT, dtype=np.int64)
         self._sf = np.zeros(K.N_FLOAT)
         self._si[K.I_RUNNING] = -1

@@ -291,3 +291,32 @@ def test_band_macros_can_be_limited_to_their_room():
     assert goal.reached(_obs(env, 1, 1.0)) and not goal.available(_obs(env, 1, 1.0))
     with pytest.raises(ConfigError, match="subgoal_initiation"):
         DiscoveryConfig(subgoal_initiation="door")
+
+
+@pytest.mark.parametrize("subgoal", ["approach", "cluster", "unreachable"])
+def test_the_room_filter_keeps_one_macro_per_room(subgoal):
+    """``filter = "room"``: the first subgoal found in a room gets a macro, later ones there do
+    not (far enough apart that the paper's filter would take them), another room's does."""
+    _, agent = warmed_agent(filter="room", subgoal=subgoal)
+    assert agent.kmeans.n >= 3
+    first = MacroProposal(0, _centre(agent, 1, 3.0), 1.0, 0.01, 0)
+    assert agent.filter_macro(first)
+    agent.create_new_macro(first)
+    assert agent.macros[0].extra["room"] == 1
+    same_room = MacroProposal(1, _centre(agent, 1, 8.0), 1.0, 0.01, 0)
+    other_room = MacroProposal(2, _centre(agent, 0, 8.0), 1.0, 0.01, 0)
+    assert not agent.filter_macro(same_room)
+    assert agent.filter_macro(other_room)
+    _, paper = warmed_agent(filter="paper", subgoal=subgoal)
+    paper.create_new_macro(first)
+    assert paper.filter_macro(same_room)  # the paper's filter alone would take it
+
+
+def test_the_room_filter_in_a_run_creates_at_most_one_macro_per_room():
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    agent = AcquireMacrosAgent(
+        env.scenario, env.observation_names, 13, discovery=DiscoveryConfig(filter="room", k=3)
+    )
+    ap.run_agent(env, agent, 40_000, seed=3)
+    rooms = [rec.extra["room"] for rec in agent.macros]
+    assert rooms and len(rooms) == len(set(rooms)) <= env.scenario.n_rooms

@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from acquire_pymunk import load_scenario
+from acquire_pymunk import ConfigError, load_scenario
 from acquire_pymunk.learning import (
     BandSubgoal,
     FeatureSpec,
@@ -35,7 +35,7 @@ def ReachX(target: int, name: str = "x==2") -> BandSubgoal:
 
 def make_agent(subgoals=(), **cfg) -> MacroQAgent:
     # the paper's eq. 1 (SMDP updates, no interruption) unless a test says otherwise
-    base = {"alpha": 0.5, "gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0,
+    base = {"alpha": 0.5, "gamma": GAMMA, "macro_gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0,
             "macro_values": "smdp", "interruption": False}  # fmt: skip
     config = LearningConfig(**{**base, **cfg})
     return MacroQAgent(
@@ -294,3 +294,42 @@ def test_the_macro_levers_are_validated():
     for bad in ({"macro_values": "td"}, {"new_macro_value": 0.0}):
         with pytest.raises(ConfigError, match=next(iter(bad))):
             LearningConfig(**bad)
+
+
+def test_the_macros_own_discount_is_macro_gamma():
+    """The pseudo-reward task bootstraps with γ_m, the main values still with γ."""
+    agent = make_agent([ReachX(2)], macro_gamma=0.5)
+    agent.bank.w[0, :, 0] = 0.05  # Q_m(s, 0) = 0.1 everywhere
+    script(agent, [1])
+    assert agent.start(s(0, 0)) == 1
+    agent.step(0.0, s(1, 0))
+    # own value of primitive 1 in s0: 0 -> 0.5 · max Q_m(s1, ·) = 0.05; α_m/n = 0.25 per weight
+    np.testing.assert_allclose(agent.bank.w[0, [0, 3], 1], [0.0125, 0.0125])
+    # main value of primitive 1: 0 -> 0 + 0.9 · max Q(s1, ·) = 0 (all zero): unchanged
+    np.testing.assert_allclose(agent.q.w[:, 1], 0.0)
+    with pytest.raises(ConfigError, match="macro_gamma"):
+        LearningConfig(macro_gamma=1.5)
+
+
+@pytest.mark.parametrize(("weight", "gain"), [("greedy", 0.25), ("probability", 0.125)])
+def test_an_untrained_macros_intra_option_update_counts_by_its_policys_probability(weight, gain):
+    """The macro's own values tie (both 0): each primitive is its greedy choice with
+    probability 1/2, so ``probability`` halves the update that ``greedy`` makes in full."""
+    agent = make_agent([ReachX(2)], macro_values="intra_option", intra_option_weight=weight)
+    script(agent, [0])
+    agent.start(s(1, 0))
+    agent.step(1.0, s(2, 0))  # Q((1, 0), m) = 0 -> 1 + 0.9 * 0: α/n = 0.25 per feature, × w
+    np.testing.assert_allclose(agent.q.w[:, 2], [0, gain, 0, gain, 0])
+    np.testing.assert_allclose(agent.q.w[:, 0], [0, 0.25, 0, 0.25, 0])  # the primitive: in full
+    with pytest.raises(ConfigError, match="intra_option_weight"):
+        LearningConfig(intra_option_weight="ties")
+
+
+def test_a_macros_unique_greedy_choice_counts_fully_under_either_weight():
+    for weight in ("greedy", "probability"):
+        agent = make_agent([ReachX(2)], macro_values="intra_option", intra_option_weight=weight)
+        agent.bank.w[0, :, 0] = 0.05
+        script(agent, [0])
+        agent.start(s(1, 0))
+        agent.step(1.0, s(2, 0))
+        np.testing.assert_allclose(agent.q.w[:, 2], [0, 0.25, 0, 0.25, 0])
