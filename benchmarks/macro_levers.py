@@ -40,6 +40,8 @@ MARGIN = 0.05
 INTRA = {"macro_values": "intra_option"}
 INTERRUPT = {"interruption": True, "interruption_margin": MARGIN}
 APPROACH = {"subgoal": "approach"}
+COMBO = {**INTRA, **INTERRUPT}
+PROB = {**COMBO, "intra_option_weight": "probability"}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -90,12 +92,66 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
     "acq-combo-auto": (
         "acquire", {**INTRA, **INTERRUPT}, {**APPROACH, "filter": "auto"}, "combo + auto filter",
     ),
+    # round 3 (this session's defaults were chosen on root seed 1; run on root seed 2): where
+    # band macros may start, one macro per room, their own discount, and the controls of each
+    "acq-combo-room-unreachable": (
+        "acquire", COMBO, {"subgoal": "unreachable", "subgoal_initiation": "room"},
+        "CONTROL: combo-room, subgoals never reached",
+    ),
+    "acq-combo-perroom": (
+        "acquire", COMBO, {**APPROACH, "filter": "room"}, "combo, one macro per room",
+    ),
+    "acq-combo-perroom-unreachable": (
+        "acquire", COMBO, {"subgoal": "unreachable", "filter": "room"},
+        "CONTROL: combo-perroom, subgoals never reached",
+    ),
+    "acq-combo-perroom-room": (
+        "acquire", COMBO, {**APPROACH, "filter": "room", "subgoal_initiation": "room"},
+        "combo, one macro per room, started only in it",
+    ),
+    "acq-combo-perroom-room-unreachable": (
+        "acquire", COMBO,
+        {"subgoal": "unreachable", "filter": "room", "subgoal_initiation": "room"},
+        "CONTROL: combo-perroom-room, subgoals never reached",
+    ),
+    "acq-combo-room-both": (
+        "acquire", {"macro_values": "both", **INTERRUPT},
+        {**APPROACH, "subgoal_initiation": "room"}, "combo-room, intra-option + SMDP",
+    ),
+    "acq-combo-mgamma95": (
+        "acquire", {**COMBO, "macro_gamma": 0.95}, APPROACH, "combo, macros' own discount 0.95",
+    ),
+    # round 4 (root seed 3, 30 runs): intra-option updates weighted by the macro policy's
+    # probability of the action, on the combination and on one macro per room started in it
+    "acq-combo-prob": ("acquire", PROB, APPROACH, "combo, intra-option weight = probability"),
+    "acq-combo-prob-unreachable": (
+        "acquire", PROB, {"subgoal": "unreachable"}, "CONTROL: combo-prob, subgoals never reached",
+    ),
+    "acq-combo-perroom-room-prob": (
+        "acquire", PROB, {**APPROACH, "filter": "room", "subgoal_initiation": "room"},
+        "combo-perroom-room, intra-option weight = probability",
+    ),
+    "acq-combo-perroom-room-prob-unreachable": (
+        "acquire", PROB, {"subgoal": "unreachable", "filter": "room", "subgoal_initiation": "room"},
+        "CONTROL: combo-perroom-room-prob, subgoals never reached",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
     "door-intra-unreachable": (
         "doorway", {**INTRA, "doorway_radius": 0.01}, {},
         "CONTROL: doorway + intra, doorway radius 0.01 ft",
+    ),
+    "door-intra-interrupt-prob": (
+        "doorway", PROB, {}, "doorway + intra + interrupt, intra-option weight = probability",
+    ),
+    "door-intra-interrupt-prob-unreachable": (
+        "doorway", {**PROB, "doorway_radius": 0.01}, {},
+        "CONTROL: door-intra-interrupt-prob, doorway radius 0.01 ft",
+    ),
+    "door-intra-interrupt-unreachable": (
+        "doorway", {**COMBO, "doorway_radius": 0.01}, {},
+        "CONTROL: doorway + intra + interrupt, doorway radius 0.01 ft",
     ),
 }  # fmt: skip
 
@@ -154,6 +210,39 @@ PAIRS = [  # (A, B, what B against A shows)
     ("door-intra-unreachable", "door-intra", "reaching the doorway (the control)"),
     ("door-paper", "door-intra", "intra-option learning for the hand-coded macros"),
     ("door-intra", "acq-combo", "discovered against hand-coded macros"),
+    # round 3
+    ("acq-combo-room-unreachable", "acq-combo-room", "reaching the subgoals, room initiation"),
+    ("acq-combo-perroom-unreachable", "acq-combo-perroom", "reaching the subgoals, one per room"),
+    (
+        "acq-combo-perroom-room-unreachable",
+        "acq-combo-perroom-room",
+        "reaching the subgoals, one per room started in it",
+    ),
+    ("acq-combo", "acq-combo-room", "starting band macros only in their room"),
+    ("acq-combo", "acq-combo-perroom", "one macro per room instead of up to 20"),
+    ("acq-combo", "acq-combo-perroom-room", "both"),
+    (
+        "door-intra-interrupt-unreachable",
+        "door-intra-interrupt",
+        "reaching the doorway, doorway default",
+    ),
+    ("door-intra-interrupt", "acq-combo-perroom-room", "discovered against hand-coded (defaults)"),
+    # round 4
+    ("acq-combo-prob-unreachable", "acq-combo-prob", "reaching the subgoals, probability weight"),
+    (
+        "acq-combo-perroom-room-prob-unreachable",
+        "acq-combo-perroom-room-prob",
+        "reaching the subgoals, one per room, probability weight",
+    ),
+    ("acq-combo", "acq-combo-prob", "probability weight instead of greedy"),
+    ("acq-combo-perroom-room", "acq-combo-perroom-room-prob", "probability weight, one per room"),
+    ("acq-combo-unreachable", "acq-combo-prob-unreachable", "probability weight, in the control"),
+    ("door-intra-interrupt", "door-intra-interrupt-prob", "probability weight, doorway macros"),
+    (
+        "door-intra-interrupt-prob-unreachable",
+        "door-intra-interrupt-prob",
+        "reaching the doorway, probability weight",
+    ),
 ]
 
 
