@@ -295,7 +295,7 @@ class AcquireMacrosAgent(MacroQAgent):
         }[kind]
         return BandSubgoal(
             f"{kind}-{g}", door_index, low, high, room_index=room_index, room=room,
-            in_room_only=self.discovery.subgoal_initiation == "room", cluster=g,
+            initiation=self.discovery.subgoal_initiation, cluster=g,
         )  # fmt: skip
 
     def _on_macro_end(self, m: int, reached: bool) -> None:

@@ -231,10 +231,10 @@ class DiscoveryConfig:
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
     ``unreachable`` is a control whose band is empty."""
-    subgoal_initiation: Literal["anywhere", "room"] = "anywhere"
+    subgoal_initiation: Literal["anywhere", "room", "outside"] = "anywhere"
     """Where a macro with a band subgoal may start: wherever its subgoal does not hold (the
-    paper's rule for every macro), or only in its subgoal's room (the hand-coded doorway macros'
-    initiation set)."""
+    paper's rule for every macro), only in its subgoal's room (the hand-coded doorway macros'
+    initiation set), or only outside it (a macro that takes the robot *into* the room)."""
     subgoal_radius_scale: float = 1.0
     """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
     ``√cluster_threshold``."""
@@ -243,9 +243,11 @@ class DiscoveryConfig:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
         if self.subgoal not in SUBGOAL_KINDS:
             raise ConfigError("subgoal", self.subgoal, f"must be one of {list(SUBGOAL_KINDS)}")
-        if self.subgoal_initiation not in ("anywhere", "room"):
+        if self.subgoal_initiation not in ("anywhere", "room", "outside"):
             raise ConfigError(
-                "subgoal_initiation", self.subgoal_initiation, "must be 'anywhere' or 'room'"
+                "subgoal_initiation",
+                self.subgoal_initiation,
+                "must be 'anywhere', 'room' or 'outside'",
             )
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             v = getattr(self, name)

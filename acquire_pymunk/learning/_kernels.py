@@ -55,13 +55,16 @@ MV_SMDP, MV_INTRA, MV_BOTH = 0, 1, 2
 """``settings.ints[C_MACRO_VALUES]``: how the macros' main values learn (``agent_step``)."""
 IW_GREEDY, IW_PROBABILITY = 0, 1
 """``settings.ints[C_INTRA_WEIGHT]``: how much an intra-option update counts (``agent_step``)."""
-SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_IN_ROOM_ONLY = 0, 1, 2, 3, 4, 5
+SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = 0, 1, 2, 3, 4, 5
 N_SG_INT = 6
 SG_LOW, SG_HIGH = 0, 1
 N_SG_FLOAT = 2
 """Rows of a macro bank's subgoal tables (``MacroBank.subgoal_codes``: integers, floats)."""
 KIND_CLUSTER, KIND_BAND = 0, 1
 """Subgoal kinds the kernel tests (see ``subgoal_status``)."""
+INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE = 0, 1, 2
+"""Where a band macro may start (row ``SG_INITIATION``): wherever its subgoal does not hold,
+only inside its room, only outside it."""
 MIX_A = np.uint64(0xBF58476D1CE4E5B9)
 MIX_B = np.uint64(0x94D049BB133111EB)
 """SplitMix64's finaliser constants: the tilings' hash and the cluster grid's buckets."""
@@ -140,7 +143,7 @@ class Subgoals(NamedTuple):
     """Every macro's subgoal as ``subgoal_status`` tests it (``MacroBank.subgoal_codes``)."""
 
     ints: np.ndarray
-    """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_IN_ROOM_ONLY``."""
+    """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_INITIATION``."""
     floats: np.ndarray
     """``(N_SG_FLOAT, macros)``: the band's low and high."""
 
@@ -505,8 +508,9 @@ if AVAILABLE:
           given (≥ 0), ``obs[room index] == room`` (the hand-coded doorways, the heading-free
           regions of discovered subgoals, the controls whose band is empty).
 
-        A macro may start wherever its subgoal does not hold, and with ``SG_IN_ROOM_ONLY`` only
-        inside its room (the hand-coded doorway macros' initiation set).
+        A macro may start wherever its subgoal does not hold (``INIT_ANYWHERE``), and a band
+        macro with a room only inside it (``INIT_ROOM``: the hand-coded doorway macros'
+        initiation set) or only outside it (``INIT_OUTSIDE``: a macro that enters the room).
         """
         if sg_i[SG_KIND, m] == KIND_CLUSTER:
             reached = sg_i[SG_CLUSTER, m] == current
@@ -516,8 +520,11 @@ if AVAILABLE:
         x = obs[sg_i[SG_VALUE_INDEX, m]]
         inside = sg_f[SG_LOW, m] <= x and x <= sg_f[SG_HIGH, m]
         reached = in_room and inside
-        if sg_i[SG_IN_ROOM_ONLY, m]:
+        initiation = sg_i[SG_INITIATION, m]
+        if initiation == INIT_ROOM:
             return in_room and not inside, reached
+        if initiation == INIT_OUTSIDE:
+            return not in_room, reached
         return not reached, reached
 
     @numba.njit(cache=True, nogil=True)

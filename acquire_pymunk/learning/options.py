@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import NamedTuple, Protocol, runtime_checkable
+from typing import Literal, NamedTuple, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -19,6 +19,15 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels
 
 __all__ = ["BandSubgoal", "DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal", "SubgoalCode"]
+
+
+Initiation = Literal["anywhere", "room", "outside"]
+"""Where a band macro may start (``BandSubgoal.initiation``)."""
+_INITIATION = {
+    "anywhere": _kernels.INIT_ANYWHERE,
+    "room": _kernels.INIT_ROOM,
+    "outside": _kernels.INIT_OUTSIDE,
+}
 
 
 class SubgoalCode(NamedTuple):
@@ -34,8 +43,9 @@ class SubgoalCode(NamedTuple):
     """Position of ``room`` in the observation, or -1: any room."""
     value_index: int = 0
     """Position in the observation of the entry the band bounds."""
-    in_room_only: bool = False
-    """The macro may start only inside ``room`` (else: wherever its subgoal does not hold)."""
+    initiation: int = 0
+    """Where the macro may start: ``_kernels.INIT_ANYWHERE`` (wherever its subgoal does not
+    hold), ``INIT_ROOM`` (only inside ``room``) or ``INIT_OUTSIDE`` (only outside it)."""
     low: float = 0.0
     high: float = 0.0
     """The band: ``low ≤ obs[value_index] ≤ high`` (empty when ``low > high``: never reached)."""
@@ -90,15 +100,23 @@ class BandSubgoal(_Compiled):
     high: float
     room_index: int = -1
     room: int = -1
-    in_room_only: bool = False
+    initiation: Initiation = "anywhere"
+    """Where the macro may start: wherever the band does not hold, only inside ``room`` or
+    only outside it (these two need a room)."""
     cluster: int = -1
     """The cluster the subgoal was derived from (-1: none), kept for the records."""
+
+    def __post_init__(self) -> None:
+        if self.initiation not in _INITIATION:
+            raise ConfigError("initiation", self.initiation, f"must be one of {list(_INITIATION)}")
+        if self.initiation != "anywhere" and self.room_index < 0:
+            raise ConfigError("initiation", self.initiation, "needs a room (room_index >= 0)")
 
     def code(self) -> SubgoalCode:
         """The band as the compiled step tests it."""
         return SubgoalCode(
             _kernels.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
-            self.in_room_only, float(self.low), float(self.high),
+            _INITIATION[self.initiation], float(self.low), float(self.high),
         )  # fmt: skip
 
 
@@ -121,8 +139,8 @@ class DoorwaySubgoal(_Compiled):
     def code(self) -> SubgoalCode:
         """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it."""
         return SubgoalCode(
-            _kernels.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index, True,
-            -math.inf, float(self.radius),
+            _kernels.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index,
+            _kernels.INIT_ROOM, -math.inf, float(self.radius),
         )  # fmt: skip
 
 
@@ -137,7 +155,7 @@ def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np
 
 
 def _write(sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode) -> None:
-    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, int(c.in_room_only))
+    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation)
     sg_f[:, m] = (c.low, c.high)
 
 

@@ -320,3 +320,20 @@ def test_the_room_filter_in_a_run_creates_at_most_one_macro_per_room():
     ap.run_agent(env, agent, 40_000, seed=3)
     rooms = [rec.extra["room"] for rec in agent.macros]
     assert rooms and len(rooms) == len(set(rooms)) <= env.scenario.n_rooms
+
+
+def test_band_macros_can_be_limited_to_the_other_rooms():
+    """``outside``: a macro that enters its subgoal's room starts only outside that room."""
+    env, agent = make_agent(subgoal="approach", subgoal_initiation="outside")
+    agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
+    (goal,) = agent.bank.subgoals
+    assert goal.available(_obs(env, 0, 1.0)) and goal.available(_obs(env, 0, 8.0))
+    assert not goal.available(_obs(env, 1, 8.0))  # in its room, away from the door
+    assert goal.reached(_obs(env, 1, 1.0)) and not goal.reached(_obs(env, 0, 1.0))
+
+
+def test_a_band_initiation_needs_a_room():
+    with pytest.raises(ConfigError, match="initiation"):
+        ap.BandSubgoal("x", 0, 0.0, 1.0, initiation="room")
+    with pytest.raises(ConfigError, match="initiation"):
+        ap.BandSubgoal("x", 0, 0.0, 1.0, room_index=1, room=0, initiation="inside")

@@ -168,7 +168,7 @@ def test_the_subgoal_kind_runs_on_the_default_path():
     env = ForagingEnv("two_rooms")
     names = env.observation_names
     nowhere = ap.BandSubgoal("nowhere", names.index("door_distance"), 0.0, 1.0,
-                             room_index=names.index("room"), room=99, in_room_only=True)  # fmt: skip
+                             room_index=names.index("room"), room=99, initiation="room")  # fmt: skip
     agent = ap.MacroQAgent(env.scenario, names, 13, ap.LearningConfig(epsilon=1.0), [nowhere])
     run_agent(env, agent, 3000, seed=0)
     assert [m.executions for m in agent.macros] == [0]
