@@ -243,6 +243,15 @@ PAIRS = [  # (A, B, what B against A shows)
         "door-intra-interrupt-prob",
         "reaching the doorway, probability weight",
     ),
+    # round 5
+    ("acq-combo-outside-unreachable", "acq-combo-outside", "reaching the subgoals, outside"),
+    (
+        "acq-combo-perroom-outside-unreachable",
+        "acq-combo-perroom-outside",
+        "reaching the subgoals, one per room, outside",
+    ),
+    ("acq-combo", "acq-combo-outside", "starting band macros only outside their room"),
+    ("acq-combo", "acq-combo-perroom-outside", "one per room, started outside it"),
 ]
 
 

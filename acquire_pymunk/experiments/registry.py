@@ -130,11 +130,13 @@ PAPER_LEARNING: dict[str, Any] = {
     "exploration": "all",
     "new_macro_value": "initial",
     "macro_timeout": 100,
+    "intra_option_weight": "greedy",
+    "macro_gamma": 0.99,
 }
 """The paper's configuration of the macro levers (issue 12) that the defaults change:
 ``LearningConfig(**PAPER_LEARNING)`` is the configuration ``--preset paper`` runs."""
-PAPER_DISCOVERY: dict[str, Any] = {"subgoal": "cluster"}
-"""The paper's subgoal kind (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
+PAPER_DISCOVERY: dict[str, Any] = {"subgoal": "cluster", "subgoal_initiation": "anywhere"}
+"""The paper's subgoal kind and initiation (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
 
 
 def _primitives(env: ForagingEnv) -> tuple[Any, tuple[str, ...], int]:
