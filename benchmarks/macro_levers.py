@@ -135,6 +135,14 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", PROB, {"subgoal": "unreachable", "filter": "room", "subgoal_initiation": "room"},
         "CONTROL: combo-perroom-room-prob, subgoals never reached",
     ),
+    "door-outside": (
+        "doorway", {**COMBO, "doorway_initiation": "outside"}, {},
+        "doorway + intra + interrupt, each macro started outside its room (enter the room)",
+    ),
+    "door-outside-unreachable": (
+        "doorway", {**COMBO, "doorway_initiation": "outside", "doorway_radius": 0.01}, {},
+        "CONTROL: door-outside, doorway radius 0.01 ft",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -252,6 +260,8 @@ PAIRS = [  # (A, B, what B against A shows)
     ),
     ("acq-combo", "acq-combo-outside", "starting band macros only outside their room"),
     ("acq-combo", "acq-combo-perroom-outside", "one per room, started outside it"),
+    ("door-outside-unreachable", "door-outside", "reaching the doorway, entering macros"),
+    ("door-intra-interrupt", "door-outside", "entering the room instead of leaving it"),
 ]
 
 

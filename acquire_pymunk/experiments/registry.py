@@ -132,6 +132,7 @@ PAPER_LEARNING: dict[str, Any] = {
     "macro_timeout": 100,
     "intra_option_weight": "greedy",
     "macro_gamma": 0.99,
+    "doorway_initiation": "room",
 }
 """The paper's configuration of the macro levers (issue 12) that the defaults change:
 ``LearningConfig(**PAPER_LEARNING)`` is the configuration ``--preset paper`` runs."""

@@ -90,6 +90,9 @@ class LearningConfig:
     doorway_radius: float = 1.5
     """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
     (half the paper's 3 ft opening)."""
+    doorway_initiation: Literal["room", "outside"] = "room"
+    """Where a hand-coded doorway macro of room r may start: inside r (the earlier macro work's
+    "go to the doorway"), or outside r (``outside``: "enter room r", ending at its doorway)."""
     exploration: Literal["all", "primitives"] = "all"
     """What an ε-random choice picks from: primitives and available macros alike (``all``, the
     paper's), or the primitives only (``primitives``; the greedy choice still sees the macros)."""
@@ -139,6 +142,10 @@ class LearningConfig:
         r = self.doorway_radius
         if isinstance(r, bool) or not isinstance(r, int | float) or not 0 < r < math.inf:
             raise ConfigError("doorway_radius", r, "must be a positive finite number")
+        if self.doorway_initiation not in ("room", "outside"):
+            raise ConfigError(
+                "doorway_initiation", self.doorway_initiation, "must be 'room' or 'outside'"
+            )
         if self.exploration not in ("all", "primitives"):
             raise ConfigError("exploration", self.exploration, "must be 'all' or 'primitives'")
         if not isinstance(self.interruption, bool):
@@ -184,8 +191,14 @@ class Agent(Protocol):
         ...
 
 
-def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) -> list[Subgoal]:
-    """One "reach the doorway of this room" subgoal per room (the hand-coded macros)."""
+def doorway_subgoals(
+    scenario: Scenario,
+    names: tuple[str, ...],
+    radius: float,
+    initiation: Literal["room", "outside"] = "room",
+) -> list[Subgoal]:
+    """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
+    in the room or (``outside``) from the other rooms."""
     return [
         DoorwaySubgoal(
             room=r,
@@ -193,6 +206,7 @@ def doorway_subgoals(scenario: Scenario, names: tuple[str, ...], radius: float) 
             room_index=names.index("room"),
             door_distance_index=names.index("door_distance"),
             name=f"doorway-{room.name}",
+            initiation=initiation,
         )
         for r, room in enumerate(scenario.rooms)
     ]
@@ -461,7 +475,9 @@ class DoorwayMacroAgent(MacroQAgent):
         seed: int | np.random.SeedSequence = 0,
     ) -> None:
         config = config or LearningConfig()
-        subgoals = doorway_subgoals(scenario, tuple(names), config.doorway_radius)
+        subgoals = doorway_subgoals(
+            scenario, tuple(names), config.doorway_radius, config.doorway_initiation
+        )
         super().__init__(
             scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
         )

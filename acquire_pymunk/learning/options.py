@@ -135,12 +135,19 @@ class DoorwaySubgoal(_Compiled):
     door_distance_index: int
     """Position of ``door_distance`` in the observation."""
     name: str = ""
+    initiation: Literal["room", "outside"] = "room"
+    """Where the macro may start: in its room (the earlier work's) or in the other rooms."""
+
+    def __post_init__(self) -> None:
+        if self.initiation not in ("room", "outside"):
+            raise ConfigError("initiation", self.initiation, "must be 'room' or 'outside'")
 
     def code(self) -> SubgoalCode:
-        """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it."""
+        """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it (or
+        only outside it)."""
         return SubgoalCode(
             _kernels.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index,
-            _kernels.INIT_ROOM, -math.inf, float(self.radius),
+            _INITIATION[self.initiation], -math.inf, float(self.radius),
         )  # fmt: skip
 
 

@@ -60,6 +60,23 @@ def test_doorway_subgoal_holds_at_the_door_of_its_room():
     assert not g.reached(other_room) and not g.available(other_room)
 
 
+def test_an_enter_the_room_doorway_macro_starts_only_in_the_other_rooms():
+    env = ForagingEnv()
+    g = doorway_subgoals(env.scenario, env.observation_names, 1.0, "outside")[0]
+    at_door, _ = env.reset(options={"state": {"x": 9.5, "y": 5.0}})
+    far, _ = env.reset(options={"state": {"x": 3.0, "y": 5.0}})
+    other_room, _ = env.reset(options={"state": {"x": 15.0, "y": 5.0, "theta": 0.0}})
+    assert g.reached(at_door) and not g.available(at_door)
+    assert not g.reached(far) and not g.available(far)  # its own room: not started there
+    assert not g.reached(other_room) and g.available(other_room)
+    agent = ap.DoorwayMacroAgent(
+        env.scenario, env.observation_names, 13, LearningConfig(doorway_initiation="outside")
+    )
+    assert [sg.initiation for sg in agent.bank.subgoals] == ["outside", "outside"]
+    with pytest.raises(ConfigError, match="doorway_initiation"):
+        LearningConfig(doorway_initiation="anywhere")
+
+
 def test_run_records_rewards_and_macros(backend):
     env = ForagingEnv(backend=backend)
     agent = ap.DoorwayMacroAgent(env.scenario, env.observation_names, 13)
