@@ -135,6 +135,25 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", PROB, {"subgoal": "unreachable", "filter": "room", "subgoal_initiation": "room"},
         "CONTROL: combo-perroom-room-prob, subgoals never reached",
     ),
+    # round 5 (root seed 4, 30 runs): band macros that start only outside their room, i.e.
+    # that take the robot into it (the robot spends ~80 % of its steps with the food elsewhere)
+    "acq-combo-outside": (
+        "acquire", COMBO, {**APPROACH, "subgoal_initiation": "outside"},
+        "combo, band macros start only outside their room",
+    ),
+    "acq-combo-outside-unreachable": (
+        "acquire", COMBO, {"subgoal": "unreachable", "subgoal_initiation": "outside"},
+        "CONTROL: combo-outside, subgoals never reached",
+    ),
+    "acq-combo-perroom-outside": (
+        "acquire", COMBO, {**APPROACH, "filter": "room", "subgoal_initiation": "outside"},
+        "combo, one macro per room, started outside it",
+    ),
+    "acq-combo-perroom-outside-unreachable": (
+        "acquire", COMBO,
+        {"subgoal": "unreachable", "filter": "room", "subgoal_initiation": "outside"},
+        "CONTROL: combo-perroom-outside, subgoals never reached",
+    ),
     "door-outside": (
         "doorway", {**COMBO, "doorway_initiation": "outside"}, {},
         "doorway + intra + interrupt, each macro started outside its room (enter the room)",
