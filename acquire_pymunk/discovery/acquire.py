@@ -58,21 +58,19 @@ def _grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarra
 
 def _band_positions(
     names: tuple[str, ...], cidx: np.ndarray, cweight: np.ndarray, d: DiscoveryConfig
-) -> tuple[int, int, int, int]:
-    """Where ``room`` and ``door_distance`` are in the clustering vector and the observation
-    (band subgoals are read from a cluster's centre along those two entries)."""
+) -> tuple[int, int, int]:
+    """Where ``door_distance`` is in the clustering vector, and ``room`` and ``door_distance``
+    in the observation (band subgoals are read from a cluster's centre, its room by
+    ``AcquireMacrosAgent.room_of``)."""
     if d.subgoal == "cluster":
-        return -1, -1, -1, -1
+        return -1, -1, -1
     vector = [names[i] for i in cidx]
     missing = [v for v in ("room", "door_distance") if v not in vector]
     if missing:
         raise ConfigError(
             "subgoal", d.subgoal, f"needs {missing} in the clustering vector {vector}"
         )
-    return (
-        vector.index("room"), vector.index("door_distance"),
-        names.index("room"), names.index("door_distance"),
-    )  # fmt: skip
+    return vector.index("door_distance"), names.index("room"), names.index("door_distance")
 
 
 class AcquireMacrosAgent(MacroQAgent):
@@ -284,7 +282,7 @@ class AcquireMacrosAgent(MacroQAgent):
         g, kind = proposal.cluster, self.discovery.subgoal
         if kind == "cluster":
             return ClusterSubgoal(g, f"cluster-{g}", self._current)
-        _, door_pos, room_index, door_index = self._band
+        door_pos, room_index, door_index = self._band
         room = self.room_of(proposal)
         d_c = float(proposal.centre[door_pos]) / self._cweight[door_pos]
         r = self.discovery.subgoal_radius_scale * float(np.sqrt(self.discovery.cluster_threshold))

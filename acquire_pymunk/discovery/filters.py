@@ -35,6 +35,7 @@ import numpy as np
 
 from acquire_pymunk.discovery.subgoals import MacroProposal, paper_filter
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.options import INITIATIONS, Initiation
 
 if TYPE_CHECKING:
     from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
@@ -231,7 +232,7 @@ class DiscoveryConfig:
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
     ``unreachable`` is a control whose band is empty."""
-    subgoal_initiation: Literal["anywhere", "room", "outside"] = "anywhere"
+    subgoal_initiation: Initiation = "anywhere"
     """Where a macro with a band subgoal may start: wherever its subgoal does not hold (the
     paper's rule for every macro), only in its subgoal's room (the hand-coded doorway macros'
     initiation set), or only outside it (a macro that takes the robot *into* the room)."""
@@ -243,11 +244,11 @@ class DiscoveryConfig:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
         if self.subgoal not in SUBGOAL_KINDS:
             raise ConfigError("subgoal", self.subgoal, f"must be one of {list(SUBGOAL_KINDS)}")
-        if self.subgoal_initiation not in ("anywhere", "room", "outside"):
+        if self.subgoal_initiation not in INITIATIONS:
             raise ConfigError(
                 "subgoal_initiation",
                 self.subgoal_initiation,
-                "must be 'anywhere', 'room' or 'outside'",
+                f"must be one of {list(INITIATIONS)}",
             )
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             v = getattr(self, name)

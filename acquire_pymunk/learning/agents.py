@@ -35,7 +35,14 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels as K
-from acquire_pymunk.learning.options import DoorwaySubgoal, MacroBank, MacroRecord, Subgoal
+from acquire_pymunk.learning.options import (
+    DOORWAY_INITIATIONS,
+    DoorwayInitiation,
+    DoorwaySubgoal,
+    MacroBank,
+    MacroRecord,
+    Subgoal,
+)
 from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, paper_features
 from acquire_pymunk.learning.values import ActionValues
@@ -58,6 +65,7 @@ MAX_MACRO_TIMEOUT = 1_000_000
 
 
 _MACRO_VALUES = {"smdp": K.MV_SMDP, "intra_option": K.MV_INTRA, "both": K.MV_BOTH}
+_INTRA_WEIGHTS = {"greedy": K.IW_GREEDY, "probability": K.IW_PROBABILITY}
 
 
 @dataclass(frozen=True)
@@ -83,14 +91,14 @@ class LearningConfig:
     """A running macro ends after this many primitive steps."""
     macro_gamma: float = 0.99
     """Discount per step of the macros' own values, in their pseudo-reward task (the paper has
-    one discount, γ = 0.99, for both). A smaller one widens the gap between a step towards the subgoal and a step away (with
-    γ_m = 0.99 it is about 1 % of the value), which tile-coded greedy policies need."""
+    one discount, γ = 0.99, for both). A smaller one widens the gap between a step towards the
+    subgoal and a step away, but 0.95 made the doorway macros' policies worse (README)."""
     macro_off_policy: bool = True
     """Every macro learns from every primitive transition (else only the running one)."""
     doorway_radius: float = 1.5
     """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
     (half the paper's 3 ft opening)."""
-    doorway_initiation: Literal["room", "outside"] = "room"
+    doorway_initiation: DoorwayInitiation = "room"
     """Where a hand-coded doorway macro of room r may start: inside r (the earlier macro work's
     "go to the doorway"), or outside r (``outside``: "enter room r", ending at its doorway)."""
     exploration: Literal["all", "primitives"] = "all"
@@ -142,9 +150,11 @@ class LearningConfig:
         r = self.doorway_radius
         if isinstance(r, bool) or not isinstance(r, int | float) or not 0 < r < math.inf:
             raise ConfigError("doorway_radius", r, "must be a positive finite number")
-        if self.doorway_initiation not in ("room", "outside"):
+        if self.doorway_initiation not in DOORWAY_INITIATIONS:
             raise ConfigError(
-                "doorway_initiation", self.doorway_initiation, "must be 'room' or 'outside'"
+                "doorway_initiation",
+                self.doorway_initiation,
+                f"must be one of {list(DOORWAY_INITIATIONS)}",
             )
         if self.exploration not in ("all", "primitives"):
             raise ConfigError("exploration", self.exploration, "must be 'all' or 'primitives'")
@@ -154,11 +164,11 @@ class LearningConfig:
             raise ConfigError(
                 "macro_values", self.macro_values, f"must be one of {list(_MACRO_VALUES)}"
             )
-        if self.intra_option_weight not in ("greedy", "probability"):
+        if self.intra_option_weight not in _INTRA_WEIGHTS:
             raise ConfigError(
                 "intra_option_weight",
                 self.intra_option_weight,
-                "must be 'greedy' or 'probability'",
+                f"must be one of {list(_INTRA_WEIGHTS)}",
             )
         if self.new_macro_value not in ("initial", "zero"):
             raise ConfigError(
@@ -195,7 +205,7 @@ def doorway_subgoals(
     scenario: Scenario,
     names: tuple[str, ...],
     radius: float,
-    initiation: Literal["room", "outside"] = "room",
+    initiation: DoorwayInitiation = "room",
 ) -> list[Subgoal]:
     """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
     in the room or (``outside``) from the other rooms."""
@@ -287,9 +297,7 @@ class MacroQAgent:
         ki[K.C_EXPLORE] = K.EXPLORE_PRIMITIVES if cfg.exploration == "primitives" else K.EXPLORE_ALL
         ki[K.C_INTERRUPT] = cfg.interruption
         ki[K.C_MACRO_VALUES] = _MACRO_VALUES[cfg.macro_values]
-        ki[K.C_INTRA_WEIGHT] = (
-            K.IW_PROBABILITY if cfg.intra_option_weight == "probability" else K.IW_GREEDY
-        )
+        ki[K.C_INTRA_WEIGHT] = _INTRA_WEIGHTS[cfg.intra_option_weight]
         kf[K.G_STEP] = cfg.alpha / self.coder.n_active
         kf[K.G_MACRO_STEP] = cfg.macro_alpha / self.macro_coder.n_active
         kf[K.G_GAMMA] = cfg.gamma

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Literal, NamedTuple, Protocol, runtime_checkable
+from typing import Literal, NamedTuple, Protocol, get_args, runtime_checkable
 
 import numpy as np
 
@@ -23,11 +23,17 @@ __all__ = ["BandSubgoal", "DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal
 
 Initiation = Literal["anywhere", "room", "outside"]
 """Where a band macro may start (``BandSubgoal.initiation``)."""
-_INITIATION = {
-    "anywhere": _kernels.INIT_ANYWHERE,
-    "room": _kernels.INIT_ROOM,
-    "outside": _kernels.INIT_OUTSIDE,
-}
+DoorwayInitiation = Literal["room", "outside"]
+"""Where a hand-coded doorway macro may start (``DoorwaySubgoal.initiation``)."""
+INITIATIONS: tuple[str, ...] = get_args(Initiation)
+DOORWAY_INITIATIONS: tuple[str, ...] = get_args(DoorwayInitiation)
+_INITIATION = dict(
+    zip(
+        INITIATIONS,
+        (_kernels.INIT_ANYWHERE, _kernels.INIT_ROOM, _kernels.INIT_OUTSIDE),
+        strict=True,
+    )
+)
 
 
 class SubgoalCode(NamedTuple):
@@ -107,8 +113,8 @@ class BandSubgoal(_Compiled):
     """The cluster the subgoal was derived from (-1: none), kept for the records."""
 
     def __post_init__(self) -> None:
-        if self.initiation not in _INITIATION:
-            raise ConfigError("initiation", self.initiation, f"must be one of {list(_INITIATION)}")
+        if self.initiation not in INITIATIONS:
+            raise ConfigError("initiation", self.initiation, f"must be one of {list(INITIATIONS)}")
         if self.initiation != "anywhere" and self.room_index < 0:
             raise ConfigError("initiation", self.initiation, "needs a room (room_index >= 0)")
 
@@ -135,12 +141,14 @@ class DoorwaySubgoal(_Compiled):
     door_distance_index: int
     """Position of ``door_distance`` in the observation."""
     name: str = ""
-    initiation: Literal["room", "outside"] = "room"
+    initiation: DoorwayInitiation = "room"
     """Where the macro may start: in its room (the earlier work's) or in the other rooms."""
 
     def __post_init__(self) -> None:
-        if self.initiation not in ("room", "outside"):
-            raise ConfigError("initiation", self.initiation, "must be 'room' or 'outside'")
+        if self.initiation not in DOORWAY_INITIATIONS:
+            raise ConfigError(
+                "initiation", self.initiation, f"must be one of {list(DOORWAY_INITIATIONS)}"
+            )
 
     def code(self) -> SubgoalCode:
         """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it (or
