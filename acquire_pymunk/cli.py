@@ -317,8 +317,9 @@ def build_parser() -> argparse.ArgumentParser:
         help="one or more agents (acquire primitive)",
     )  # fmt: skip
     p.add_argument(
-        "--filter", choices=list(FILTERS), help="the acQuire agent's filter-macro (paper)"
-    )
+        "--filter", choices=list(FILTERS),
+        help="the acQuire agent's filter-macro (room; the paper's is paper)",
+    )  # fmt: skip
     p.add_argument("--runs", type=_COUNT, help="runs per agent (30)")
     p.add_argument("--steps", type=_COUNT, help="steps per run (1000000)")
     p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (0)")

@@ -196,8 +196,8 @@ SUBGOAL_KINDS = ("cluster", "approach", "region", "unreachable")
 
 @dataclass(frozen=True)
 class DiscoveryConfig:
-    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``: the paper's is
-    ``cluster``, see ``PAPER_DISCOVERY``)."""
+    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``, ``filter`` and
+    ``subgoal_initiation``: the paper's are ``PAPER_DISCOVERY``)."""
 
     cluster_threshold: float = 5.0
     """Squared Euclidean distance within which an observation joins a cluster."""
@@ -213,8 +213,9 @@ class DiscoveryConfig:
     """A reward peak must exceed this."""
     max_macros: int = 20
     """No macro is created beyond this many."""
-    filter: str = "paper"
-    """A filter-macro in :data:`FILTERS`: ``paper``, ``auto`` or ``room``."""
+    filter: str = "room"
+    """A filter-macro in :data:`FILTERS`: ``paper``, ``auto`` or ``room`` (the default: the
+    paper's test and at most one macro per room; the paper's is ``paper``)."""
     min_excess_support: float = 0.3
     """``auto``: support above chance a subgoal needs."""
     prune_every: int = 1000
@@ -232,10 +233,11 @@ class DiscoveryConfig:
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
     ``unreachable`` is a control whose band is empty."""
-    subgoal_initiation: Initiation = "anywhere"
-    """Where a macro with a band subgoal may start: wherever its subgoal does not hold (the
-    paper's rule for every macro), only in its subgoal's room (the hand-coded doorway macros'
-    initiation set), or only outside it (a macro that takes the robot *into* the room)."""
+    subgoal_initiation: Initiation = "room"
+    """Where a macro with a band subgoal may start: wherever its subgoal does not hold
+    (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``, the
+    default: the hand-coded doorway macros' initiation set), or only outside it (``outside``: a
+    macro that takes the robot *into* the room)."""
     subgoal_radius_scale: float = 1.0
     """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
     ``√cluster_threshold``."""

@@ -136,8 +136,12 @@ PAPER_LEARNING: dict[str, Any] = {
 }
 """The paper's configuration of the macro levers (issue 12) that the defaults change:
 ``LearningConfig(**PAPER_LEARNING)`` is the configuration ``--preset paper`` runs."""
-PAPER_DISCOVERY: dict[str, Any] = {"subgoal": "cluster", "subgoal_initiation": "anywhere"}
-"""The paper's subgoal kind and initiation (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
+PAPER_DISCOVERY: dict[str, Any] = {
+    "subgoal": "cluster",
+    "subgoal_initiation": "anywhere",
+    "filter": "paper",
+}
+"""The paper's subgoal kind, initiation and filter (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
 
 
 def _primitives(env: ForagingEnv) -> tuple[Any, tuple[str, ...], int]:

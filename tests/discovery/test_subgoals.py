@@ -119,7 +119,7 @@ def feed(agent, clusters_per_trajectory):
 
 
 def test_the_agent_creates_one_macro_per_new_subgoal_and_never_twice():
-    env, agent = make_agent()
+    env, agent = make_agent(filter="paper")  # the default allows one per room
     obs, _ = env.reset(seed=0)
     agent.start(obs)
     for _ in range(40):  # some real clusters so that ids 0..N exist
@@ -146,11 +146,22 @@ def test_max_macros_holds():
     assert agent.n_macros == 1
 
 
-def test_a_short_two_rooms_run_creates_macros_near_the_doorway():
-    env, agent = make_agent()
+@pytest.mark.parametrize(
+    ("discovery", "fewest", "most"),
+    [
+        pytest.param(
+            {"filter": "paper", "subgoal_initiation": "anywhere"}, 3, 20, id="paper-filter"
+        ),
+        pytest.param({}, 2, 2, id="default-one-per-room"),
+    ],
+)
+def test_a_short_two_rooms_run_creates_macros_near_the_doorway(discovery, fewest, most):
+    env, agent = make_agent(**discovery)
     smap = SubgoalMap(env.scenario)
     rec = ap.run_agent(env, agent, 60_000, seed=0, observers=[smap])
-    assert len(rec.macros) >= 3
+    assert fewest <= len(rec.macros) <= most
+    if agent.discovery.filter == "room":
+        assert len({m.extra["room"] for m in rec.macros}) == len(rec.macros)
     summaries = [smap.summary(m.extra["cluster"]) for m in rec.macros]
     assert all(s.histogram.sum() > 0 for s in summaries)
     assert sum(s.near_doorway for s in summaries) >= len(summaries) / 2
