@@ -42,6 +42,8 @@ INTERRUPT = {"interruption": True, "interruption_margin": MARGIN}
 APPROACH = {"subgoal": "approach"}
 COMBO = {**INTRA, **INTERRUPT}
 PROB = {**COMBO, "intra_option_weight": "probability"}
+PERROOM_ROOM = {"filter": "room", "subgoal_initiation": "room"}
+DOORLESS = {"main_features": "doorless"}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -162,6 +164,26 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "doorway", {**COMBO, "doorway_initiation": "outside", "doorway_radius": 0.01}, {},
         "CONTROL: door-outside, doorway radius 0.01 ft",
     ),
+    # round 6 (root seed 8): a world in which the main values cannot see the door (the main
+    # tiling without door distance and bearing; the macros' own values still see it). The
+    # acQuire default since this round is acq-combo-perroom-room.
+    "primitive-doorless": ("primitive", DOORLESS, {}, "primitive, main values blind to the door"),
+    "acq-doorless": (
+        "acquire", {**COMBO, **DOORLESS}, {**APPROACH, **PERROOM_ROOM},
+        "combo-perroom-room (the default), main values blind to the door",
+    ),
+    "acq-doorless-unreachable": (
+        "acquire", {**COMBO, **DOORLESS}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-doorless, subgoals never reached",
+    ),
+    "door-doorless": (
+        "doorway", {**COMBO, **DOORLESS}, {},
+        "doorway + intra + interrupt, main values blind to the door",
+    ),
+    "door-doorless-unreachable": (
+        "doorway", {**COMBO, **DOORLESS, "doorway_radius": 0.01}, {},
+        "CONTROL: door-doorless, doorway radius 0.01 ft",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -281,6 +303,15 @@ PAIRS = [  # (A, B, what B against A shows)
     ("acq-combo", "acq-combo-perroom-outside", "one per room, started outside it"),
     ("door-outside-unreachable", "door-outside", "reaching the doorway, entering macros"),
     ("door-intra-interrupt", "door-outside", "entering the room instead of leaving it"),
+    # round 6
+    ("primitive", "primitive-doorless", "the primitive learner without door features"),
+    ("primitive-doorless", "acq-doorless", "discovered macros, no door features"),
+    ("primitive-doorless", "door-doorless", "hand-coded macros, no door features"),
+    ("acq-doorless-unreachable", "acq-doorless", "reaching the subgoals, no door features"),
+    ("door-doorless-unreachable", "door-doorless", "reaching the doorway, no door features"),
+    ("primitive-doorless", "acq-doorless-unreachable", "the control against primitives"),
+    ("door-doorless", "acq-doorless", "discovered against hand-coded, no door features"),
+    ("acq-combo-perroom-room", "acq-doorless", "what the door features are worth to acQuire"),
 ]
 
 

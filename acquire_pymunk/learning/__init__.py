@@ -24,6 +24,7 @@ from acquire_pymunk.learning.tiles import (
     TileCoder,
     TilingSpec,
     macro_features,
+    main_features,
     paper_features,
 )
 from acquire_pymunk.learning.values import ActionValues
@@ -49,6 +50,7 @@ __all__ = [
     "TilingSpec",
     "doorway_subgoals",
     "macro_features",
+    "main_features",
     "paper_features",
     "run_agent",
 ]

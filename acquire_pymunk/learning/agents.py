@@ -44,7 +44,14 @@ from acquire_pymunk.learning.options import (
     Subgoal,
 )
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, paper_features
+from acquire_pymunk.learning.tiles import (
+    MAIN_FEATURES,
+    FeatureSpec,
+    MainFeatures,
+    TileCoder,
+    macro_features,
+    main_features,
+)
 from acquire_pymunk.learning.values import ActionValues
 from acquire_pymunk.scenario import Scenario
 
@@ -122,6 +129,10 @@ class LearningConfig:
     new_macro_value: Literal["initial", "zero"] = "initial"
     """A new macro's main values start at ``initial_value`` like the primitives' (SPEC §6) or
     at zero (below every primitive: it is chosen greedily only once it has earned it)."""
+    main_features: MainFeatures = "paper"
+    """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
+    ``doorless``, without door distance and bearing (a world in which the learner must find the
+    doorway from its sonars; the macros' own values still see the door)."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -173,6 +184,10 @@ class LearningConfig:
         if self.new_macro_value not in ("initial", "zero"):
             raise ConfigError(
                 "new_macro_value", self.new_macro_value, "must be 'initial' or 'zero'"
+            )
+        if self.main_features not in MAIN_FEATURES:
+            raise ConfigError(
+                "main_features", self.main_features, f"must be one of {list(MAIN_FEATURES)}"
             )
         g = self.interruption_margin
         if isinstance(g, bool) or not isinstance(g, int | float) or not 0 <= g < math.inf:
@@ -269,7 +284,9 @@ class MacroQAgent:
         capacity = len(subgoals) if macro_capacity is None else macro_capacity
         self.n_primitives = n_primitives
         self.coder = TileCoder(
-            self.names, features or paper_features(scenario.sensors, scenario.n_rooms)
+            self.names,
+            features
+            or main_features(self.config.main_features, scenario.sensors, scenario.n_rooms),
         )
         self.macro_coder = TileCoder(
             self.names, macro_features_spec or macro_features(scenario.sensors, scenario.n_rooms)

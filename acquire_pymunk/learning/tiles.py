@@ -22,6 +22,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Literal, get_args
 
 import numpy as np
 
@@ -31,11 +32,14 @@ from acquire_pymunk.scenario import SensorSpec
 
 __all__ = [
     "FORWARD_ARC_DEG",
+    "MAIN_FEATURES",
     "FeatureSpec",
+    "MainFeatures",
     "SonarRoles",
     "TileCoder",
     "TilingSpec",
     "macro_features",
+    "main_features",
     "paper_features",
 ]
 
@@ -255,8 +259,13 @@ class SonarRoles:
         )
 
 
-def paper_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -> FeatureSpec:
+def paper_features(
+    sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0, *, see_door: bool = True
+) -> FeatureSpec:
     """The paper's Table 2: 10 tilings, memories 172,800, 180,000 and 8 × 81,000.
+
+    With ``see_door=False`` the first tiling leaves out door distance and bearing (it is then
+    called ``room``): a learner that must find the doorway from its sonars (``MAIN_FEATURES``).
 
     The paper gives no resolutions or ranges; these were chosen by measurement (README, "Learning").
     Sonars are clipped at ``sonar_cap`` feet (a wall farther than that does not matter for the next
@@ -271,11 +280,12 @@ def paper_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -
     sonars_all = roles.names
     ranges = _ranges(sonars_all, sonar_cap)
     discrete = {"room": n_rooms, "food_eaten_in_room": 2}
+    where = ("door_distance", "door_bearing") if see_door else ()
     door = TilingSpec(
-        "door",
-        ("room", "door_distance", "door_bearing", *roles.forward, "speed", "angular_velocity",
-         "food_eaten_in_room"),
-        (1, 4, 8, *roles.resolutions(ahead=3, forward=2, rear=1, only=roles.forward), 2, 3, 1),
+        "door" if see_door else "room",
+        ("room", *where, *roles.forward, "speed", "angular_velocity", "food_eaten_in_room"),
+        (1, *(4, 8)[: len(where)],
+         *roles.resolutions(ahead=3, forward=2, rear=1, only=roles.forward), 2, 3, 1),
         memory=172_800,
     )  # fmt: skip
     sonars = TilingSpec(
@@ -294,6 +304,23 @@ def paper_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -
         for k in range(8)
     )
     return FeatureSpec((door, sonars, *food), ranges, discrete)
+
+
+MainFeatures = Literal["paper", "doorless"]
+"""The main tile codings (``LearningConfig.main_features``)."""
+MAIN_FEATURES: tuple[str, ...] = get_args(MainFeatures)
+"""Their names: ``paper`` (Table 2, which sees the door) and ``doorless`` (door distance and
+bearing left out of the main values; the macros' own values and the subgoal tests still see
+them)."""
+
+
+def main_features(
+    kind: MainFeatures, sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0
+) -> FeatureSpec:
+    """The main tile coding called ``kind`` (:data:`MAIN_FEATURES`)."""
+    if kind not in MAIN_FEATURES:
+        raise ConfigError("main_features", kind, f"must be one of {list(MAIN_FEATURES)}")
+    return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
 
 
 def macro_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -> FeatureSpec:

@@ -125,6 +125,7 @@ def test_run_agent_rejects_bad_step_counts():
         ({"macro_timeout": 0}, "macro_timeout"),
         ({"initial_value": float("nan")}, "initial_value"),
         ({"macro_off_policy": "yes"}, "macro_off_policy"),
+        ({"main_features": "no_door"}, "main_features"),
     ],
 )
 def test_bad_learning_config_names_the_field(kwargs, field):
@@ -204,3 +205,18 @@ def test_the_subgoal_kind_runs_on_the_default_path():
 
     with pytest.raises(ConfigError, match=r"subgoal.*code"):
         ap.MacroQAgent(env.scenario, names, 13, None, [PythonOnly()])
+
+
+def test_doorless_main_features_reach_the_agents_main_values_only():
+    env = ForagingEnv("two_rooms", backend="analytic")
+    names, scenario = env.observation_names, env.scenario
+    paper = ap.PrimitiveQAgent(scenario, names, 13, LearningConfig())
+    blind = ap.DoorwayMacroAgent(scenario, names, 13, LearningConfig(main_features="doorless"))
+    assert "door_distance" in paper.coder.spec.tilings[0].variables
+    assert not {"door_distance", "door_bearing"} & {
+        v for t in blind.coder.spec.tilings for v in t.variables
+    }
+    assert blind.coder.n_active == paper.coder.n_active == 10
+    assert "door_distance" in blind.macro_coder.spec.tilings[0].variables  # the macros still see it
+    rec = run_agent(env, blind, 3000, seed=1)  # and the compiled step runs on the smaller tiling
+    assert len(rec.rewards) == 3000

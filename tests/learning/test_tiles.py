@@ -9,7 +9,13 @@ import numpy as np
 import pytest
 
 from acquire_pymunk import ConfigError, ForagingEnv, load_scenario
-from acquire_pymunk.learning import FeatureSpec, TileCoder, TilingSpec, paper_features
+from acquire_pymunk.learning import (
+    FeatureSpec,
+    TileCoder,
+    TilingSpec,
+    main_features,
+    paper_features,
+)
 
 TWO = load_scenario("two_rooms")
 NAMES = ForagingEnv(TWO).observation_names
@@ -52,6 +58,23 @@ def test_paper_table_2_sizes(paper):
             "angular_velocity",
             *TWO.sensors.sonar_names,
         }
+
+
+def test_the_main_feature_sets():
+    assert main_features("paper", TWO.sensors, TWO.n_rooms) == paper_features(
+        TWO.sensors, TWO.n_rooms
+    )
+    doorless = main_features("doorless", TWO.sensors, TWO.n_rooms)
+    paper = paper_features(TWO.sensors, TWO.n_rooms)
+    first = doorless.tilings[0]
+    assert first.name == "room" and first.memory == 172_800
+    assert set(first.variables) == set(paper.tilings[0].variables) - {
+        "door_distance",
+        "door_bearing",
+    }
+    assert doorless.tilings[1:] == paper.tilings[1:]
+    with pytest.raises(ConfigError, match="main_features"):
+        main_features("blind", TWO.sensors, TWO.n_rooms)
 
 
 def test_exactly_one_active_feature_per_tiling(paper, observations):
