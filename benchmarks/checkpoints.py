@@ -1,0 +1,90 @@
+"""Paired comparisons of experiment folders at several points of their runs.
+
+    python benchmarks/checkpoints.py FOLDER [FOLDER ...] --pairs B:A [B:A ...]
+        [--at 100000 300000 500000 1000000] [--seed 0]
+
+The first n steps of a run are the n-step run of its seed, so one folder of 1M-step runs answers
+"who is ahead at 300k" too: each run's cumulative reward is read off its curve at n. For every
+pair ``B:A`` (agent names; several folders are merged, so ``B`` may come from another folder run
+on the same root seed) the table gives, per point, both means, their ratio, the paired difference
+``B − A`` with its 95 % bootstrap CI (run k of A against run k of B: the same seed), and how many
+seeds B wins. Folders made by ``benchmarks/macro_levers.py`` need its variants registered; this
+script registers them.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from acquire_pymunk.experiments import load_results
+from acquire_pymunk.experiments.stats import compare
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+import macro_levers
+
+
+def reward_at(curve: np.ndarray, stride: int, steps: int) -> float:
+    """Cumulative reward after ``steps`` steps (a point of the curve)."""
+    i = steps // stride - 1
+    if steps % stride or not 0 <= i < len(curve):
+        raise ValueError(f"{steps:,} steps is not a point of a curve with stride {stride:,}")
+    return float(curve[i])
+
+
+def table(results, pairs: list[tuple[str, str]], points: list[int], seed: int) -> list[str]:
+    """Markdown lines: one row per (pair, point)."""
+    by: dict[str, dict[int, object]] = {}
+    for r in results:
+        if r.run in by.setdefault(r.agent, {}):
+            raise SystemExit(f"run {r.run} of {r.agent} is in two folders")
+        by[r.agent][r.run] = r
+    seeds = np.random.SeedSequence(seed, spawn_key=(0x4350,))
+    lines = [
+        "| B | A | steps | mean B | mean A | ratio | B − A, paired (95 % CI) | B wins (ties) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for b, a in pairs:
+        missing = [n for n in (a, b) if n not in by]
+        if missing:
+            raise SystemExit(f"no runs of {missing} in the folders (have {sorted(by)})")
+        runs = sorted(set(by[a]) & set(by[b]))
+        if {by[a][k].seed for k in runs} != {by[b][k].seed for k in runs}:
+            raise SystemExit(f"{a} and {b} were not run on the same seeds")
+        for n in points:
+            xa = np.array([reward_at(by[a][k].curve, by[a][k].curve_stride, n) for k in runs])
+            xb = np.array([reward_at(by[b][k].curve, by[b][k].curve_stride, n) for k in runs])
+            c = compare(xa, xb, seeds.spawn(1)[0], paired=True)
+            ratio = xb.mean() / xa.mean() if xa.mean() else float("nan")
+            lines.append(
+                f"| {b} | {a} | {n:,} | {xb.mean():,.0f} | {xa.mean():,.0f} | {ratio:.2f} | "
+                f"{c.difference:+,.0f} [{c.ci[0]:+,.0f}, {c.ci[1]:+,.0f}] | "
+                f"{int((xb > xa).sum())}/{len(runs)} ({int((xb == xa).sum())}) |"
+            )
+    return lines
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("folders", nargs="+", type=Path)
+    ap.add_argument("--pairs", nargs="+", required=True, help="B:A, agent names")
+    ap.add_argument("--at", nargs="+", type=int, default=[100_000, 300_000, 500_000, 1_000_000])
+    ap.add_argument("--seed", type=int, default=0, help="root seed of the bootstrap")
+    args = ap.parse_args(argv)
+    pairs = []
+    for p in args.pairs:
+        b, sep, a = p.partition(":")
+        if not sep or not a or not b:
+            ap.error(f"--pairs {p!r}: expected B:A")
+        pairs.append((b, a))
+    macro_levers.register_variants()
+    results = [r for folder in args.folders for r in load_results(folder)]
+    print("\n".join(table(results, pairs, args.at, args.seed)))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
