@@ -8,8 +8,10 @@ The first n steps of a run are the n-step run of its seed, so one folder of 1M-s
 pair ``B:A`` (agent names; several folders are merged, so ``B`` may come from another folder run
 on the same root seed) the table gives, per point, both means, their ratio, the paired difference
 ``B − A`` with its 95 % bootstrap CI (run k of A against run k of B: the same seed), and how many
-seeds B wins. Folders made by ``benchmarks/macro_levers.py`` need its variants registered; this
-script registers them.
+seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of the pairs and
+points, so the same command always prints the same table (another list of pairs may give CIs
+that differ in the last digit). Folders made by ``benchmarks/macro_levers.py`` need its
+variants registered; this script registers them.
 """
 
 from __future__ import annotations
@@ -27,12 +29,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 import macro_levers
 
 
-def reward_at(curve: np.ndarray, stride: int, steps: int) -> float:
-    """Cumulative reward after ``steps`` steps (a point of the curve)."""
-    i = steps // stride - 1
-    if steps % stride or not 0 <= i < len(curve):
-        raise ValueError(f"{steps:,} steps is not a point of a curve with stride {stride:,}")
-    return float(curve[i])
+def reward_at(run, steps: int) -> float:
+    """A run's cumulative reward after ``steps`` steps (a point of its curve)."""
+    i = steps // run.curve_stride - 1
+    if steps % run.curve_stride or not 0 <= i < len(run.curve):
+        raise ValueError(f"{steps:,} steps is not a point of {run.name}'s curve")
+    return float(run.curve[i])
 
 
 def table(results, pairs: list[tuple[str, str]], points: list[int], seed: int) -> list[str]:
@@ -52,11 +54,11 @@ def table(results, pairs: list[tuple[str, str]], points: list[int], seed: int) -
         if missing:
             raise SystemExit(f"no runs of {missing} in the folders (have {sorted(by)})")
         runs = sorted(set(by[a]) & set(by[b]))
-        if {by[a][k].seed for k in runs} != {by[b][k].seed for k in runs}:
+        if any(by[a][k].seed != by[b][k].seed for k in runs):
             raise SystemExit(f"{a} and {b} were not run on the same seeds")
         for n in points:
-            xa = np.array([reward_at(by[a][k].curve, by[a][k].curve_stride, n) for k in runs])
-            xb = np.array([reward_at(by[b][k].curve, by[b][k].curve_stride, n) for k in runs])
+            xa = np.array([reward_at(by[a][k], n) for k in runs])
+            xb = np.array([reward_at(by[b][k], n) for k in runs])
             c = compare(xa, xb, seeds.spawn(1)[0], paired=True)
             ratio = xb.mean() / xa.mean() if xa.mean() else float("nan")
             lines.append(
