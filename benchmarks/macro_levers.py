@@ -44,6 +44,7 @@ COMBO = {**INTRA, **INTERRUPT}
 PROB = {**COMBO, "intra_option_weight": "probability"}
 PERROOM_ROOM = {"filter": "room", "subgoal_initiation": "room"}
 DOORLESS = {"main_features": "doorless"}
+CONTROLLER = {"macro_policy": "door_controller"}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -184,6 +185,50 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "doorway", {**COMBO, **DOORLESS, "doorway_radius": 0.01}, {},
         "CONTROL: door-doorless, doorway radius 0.01 ft",
     ),
+    # round 7 (root seed 11): macros whose policy is a fixed door controller (the scripted
+    # forager's steering to the doorway) instead of their own learnt values: do macros that
+    # work from the first step, as McGovern & Sutton's (1998), beat primitives here?
+    "door-ctrl": (
+        "doorway", {**COMBO, **CONTROLLER}, {},
+        "doorway + intra + interrupt, the door controller as the macros' policy",
+    ),
+    "door-ctrl-unreachable": (
+        "doorway", {**COMBO, **CONTROLLER, "doorway_radius": 0.01}, {},
+        "CONTROL: door-ctrl, doorway radius 0.01 ft",
+    ),
+    "door-ctrl-intra": (
+        "doorway", {**INTRA, **CONTROLLER}, {},
+        "doorway + intra-option, the door controller, no interruption",
+    ),
+    "door-paper-ctrl": (
+        "doorway", CONTROLLER, {},
+        "doorway macros, the paper's configuration, the door controller (McGovern & Sutton's set-up)",
+    ),
+    "acq-ctrl": (
+        "acquire", {**COMBO, **CONTROLLER}, {**APPROACH, **PERROOM_ROOM},
+        "combo-perroom-room (the default), the door controller as the macros' policy",
+    ),
+    "acq-ctrl-unreachable": (
+        "acquire", {**COMBO, **CONTROLLER}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-ctrl, subgoals never reached",
+    ),
+    # round 7, second part: without interruption (which cuts good macros short)
+    "door-ctrl-intra-unreachable": (
+        "doorway", {**INTRA, **CONTROLLER, "doorway_radius": 0.01}, {},
+        "CONTROL: door-ctrl-intra, doorway radius 0.01 ft",
+    ),
+    "acq-ctrl-intra": (
+        "acquire", {**INTRA, **CONTROLLER}, {**APPROACH, **PERROOM_ROOM},
+        "one macro per room, started in it, intra-option, the door controller, no interruption",
+    ),
+    "acq-ctrl-intra-unreachable": (
+        "acquire", {**INTRA, **CONTROLLER}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-ctrl-intra, subgoals never reached",
+    ),
+    "acq-intra-perroom-room": (
+        "acquire", INTRA, {**APPROACH, **PERROOM_ROOM},
+        "one macro per room, started in it, intra-option, learnt policies, no interruption",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -312,6 +357,25 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive-doorless", "acq-doorless-unreachable", "the control against primitives"),
     ("door-doorless", "acq-doorless", "discovered against hand-coded, no door features"),
     ("acq-combo-perroom-room", "acq-doorless", "what the door features are worth to acQuire"),
+    # round 7
+    ("primitive", "door-ctrl", "doorway macros with the door controller"),
+    ("door-ctrl-unreachable", "door-ctrl", "reaching the doorway, door controller"),
+    ("door-intra-interrupt", "door-ctrl", "the door controller instead of learnt macro policies"),
+    ("door-ctrl", "door-ctrl-intra", "no interruption, door controller"),
+    ("primitive", "door-paper-ctrl", "McGovern & Sutton's set-up against primitives"),
+    ("door-paper", "door-paper-ctrl", "the door controller, paper's configuration"),
+    ("primitive", "acq-ctrl", "discovered subgoals with the door controller"),
+    ("acq-ctrl-unreachable", "acq-ctrl", "reaching the subgoals, door controller"),
+    ("acq-combo-perroom-room", "acq-ctrl", "the door controller for discovered macros"),
+    ("door-ctrl", "acq-ctrl", "discovered against hand-coded, both with the door controller"),
+    ("door-ctrl-intra-unreachable", "door-ctrl-intra", "reaching the doorway, no interruption"),
+    ("primitive", "door-ctrl-intra", "door controller, no interruption, against primitives"),
+    ("primitive", "acq-ctrl-intra", "discovered subgoals, door controller, no interruption"),
+    ("acq-ctrl-intra-unreachable", "acq-ctrl-intra", "reaching the subgoals, no interruption"),
+    ("acq-ctrl", "acq-ctrl-intra", "no interruption, discovered subgoals, door controller"),
+    ("door-ctrl-intra", "acq-ctrl-intra", "discovered against hand-coded, no interruption"),
+    ("door-intra", "door-ctrl-intra", "the door controller, no interruption"),
+    ("acq-combo-perroom-room", "acq-intra-perroom-room", "no interruption, learnt policies"),
 ]
 
 

@@ -17,6 +17,7 @@ lanes from 8 on (``column_sum``). Random draws come from the agent's
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -36,17 +37,19 @@ __all__ = [
 
 # Positions in the agent's settings record (set once, at construction) ...
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = range(7)
-C_INTRA_WEIGHT = 7
-N_CONFIG_INT = 8
+C_INTRA_WEIGHT, C_MACRO_POLICY, C_OBS_BEARING, C_OBS_OMEGA, C_OBS_SPEED, C_OBS_AHEAD = range(7, 13)
+N_CONFIG_INT = 13
 G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
-G_MACRO_GAMMA = 7
-N_CONFIG_FLOAT = 8
+G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE = 7, 8, 9
+N_CONFIG_FLOAT = 10
 # ... and in its state arrays (``si``, ``sf``: what changes step by step, and the step's events)
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
 """Events of the last call: the macro that ended (or -1), whether in its subgoal, the macro
 that started (or -1)."""
-N_INT = 11
+I_STEER = 11
+"""The door controller's action in the current state (``MP_DOOR_CONTROLLER`` only)."""
+N_INT = 12
 F_RETURN = 0
 N_FLOAT = 1
 EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
@@ -55,6 +58,15 @@ MV_SMDP, MV_INTRA, MV_BOTH = 0, 1, 2
 """``settings.ints[C_MACRO_VALUES]``: how the macros' main values learn (``agent_step``)."""
 IW_GREEDY, IW_PROBABILITY = 0, 1
 """``settings.ints[C_INTRA_WEIGHT]``: how much an intra-option update counts (``agent_step``)."""
+MP_LEARNED, MP_DOOR_CONTROLLER = 0, 1
+"""``settings.ints[C_MACRO_POLICY]``: a running macro follows its own learnt values, or the
+fixed door controller (``steer`` towards ``door_bearing``; rows ``C_OBS_*`` say where its inputs
+are in the observation, ``C_OBS_AHEAD`` −1 for none)."""
+STEER_FRICTION = 0.9
+"""1 − μ: the controller's one-step forecast of the speeds (SPEC §3's friction)."""
+STEER_ANGULAR = np.array([0.0, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15])
+STEER_ANGULAR_ACTIONS = np.array([0, 7, 8, 9, 10, 11, 12])
+"""The angular accelerations and their actions (SPEC §3's action order), "none" first."""
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = 0, 1, 2, 3, 4, 5
 N_SG_INT = 6
 SG_LOW, SG_HIGH = 0, 1
@@ -83,10 +95,12 @@ class Settings(NamedTuple):
 
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, count greedy wins,
-    exploration rule, interruption, how macro values learn, the intra-option weight."""
+    exploration rule, interruption, how macro values learn, the intra-option weight, the macros'
+    policy and the observation entries the door controller reads."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
-    grid's inverse cell size, the interruption margin, the macros' own discount γ_m."""
+    grid's inverse cell size, the interruption margin, the macros' own discount γ_m, the door
+    controller's turn gain and cruising speed."""
 
 
 class Coding(NamedTuple):
@@ -551,6 +565,45 @@ if AVAILABLE:
         return ties[_integers(raw, rs, k)]
 
     @numba.njit(cache=True, nogil=True)
+    def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
+        """A proportional controller that steers to a target at egocentric ``bearing``
+        (radians, positive to the left), given the turn rate ``omega`` and speed ``v``: it turns
+        until the target is ahead, then accelerates to ``cruise_speed``, less when the target
+        is off to the side, at most 0.1 ft/step when the wall ``ahead`` is nearer than 1.2 ft
+        (``ahead`` < 0: no sonar ahead). Returns the primitive action (SPEC §3's order). The
+        scripted forager and the door-controller macros (``MP_DOOR_CONTROLLER``) both use it."""
+        if abs(bearing) > 2.5 and omega != 0.0:  # behind: keep turning the way we already turn
+            bearing = math.copysign(abs(bearing), omega)
+        want_omega = min(max(turn_gain * bearing, -0.35), 0.35)
+        # the angular acceleration whose next θ̇ comes closest to the one wanted
+        k = 0
+        best = abs(STEER_FRICTION * omega + STEER_ANGULAR[0] - want_omega)
+        for j in range(1, STEER_ANGULAR.shape[0]):
+            err = abs(STEER_FRICTION * omega + STEER_ANGULAR[j] - want_omega)
+            if err < best:
+                k, best = j, err
+        # math.pow, not **: the same correctly rounded pow as CPython's float ** 4
+        want_v = cruise_speed * math.pow(max(0.0, math.cos(bearing)), 4.0)
+        if 0.0 <= ahead < 1.2:
+            want_v = min(want_v, 0.1)
+        if best > 0.02 or abs(bearing) > 0.6:
+            return STEER_ANGULAR_ACTIONS[k]
+        dv = want_v - STEER_FRICTION * v
+        if dv > 0.025:
+            return 4 if dv < 0.075 else (5 if dv < 0.125 else 6)
+        if dv < -0.025:
+            return 3 if dv > -0.075 else (2 if dv > -0.125 else 1)
+        return 0
+
+    @numba.njit(cache=True, nogil=True)
+    def door_controller(obs, settings):
+        """``steer`` towards the doorway, from the observation entries ``settings`` names."""
+        ki, kf = settings.ints, settings.floats
+        ahead = obs[ki[C_OBS_AHEAD]] if ki[C_OBS_AHEAD] >= 0 else -1.0
+        return steer(obs[ki[C_OBS_BEARING]], obs[ki[C_OBS_OMEGA]], obs[ki[C_OBS_SPEED]], ahead,
+                     kf[G_TURN_GAIN], kf[G_CRUISE])  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
     def agent_step(obs, reward, mode, settings, si, sf, raw, rs, values, coding, macro_coding,
                    work, subgoals, clusters):  # fmt: skip
         """One MacroQAgent step (and AcquireMacrosAgent's clustering): steps 1-4 of the
@@ -577,7 +630,9 @@ if AVAILABLE:
           no SMDP update. ``w`` is 1 (``IW_GREEDY``) or the probability that ``m``'s policy,
           breaking ties at random, takes ``a`` (``IW_PROBABILITY``: ``1/k`` for ``k`` tied
           maxima, so that an untrained macro, whose values all tie, does not learn from every
-          step as if each action were its own);
+          step as if each action were its own). With the door controller as every macro's
+          policy (``MP_DOOR_CONTROLLER``), "its policy takes ``a``" means the controller's
+          action in ``s`` (``si[I_STEER]``) is ``a``;
         - ``MV_BOTH``: the intra-option updates, then the SMDP update.
         """
         ki, kf = settings.ints, settings.floats
@@ -637,10 +692,17 @@ if AVAILABLE:
         add_to_column(w, phi, a, kf[G_STEP] * (reward + gamma * best_next - current_q))
         running = si[I_RUNNING]
         macro_values = ki[C_MACRO_VALUES]
+        controlled = ki[C_MACRO_POLICY] == MP_DOOR_CONTROLLER
         if n_m and macro_values != MV_SMDP:  # intra-option: qm2 still holds Q_m(s, ·)
             by_probability = ki[C_INTRA_WEIGHT] == IW_PROBABILITY
+            steered = 1.0 if si[I_STEER] == a else 0.0
             for m in range(n_m):
-                share = _policy_share(qm2[m], n_p, a) if status[2, m] else 0.0
+                if not status[2, m]:
+                    share = 0.0
+                elif controlled:
+                    share = steered
+                else:
+                    share = _policy_share(qm2[m], n_p, a)
                 if share > 0.0:
                     weight = share if by_probability else 1.0
                     col = n_p + m
@@ -678,6 +740,8 @@ if AVAILABLE:
                     si[I_RUNNING] = -1
             phi_m[:] = phi2_m
         phi[:] = phi2
+        if controlled:
+            si[I_STEER] = door_controller(obs, settings)
         if cluster_mode:  # cluster perceptual input (AdaptiveKMeans.observe)
             si[I_CLUSTER], si[I_NCLUSTERS] = cluster_update(
                 centres, counts, si[I_NCLUSTERS], vec, j_near, d_near, kf[G_THRESHOLD],
@@ -723,12 +787,14 @@ if AVAILABLE:
         settings, si, sf, raw, rs, q2, qm2, options, ties, scratch, available, phi, macro_phi,
         n_p, n_m, running,
     ):  # fmt: skip
-        """4. The next primitive action: the running macro's greedy one, else ε-greedy over the
-        primitives and the available macros (ties at random); a macro chosen starts now. The
-        ε-random pick is over the same options (``EXPLORE_ALL``, the paper's) or over the
-        primitives only (``EXPLORE_PRIMITIVES``)."""
+        """4. The next primitive action: the running macro's greedy one (or the door
+        controller's, ``si[I_STEER]``), else ε-greedy over the primitives and the available
+        macros (ties at random); a macro chosen starts now. The ε-random pick is over the same
+        options (``EXPLORE_ALL``, the paper's) or over the primitives only
+        (``EXPLORE_PRIMITIVES``)."""
+        controlled = settings.ints[C_MACRO_POLICY] == MP_DOOR_CONTROLLER
         if running >= 0:
-            action = _greedy(qm2[running], n_p, raw, rs, ties)
+            action = si[I_STEER] if controlled else _greedy(qm2[running], n_p, raw, rs, ties)
         else:
             n_o = 0
             for j in range(n_p):
@@ -757,7 +823,7 @@ if AVAILABLE:
                 sf[F_RETURN] = 0.0
                 si[I_AGE] = 0
                 si[I_START] = m
-                action = _greedy(qm2[m], n_p, raw, rs, ties)
+                action = si[I_STEER] if controlled else _greedy(qm2[m], n_p, raw, rs, ties)
         si[I_ACTION] = action
         return action
 
@@ -782,6 +848,8 @@ if AVAILABLE:
             # are macros, so a first macro created later starts from these (kept as it was)
             code_observation(obs, coding, phi)
             code_observation(obs, macro_coding, phi_m)
+        if ki[C_MACRO_POLICY] == MP_DOOR_CONTROLLER:
+            si[I_STEER] = door_controller(obs, settings)
         if mode & ACT_VALUES:
             touch_rows(w, touched, column_init, phi, ncol)
             row_sums(w, phi, ncol, q2)

@@ -73,6 +73,17 @@ MAX_MACRO_TIMEOUT = 1_000_000
 
 _MACRO_VALUES = {"smdp": K.MV_SMDP, "intra_option": K.MV_INTRA, "both": K.MV_BOTH}
 _INTRA_WEIGHTS = {"greedy": K.IW_GREEDY, "probability": K.IW_PROBABILITY}
+_MACRO_POLICIES = {"learned": K.MP_LEARNED, "door_controller": K.MP_DOOR_CONTROLLER}
+MacroPolicy = Literal["learned", "door_controller"]
+TURN_GAIN = 0.5
+"""The door controller's desired angular velocity per radian of bearing error (1/step)."""
+CRUISE_SPEED = 0.45
+"""The door controller's speed when its target is straight ahead (ft/step)."""
+
+
+def ahead_sonar(names: tuple[str, ...]) -> str | None:
+    """The sonar a controller reads for "a wall close ahead": ``sonar_0`` where there is one."""
+    return "sonar_0" if "sonar_0" in names else None
 
 
 @dataclass(frozen=True)
@@ -133,6 +144,14 @@ class LearningConfig:
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the
     doorway from its sonars; the macros' own values still see the door)."""
+    macro_policy: MacroPolicy = "learned"
+    """What a running macro does: follow its own learnt values (``learned``, the paper's), or
+    a fixed door controller (``door_controller``: the scripted forager's steering towards
+    ``door_bearing``, for every macro of the agent). The second gives the hand-coded doorway
+    macros closed-loop policies that work from the first step, as McGovern & Sutton's (1998)
+    macros were; for discovered macros it is a diagnostic (a policy that reaches an approach
+    subgoal, whatever the macro has learnt). Intra-option learning then credits a macro on the
+    steps where the controller's action was taken."""
 
     def __post_init__(self) -> None:
         checks = {
@@ -184,6 +203,10 @@ class LearningConfig:
         if self.new_macro_value not in ("initial", "zero"):
             raise ConfigError(
                 "new_macro_value", self.new_macro_value, "must be 'initial' or 'zero'"
+            )
+        if self.macro_policy not in _MACRO_POLICIES:
+            raise ConfigError(
+                "macro_policy", self.macro_policy, f"must be one of {list(_MACRO_POLICIES)}"
             )
         if self.main_features not in MAIN_FEATURES:
             raise ConfigError(
@@ -321,6 +344,16 @@ class MacroQAgent:
         kf[K.G_EPSILON] = cfg.epsilon
         kf[K.G_MARGIN] = cfg.interruption_margin
         kf[K.G_MACRO_GAMMA] = cfg.macro_gamma
+        ki[K.C_MACRO_POLICY] = _MACRO_POLICIES[cfg.macro_policy]
+        if cfg.macro_policy == "door_controller":
+            n = self.names
+            ahead = ahead_sonar(n)
+            ki[K.C_OBS_BEARING] = n.index("door_bearing")
+            ki[K.C_OBS_OMEGA] = n.index("angular_velocity")
+            ki[K.C_OBS_SPEED] = n.index("speed")
+            ki[K.C_OBS_AHEAD] = n.index(ahead) if ahead is not None else -1
+            kf[K.G_TURN_GAIN] = TURN_GAIN
+            kf[K.G_CRUISE] = CRUISE_SPEED
         self._si = np.zeros(K.N_INT, dtype=np.int64)
         self._sf = np.zeros(K.N_FLOAT)
         self._si[K.I_RUNNING] = -1
@@ -524,8 +557,8 @@ class ScriptedForager:
     """
 
     names: tuple[str, ...]
-    turn_gain: float = 0.5
-    cruise_speed: float = 0.45
+    turn_gain: float = TURN_GAIN
+    cruise_speed: float = CRUISE_SPEED
     ahead_sonar: str | None = None
     macros: list[MacroRecord] = field(default_factory=list)
     running_macro: int = -1
@@ -536,10 +569,8 @@ class ScriptedForager:
             "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
             "angular_velocity", "food_distance", "food_eaten_in_room",
         )}  # fmt: skip
-        ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
+        ahead = self.ahead_sonar or ahead_sonar(n)
         self._ahead = n.index(ahead) if ahead is not None else -1
-        self._angular = np.array([0.0, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15])
-        self._angular_actions = np.array([0, 7, 8, 9, 10, 11, 12])
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:
         """Nothing to seed: the controller is deterministic."""
@@ -558,22 +589,6 @@ class ScriptedForager:
             bearing = obs[i["food_bearing"]]
         else:  # the food is in another room (maybe visible through the wall): the doorway first
             bearing = obs[i["door_bearing"]]
-        omega, v = obs[i["angular_velocity"]], obs[i["speed"]]
-        if abs(bearing) > 2.5 and omega != 0.0:  # behind: keep turning the way we already turn
-            bearing = math.copysign(abs(bearing), omega)
-        want_omega = float(np.clip(self.turn_gain * bearing, -0.35, 0.35))
-        # the angular acceleration whose next θ̇ comes closest to the one wanted
-        next_omega = 0.9 * omega + self._angular
-        k = int(np.argmin(np.abs(next_omega - want_omega)))
-        turn_error = abs(next_omega[k] - want_omega)
-        want_v = self.cruise_speed * max(0.0, math.cos(bearing)) ** 4
-        if self._ahead >= 0 and obs[self._ahead] < 1.2:
-            want_v = min(want_v, 0.1)
-        if turn_error > 0.02 or abs(bearing) > 0.6:
-            return int(self._angular_actions[k])
-        dv = want_v - 0.9 * v
-        if dv > 0.025:
-            return 4 if dv < 0.075 else (5 if dv < 0.125 else 6)
-        if dv < -0.025:
-            return 3 if dv > -0.075 else (2 if dv > -0.125 else 1)
-        return 0
+        ahead = float(obs[self._ahead]) if self._ahead >= 0 else -1.0
+        return int(K.steer(float(bearing), float(obs[i["angular_velocity"]]),
+                           float(obs[i["speed"]]), ahead, self.turn_gain, self.cruise_speed))  # fmt: skip
