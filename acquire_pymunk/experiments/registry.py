@@ -31,6 +31,7 @@ if TYPE_CHECKING:  # the builders import the agents lazily: the registry is read
 
 __all__ = [
     "AGENT_KINDS",
+    "DOOR_CONTROLLER",
     "PAPER_DISCOVERY",
     "PAPER_LEARNING",
     "AgentRole",
@@ -196,6 +197,19 @@ register_agent(
 register_agent(
     AgentSpec("doorway-paper", "hand-coded doorway macros, the paper's configuration",
               Variant("doorway", PAPER_LEARNING), records_subgoals=True, colour="#8ab17d")
+)  # fmt: skip
+DOOR_CONTROLLER: dict[str, Any] = {"macro_policy": "door_controller", "interruption": False}
+"""Macros that follow the fixed door controller, run to their end (issue 12, round 7)."""
+register_agent(
+    AgentSpec("doorway-controller",
+              "hand-coded doorway macros with the door controller as their policy, no interruption",
+              Variant("doorway", DOOR_CONTROLLER), records_subgoals=True, colour="#1d3557")
+)  # fmt: skip
+register_agent(
+    AgentSpec("acquire-controller",
+              "DIAGNOSTIC: acQuire's discovered subgoals, the door controller as every macro's "
+              "policy, no interruption",
+              Variant("acquire", DOOR_CONTROLLER), AgentRole.DISCOVERS, True, "#e76f51")
 )  # fmt: skip
 register_agent(
     AgentSpec("scripted", "scripted forager (no learning)", _scripted, AgentRole.REFERENCE,

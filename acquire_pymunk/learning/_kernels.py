@@ -40,8 +40,8 @@ C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = 
 C_INTRA_WEIGHT, C_MACRO_POLICY, C_OBS_BEARING, C_OBS_OMEGA, C_OBS_SPEED, C_OBS_AHEAD = range(7, 13)
 N_CONFIG_INT = 13
 G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
-G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE = 7, 8, 9
-N_CONFIG_FLOAT = 10
+G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE, G_SHAPING, G_SHAPING_FAR = 7, 8, 9, 10, 11
+N_CONFIG_FLOAT = 12
 # ... and in its state arrays (``si``, ``sf``: what changes step by step, and the step's events)
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -100,7 +100,8 @@ class Settings(NamedTuple):
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
     grid's inverse cell size, the interruption margin, the macros' own discount γ_m, the door
-    controller's turn gain and cruising speed."""
+    controller's turn gain and cruising speed, the shaping coefficient κ of the macros'
+    pseudo-reward and the distance that stands for "outside the subgoal's room"."""
 
 
 class Coding(NamedTuple):
@@ -151,6 +152,9 @@ class Workspace(NamedTuple):
     ties: np.ndarray
     choice: np.ndarray
     """Buffers of the choice: the candidate columns, tied maxima, the candidates' values."""
+    potential: np.ndarray
+    """``(2, macros)``: every macro's shaping potential Φ_m in ``s``, then in ``s'``
+    (``subgoal_potential``; kept from step to step, used only with κ > 0)."""
 
 
 class Subgoals(NamedTuple):
@@ -248,10 +252,13 @@ if AVAILABLE:
         return out
 
     @numba.njit(cache=True, nogil=True)
-    def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
+    def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last, potential,
+                   shaped):  # fmt: skip
         """One-step Q-learning of macros ``first..last-1`` on ``(s, a, s')``: target 1 where the
         subgoal is reached in ``s'`` (terminal), else ``γ max_b Q_m(s', b)``; each current value
-        is the sum of the active weights in order from 0."""
+        is the sum of the active weights in order from 0. With ``shaped``, potential-based
+        shaping (Ng, Harada & Russell 1999) adds ``γ Φ_m(s') − Φ_m(s)`` (``potential`` rows 1
+        and 0) to the target; Φ_m is 0 in the subgoal, so the optimal policy is unchanged."""
         n_a = values_next.shape[1]
         for b in range(first, last):
             if reached[b]:
@@ -262,6 +269,8 @@ if AVAILABLE:
                     if values_next[b, a] > best:
                         best = values_next[b, a]
                 target = gamma * best
+            if shaped:
+                target += gamma * potential[1, b] - potential[0, b]
             current = 0.0
             for k in range(idx.shape[0]):
                 current += w[b, idx[k], action]
@@ -549,6 +558,25 @@ if AVAILABLE:
             status[0, m], status[1, m] = subgoal_status(obs, current, sg_i, sg_f, m)
 
     @numba.njit(cache=True, nogil=True)
+    def subgoal_potential(obs, sg_i, sg_f, m, kappa, far):
+        """Macro ``m``'s shaping potential in ``obs``: ``Φ = −κ d``, with ``d`` how far the
+        band's entry lies outside ``[low, high]`` (0 inside; for an empty band, the gap), or
+        ``far`` outside the band's room. A cluster subgoal has no such distance: Φ = 0."""
+        if sg_i[SG_KIND, m] == KIND_CLUSTER:
+            return 0.0
+        ri = sg_i[SG_ROOM_INDEX, m]
+        if ri >= 0 and obs[ri] != sg_i[SG_ROOM, m]:
+            return -kappa * far
+        x = obs[sg_i[SG_VALUE_INDEX, m]]
+        return -kappa * (max(0.0, x - sg_f[SG_HIGH, m]) + max(0.0, sg_f[SG_LOW, m] - x))
+
+    @numba.njit(cache=True, nogil=True)
+    def potentials(obs, sg_i, sg_f, n_m, kf, out):
+        """Every macro's ``subgoal_potential`` in ``obs`` into ``out``."""
+        for m in range(n_m):
+            out[m] = subgoal_potential(obs, sg_i, sg_f, m, kf[G_SHAPING], kf[G_SHAPING_FAR])
+
+    @numba.njit(cache=True, nogil=True)
     def _greedy(values, n, raw, rs, ties):
         """MacroQAgent._greedy: the first maximum, or a random one of several."""
         best = values[0]
@@ -637,7 +665,8 @@ if AVAILABLE:
         """
         ki, kf = settings.ints, settings.floats
         w, touched, column_init, bank_w = values
-        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, scratch = work
+        (phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, scratch,
+         potential) = work  # fmt: skip
         sg_i, sg_f = subgoals
         centres, counts, cidx, cweight, vec, stats, grid_dims, grid_head, grid_links, grid_q = (
             clusters
@@ -718,8 +747,13 @@ if AVAILABLE:
                 first, last = 0, n_m
             else:
                 first, last = (running, running + 1) if running >= 0 else (0, 0)
+            shaped = kf[G_SHAPING] > 0.0
+            if shaped:
+                potentials(obs, sg_i, sg_f, n_m, kf, potential[1])
             bank_learn(bank_w, phi_m, a, reached, qm2, kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], first,
-                       last)  # fmt: skip
+                       last, potential, shaped)  # fmt: skip
+            if shaped:
+                potential[0, :n_m] = potential[1, :n_m]
             # 3. the running macro
             if running >= 0:
                 m = running
@@ -856,6 +890,9 @@ if AVAILABLE:
             if n_m:
                 bank_values(bank_w, phi_m, n_m, qm2)
                 macro_status(obs, si[I_CLUSTER], subgoals.ints, subgoals.floats, n_m, status)
+                if settings.floats[G_SHAPING] > 0.0:
+                    potentials(obs, subgoals.ints, subgoals.floats, n_m, settings.floats,
+                               work.potential[0])  # fmt: skip
         return _choose_action(settings, si, sf, raw, rs, q2, qm2, work.options, work.ties,
                               work.choice,
                               status[0], phi, work.macro_phi, n_p, n_m, si[I_RUNNING])  # fmt: skip
@@ -869,7 +906,7 @@ if AVAILABLE:
         obs, reward, mode, k_ints, k_floats, si, sf, raw, rs,
         w, touched, column_init, bank_w,
         c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
-        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice, potential,
         g_ints, g_floats,
         centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
     ):  # fmt: skip
@@ -879,7 +916,8 @@ if AVAILABLE:
             Values(w, touched, column_init, bank_w),
             Coding(c_floats, c_ints, c_tilings, c_hashing),
             Coding(m_floats, m_ints, m_tilings, m_hashing),
-            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice),
+            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+                      potential),
             Subgoals(g_ints, g_floats),
             Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
         )  # fmt: skip
@@ -889,7 +927,7 @@ if AVAILABLE:
         obs, mode, k_ints, k_floats, si, sf, raw, rs,
         w, touched, column_init, bank_w,
         c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
-        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+        phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice, potential,
         g_ints, g_floats,
         centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
     ):  # fmt: skip
@@ -899,7 +937,8 @@ if AVAILABLE:
             Values(w, touched, column_init, bank_w),
             Coding(c_floats, c_ints, c_tilings, c_hashing),
             Coding(m_floats, m_ints, m_tilings, m_hashing),
-            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice),
+            Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
+                      potential),
             Subgoals(g_ints, g_floats),
             Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
         )  # fmt: skip

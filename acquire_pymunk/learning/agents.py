@@ -48,6 +48,7 @@ from acquire_pymunk.learning.tiles import (
     MAIN_FEATURES,
     FeatureSpec,
     MainFeatures,
+    SonarRoles,
     TileCoder,
     macro_features,
     main_features,
@@ -79,11 +80,6 @@ TURN_GAIN = 0.5
 """The door controller's desired angular velocity per radian of bearing error (1/step)."""
 CRUISE_SPEED = 0.45
 """The door controller's speed when its target is straight ahead (ft/step)."""
-
-
-def ahead_sonar(names: tuple[str, ...]) -> str | None:
-    """The sonar a controller reads for "a wall close ahead": ``sonar_0`` where there is one."""
-    return "sonar_0" if "sonar_0" in names else None
 
 
 @dataclass(frozen=True)
@@ -144,6 +140,13 @@ class LearningConfig:
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the
     doorway from its sonars; the macros' own values still see the door)."""
+    macro_shaping: float = 0.0
+    """κ, per foot: the macros' own pseudo-reward gains potential-based shaping (Ng, Harada &
+    Russell 1999) ``γ_m Φ(s') − Φ(s)`` with ``Φ = −κ d``, ``d`` the distance (in the band's own
+    entry, e.g. feet of door distance) from the macro's band subgoal, or the world's diagonal
+    outside the band's room. It leaves each macro's optimal policy unchanged and tells an
+    untrained one which way the subgoal lies. 0 (the paper's): no shaping. Cluster subgoals
+    have no such distance and are never shaped."""
     macro_policy: MacroPolicy = "learned"
     """What a running macro does: follow its own learnt values (``learned``, the paper's), or
     a fixed door controller (``door_controller``: the scripted forager's steering towards
@@ -212,6 +215,9 @@ class LearningConfig:
             raise ConfigError(
                 "main_features", self.main_features, f"must be one of {list(MAIN_FEATURES)}"
             )
+        k = self.macro_shaping
+        if isinstance(k, bool) or not isinstance(k, int | float) or not 0 <= k < math.inf:
+            raise ConfigError("macro_shaping", k, "must be a finite number >= 0")
         g = self.interruption_margin
         if isinstance(g, bool) or not isinstance(g, int | float) or not 0 <= g < math.inf:
             raise ConfigError("interruption_margin", g, "must be a finite number >= 0")
@@ -345,9 +351,12 @@ class MacroQAgent:
         kf[K.G_MARGIN] = cfg.interruption_margin
         kf[K.G_MACRO_GAMMA] = cfg.macro_gamma
         ki[K.C_MACRO_POLICY] = _MACRO_POLICIES[cfg.macro_policy]
+        kf[K.G_SHAPING] = cfg.macro_shaping
+        x0, y0, x1, y1 = scenario.bounds
+        kf[K.G_SHAPING_FAR] = math.hypot(x1 - x0, y1 - y0)
         if cfg.macro_policy == "door_controller":
             n = self.names
-            ahead = ahead_sonar(n)
+            ahead = SonarRoles.of(scenario.sensors).ahead  # as the scripted agent kind's
             ki[K.C_OBS_BEARING] = n.index("door_bearing")
             ki[K.C_OBS_OMEGA] = n.index("angular_velocity")
             ki[K.C_OBS_SPEED] = n.index("speed")
@@ -455,6 +464,7 @@ class MacroQAgent:
             status=np.zeros((3, cap), dtype=np.bool_),
             options=np.zeros(cols, dtype=np.int64),
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
+            potential=self._potential_for(cap),
         )  # fmt: skip
         self._work = work
         self._fused_args = K.flat_records(
@@ -464,6 +474,13 @@ class MacroQAgent:
             K.Subgoals(*self.bank.subgoal_codes), self._clusters(),
         )  # fmt: skip
         return self._fused_args
+
+    def _potential_for(self, cap: int) -> np.ndarray:
+        """The macros' shaping potentials, kept across rebinds (the step carries Φ(s) over);
+        a larger bank gets a larger array, which the choice that follows fills."""
+        if getattr(self, "_potential", None) is None or self._potential.shape[1] < cap:
+            self._potential = np.zeros((2, cap))
+        return self._potential
 
     def _clusters(self) -> K.Clusters:
         """The clustering record of the compiled step (placeholders: this agent does not
@@ -569,7 +586,7 @@ class ScriptedForager:
             "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
             "angular_velocity", "food_distance", "food_eaten_in_room",
         )}  # fmt: skip
-        ahead = self.ahead_sonar or ahead_sonar(n)
+        ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
         self._ahead = n.index(ahead) if ahead is not None else -1
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:

@@ -159,6 +159,10 @@ class DoorwaySubgoal(_Compiled):
         )  # fmt: skip
 
 
+_NO_POTENTIAL = np.zeros((2, 1))
+"""``bank_learn``'s potentials where no shaping is asked for (it reads none)."""
+
+
 def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The integer and float tables of ``codes`` (one column per subgoal)."""
     n = max(1, capacity, len(codes))
@@ -308,5 +312,5 @@ class MacroBank:
         _kernels.bank_learn(
             self._w, np.ascontiguousarray(idx, dtype=np.int64), action,
             np.ascontiguousarray(reached_next, dtype=np.bool_), values_next, float(step),
-            float(gamma), span.start, span.stop,
+            float(gamma), span.start, span.stop, _NO_POTENTIAL, False,
         )  # fmt: skip

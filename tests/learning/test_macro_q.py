@@ -333,3 +333,38 @@ def test_a_macros_unique_greedy_choice_counts_fully_under_either_weight():
         agent.start(s(1, 0))
         agent.step(1.0, s(2, 0))
         np.testing.assert_allclose(agent.q.w[:, 2], [0, 0.25, 0, 0.25, 0])
+
+
+@pytest.mark.parametrize(
+    ("start", "end", "target"),
+    [
+        # Φ = −κ · (2 − x) with κ = 0.5: 0.9 · (−0.5) − (−1.0) = 0.55, and max Q_m(s') = 0
+        ((0, 0), (1, 0), 0.55),
+        # into the subgoal: 1 + 0.9 · Φ(s') − Φ(s) = 1 + 0 + 0.5
+        ((1, 0), (2, 0), 1.5),
+        # out of the band's room (y is the room): Φ(s') = −κ · the world's diagonal
+        ((0, 0), (0, 1), 0.9 * -0.5 * float(np.hypot(20.0, 10.0)) + 1.0),
+    ],
+    ids=["closer", "into-the-subgoal", "out-of-its-room"],
+)
+def test_shaped_pseudo_reward_by_hand(start, end, target):
+    """Potential-based shaping of a macro's own values (``macro_shaping`` κ): the target gains
+    ``γ_m Φ(s') − Φ(s)``, ``Φ = −κ d`` with ``d`` the distance from the band."""
+    band = BandSubgoal("x==2 in room 0", value_index=0, low=2, high=2, room_index=1, room=0)
+    agent = make_agent([band], macro_shaping=0.5)
+    script(agent, [1])
+    assert agent.start(s(*start)) == 1
+    agent.step(0.0, s(*end))
+    # α_m/n = 0.25 per active weight (features x and 3 + y of s), from 0
+    rows = [start[0], 3 + start[1]]
+    np.testing.assert_allclose(agent.bank.w[0, rows, 1], [0.25 * target] * 2, rtol=1e-12)
+    with pytest.raises(ConfigError, match="macro_shaping"):
+        LearningConfig(macro_shaping=-0.1)
+
+
+def test_no_shaping_leaves_the_macro_values_as_before():
+    agent = make_agent([ReachX(2)])
+    script(agent, [1])
+    agent.start(s(0, 0))
+    agent.step(0.0, s(1, 0))
+    np.testing.assert_allclose(agent.bank.w[0], 0.0)  # target γ · max Q_m(s') = 0
