@@ -45,6 +45,8 @@ PROB = {**COMBO, "intra_option_weight": "probability"}
 PERROOM_ROOM = {"filter": "room", "subgoal_initiation": "room"}
 DOORLESS = {"main_features": "doorless"}
 CONTROLLER = {"macro_policy": "door_controller"}
+SHAPED = {"macro_shaping": 0.1}
+TILINGS4 = {"macro_tilings": 4}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -229,6 +231,30 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", INTRA, {**APPROACH, **PERROOM_ROOM},
         "one macro per room, started in it, intra-option, learnt policies, no interruption",
     ),
+    # round 7, third part: learnt policies with a shaped pseudo-reward (macro_shaping)
+    "door-shaped": (
+        "doorway", {**COMBO, **SHAPED}, {}, "doorway + intra + interrupt, shaped macro rewards",
+    ),
+    "door-shaped-intra": (
+        "doorway", {**INTRA, **SHAPED}, {}, "doorway + intra-option, shaped macro rewards",
+    ),
+    "acq-shaped": (
+        "acquire", {**COMBO, **SHAPED}, {**APPROACH, **PERROOM_ROOM},
+        "combo-perroom-room (the default), shaped macro rewards",
+    ),
+    # ... and with 4 displaced copies of the macros' own tilings (macro_tilings)
+    "door-tilings4": (
+        "doorway", {**COMBO, **TILINGS4}, {},
+        "doorway + intra + interrupt, 4 copies of the macros' tilings",
+    ),
+    "door-tilings4-intra": (
+        "doorway", {**INTRA, **TILINGS4}, {},
+        "doorway + intra-option, 4 copies of the macros' tilings",
+    ),
+    "acq-tilings4": (
+        "acquire", {**COMBO, **TILINGS4}, {**APPROACH, **PERROOM_ROOM},
+        "combo-perroom-room (the default), 4 copies of the macros' tilings",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -376,6 +402,12 @@ PAIRS = [  # (A, B, what B against A shows)
     ("door-ctrl-intra", "acq-ctrl-intra", "discovered against hand-coded, no interruption"),
     ("door-intra", "door-ctrl-intra", "the door controller, no interruption"),
     ("acq-combo-perroom-room", "acq-intra-perroom-room", "no interruption, learnt policies"),
+    ("door-intra-interrupt", "door-shaped", "shaped macro rewards, doorway default"),
+    ("door-intra", "door-shaped-intra", "shaped macro rewards, doorway, no interruption"),
+    ("acq-combo-perroom-room", "acq-shaped", "shaped macro rewards, acQuire default"),
+    ("door-intra-interrupt", "door-tilings4", "4 tiling copies, doorway default"),
+    ("door-intra", "door-tilings4-intra", "4 tiling copies, doorway, no interruption"),
+    ("acq-combo-perroom-room", "acq-tilings4", "4 tiling copies, acQuire default"),
 ]
 
 

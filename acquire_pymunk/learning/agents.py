@@ -140,6 +140,10 @@ class LearningConfig:
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the
     doorway from its sonars; the macros' own values still see the door)."""
+    macro_tilings: int = 1
+    """How many displaced copies of each of the macros' own two tilings (``tiles.macro_features``):
+    1, the default, is the coarse coding above; more keep its breadth and draw finer lines, so
+    that a macro's policy can tell, say, "facing the door" from "nearly facing it"."""
     macro_shaping: float = 0.0
     """κ, per foot: the macros' own pseudo-reward gains potential-based shaping (Ng, Harada &
     Russell 1999) ``γ_m Φ(s') − Φ(s)`` with ``Φ = −κ d``, ``d`` the distance (in the band's own
@@ -215,6 +219,9 @@ class LearningConfig:
             raise ConfigError(
                 "main_features", self.main_features, f"must be one of {list(MAIN_FEATURES)}"
             )
+        c = self.macro_tilings
+        if isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= 16:
+            raise ConfigError("macro_tilings", c, "must be an integer in [1, 16]")
         k = self.macro_shaping
         if isinstance(k, bool) or not isinstance(k, int | float) or not 0 <= k < math.inf:
             raise ConfigError("macro_shaping", k, "must be a finite number >= 0")
@@ -318,7 +325,9 @@ class MacroQAgent:
             or main_features(self.config.main_features, scenario.sensors, scenario.n_rooms),
         )
         self.macro_coder = TileCoder(
-            self.names, macro_features_spec or macro_features(scenario.sensors, scenario.n_rooms)
+            self.names,
+            macro_features_spec
+            or macro_features(scenario.sensors, scenario.n_rooms, copies=self.config.macro_tilings),
         )
         self.q = ActionValues(
             self.coder.size,

@@ -323,30 +323,36 @@ def main_features(
     return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
 
 
-def macro_features(sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0) -> FeatureSpec:
+def macro_features(
+    sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0, copies: int = 1
+) -> FeatureSpec:
     """The smaller tile coding of a macro's own action values: where the door is, and the walls.
 
     Coarse for the same reason as :func:`paper_features`: with 8 × 12 door tiles and 4 tiles per
     sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
     steps; with these, 30% (README, "Learning"). Forward sonars get 2 tiles, rear ones 1.
+    ``copies > 1`` appends that many displaced copies of both tilings in all (a CMAC: as broad a
+    generalisation, finer distinctions); the first two are always the same.
     """
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
-    return FeatureSpec(
-        (
-            TilingSpec(
-                "door",
-                ("room", "door_distance", "door_bearing", "speed", "angular_velocity"),
-                (1, 5, 8, 2, 3),
-                memory=20_000,
-            ),
-            TilingSpec(
-                "sonars",
-                (*roles.names, "speed", "angular_velocity"),
-                (*roles.resolutions(ahead=2, forward=2, rear=1), 2, 3),
-                30_000,
-            ),
+    base = (
+        TilingSpec(
+            "door",
+            ("room", "door_distance", "door_bearing", "speed", "angular_velocity"),
+            (1, 5, 8, 2, 3),
+            memory=20_000,
         ),
-        ranges,
-        {"room": n_rooms},
+        TilingSpec(
+            "sonars",
+            (*roles.names, "speed", "angular_velocity"),
+            (*roles.resolutions(ahead=2, forward=2, rear=1), 2, 3),
+            30_000,
+        ),
     )
+    extra = tuple(
+        TilingSpec(f"{t.name}-{c}", t.variables, t.resolutions, t.memory)
+        for c in range(2, copies + 1)
+        for t in base
+    )
+    return FeatureSpec(base + extra, ranges, {"room": n_rooms})
