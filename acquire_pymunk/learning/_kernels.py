@@ -2,8 +2,9 @@
 
 These functions *are* the implementation: tile coding (``tile_indices``), value sums
 (``row_sums``, ``column_sum``, ``bank_values``), the TD updates (``add_to_column``,
-``bank_learn``), adaptive k-means (``cluster_update`` over the ``grid_*`` index), the choice
-(``_choose_action``) and whole agent steps (``agent_step``, ``agent_act``). The Python classes
+``bank_learn``, with the shaping potentials of ``subgoal_potential``), adaptive k-means
+(``cluster_update`` over the ``grid_*`` index), the choice (``_choose_action``), the door
+controller (``steer``) and whole agent steps (``agent_step``, ``agent_act``). The Python classes
 (``TileCoder``, ``ActionValues``, ``MacroBank``, ``AdaptiveKMeans``, the agents) call them. With
 ``NUMBA_DISABLE_JIT=1`` the same source runs interpreted, for debugging (a test checks it gives
 the same run).
