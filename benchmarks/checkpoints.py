@@ -6,7 +6,8 @@
 The first n steps of a run are the n-step run of its seed, so one folder of 1M-step runs answers
 "who is ahead at 300k" too: each run's cumulative reward is read off its curve at n. For every
 pair ``B:A`` (agent names; several folders are merged, so ``B`` may come from another folder run
-on the same root seed) the table gives, per point, both means, their ratio, the paired difference
+on the same root seed; an agent in two folders must have the same runs there, and is then read
+once) the table gives, per point, both means, their ratio, the paired difference
 ``B − A`` with its 95 % bootstrap CI (run k of A against run k of B: the same seed), and how many
 seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of the pairs and
 points, so the same command always prints the same table (another list of pairs may give CIs
@@ -41,8 +42,11 @@ def table(results, pairs: list[tuple[str, str]], points: list[int], seed: int) -
     """Markdown lines: one row per (pair, point)."""
     by: dict[str, dict[int, object]] = {}
     for r in results:
-        if r.run in by.setdefault(r.agent, {}):
-            raise SystemExit(f"run {r.run} of {r.agent} is in two folders")
+        seen = by.setdefault(r.agent, {}).get(r.run)
+        # the same run in two folders run on one root seed must be the same run: that is what
+        # makes pairing across folders sound, so it is checked, not assumed
+        if seen is not None and not (seen.seed == r.seed and seen.same_outcome(r)):
+            raise SystemExit(f"run {r.run} of {r.agent} differs between the folders")
         by[r.agent][r.run] = r
     seeds = np.random.SeedSequence(seed, spawn_key=(0x4350,))
     lines = [
