@@ -179,6 +179,18 @@ CLI_CASES = {
     ),
     "k-zero": (["run", "--set", "k=0", "--out", "{tmp}/x"], "--set k"),
     "alpha-nan": (["run", "--set", "alpha=nan", "--out", "{tmp}/x"], "--set alpha"),
+    "macro-policy-unknown": (
+        ["run", "--set", "macro_policy=scripted", "--out", "{tmp}/x"],
+        "--set macro_policy",
+    ),
+    "macro-tilings-zero": (
+        ["run", "--set", "macro_tilings=0", "--out", "{tmp}/x"],
+        "macro_tilings",
+    ),
+    "macro-shaping-negative": (
+        ["run", "--set", "macro_shaping=-1", "--out", "{tmp}/x"],
+        "macro_shaping",
+    ),
     "set-unknown": (["run", "--set", "alhpa=0.1", "--out", "{tmp}/x"], "unknown parameter"),
     "set-bare": (["run", "--set", "--out", "{tmp}/x"], "--set"),
     "set-twice": (["run", "--set", "alpha=0.1", "alpha=0.2", "--out", "{tmp}/x"], "twice"),

@@ -384,6 +384,7 @@ class MacroQAgent:
         self._macro_phi = np.zeros(self.coder.n_active, dtype=np.int64)
         self._forced: deque[int] = deque()
         self._fused_args: tuple | None = None
+        self._potential = np.zeros((2, max(1, capacity)))
         for g in subgoals:
             self.add_macro(g)
 
@@ -487,7 +488,7 @@ class MacroQAgent:
     def _potential_for(self, cap: int) -> np.ndarray:
         """The macros' shaping potentials, kept across rebinds (the step carries Φ(s) over);
         a larger bank gets a larger array, which the choice that follows fills."""
-        if getattr(self, "_potential", None) is None or self._potential.shape[1] < cap:
+        if self._potential.shape[1] < cap:
             self._potential = np.zeros((2, cap))
         return self._potential
 
