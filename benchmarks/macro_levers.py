@@ -204,7 +204,7 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
     ),
     "door-paper-ctrl": (
         "doorway", CONTROLLER, {},
-        "doorway macros, the paper's configuration, the door controller (McGovern & Sutton's set-up)",
+        "doorway macros, the paper's configuration, the door controller (nearest to McGovern & Sutton's)",
     ),
     "acq-ctrl": (
         "acquire", {**COMBO, **CONTROLLER}, {**APPROACH, **PERROOM_ROOM},
@@ -388,7 +388,7 @@ PAIRS = [  # (A, B, what B against A shows)
     ("door-ctrl-unreachable", "door-ctrl", "reaching the doorway, door controller"),
     ("door-intra-interrupt", "door-ctrl", "the door controller instead of learnt macro policies"),
     ("door-ctrl", "door-ctrl-intra", "no interruption, door controller"),
-    ("primitive", "door-paper-ctrl", "McGovern & Sutton's set-up against primitives"),
+    ("primitive", "door-paper-ctrl", "SMDP values and fixed policies against primitives"),
     ("door-paper", "door-paper-ctrl", "the door controller, paper's configuration"),
     ("primitive", "acq-ctrl", "discovered subgoals with the door controller"),
     ("acq-ctrl-unreachable", "acq-ctrl", "reaching the subgoals, door controller"),
