@@ -11,7 +11,7 @@ builder (each run carries its spec to the worker, pickled, so a lambda would not
     register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-paper', 'primitive', 'scripted']
+['acquire', 'acquire-controller', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_spec("doorway").description
 'hand-coded doorway macros'
 """
