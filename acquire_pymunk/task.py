@@ -110,8 +110,7 @@ class ObservationLayout:
 def observation_layout(scenario: Scenario) -> ObservationLayout:
     """The sensor blocks of ``scenario``'s robot (the table in the module docstring)."""
     sn, dyn = scenario.sensors, scenario.dynamics
-    x0, y0, x1, y1 = scenario.bounds
-    diagonal = math.hypot(x1 - x0, y1 - y0)
+    diagonal = scenario.diagonal
     n_sonar, pi = len(sn.sonar_bearings_deg), math.pi
     slices = tuple(f"food_slice_{k}" for k in range(N_FOOD_SLICES))
     return ObservationLayout(

@@ -33,6 +33,7 @@ from typing import Literal, Protocol, runtime_checkable
 
 import numpy as np
 
+from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning import _kernels as K
 from acquire_pymunk.learning.options import (
@@ -80,6 +81,8 @@ TURN_GAIN = 0.5
 """The door controller's desired angular velocity per radian of bearing error (1/step)."""
 CRUISE_SPEED = 0.45
 """The door controller's speed when its target is straight ahead (ft/step)."""
+_CONTROLLER_DYNAMICS = DynamicsParams()
+"""The dynamics the door controller (``_kernels.steer``) is written for: the paper's."""
 
 
 @dataclass(frozen=True)
@@ -361,9 +364,16 @@ class MacroQAgent:
         kf[K.G_MACRO_GAMMA] = cfg.macro_gamma
         ki[K.C_MACRO_POLICY] = _MACRO_POLICIES[cfg.macro_policy]
         kf[K.G_SHAPING] = cfg.macro_shaping
-        x0, y0, x1, y1 = scenario.bounds
-        kf[K.G_SHAPING_FAR] = math.hypot(x1 - x0, y1 - y0)
+        kf[K.G_SHAPING_FAR] = scenario.diagonal
         if cfg.macro_policy == "door_controller":
+            if scenario.dynamics != _CONTROLLER_DYNAMICS:
+                # its action table and speed forecast are the paper's (K.STEER_*)
+                raise ConfigError(
+                    "macro_policy",
+                    cfg.macro_policy,
+                    "the door controller needs the paper's dynamics (friction 0.1, "
+                    "accelerations ±0.05, ±0.1, ±0.15); this world's differ",
+                )
             n = self.names
             ahead = SonarRoles.of(scenario.sensors).ahead  # as the scripted agent kind's
             ki[K.C_OBS_BEARING] = n.index("door_bearing")

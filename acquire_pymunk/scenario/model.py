@@ -5,6 +5,7 @@ Derived geometry (walls, door openings, bounds) is computed from the rooms and d
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, fields
 from functools import cached_property
 from pathlib import Path
@@ -110,6 +111,13 @@ class Scenario:
             max(r.max[0] for r in self.rooms),
             max(r.max[1] for r in self.rooms),
         )
+
+    @cached_property
+    def diagonal(self) -> float:
+        """Length of the diagonal of :attr:`bounds`, feet: no two points of the world are
+        farther apart (the door distance's upper bound)."""
+        x0, y0, x1, y1 = self.bounds
+        return math.hypot(x1 - x0, y1 - y0)
 
     def room_at(self, x: float, y: float, previous: int | None = None) -> int | None:
         """Index of the room holding ``(x, y)``; on a shared boundary, ``previous`` if it holds it.

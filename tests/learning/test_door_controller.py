@@ -72,3 +72,18 @@ def test_the_learned_policy_is_the_default_and_a_bad_policy_is_named():
     assert LearningConfig().macro_policy == "learned"
     with pytest.raises(ConfigError, match="macro_policy"):
         LearningConfig(macro_policy="scripted")
+
+
+def test_the_door_controller_refuses_other_dynamics():
+    """Its action table and speed forecast are the paper's: another world's dynamics is a
+    clear error, not a controller that silently steers wrong."""
+    from dataclasses import replace
+
+    from acquire_pymunk.dynamics import DynamicsParams
+
+    env = ForagingEnv("two_rooms")
+    slippery = replace(env.scenario, dynamics=DynamicsParams(friction=0.2))
+    config = LearningConfig(macro_policy="door_controller")
+    with pytest.raises(ConfigError, match=r"macro_policy.*paper's dynamics"):
+        ap.DoorwayMacroAgent(slippery, env.observation_names, N_PRIMITIVES, config)
+    ap.DoorwayMacroAgent(slippery, env.observation_names, N_PRIMITIVES)  # learnt policies: fine
