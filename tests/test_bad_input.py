@@ -187,6 +187,18 @@ CLI_CASES = {
         ["run", "--set", "macro_tilings=0", "--out", "{tmp}/x"],
         "macro_tilings",
     ),
+    "macro-features-unknown": (
+        ["run", "--set", "macro_features=door", "--out", "{tmp}/x"],
+        "macro_features",
+    ),
+    "macro-action-gap-one": (
+        ["run", "--set", "macro_action_gap=1", "--out", "{tmp}/x"],
+        "macro_action_gap",
+    ),
+    "macro-replay-too-many": (
+        ["run", "--set", "macro_replay=100", "--out", "{tmp}/x"],
+        "macro_replay",
+    ),
     "macro-shaping-negative": (
         ["run", "--set", "macro_shaping=-1", "--out", "{tmp}/x"],
         "macro_shaping",

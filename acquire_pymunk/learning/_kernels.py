@@ -39,10 +39,11 @@ __all__ = [
 # Positions in the agent's settings record (set once, at construction) ...
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = range(7)
 C_INTRA_WEIGHT, C_MACRO_POLICY, C_OBS_BEARING, C_OBS_OMEGA, C_OBS_SPEED, C_OBS_AHEAD = range(7, 13)
-N_CONFIG_INT = 13
+C_REPLAY = 13
+N_CONFIG_INT = 14
 G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
-G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE, G_SHAPING, G_SHAPING_FAR = 7, 8, 9, 10, 11
-N_CONFIG_FLOAT = 12
+G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE, G_SHAPING, G_SHAPING_FAR, G_ACTION_GAP = range(7, 13)
+N_CONFIG_FLOAT = 13
 # ... and in its state arrays (``si``, ``sf``: what changes step by step, and the step's events)
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -50,7 +51,9 @@ I_END, I_REACHED, I_START = 8, 9, 10
 that started (or -1)."""
 I_STEER = 11
 """The door controller's action in the current state (``MP_DOOR_CONTROLLER`` only)."""
-N_INT = 12
+I_REPLAY_N = 12
+"""How many transitions the macros' replay memory has stored (``C_REPLAY`` > 0 only)."""
+N_INT = 13
 F_RETURN = 0
 N_FLOAT = 1
 EXPLORE_ALL, EXPLORE_PRIMITIVES = 0, 1
@@ -97,7 +100,8 @@ class Settings(NamedTuple):
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, count greedy wins,
     exploration rule, interruption, how macro values learn, the intra-option weight, the macros'
-    policy and the observation entries the door controller reads."""
+    policy, the observation entries the door controller reads and the transitions the macros
+    replay per step."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
     grid's inverse cell size, the interruption margin, the macros' own discount γ_m, the door
@@ -156,6 +160,17 @@ class Workspace(NamedTuple):
     potential: np.ndarray
     """``(2, macros)``: every macro's shaping potential Φ_m in ``s``, then in ``s'``
     (``subgoal_potential``; kept from step to step, used only with κ > 0)."""
+    replay_idx: np.ndarray
+    """The macros' replay memory (``C_REPLAY`` > 0; a ring, kept from step to step):
+    ``(memory, 2, macro features)``, the active macro features of ``s`` and of ``s'``..."""
+    replay_obs: np.ndarray
+    """... ``(memory, observation)``, ``s'`` itself (its subgoal tests are made at replay, so
+    that macros created later learn from it too) ..."""
+    replay_meta: np.ndarray
+    """... and ``(memory, 2)``: the action taken, the cluster of ``s'``."""
+    replay_status: np.ndarray
+    replay_q: np.ndarray
+    """Buffers of a replayed transition: the macros' status in its ``s'`` and their values."""
 
 
 class Subgoals(NamedTuple):
@@ -254,12 +269,15 @@ if AVAILABLE:
 
     @numba.njit(cache=True, nogil=True)
     def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last, potential,
-                   shaped):  # fmt: skip
+                   shaped, gap):  # fmt: skip
         """One-step Q-learning of macros ``first..last-1`` on ``(s, a, s')``: target 1 where the
         subgoal is reached in ``s'`` (terminal), else ``γ max_b Q_m(s', b)``; each current value
         is the sum of the active weights in order from 0. With ``shaped``, potential-based
         shaping (Ng, Harada & Russell 1999) adds ``γ Φ_m(s') − Φ_m(s)`` (``potential`` rows 1
-        and 0) to the target; Φ_m is 0 in the subgoal, so the optimal policy is unchanged."""
+        and 0) to the target; Φ_m is 0 in the subgoal, so the optimal policy is unchanged. With
+        ``gap`` β > 0, advantage learning (Baird 1999; Bellemare et al. 2016): the target loses
+        ``β (max_c Q_m(s, c) − Q_m(s, a))``, which widens the gap between the greedy action and
+        the others and keeps the greedy policy of the optimal values."""
         n_a = values_next.shape[1]
         for b in range(first, last):
             if reached[b]:
@@ -275,6 +293,15 @@ if AVAILABLE:
             current = 0.0
             for k in range(idx.shape[0]):
                 current += w[b, idx[k], action]
+            if gap > 0.0:
+                best_here = current
+                for c in range(n_a):
+                    q = 0.0
+                    for k in range(idx.shape[0]):
+                        q += w[b, idx[k], c]
+                    if q > best_here:
+                        best_here = q
+                target -= gap * (best_here - current)
             delta = step * (target - current)
             for k in range(idx.shape[0]):
                 w[b, idx[k], action] += delta
@@ -667,7 +694,7 @@ if AVAILABLE:
         ki, kf = settings.ints, settings.floats
         w, touched, column_init, bank_w = values
         (phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, scratch,
-         potential) = work  # fmt: skip
+         potential, replay_idx, replay_obs, replay_meta, replay_status, replay_q) = work  # fmt: skip
         sg_i, sg_f = subgoals
         centres, counts, cidx, cweight, vec, stats, grid_dims, grid_head, grid_links, grid_q = (
             clusters
@@ -752,9 +779,13 @@ if AVAILABLE:
             if shaped:
                 potentials(obs, sg_i, sg_f, n_m, kf, potential[1])
             bank_learn(bank_w, phi_m, a, reached, qm2, kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], first,
-                       last, potential, shaped)  # fmt: skip
+                       last, potential, shaped, kf[G_ACTION_GAP])  # fmt: skip
             if shaped:
                 potential[0, :n_m] = potential[1, :n_m]
+            if ki[C_REPLAY] > 0:
+                replay(bank_w, phi_m, phi2_m, a, obs, current, ki[C_REPLAY], sg_i, sg_f, n_m,
+                       first, last, kf, si, raw, rs, replay_idx, replay_obs, replay_meta,
+                       replay_status, replay_q, potential)  # fmt: skip
             # 3. the running macro
             if running >= 0:
                 m = running
@@ -793,6 +824,31 @@ if AVAILABLE:
         return _choose_action(settings, si, sf, raw, rs, q2, qm2, options, ties, scratch,
                               available, phi,
                               macro_phi, n_p, n_m, running)  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
+    def replay(bank_w, idx, idx_next, a, obs, current, k, sg_i, sg_f, n_m, first, last, kf, si,
+               raw, rs, replay_idx, replay_obs, replay_meta, replay_status, replay_q,
+               potential):  # fmt: skip
+        """Experience replay of the macros' own values (Lin 1992): store ``(s, a, s')`` in the
+        ring (``replay_*``), then ``k`` transitions drawn uniformly from it each get
+        ``bank_learn``'s update of macros ``first..last-1`` again, with their subgoal tests and
+        values in ``s'`` as they are now (``potential`` is not read: replay is not shaped)."""
+        memory = replay_idx.shape[0]
+        j = si[I_REPLAY_N] % memory
+        replay_idx[j, 0, :] = idx
+        replay_idx[j, 1, :] = idx_next
+        replay_obs[j, :] = obs
+        replay_meta[j, 0] = a
+        replay_meta[j, 1] = current
+        si[I_REPLAY_N] += 1
+        n = min(si[I_REPLAY_N], memory)
+        for _ in range(k):
+            r = _integers(raw, rs, n)
+            macro_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f, n_m, replay_status)
+            bank_values(bank_w, replay_idx[r, 1], n_m, replay_q)
+            bank_learn(bank_w, replay_idx[r, 0], replay_meta[r, 0], replay_status[1], replay_q,
+                       kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], first, last, potential, False,
+                       kf[G_ACTION_GAP])  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
     def _policy_share(values, n, a):
@@ -908,6 +964,7 @@ if AVAILABLE:
         w, touched, column_init, bank_w,
         c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
         phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice, potential,
+        replay_idx, replay_obs, replay_meta, replay_status, replay_q,
         g_ints, g_floats,
         centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
     ):  # fmt: skip
@@ -918,7 +975,7 @@ if AVAILABLE:
             Coding(c_floats, c_ints, c_tilings, c_hashing),
             Coding(m_floats, m_ints, m_tilings, m_hashing),
             Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
-                      potential),
+                      potential, replay_idx, replay_obs, replay_meta, replay_status, replay_q),
             Subgoals(g_ints, g_floats),
             Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
         )  # fmt: skip
@@ -929,6 +986,7 @@ if AVAILABLE:
         w, touched, column_init, bank_w,
         c_floats, c_ints, c_tilings, c_hashing, m_floats, m_ints, m_tilings, m_hashing,
         phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice, potential,
+        replay_idx, replay_obs, replay_meta, replay_status, replay_q,
         g_ints, g_floats,
         centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q,
     ):  # fmt: skip
@@ -939,7 +997,7 @@ if AVAILABLE:
             Coding(c_floats, c_ints, c_tilings, c_hashing),
             Coding(m_floats, m_ints, m_tilings, m_hashing),
             Workspace(phi, phi_m, macro_phi, phi2, phi2_m, q2, qm2, status, options, ties, choice,
-                      potential),
+                      potential, replay_idx, replay_obs, replay_meta, replay_status, replay_q),
             Subgoals(g_ints, g_floats),
             Clusters(centres, counts, cidx, cweight, vec, stats, grid_dims, head, links, q),
         )  # fmt: skip

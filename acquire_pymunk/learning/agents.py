@@ -46,8 +46,10 @@ from acquire_pymunk.learning.options import (
 )
 from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.tiles import (
+    MACRO_FEATURES,
     MAIN_FEATURES,
     FeatureSpec,
+    MacroFeatures,
     MainFeatures,
     SonarRoles,
     TileCoder,
@@ -70,6 +72,9 @@ __all__ = [
 
 
 MAX_MACRO_TIMEOUT = 1_000_000
+MAX_MACRO_REPLAY = 16
+"""At most this many replayed transitions per step (``LearningConfig.macro_replay``): the
+random stream keeps enough draws buffered for one step (``rng.MARGIN``)."""
 """Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
 
 
@@ -143,6 +148,10 @@ class LearningConfig:
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the
     doorway from its sonars; the macros' own values still see the door)."""
+    macro_features: MacroFeatures = "split"
+    """The macros' own tile coding (``tiles.MACRO_FEATURES``): a door tiling and a sonar tiling,
+    summed (``split``), or one tiling over the door's distance and bearing, speed, turn rate and
+    the sonar ahead (``joint``), whose learnt policies reach their subgoal sooner (round 8)."""
     macro_tilings: int = 1
     """How many displaced copies of each of the macros' own two tilings (``tiles.macro_features``):
     1, the default, is the coarse coding above; more keep its breadth and draw finer lines, so
@@ -154,6 +163,20 @@ class LearningConfig:
     outside the band's room. It leaves each macro's optimal policy unchanged and tells an
     untrained one which way the subgoal lies. 0 (the paper's): no shaping. Cluster subgoals
     have no such distance and are never shaped."""
+    macro_action_gap: float = 0.0
+    """β ∈ [0, 1): the macros' own values learn by advantage learning (Baird 1999; Bellemare,
+    Ostrovski, Guez, Thomas & Munos 2016): each target loses ``β (max_c Q_m(s, c) − Q_m(s, a))``.
+    One step's acceleration changes little, so the true values of a macro's 13 actions differ by
+    far less than its coarse tiles' errors; the operator widens the gap between the greedy action
+    and the rest and keeps the greedy policy of the optimal values. 0 (the paper's): Q-learning.
+    β = 0.5 did not make the learnt policies better (README, round 8)."""
+    macro_replay: int = 0
+    """Experience replay of the macros' own values (Lin 1992): every step, this many stored
+    transitions, drawn uniformly from the last ``macro_replay_memory``, get the macros' one-step
+    update again, each with its subgoal tests redone in its ``s'`` (so a macro created later
+    learns from them too). 0 (the paper's): none. Not with ``macro_shaping``."""
+    macro_replay_memory: int = 10_000
+    """How many of the latest transitions the replay draws from (steps)."""
     macro_policy: MacroPolicy = "learned"
     """What a running macro does: follow its own learnt values (``learned``, the paper's), or
     a fixed door controller (``door_controller``: the scripted forager's steering towards
@@ -222,12 +245,29 @@ class LearningConfig:
             raise ConfigError(
                 "main_features", self.main_features, f"must be one of {list(MAIN_FEATURES)}"
             )
+        if self.macro_features not in MACRO_FEATURES:
+            raise ConfigError(
+                "macro_features", self.macro_features, f"must be one of {list(MACRO_FEATURES)}"
+            )
         c = self.macro_tilings
         if isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= 16:
             raise ConfigError("macro_tilings", c, "must be an integer in [1, 16]")
         k = self.macro_shaping
         if isinstance(k, bool) or not isinstance(k, int | float) or not 0 <= k < math.inf:
             raise ConfigError("macro_shaping", k, "must be a finite number >= 0")
+        b = self.macro_action_gap
+        if isinstance(b, bool) or not isinstance(b, int | float) or not 0 <= b < 1:
+            raise ConfigError("macro_action_gap", b, "must be a number in [0, 1)")
+        n = self.macro_replay
+        if isinstance(n, bool) or not isinstance(n, int) or not 0 <= n <= MAX_MACRO_REPLAY:
+            raise ConfigError("macro_replay", n, f"must be an integer in [0, {MAX_MACRO_REPLAY}]")
+        n = self.macro_replay_memory
+        if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10_000_000:
+            raise ConfigError("macro_replay_memory", n, "must be an integer in [1, 10,000,000]")
+        if self.macro_replay and self.macro_shaping:
+            raise ConfigError(
+                "macro_replay", self.macro_replay, "cannot be combined with macro_shaping"
+            )
         g = self.interruption_margin
         if isinstance(g, bool) or not isinstance(g, int | float) or not 0 <= g < math.inf:
             raise ConfigError("interruption_margin", g, "must be a finite number >= 0")
@@ -330,7 +370,12 @@ class MacroQAgent:
         self.macro_coder = TileCoder(
             self.names,
             macro_features_spec
-            or macro_features(scenario.sensors, scenario.n_rooms, copies=self.config.macro_tilings),
+            or macro_features(
+                scenario.sensors,
+                scenario.n_rooms,
+                copies=self.config.macro_tilings,
+                kind=self.config.macro_features,
+            ),
         )
         self.q = ActionValues(
             self.coder.size,
@@ -365,6 +410,8 @@ class MacroQAgent:
         ki[K.C_MACRO_POLICY] = _MACRO_POLICIES[cfg.macro_policy]
         kf[K.G_SHAPING] = cfg.macro_shaping
         kf[K.G_SHAPING_FAR] = scenario.diagonal
+        kf[K.G_ACTION_GAP] = cfg.macro_action_gap
+        ki[K.C_REPLAY] = cfg.macro_replay
         if cfg.macro_policy == "door_controller":
             if scenario.dynamics != _CONTROLLER_DYNAMICS:
                 # its action table and speed forecast are the paper's (K.STEER_*)
@@ -395,6 +442,13 @@ class MacroQAgent:
         self._forced: deque[int] = deque()
         self._fused_args: tuple | None = None
         self._potential = np.zeros((2, max(1, capacity)))
+        memory = cfg.macro_replay_memory if cfg.macro_replay else 1
+        self._replay = (
+            np.zeros((memory, 2, self.macro_coder.n_active), dtype=np.int64),
+            np.zeros((memory, len(self.names))),
+            np.zeros((memory, 2), dtype=np.int64),
+        )
+        """The macros' replay memory (``_kernels.replay``), kept across rebinds."""
         for g in subgoals:
             self.add_macro(g)
 
@@ -484,7 +538,10 @@ class MacroQAgent:
             status=np.zeros((3, cap), dtype=np.bool_),
             options=np.zeros(cols, dtype=np.int64),
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
-            potential=self._potential_for(cap),
+            potential=self._potential_for(cap), replay_idx=self._replay[0],
+            replay_obs=self._replay[1], replay_meta=self._replay[2],
+            replay_status=np.zeros((2, cap), dtype=np.bool_),
+            replay_q=np.zeros((cap, self.n_primitives)),
         )  # fmt: skip
         self._work = work
         self._fused_args = K.flat_records(

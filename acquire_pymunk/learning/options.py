@@ -302,15 +302,17 @@ class MacroBank:
         step: float,
         gamma: float,
         which: range | None = None,
+        gap: float = 0.0,
     ) -> None:
         """One-step Q-learning of every macro (or those in ``which``) on ``(s, a, s')``
         (``_kernels.bank_learn``, the agents' compiled rule).
 
         The pseudo-reward is 1 where the subgoal is reached in ``s'``, which is then terminal.
+        ``gap`` > 0 is advantage learning's β (``LearningConfig.macro_action_gap``).
         """
         span = range(len(self)) if which is None else which
         _kernels.bank_learn(
             self._w, np.ascontiguousarray(idx, dtype=np.int64), action,
             np.ascontiguousarray(reached_next, dtype=np.bool_), values_next, float(step),
-            float(gamma), span.start, span.stop, _NO_POTENTIAL, False,
+            float(gamma), span.start, span.stop, _NO_POTENTIAL, False, float(gap),
         )  # fmt: skip

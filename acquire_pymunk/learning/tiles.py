@@ -32,8 +32,10 @@ from acquire_pymunk.scenario import SensorSpec
 
 __all__ = [
     "FORWARD_ARC_DEG",
+    "MACRO_FEATURES",
     "MAIN_FEATURES",
     "FeatureSpec",
+    "MacroFeatures",
     "MainFeatures",
     "SonarRoles",
     "TileCoder",
@@ -323,33 +325,54 @@ def main_features(
     return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
 
 
+MacroFeatures = Literal["split", "joint"]
+"""The macros' own tile codings (``LearningConfig.macro_features``)."""
+MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
+"""Their names: ``split`` (a door tiling and a sonar tiling, summed) and ``joint`` (one tiling
+over the door's distance and bearing, speed, turn rate and the sonar ahead)."""
+
+
 def macro_features(
-    sensors: SensorSpec, n_rooms: int, sonar_cap: float = 10.0, copies: int = 1
+    sensors: SensorSpec,
+    n_rooms: int,
+    sonar_cap: float = 10.0,
+    copies: int = 1,
+    kind: MacroFeatures = "split",
 ) -> FeatureSpec:
     """The smaller tile coding of a macro's own action values: where the door is, and the walls.
 
     Coarse for the same reason as :func:`paper_features`: with 8 × 12 door tiles and 4 tiles per
     sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
-    steps; with these, 30% (README, "Learning"). Forward sonars get 2 tiles, rear ones 1.
-    ``copies > 1`` appends that many displaced copies of both tilings in all (a CMAC: as broad a
-    generalisation, finer distinctions); the first two are always the same.
+    steps; with these, 30% (README, "Learning"). ``split`` (the default) sums two tilings: the
+    door's (room, distance 5, bearing 8, speed 2, turn rate 3) and the sonars' (forward sonars
+    2 tiles, rear ones 1, speed, turn rate). ``joint`` is one tiling over the door's variables
+    and the sonar ahead (3 tiles; none if no sonar looks ahead): a second tiling adds, in every
+    state, per-action terms learnt from everywhere else, and with it the greedy policies learnt
+    after 100k steps reached the doorway from 18 % of random starts, against 57 % with the one
+    tiling (README, round 8). ``copies > 1`` appends that many displaced copies of the tilings
+    in all (a CMAC: as broad a generalisation, finer distinctions); the first ones are always
+    the same.
     """
+    if kind not in MACRO_FEATURES:
+        raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
-    base = (
-        TilingSpec(
-            "door",
-            ("room", "door_distance", "door_bearing", "speed", "angular_velocity"),
-            (1, 5, 8, 2, 3),
-            memory=20_000,
-        ),
-        TilingSpec(
-            "sonars",
-            (*roles.names, "speed", "angular_velocity"),
-            (*roles.resolutions(ahead=2, forward=2, rear=1), 2, 3),
-            30_000,
-        ),
-    )
+    door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
+    if kind == "joint":
+        ahead = () if roles.ahead is None else (roles.ahead,)
+        base = (
+            TilingSpec("door", (*door_vars, *ahead), (1, 5, 8, 2, 3, *(3,) * len(ahead)), 20_000),
+        )
+    else:
+        base = (
+            TilingSpec("door", door_vars, (1, 5, 8, 2, 3), memory=20_000),
+            TilingSpec(
+                "sonars",
+                (*roles.names, "speed", "angular_velocity"),
+                (*roles.resolutions(ahead=2, forward=2, rear=1), 2, 3),
+                30_000,
+            ),
+        )
     extra = tuple(
         TilingSpec(f"{t.name}-{c}", t.variables, t.resolutions, t.memory)
         for c in range(2, copies + 1)

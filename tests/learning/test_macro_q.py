@@ -368,3 +368,58 @@ def test_no_shaping_leaves_the_macro_values_as_before():
     agent.start(s(0, 0))
     agent.step(0.0, s(1, 0))
     np.testing.assert_allclose(agent.bank.w[0], 0.0)  # target γ · max Q_m(s') = 0
+
+
+@pytest.mark.parametrize(("beta", "delta"), [(0.0, -0.025), (0.5, -0.0625)], ids=["q", "al"])
+def test_advantage_learning_of_the_macro_values_by_hand(beta, delta):
+    """``macro_action_gap`` β (advantage learning): the target of ``Q_m(s, a)`` loses
+    ``β (max_c Q_m(s, c) − Q_m(s, a))``; β = 0 is one-step Q-learning."""
+    agent = make_agent([ReachX(2)], macro_action_gap=beta)
+    agent.bank.w[0, 0, :] = [0.4, 0.1]  # Q_m(s = (0, 0), ·) = (0.4, 0.1); Q_m(s', ·) = 0
+    script(agent, [1])
+    assert agent.start(s(0, 0)) == 1
+    agent.step(0.0, s(1, 0))
+    # target 0.9 · 0 − β (0.4 − 0.1), current 0.1, α_m/n = 0.25 on rows 0 (x = 0) and 3 (y = 0)
+    np.testing.assert_allclose(agent.bank.w[0, [0, 3], 1], [0.1 + delta, delta], rtol=1e-12)
+    np.testing.assert_allclose(agent.bank.w[0, [0, 3], 0], [0.4, 0.0])
+    for bad in (-0.1, 1.0, float("nan")):
+        with pytest.raises(ConfigError, match="macro_action_gap"):
+            LearningConfig(macro_action_gap=bad)
+
+
+@pytest.mark.parametrize(("replay", "weight"), [(0, 0.25), (1, 0.375)], ids=["none", "once"])
+def test_replay_of_a_one_transition_memory_by_hand(replay, weight):
+    """``macro_replay`` k: after its own update, each step replays k stored transitions. With a
+    memory of one, that is the same transition again, from the values just updated."""
+    agent = make_agent([ReachX(2)], macro_replay=replay, macro_replay_memory=1)
+    script(agent, [1])
+    agent.start(s(1, 0))
+    agent.step(0.0, s(2, 0))
+    # into the subgoal: target 1; first 0.25 · (1 − 0) per weight, then 0.25 · (1 − 0.5)
+    np.testing.assert_allclose(agent.bank.w[0, [1, 3], 1], [weight] * 2, rtol=1e-12)
+    np.testing.assert_allclose(agent.bank.w[0, :, 0], 0.0)
+
+
+def test_replay_teaches_a_macro_created_later():
+    """A replayed transition's subgoal tests are made at replay, in its stored ``s'``: a macro
+    created after the transition still learns that it reached its subgoal there."""
+    runs = {}
+    for replay in (0, 16):
+        agent = make_agent([ReachX(1, "x==1")], macro_replay=replay, macro_replay_memory=2)
+        script(agent, [1, 0])
+        agent.start(s(1, 0))
+        agent.step(0.0, s(2, 0))  # (s = (1, 0), a = 1, s' = (2, 0)) is stored
+        agent.add_macro(ReachX(2))
+        agent.step(0.0, s(0, 1))
+        runs[replay] = agent.bank.w[1].copy()
+    # only the replay credits the new macro with reaching x == 2 by action 1 from (1, 0)
+    np.testing.assert_allclose(runs[0][[1, 3], 1], 0.0)
+    assert np.all(runs[16][[1, 3], 1] > 0.0)
+
+
+def test_replay_settings_are_checked():
+    for field, bad in (("macro_replay", -1), ("macro_replay", 17), ("macro_replay_memory", 0)):
+        with pytest.raises(ConfigError, match=field):
+            LearningConfig(**{field: bad})
+    with pytest.raises(ConfigError, match="macro_shaping"):
+        LearningConfig(macro_replay=2, macro_shaping=0.1)

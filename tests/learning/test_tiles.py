@@ -223,3 +223,32 @@ def test_macro_tiling_copies_keep_the_first_two_and_displace_the_rest():
     assert changes and changes_2 and changes != changes_2
     with pytest.raises(ConfigError, match="macro_tilings"):
         LearningConfig(macro_tilings=0)
+
+
+def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
+    from acquire_pymunk import LearningConfig
+    from acquire_pymunk.learning.tiles import TileCoder, macro_features
+    from acquire_pymunk.scenario import SensorSpec
+
+    two = load_scenario("two_rooms")
+    joint = macro_features(two.sensors, 2, kind="joint")
+    assert [t.name for t in joint.tilings] == ["door"]
+    assert joint.tilings[0].variables == (
+        "room", "door_distance", "door_bearing", "speed", "angular_velocity", "sonar_0",
+    )  # fmt: skip
+    assert joint.tilings[0].resolutions == (1, 5, 8, 2, 3, 3)
+    # the split default's door tiling is the joint one without the sonar
+    split = macro_features(two.sensors, 2)
+    assert split.tilings[0].variables == joint.tilings[0].variables[:-1]
+    # no sonar within 45° of the heading: the joint tiling leaves it out
+    rear = macro_features(SensorSpec(sonar_bearings_deg=(135.0, -135.0)), 2, kind="joint")
+    assert rear.tilings[0].variables[-1] == "angular_velocity"
+    copies = macro_features(two.sensors, 2, copies=2, kind="joint")
+    assert [t.name for t in copies.tilings] == ["door", "door-2"]
+    env = ForagingEnv()
+    obs, _ = env.reset(seed=0)
+    assert TileCoder(env.observation_names, joint).indices(obs).shape == (1,)
+    with pytest.raises(ConfigError, match="macro_features"):
+        macro_features(two.sensors, 2, kind="door")
+    with pytest.raises(ConfigError, match="macro_features"):
+        LearningConfig(macro_features="both")
