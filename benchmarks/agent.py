@@ -31,6 +31,12 @@ def measure(kind: str, n_macros: int, steps: int, backend: str) -> tuple[str, fl
     elif kind == "doorway-controller":  # the fixed door controller as the macros' policy
         config = ap.LearningConfig(macro_policy="door_controller", interruption=False)
         agent = ap.DoorwayMacroAgent(s, names, 13, config)
+    elif kind == "doorway-joint":  # round 8: one joint macro tiling, no interruption
+        config = ap.LearningConfig(macro_features="joint", interruption=False)
+        agent = ap.DoorwayMacroAgent(s, names, 13, config)
+    elif kind == "doorway-joint-replay":  # ... and replay of 4 transitions per step
+        config = ap.LearningConfig(macro_features="joint", interruption=False, macro_replay=4)
+        agent = ap.DoorwayMacroAgent(s, names, 13, config)
     else:
         subgoals = [
             DoorwaySubgoal(
@@ -56,14 +62,15 @@ def main() -> None:
     args = parser.parse_args()
     configs = [
         ("scripted", 0), ("primitive", 0), ("doorway", 0), ("doorway-controller", 0),
+        ("doorway-joint", 0), ("doorway-joint-replay", 0),
         ("macros", 0), ("macros", 5), ("macros", 20),
     ]  # fmt: skip
     print(f"two_rooms, {args.backend} backend, {args.steps} steps each, one process per row")
-    print(f"{'agent':<18} {'steps/s':>9} {'peak MB':>8}")
+    print(f"{'agent':<20} {'steps/s':>9} {'peak MB':>8}")
     for kind, n in configs:
         with ProcessPoolExecutor(1) as pool:  # a fresh process: its own peak memory
             label, sps, peak = pool.submit(measure, kind, n, args.steps, args.backend).result()
-        print(f"{label:<18} {sps:>9,.0f} {peak:>8.0f}", flush=True)
+        print(f"{label:<20} {sps:>9,.0f} {peak:>8.0f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -47,6 +47,8 @@ DOORLESS = {"main_features": "doorless"}
 CONTROLLER = {"macro_policy": "door_controller"}
 SHAPED = {"macro_shaping": 0.1}
 TILINGS4 = {"macro_tilings": 4}
+JOINT = {"macro_features": "joint"}
+REPLAY = {"macro_replay": 4}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -255,6 +257,66 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", {**COMBO, **TILINGS4}, {**APPROACH, **PERROOM_ROOM},
         "combo-perroom-room (the default), 4 copies of the macros' tilings",
     ),
+    # round 8 (root seed 13): the macros' own values on one joint tiling (macro_features)
+    "door-joint": (
+        "doorway", {**COMBO, **JOINT}, {},
+        "doorway + intra + interrupt, the macros' values on one joint tiling",
+    ),
+    "door-joint-unreachable": (
+        "doorway", {**COMBO, **JOINT, "doorway_radius": 0.01}, {},
+        "CONTROL: door-joint, doorway radius 0.01 ft",
+    ),
+    "door-joint-intra": (
+        "doorway", {**INTRA, **JOINT}, {},
+        "doorway + intra-option, one joint macro tiling, no interruption",
+    ),
+    "door-joint-intra-unreachable": (
+        "doorway", {**INTRA, **JOINT, "doorway_radius": 0.01}, {},
+        "CONTROL: door-joint-intra, doorway radius 0.01 ft",
+    ),
+    "acq-joint": (
+        "acquire", {**COMBO, **JOINT}, {**APPROACH, **PERROOM_ROOM},
+        "combo-perroom-room (the default), the macros' values on one joint tiling",
+    ),
+    "acq-joint-unreachable": (
+        "acquire", {**COMBO, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-joint, subgoals never reached",
+    ),
+    "acq-joint-intra": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM},
+        "one macro per room, started in it, intra-option, one joint macro tiling, no interruption",
+    ),
+    "acq-joint-intra-unreachable": (
+        "acquire", {**INTRA, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-joint-intra, subgoals never reached",
+    ),
+    # round 8, second part: + experience replay of the macros' own values (macro_replay)
+    "door-joint-replay": (
+        "doorway", {**INTRA, **JOINT, **REPLAY}, {},
+        "door-joint-intra + replay of 4 transitions per step",
+    ),
+    "door-joint-replay-unreachable": (
+        "doorway", {**INTRA, **JOINT, **REPLAY, "doorway_radius": 0.01}, {},
+        "CONTROL: door-joint-replay, doorway radius 0.01 ft",
+    ),
+    "acq-joint-replay": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {**APPROACH, **PERROOM_ROOM},
+        "acq-joint-intra + replay of 4 transitions per step",
+    ),
+    "acq-joint-replay-unreachable": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {"subgoal": "unreachable", **PERROOM_ROOM},
+        "CONTROL: acq-joint-replay, subgoals never reached",
+    ),
+    # ... and with subgoal bands half as deep (is the band's size why replay does not help?)
+    "acq-joint-intra-r05": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, "subgoal_radius_scale": 0.5},
+        "acq-joint-intra, approach bands r = 0.5 √threshold",
+    ),
+    "acq-joint-replay-r05": (
+        "acquire", {**INTRA, **JOINT, **REPLAY},
+        {**APPROACH, **PERROOM_ROOM, "subgoal_radius_scale": 0.5},
+        "acq-joint-replay, approach bands r = 0.5 √threshold",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -408,6 +470,31 @@ PAIRS = [  # (A, B, what B against A shows)
     ("door-intra-interrupt", "door-tilings4", "4 tiling copies, doorway default"),
     ("door-intra", "door-tilings4-intra", "4 tiling copies, doorway, no interruption"),
     ("acq-combo-perroom-room", "acq-tilings4", "4 tiling copies, acQuire default"),
+    # round 8
+    ("primitive", "door-joint", "doorway default, one joint macro tiling"),
+    ("door-joint-unreachable", "door-joint", "reaching the doorway, joint tiling"),
+    ("door-intra-interrupt", "door-joint", "the joint tiling, doorway default"),
+    ("primitive", "door-joint-intra", "doorway, joint tiling, no interruption"),
+    ("door-joint-intra-unreachable", "door-joint-intra", "reaching the doorway, joint, no interr."),
+    ("door-intra", "door-joint-intra", "the joint tiling, doorway, no interruption"),
+    ("door-joint", "door-joint-intra", "no interruption, joint tiling"),
+    ("primitive", "acq-joint", "acQuire default, one joint macro tiling"),
+    ("acq-joint-unreachable", "acq-joint", "reaching the subgoals, joint tiling"),
+    ("acq-combo-perroom-room", "acq-joint", "the joint tiling, acQuire default"),
+    ("primitive", "acq-joint-intra", "acQuire, joint tiling, no interruption"),
+    ("acq-joint-intra-unreachable", "acq-joint-intra", "reaching the subgoals, joint, no interr."),
+    ("acq-intra-perroom-room", "acq-joint-intra", "the joint tiling, acQuire, no interruption"),
+    ("acq-joint", "acq-joint-intra", "no interruption, acQuire, joint tiling"),
+    ("door-joint", "acq-joint", "discovered against hand-coded, joint tiling"),
+    ("primitive", "door-joint-replay", "doorway, joint, replay, no interruption"),
+    ("door-joint-replay-unreachable", "door-joint-replay", "reaching the doorway, replay"),
+    ("door-joint-intra", "door-joint-replay", "replay, doorway, joint"),
+    ("primitive", "acq-joint-replay", "acQuire, joint, replay, no interruption"),
+    ("acq-joint-replay-unreachable", "acq-joint-replay", "reaching the subgoals, replay"),
+    ("acq-joint-intra", "acq-joint-replay", "replay, acQuire, joint"),
+    ("acq-joint-intra", "acq-joint-intra-r05", "bands half as deep, joint"),
+    ("acq-joint-replay", "acq-joint-replay-r05", "bands half as deep, joint + replay"),
+    ("door-joint-replay", "acq-joint-replay-r05", "discovered against hand-coded, joint + replay"),
 ]
 
 

@@ -11,7 +11,7 @@ builder (each run carries its spec to the worker, pickled, so a lambda would not
     register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'acquire-controller', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-paper', 'primitive', 'scripted']
+['acquire', 'acquire-controller', 'acquire-joint', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-joint', 'doorway-joint-replay', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_spec("doorway").description
 'hand-coded doorway macros'
 """
@@ -32,6 +32,7 @@ if TYPE_CHECKING:  # the builders import the agents lazily: the registry is read
 __all__ = [
     "AGENT_KINDS",
     "DOOR_CONTROLLER",
+    "JOINT_MACROS",
     "PAPER_DISCOVERY",
     "PAPER_LEARNING",
     "AgentRole",
@@ -210,6 +211,24 @@ register_agent(
               "DIAGNOSTIC: acQuire's discovered subgoals, the door controller as every macro's "
               "policy, no interruption",
               Variant("acquire", DOOR_CONTROLLER), AgentRole.DISCOVERS, True, "#e76f51")
+)  # fmt: skip
+JOINT_MACROS: dict[str, Any] = {"macro_features": "joint", "interruption": False}
+"""Learnt macro policies on one joint tiling, run to their end (issue 12, round 8)."""
+register_agent(
+    AgentSpec("doorway-joint",
+              "hand-coded doorway macros, their learnt values on one joint tiling, no interruption",
+              Variant("doorway", JOINT_MACROS), records_subgoals=True, colour="#457b9d")
+)  # fmt: skip
+register_agent(
+    AgentSpec("doorway-joint-replay",
+              "doorway-joint, with replay of 4 stored transitions per step for the macros' values",
+              Variant("doorway", {**JOINT_MACROS, "macro_replay": 4}), records_subgoals=True,
+              colour="#023e8a")
+)  # fmt: skip
+register_agent(
+    AgentSpec("acquire-joint",
+              "acQuire-macros, the macros' learnt values on one joint tiling, no interruption",
+              Variant("acquire", JOINT_MACROS), AgentRole.DISCOVERS, True, "#bc4749")
 )  # fmt: skip
 register_agent(
     AgentSpec("scripted", "scripted forager (no learning)", _scripted, AgentRole.REFERENCE,
