@@ -25,7 +25,12 @@ CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default 
                               "min_excess_support": 0.0, "prune_min_greedy": 0.05}),
     "doorway-improved": (20_000, {}),
     "acquire-improved": (80_000, {}),
+    "doorway-joint-replay-improved": (20_000, {}),
+    "acquire-joint-improved": (80_000, {}),
 }  # fmt: skip
+KINDS = {"doorway-joint-replay-improved": "doorway-joint-replay",
+         "acquire-joint-improved": "acquire-joint"}  # fmt: skip
+"""Cases that are a registered agent kind's learning changes over the defaults (round 8)."""
 
 
 def _digest(*arrays: np.ndarray) -> str:
@@ -40,12 +45,13 @@ def _digest(*arrays: np.ndarray) -> str:
 def digests(case: str) -> dict[str, object]:
     """Run ``case`` (:data:`CASES`) on two_rooms (Pymunk) and digest what it did."""
     import acquire_pymunk as ap
-    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
+    from acquire_pymunk.experiments.registry import AGENT_KINDS, PAPER_DISCOVERY, PAPER_LEARNING
 
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
     names, n = env.observation_names, int(env.action_space.n)
     paper = not case.endswith("-improved")
-    learning = ap.LearningConfig(**(PAPER_LEARNING if paper else {}))
+    kind = AGENT_KINDS[KINDS[case]].build.learning if case in KINDS else {}
+    learning = ap.LearningConfig(**(PAPER_LEARNING if paper else {}), **kind)
     discovery = ap.DiscoveryConfig(**{**(PAPER_DISCOVERY if paper else {}), **CASES[case][1]})
     if case == "primitive":
         agent = ap.PrimitiveQAgent(env.scenario, names, n, learning)
