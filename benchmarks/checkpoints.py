@@ -1,7 +1,7 @@
 """Paired comparisons of experiment folders at several points of their runs.
 
     python benchmarks/checkpoints.py FOLDER [FOLDER ...] --pairs B:A [B:A ...]
-        [--at 100000 300000 500000 1000000] [--seed 0]
+        [--at 100000 300000 500000 1000000] [--seed 0] [--pool]
 
 The first n steps of a run are the n-step run of its seed, so one folder of 1M-step runs answers
 "who is ahead at 300k" too: each run's cumulative reward is read off its curve at n. For every
@@ -13,6 +13,9 @@ seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of 
 points, so the same command always prints the same table (another list of pairs may give CIs
 that differ in the last digit). Folders made by ``benchmarks/macro_levers.py`` need its
 variants registered; this script registers them.
+
+With ``--pool`` the folders are independent experiments (e.g. two root seeds): each pair is
+formed within a folder, and the paired differences of all folders are pooled into one CI.
 """
 
 from __future__ import annotations
@@ -38,16 +41,20 @@ def reward_at(run, steps: int) -> float:
     return float(run.curve[i])
 
 
-def table(results, pairs: list[tuple[str, str]], points: list[int], seed: int) -> list[str]:
-    """Markdown lines: one row per (pair, point)."""
-    by: dict[str, dict[int, object]] = {}
-    for r in results:
-        seen = by.setdefault(r.agent, {}).get(r.run)
+def table(
+    results, pairs: list[tuple[str, str]], points: list[int], seed: int, pool: bool = False
+) -> list[str]:
+    """Markdown lines: one row per (pair, point). ``results``: ``(folder index, run)`` pairs; a
+    run is known by its run index, or with ``pool`` by its folder and run index."""
+    by: dict[str, dict[object, object]] = {}
+    for f, r in results:
+        key = (f, r.run) if pool else r.run
+        seen = by.setdefault(r.agent, {}).get(key)
         # the same run in two folders run on one root seed must be the same run: that is what
         # makes pairing across folders sound, so it is checked, not assumed
         if seen is not None and not (seen.seed == r.seed and seen.same_outcome(r)):
             raise SystemExit(f"run {r.run} of {r.agent} differs between the folders")
-        by[r.agent][r.run] = r
+        by[r.agent][key] = r
     seeds = np.random.SeedSequence(seed, spawn_key=(0x4350,))
     lines = [
         "| B | A | steps | mean B | mean A | ratio | B − A, paired (95 % CI) | B wins (ties) |",
@@ -79,6 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--pairs", nargs="+", required=True, help="B:A, agent names")
     ap.add_argument("--at", nargs="+", type=int, default=[100_000, 300_000, 500_000, 1_000_000])
     ap.add_argument("--seed", type=int, default=0, help="root seed of the bootstrap")
+    ap.add_argument("--pool", action="store_true", help="pool independent folders' pairs")
     args = ap.parse_args(argv)
     pairs = []
     for p in args.pairs:
@@ -87,8 +95,8 @@ def main(argv: list[str] | None = None) -> int:
             ap.error(f"--pairs {p!r}: expected B:A")
         pairs.append((b, a))
     macro_levers.register_variants()
-    results = [r for folder in args.folders for r in load_results(folder)]
-    print("\n".join(table(results, pairs, args.at, args.seed)))
+    results = [(f, r) for f, folder in enumerate(args.folders) for r in load_results(folder)]
+    print("\n".join(table(results, pairs, args.at, args.seed, args.pool)))
     return 0
 
 
