@@ -317,6 +317,15 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         {**APPROACH, **PERROOM_ROOM, "subgoal_radius_scale": 0.5},
         "acq-joint-replay, approach bands r = 0.5 √threshold",
     ),
+    # ... and with a warm start: the replay memory fills from step 0, a new macro learns from it
+    "acq-joint-warm": (
+        "acquire", {**INTRA, **JOINT, **REPLAY, "macro_replay_warm_start": True},
+        {**APPROACH, **PERROOM_ROOM}, "acq-joint-replay, warm start of each new macro",
+    ),
+    "acq-joint-warm-unreachable": (
+        "acquire", {**INTRA, **JOINT, **REPLAY, "macro_replay_warm_start": True},
+        {"subgoal": "unreachable", **PERROOM_ROOM}, "CONTROL: acq-joint-warm, subgoals never reached",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -495,6 +504,10 @@ PAIRS = [  # (A, B, what B against A shows)
     ("acq-joint-intra", "acq-joint-intra-r05", "bands half as deep, joint"),
     ("acq-joint-replay", "acq-joint-replay-r05", "bands half as deep, joint + replay"),
     ("door-joint-replay", "acq-joint-replay-r05", "discovered against hand-coded, joint + replay"),
+    ("acq-joint-replay", "acq-joint-warm", "warm start of new macros, acQuire, joint + replay"),
+    ("acq-joint-intra", "acq-joint-warm", "warm-started replay against none, acQuire, joint"),
+    ("acq-joint-warm-unreachable", "acq-joint-warm", "reaching the subgoals, warm start"),
+    ("primitive", "acq-joint-warm", "acQuire, joint, warm-started replay"),
 ]
 
 

@@ -199,6 +199,10 @@ CLI_CASES = {
         ["run", "--set", "macro_replay=100", "--out", "{tmp}/x"],
         "macro_replay",
     ),
+    "macro-replay-warm-without-replay": (
+        ["run", "--set", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
+        "macro_replay_warm_start",
+    ),
     "macro-shaping-negative": (
         ["run", "--set", "macro_shaping=-1", "--out", "{tmp}/x"],
         "macro_shaping",

@@ -39,8 +39,8 @@ __all__ = [
 # Positions in the agent's settings record (set once, at construction) ...
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_AUTO, C_EXPLORE, C_INTERRUPT, C_MACRO_VALUES = range(7)
 C_INTRA_WEIGHT, C_MACRO_POLICY, C_OBS_BEARING, C_OBS_OMEGA, C_OBS_SPEED, C_OBS_AHEAD = range(7, 13)
-C_REPLAY = 13
-N_CONFIG_INT = 14
+C_REPLAY, C_REPLAY_WARM = 13, 14
+N_CONFIG_INT = 15
 G_STEP, G_MACRO_STEP, G_GAMMA, G_EPSILON, G_THRESHOLD, G_INV_CELL, G_MARGIN = range(7)
 G_MACRO_GAMMA, G_TURN_GAIN, G_CRUISE, G_SHAPING, G_SHAPING_FAR, G_ACTION_GAP = range(7, 13)
 N_CONFIG_FLOAT = 13
@@ -100,8 +100,8 @@ class Settings(NamedTuple):
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, count greedy wins,
     exploration rule, interruption, how macro values learn, the intra-option weight, the macros'
-    policy, the observation entries the door controller reads and the transitions the macros
-    replay per step."""
+    policy, the observation entries the door controller reads, the transitions the macros
+    replay per step and whether the replay memory fills from the first step (warm start)."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, ε, the cluster threshold, the cluster
     grid's inverse cell size, the interruption margin, the macros' own discount γ_m, the door
@@ -805,6 +805,12 @@ if AVAILABLE:
                     running = -1
                     si[I_RUNNING] = -1
             phi_m[:] = phi2_m
+        elif ki[C_REPLAY_WARM]:  # no macro yet: fill the replay memory for the first ones
+            code_observation(obs, macro_coding, phi2_m)
+            replay(bank_w, phi_m, phi2_m, a, obs, current, 0, sg_i, sg_f, 0, 0, 0, kf, si, raw,
+                   rs, replay_idx, replay_obs, replay_meta, replay_status, replay_q,
+                   potential)  # fmt: skip
+            phi_m[:] = phi2_m
         phi[:] = phi2
         if controlled:
             si[I_STEER] = door_controller(obs, settings)
@@ -848,6 +854,24 @@ if AVAILABLE:
             bank_values(bank_w, replay_idx[r, 1], n_m, replay_q)
             bank_learn(bank_w, replay_idx[r, 0], replay_meta[r, 0], replay_status[1], replay_q,
                        kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], first, last, potential, False,
+                       kf[G_ACTION_GAP])  # fmt: skip
+
+    @numba.njit(cache=True, nogil=True)
+    def replay_sweep(bank_w, m, n_m, kf, n_stored, sg_i, sg_f, replay_idx, replay_obs,
+                     replay_meta, replay_status, replay_q, potential):  # fmt: skip
+        """A new macro ``m``'s warm start: every stored transition, oldest first, gets
+        ``bank_learn``'s update of macro ``m`` alone, with ``m``'s subgoal tested in its
+        ``s'``."""
+        memory = replay_idx.shape[0]
+        n = min(n_stored, memory)
+        start = n_stored % memory if n_stored >= memory else 0
+        for i in range(n):
+            r = (start + i) % memory
+            replay_status[1, m] = subgoal_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f,
+                                                 m)[1]  # fmt: skip
+            bank_values(bank_w, replay_idx[r, 1], n_m, replay_q)
+            bank_learn(bank_w, replay_idx[r, 0], replay_meta[r, 0], replay_status[1], replay_q,
+                       kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], m, m + 1, potential, False,
                        kf[G_ACTION_GAP])  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)

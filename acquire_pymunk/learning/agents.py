@@ -177,6 +177,11 @@ class LearningConfig:
     learns from them too). 0 (the paper's): none. Not with ``macro_shaping``."""
     macro_replay_memory: int = 10_000
     """How many of the latest transitions the replay draws from (steps)."""
+    macro_replay_warm_start: bool = False
+    """With replay: the memory fills from the first step, before any macro exists, and each new
+    macro learns from the whole memory once, oldest first, when it is created (a macro that
+    discovery creates late starts from the behaviour seen so far). Off: the memory fills only
+    while some macro exists, and a new macro learns from it only by the draws that follow."""
     macro_policy: MacroPolicy = "learned"
     """What a running macro does: follow its own learnt values (``learned``, the paper's), or
     a fixed door controller (``door_controller``: the scripted forager's steering towards
@@ -264,6 +269,14 @@ class LearningConfig:
         n = self.macro_replay_memory
         if isinstance(n, bool) or not isinstance(n, int) or not 1 <= n <= 10_000_000:
             raise ConfigError("macro_replay_memory", n, "must be an integer in [1, 10,000,000]")
+        if not isinstance(self.macro_replay_warm_start, bool):
+            raise ConfigError(
+                "macro_replay_warm_start", self.macro_replay_warm_start, "must be true or false"
+            )
+        if self.macro_replay_warm_start and not self.macro_replay:
+            raise ConfigError(
+                "macro_replay_warm_start", True, "needs macro_replay > 0 (a replay memory)"
+            )
         if self.macro_replay and self.macro_shaping:
             raise ConfigError(
                 "macro_replay", self.macro_replay, "cannot be combined with macro_shaping"
@@ -412,6 +425,7 @@ class MacroQAgent:
         kf[K.G_SHAPING_FAR] = scenario.diagonal
         kf[K.G_ACTION_GAP] = cfg.macro_action_gap
         ki[K.C_REPLAY] = cfg.macro_replay
+        ki[K.C_REPLAY_WARM] = cfg.macro_replay_warm_start
         if cfg.macro_policy == "door_controller":
             if scenario.dynamics != _CONTROLLER_DYNAMICS:
                 # its action table and speed forecast are the paper's (K.STEER_*)
@@ -482,7 +496,15 @@ class MacroQAgent:
         self.q.add_action(0.0 if self.config.new_macro_value == "zero" else None)
         self._si[K.I_NCOL] = self.q.n_actions
         self._fused_args = None
-        return self.bank.add(subgoal, created_at=self.t)
+        m = self.bank.add(subgoal, created_at=self.t)
+        if self.config.macro_replay_warm_start and self._si[K.I_REPLAY_N]:
+            self._bind_fused()
+            w = self._work
+            K.replay_sweep(
+                self.bank._w, m, len(self.bank), self._settings.floats, int(self._si[K.I_REPLAY_N]),
+                *self.bank.subgoal_codes, *self._replay, w.replay_status, w.replay_q, w.potential,
+            )  # fmt: skip
+        return m
 
     def remove_macro(self, index: int) -> None:
         """Drop a macro and its column of main values (a running one is stopped first)."""

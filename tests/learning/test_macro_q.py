@@ -423,3 +423,19 @@ def test_replay_settings_are_checked():
             LearningConfig(**{field: bad})
     with pytest.raises(ConfigError, match="macro_shaping"):
         LearningConfig(macro_replay=2, macro_shaping=0.1)
+
+
+@pytest.mark.parametrize(("warm", "weight"), [(False, 0.0), (True, 0.25)], ids=["off", "warm"])
+def test_warm_start_teaches_a_new_macro_the_steps_before_it(warm, weight):
+    """``macro_replay_warm_start``: the memory fills before any macro exists, and a macro
+    created later learns from all of it at once."""
+    agent = make_agent([], macro_replay=1, macro_replay_memory=4, macro_replay_warm_start=warm)
+    script(agent, [1])
+    agent.start(s(1, 0))
+    agent.step(0.0, s(2, 0))  # no macro yet: (s = (1, 0), a = 1, s' = (2, 0)) is stored if warm
+    agent.add_macro(ReachX(2))
+    # the sweep: into the subgoal, target 1, 0.25 · (1 − 0) on rows 1 (x = 1) and 3 (y = 0)
+    np.testing.assert_allclose(agent.bank.w[0, [1, 3], 1], [weight] * 2, rtol=1e-12)
+    assert np.count_nonzero(agent.bank.w[0]) == (2 if warm else 0)
+    with pytest.raises(ConfigError, match="macro_replay_warm_start"):
+        LearningConfig(macro_replay_warm_start=True)
