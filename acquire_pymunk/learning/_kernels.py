@@ -783,9 +783,11 @@ if AVAILABLE:
             if shaped:
                 potential[0, :n_m] = potential[1, :n_m]
             if ki[C_REPLAY] > 0:
-                replay(bank_w, phi_m, phi2_m, a, obs, current, ki[C_REPLAY], sg_i, sg_f, n_m,
-                       first, last, kf, si, raw, rs, replay_idx, replay_obs, replay_meta,
-                       replay_status, replay_q, potential)  # fmt: skip
+                replay_store(phi_m, phi2_m, a, obs, current, si, replay_idx, replay_obs,
+                             replay_meta)  # fmt: skip
+                replay(bank_w, ki[C_REPLAY], sg_i, sg_f, n_m, first, last, kf, si, raw, rs,
+                       replay_idx, replay_obs, replay_meta, replay_status, replay_q,
+                       potential)  # fmt: skip
             # 3. the running macro
             if running >= 0:
                 m = running
@@ -807,9 +809,7 @@ if AVAILABLE:
             phi_m[:] = phi2_m
         elif ki[C_REPLAY_WARM]:  # no macro yet: fill the replay memory for the first ones
             code_observation(obs, macro_coding, phi2_m)
-            replay(bank_w, phi_m, phi2_m, a, obs, current, 0, sg_i, sg_f, 0, 0, 0, kf, si, raw,
-                   rs, replay_idx, replay_obs, replay_meta, replay_status, replay_q,
-                   potential)  # fmt: skip
+            replay_store(phi_m, phi2_m, a, obs, current, si, replay_idx, replay_obs, replay_meta)
             phi_m[:] = phi2_m
         phi[:] = phi2
         if controlled:
@@ -832,22 +832,24 @@ if AVAILABLE:
                               macro_phi, n_p, n_m, running)  # fmt: skip
 
     @numba.njit(cache=True, nogil=True)
-    def replay(bank_w, idx, idx_next, a, obs, current, k, sg_i, sg_f, n_m, first, last, kf, si,
-               raw, rs, replay_idx, replay_obs, replay_meta, replay_status, replay_q,
-               potential):  # fmt: skip
-        """Experience replay of the macros' own values (Lin 1992): store ``(s, a, s')`` in the
-        ring (``replay_*``), then ``k`` transitions drawn uniformly from it each get
-        ``bank_learn``'s update of macros ``first..last-1`` again, with their subgoal tests and
-        values in ``s'`` as they are now (``potential`` is not read: replay is not shaped)."""
-        memory = replay_idx.shape[0]
-        j = si[I_REPLAY_N] % memory
+    def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, replay_meta):
+        """Store ``(s, a, s')`` in the macros' replay ring (``replay_*``), over its oldest."""
+        j = si[I_REPLAY_N] % replay_idx.shape[0]
         replay_idx[j, 0, :] = idx
         replay_idx[j, 1, :] = idx_next
         replay_obs[j, :] = obs
         replay_meta[j, 0] = a
         replay_meta[j, 1] = current
         si[I_REPLAY_N] += 1
-        n = min(si[I_REPLAY_N], memory)
+
+    @numba.njit(cache=True, nogil=True)
+    def replay(bank_w, k, sg_i, sg_f, n_m, first, last, kf, si, raw, rs, replay_idx, replay_obs,
+               replay_meta, replay_status, replay_q, potential):  # fmt: skip
+        """Experience replay of the macros' own values (Lin 1992): ``k`` transitions drawn
+        uniformly from the ring each get ``bank_learn``'s update of macros ``first..last-1``
+        again, with their subgoal tests and values in ``s'`` as they are now (``potential`` is
+        not read: replay is not shaped)."""
+        n = min(si[I_REPLAY_N], replay_idx.shape[0])
         for _ in range(k):
             r = _integers(raw, rs, n)
             macro_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f, n_m, replay_status)
@@ -864,7 +866,7 @@ if AVAILABLE:
         ``s'``."""
         memory = replay_idx.shape[0]
         n = min(n_stored, memory)
-        start = n_stored % memory if n_stored >= memory else 0
+        start = (n_stored - n) % memory  # the oldest stored
         for i in range(n):
             r = (start + i) % memory
             replay_status[1, m] = subgoal_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f,

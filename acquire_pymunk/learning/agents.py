@@ -72,10 +72,10 @@ __all__ = [
 
 
 MAX_MACRO_TIMEOUT = 1_000_000
+"""Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
 MAX_MACRO_REPLAY = 16
 """At most this many replayed transitions per step (``LearningConfig.macro_replay``): the
 random stream keeps enough draws buffered for one step (``rng.MARGIN``)."""
-"""Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
 
 
 _MACRO_VALUES = {"smdp": K.MV_SMDP, "intra_option": K.MV_INTRA, "both": K.MV_BOTH}

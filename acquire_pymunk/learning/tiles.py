@@ -358,14 +358,13 @@ def macro_features(
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
+    door_res = (1, 5, 8, 2, 3)
     if kind == "joint":
         ahead = () if roles.ahead is None else (roles.ahead,)
-        base = (
-            TilingSpec("door", (*door_vars, *ahead), (1, 5, 8, 2, 3, *(3,) * len(ahead)), 20_000),
-        )
+        base = (TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),)
     else:
         base = (
-            TilingSpec("door", door_vars, (1, 5, 8, 2, 3), memory=20_000),
+            TilingSpec("door", door_vars, door_res, memory=20_000),
             TilingSpec(
                 "sonars",
                 (*roles.names, "speed", "angular_velocity"),
