@@ -49,6 +49,8 @@ SHAPED = {"macro_shaping": 0.1}
 TILINGS4 = {"macro_tilings": 4}
 JOINT = {"macro_features": "joint"}
 REPLAY = {"macro_replay": 4}
+NEAREST = {"candidate_order": "nearest"}
+K5 = {"k": 5}
 
 # name: (base, learning changes, discovery changes, what it is)
 VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
@@ -326,6 +328,27 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", {**INTRA, **JOINT, **REPLAY, "macro_replay_warm_start": True},
         {"subgoal": "unreachable", **PERROOM_ROOM}, "CONTROL: acq-joint-warm, subgoals never reached",
     ),
+    # round 9 (root seed 15): where and when discovered subgoals appear
+    "acq-joint-doorsg": (
+        "acquire", {**INTRA, **JOINT}, {**PERROOM_ROOM, "subgoal": "doorway"},
+        "DIAGNOSTIC: acq-joint-intra, each macro's subgoal the doorway of its cluster's room",
+    ),
+    "acq-joint-nearest": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **NEAREST},
+        "acq-joint-intra, a room's macro from the candidate nearest the door",
+    ),
+    "acq-joint-k5": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **K5},
+        "acq-joint-intra, common clusters of the last 5 trajectories (not 10)",
+    ),
+    "acq-joint-nearest-k5": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **NEAREST, **K5},
+        "acq-joint-intra, nearest candidate, last 5 trajectories",
+    ),
+    "acq-joint-nearest-k5-unreachable": (
+        "acquire", {**INTRA, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM, **NEAREST, **K5},
+        "CONTROL: acq-joint-nearest-k5, subgoals never reached",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -508,6 +531,17 @@ PAIRS = [  # (A, B, what B against A shows)
     ("acq-joint-intra", "acq-joint-warm", "warm-started replay against none, acQuire, joint"),
     ("acq-joint-warm-unreachable", "acq-joint-warm", "reaching the subgoals, warm start"),
     ("primitive", "acq-joint-warm", "acQuire, joint, warm-started replay"),
+    # round 9
+    ("acq-joint-intra", "acq-joint-doorsg", "the doorway as subgoal (where the subgoals lie)"),
+    ("acq-joint-doorsg", "door-joint-intra", "from step 0, every room (when they exist)"),
+    ("primitive", "acq-joint-doorsg", "acQuire, doorway subgoals (a diagnostic)"),
+    ("acq-joint-intra", "acq-joint-nearest", "the candidate nearest the door"),
+    ("acq-joint-intra", "acq-joint-k5", "discovery from 5 trajectories"),
+    ("acq-joint-intra", "acq-joint-nearest-k5", "nearest candidate + 5 trajectories"),
+    ("primitive", "acq-joint-nearest", "acQuire, joint, nearest candidate"),
+    ("primitive", "acq-joint-k5", "acQuire, joint, 5 trajectories"),
+    ("primitive", "acq-joint-nearest-k5", "acQuire, joint, nearest, 5 trajectories"),
+    ("acq-joint-nearest-k5-unreachable", "acq-joint-nearest-k5", "reaching the subgoals, round 9"),
 ]
 
 

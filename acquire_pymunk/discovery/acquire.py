@@ -60,16 +60,17 @@ def _band_positions(
     names: tuple[str, ...], cidx: np.ndarray, cweight: np.ndarray, d: DiscoveryConfig
 ) -> tuple[int, int, int]:
     """Where ``door_distance`` is in the clustering vector, and ``room`` and ``door_distance``
-    in the observation (band subgoals are read from a cluster's centre, its room by
-    ``AcquireMacrosAgent.room_of``)."""
-    if d.subgoal == "cluster":
+    in the observation (band subgoals, and the ``nearest`` candidate order, are read from a
+    cluster's centre, its room by ``AcquireMacrosAgent.room_of``)."""
+    if d.subgoal == "cluster" and d.candidate_order == "support":
         return -1, -1, -1
     vector = [names[i] for i in cidx]
     missing = [v for v in ("room", "door_distance") if v not in vector]
     if missing:
-        raise ConfigError(
-            "subgoal", d.subgoal, f"needs {missing} in the clustering vector {vector}"
+        field, value = (
+            ("subgoal", d.subgoal) if d.subgoal != "cluster" else ("candidate_order", "nearest")
         )
+        raise ConfigError(field, value, f"needs {missing} in the clustering vector {vector}")
     return vector.index("door_distance"), names.index("room"), names.index("door_distance")
 
 
@@ -229,10 +230,13 @@ class AcquireMacrosAgent(MacroQAgent):
         d = self.discovery
         created = False
         finished = self.trajectories.finished
-        for g in find_common_subsequences(finished, d.k, d.min_support, d.edge_steps):
-            proposal = propose_new_subgoal_macro(
-                g, self.kmeans.centres, self.kmeans.counts, finished, self.t
-            )
+        proposals = [
+            propose_new_subgoal_macro(g, self.kmeans.centres, self.kmeans.counts, finished, self.t)
+            for g in find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
+        ]
+        if d.candidate_order == "nearest":
+            proposals.sort(key=self._door_distance_of)  # stable: ties keep the support order
+        for proposal in proposals:
             if self.filter_macro(proposal):
                 self.create_new_macro(proposal)
                 created = True
@@ -264,6 +268,11 @@ class AcquireMacrosAgent(MacroQAgent):
         pos = self._room_pos
         return round(float(proposal.centre[pos]) / self._cweight[pos])
 
+    def _door_distance_of(self, proposal: MacroProposal) -> float:
+        """The door distance of a proposal's cluster centre, in feet."""
+        door_pos = self._band[0]
+        return float(proposal.centre[door_pos]) / self._cweight[door_pos]
+
     def _subgoal_of(self, proposal: MacroProposal) -> ClusterSubgoal | BandSubgoal:
         """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``).
 
@@ -272,6 +281,8 @@ class AcquireMacrosAgent(MacroQAgent):
           cluster's centre (``door_distance ≤ d_c + r``): where the cluster lies, whatever the
           robot's heading, and everywhere nearer the door;
         - ``region``: in that room, ``|door_distance − d_c| ≤ r`` (a ring around the door);
+        - ``doorway`` (a diagnostic): in that room, ``door_distance ≤ doorway_radius``, the
+          hand-coded doorway macros' subgoal, whatever ``d_c``;
         - ``unreachable`` (a control): the approach band made empty, so the macro never
           succeeds but is otherwise the same.
 
@@ -282,13 +293,14 @@ class AcquireMacrosAgent(MacroQAgent):
         g, kind = proposal.cluster, self.discovery.subgoal
         if kind == "cluster":
             return ClusterSubgoal(g, f"cluster-{g}", self._current)
-        door_pos, room_index, door_index = self._band
+        _, room_index, door_index = self._band
         room = self.room_of(proposal)
-        d_c = float(proposal.centre[door_pos]) / self._cweight[door_pos]
+        d_c = self._door_distance_of(proposal)
         r = self.discovery.subgoal_radius_scale * float(np.sqrt(self.discovery.cluster_threshold))
         low, high = {
             "approach": (-np.inf, d_c + r),
             "region": (d_c - r, d_c + r),
+            "doorway": (-np.inf, self.config.doorway_radius),
             "unreachable": (np.inf, -np.inf),
         }[kind]
         return BandSubgoal(

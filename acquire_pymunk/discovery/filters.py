@@ -190,8 +190,11 @@ MAX_COUNT = 1_000_000_000
 """Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
-SUBGOAL_KINDS = ("cluster", "approach", "region", "unreachable")
+SUBGOAL_KINDS = ("cluster", "approach", "region", "doorway", "unreachable")
 """The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
+
+CANDIDATE_ORDERS = ("support", "nearest")
+"""The orders in which a peak's candidate subgoals meet the filter (``DiscoveryConfig.candidate_order``)."""
 
 
 @dataclass(frozen=True)
@@ -228,11 +231,18 @@ class DiscoveryConfig:
     """``auto``: steps after creation before the greedy share is judged."""
     prune_min_greedy: float = 0.002
     """``auto``: lowest acceptable share of available states where the macro is the best choice."""
-    subgoal: Literal["cluster", "approach", "region", "unreachable"] = "approach"
+    subgoal: Literal["cluster", "approach", "region", "doorway", "unreachable"] = "approach"
     """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
-    ``unreachable`` is a control whose band is empty."""
+    ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
+    (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
+    whose band is empty."""
+    candidate_order: Literal["support", "nearest"] = "support"
+    """The order in which a peak's candidate subgoals meet the filter: most supported first (the
+    paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
+    distance of the cluster's centre). With the ``room`` filter it picks which candidate becomes
+    a room's one macro."""
     subgoal_initiation: Initiation = "room"
     """Where a macro with a band subgoal may start: wherever its subgoal does not hold
     (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``, the
@@ -246,6 +256,10 @@ class DiscoveryConfig:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
         if self.subgoal not in SUBGOAL_KINDS:
             raise ConfigError("subgoal", self.subgoal, f"must be one of {list(SUBGOAL_KINDS)}")
+        if self.candidate_order not in CANDIDATE_ORDERS:
+            raise ConfigError(
+                "candidate_order", self.candidate_order, f"must be one of {list(CANDIDATE_ORDERS)}"
+            )
         if self.subgoal_initiation not in INITIATIONS:
             raise ConfigError(
                 "subgoal_initiation",

@@ -19,6 +19,7 @@ from acquire_pymunk.discovery import (
     paper_filter,
     propose_new_subgoal_macro,
 )
+from acquire_pymunk.discovery.acquire import _band_positions
 
 
 def trajectories(rng, n, shared=(), length=60, pool=1000):
@@ -259,6 +260,7 @@ def _obs(env, room, door_distance):
     [
         ("approach", [0.0, 3.0, 3.0 + 5**0.5], [3.0 + 5**0.5 + 1e-9, 9.0]),
         ("region", [3.0 - 5**0.5, 3.0, 3.0 + 5**0.5], [0.0, 6.0]),
+        ("doorway", [0.0, 1.0, 1.5], [1.5 + 1e-9, 3.0, 9.0]),  # doorway_radius 1.5, not d_c
         ("unreachable", [], [0.0, 3.0, 9.0]),
     ],
 )
@@ -289,7 +291,9 @@ def test_the_cluster_subgoal_compares_the_current_cluster():
 
 def test_the_subgoal_options_are_validated():
     with pytest.raises(ConfigError, match="subgoal"):
-        DiscoveryConfig(subgoal="doorway")
+        DiscoveryConfig(subgoal="door")
+    with pytest.raises(ConfigError, match="candidate_order"):
+        DiscoveryConfig(candidate_order="closest")
     with pytest.raises(ConfigError, match="subgoal_radius_scale"):
         DiscoveryConfig(subgoal_radius_scale=0.0)
 
@@ -348,3 +352,35 @@ def test_a_band_initiation_needs_a_room():
         ap.BandSubgoal("x", 0, 0.0, 1.0, initiation="room")
     with pytest.raises(ConfigError, match="initiation"):
         ap.BandSubgoal("x", 0, 0.0, 1.0, room_index=1, room=0, initiation="inside")
+
+
+@pytest.mark.parametrize(("order", "created"), [("support", 1), ("nearest", 3)])
+def test_the_candidate_order_picks_a_rooms_one_macro(order, created):
+    """With the ``room`` filter the first candidate of a room gets its macro: the most supported
+    one (``support``) or the one whose centre is nearest the door (``nearest``)."""
+    _, agent = warmed_agent(filter="room", candidate_order=order)
+    assert agent.kmeans.n >= 4
+    for g, room, d in ((1, 1, 4.0), (2, 0, 0.5), (3, 1, 1.0)):  # 2: nearest, the other room
+        agent.kmeans._centres[g] = _centre(agent, room, d)
+    rng = np.random.default_rng(0)
+    # cluster 1 is in all ten trajectories, 3 and 2 in nine: support order 1, then 2 and 3
+    ts = [
+        np.concatenate([[50] * 10, rng.permutation([1, 3, 2] if i else [1]), [51] * 10])
+        for i in range(10)
+    ]
+    assert feed(agent, ts)
+    by_room = {m.extra["room"]: m.extra["cluster"] for m in agent.macros}
+    assert by_room == {1: created, 0: 2}
+
+
+def test_the_nearest_order_needs_the_door_distance():
+    """Like a band subgoal, the ``nearest`` order reads the door distance of cluster centres."""
+    names = ("sonar_0", "door_bearing", "room")
+    cidx, cweight = np.arange(3), np.array([1.0, 1.0, 10.0])
+    assert _band_positions(names, cidx, cweight, DiscoveryConfig(subgoal="cluster")) == (-1, -1, -1)
+    for field, d in (
+        ("candidate_order", DiscoveryConfig(subgoal="cluster", candidate_order="nearest")),
+        ("subgoal", DiscoveryConfig(subgoal="doorway")),
+    ):
+        with pytest.raises(ConfigError, match=field):
+            _band_positions(names, cidx, cweight, d)

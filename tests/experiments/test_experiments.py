@@ -60,13 +60,14 @@ def test_the_improved_preset_runs_every_kind_with_the_macro_levers_set(tmp_path)
 
 def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
     cfg = with_overrides(ExperimentConfig(), ["macro_values=both", "subgoal=region",
-                                              "new_macro_value=zero", "subgoal_initiation=room"])  # fmt: skip
+                                              "new_macro_value=zero", "subgoal_initiation=room",
+                                              "candidate_order=nearest"])  # fmt: skip
     path = tmp_path / "c.toml"
     path.write_text(config_to_toml(cfg))
     back = config_from_toml(path)
     assert back.learning == cfg.learning and back.discovery == cfg.discovery
     with pytest.raises(ConfigError, match="subgoal"):
-        with_overrides(ExperimentConfig(), ["subgoal=doorway"])
+        with_overrides(ExperimentConfig(), ["subgoal=door"])
 
 
 def test_overrides_are_validated():
