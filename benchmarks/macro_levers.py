@@ -341,6 +341,10 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **K5},
         "acq-joint-intra, common clusters of the last 5 trajectories (not 10)",
     ),
+    "acq-joint-k5-unreachable": (
+        "acquire", {**INTRA, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM, **K5},
+        "CONTROL: acq-joint-k5, subgoals never reached",
+    ),
     "acq-joint-nearest-k5": (
         "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **NEAREST, **K5},
         "acq-joint-intra, nearest candidate, last 5 trajectories",
@@ -348,6 +352,23 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
     "acq-joint-nearest-k5-unreachable": (
         "acquire", {**INTRA, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM, **NEAREST, **K5},
         "CONTROL: acq-joint-nearest-k5, subgoals never reached",
+    ),
+    # ... round 9, second part: discovery sooner still
+    "acq-joint-k3": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, "k": 3},
+        "acq-joint-intra, common clusters of the last 3 trajectories",
+    ),
+    "acq-joint-k3-unreachable": (
+        "acquire", {**INTRA, **JOINT}, {"subgoal": "unreachable", **PERROOM_ROOM, "k": 3},
+        "CONTROL: acq-joint-k3, subgoals never reached",
+    ),
+    "acq-joint-k5-s06": (
+        "acquire", {**INTRA, **JOINT}, {**APPROACH, **PERROOM_ROOM, **K5, "min_support": 0.6},
+        "acq-joint-k5, a cluster in 3 of the 5 trajectories suffices",
+    ),
+    "acq-joint-k5-replay": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {**APPROACH, **PERROOM_ROOM, **K5},
+        "acq-joint-k5 + replay of 4 transitions per step",
     ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
@@ -542,6 +563,17 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive", "acq-joint-k5", "acQuire, joint, 5 trajectories"),
     ("primitive", "acq-joint-nearest-k5", "acQuire, joint, nearest, 5 trajectories"),
     ("acq-joint-nearest-k5-unreachable", "acq-joint-nearest-k5", "reaching the subgoals, round 9"),
+    ("acq-joint-k5-unreachable", "acq-joint-k5", "reaching the subgoals, 5 trajectories"),
+    ("acq-combo-perroom-room", "acq-joint-k5", "joint, no interruption, 5 trajectories: the default"),
+    ("acq-combo-perroom-room", "acq-joint-k5-replay", "joint, replay, 5 trajectories: the default"),
+    ("acq-joint-k5", "acq-joint-k3", "3 trajectories, not 5"),
+    ("acq-joint-k5", "acq-joint-k5-s06", "support 3 of 5, not 4"),
+    ("acq-joint-k5", "acq-joint-k5-replay", "replay, discovery from 5 trajectories"),
+    ("acq-joint-k3-unreachable", "acq-joint-k3", "reaching the subgoals, 3 trajectories"),
+    ("primitive", "acq-joint-k3", "acQuire, joint, 3 trajectories"),
+    ("primitive", "acq-joint-k5-s06", "acQuire, joint, support 3 of 5"),
+    ("primitive", "acq-joint-k5-replay", "acQuire, joint, 5 trajectories, replay"),
+    ("acq-joint-k3", "door-joint-intra", "hand-coded against 3-trajectory discovery"),
 ]
 
 
