@@ -370,6 +370,19 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", {**INTRA, **JOINT, **REPLAY}, {**APPROACH, **PERROOM_ROOM, **K5},
         "acq-joint-k5 + replay of 4 transitions per step",
     ),
+    # ... round 9, third part (root seed 17): with early discovery, does the location matter?
+    "acq-joint-nearest-k5-replay": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {**APPROACH, **PERROOM_ROOM, **NEAREST, **K5},
+        "acq-joint-k5-replay, a room's macro from the candidate nearest the door",
+    ),
+    "acq-joint-doorsg-k5-replay": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {**PERROOM_ROOM, **K5, "subgoal": "doorway"},
+        "DIAGNOSTIC: acq-joint-k5-replay, each macro's subgoal the doorway of its cluster's room",
+    ),
+    "acq-joint-k5-replay-unreachable": (
+        "acquire", {**INTRA, **JOINT, **REPLAY}, {"subgoal": "unreachable", **PERROOM_ROOM, **K5},
+        "CONTROL: acq-joint-k5-replay, subgoals never reached",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -574,6 +587,13 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive", "acq-joint-k5-s06", "acQuire, joint, support 3 of 5"),
     ("primitive", "acq-joint-k5-replay", "acQuire, joint, 5 trajectories, replay"),
     ("acq-joint-k3", "door-joint-intra", "hand-coded against 3-trajectory discovery"),
+    ("acq-joint-k5-replay", "acq-joint-nearest-k5-replay", "nearest candidate, k5 + replay"),
+    ("acq-joint-k5-replay", "acq-joint-doorsg-k5-replay", "the doorway as subgoal, k5 + replay"),
+    ("acq-joint-doorsg-k5-replay", "door-joint-replay", "from step 0, k5 + replay"),
+    ("acq-joint-k5-replay-unreachable", "acq-joint-k5-replay", "reaching the subgoals, k5 + replay"),
+    ("primitive", "acq-joint-nearest-k5-replay", "acQuire, joint, nearest, k5, replay"),
+    ("primitive", "acq-joint-doorsg-k5-replay", "acQuire, doorway subgoals, k5, replay"),
+    ("acq-combo-perroom-room", "acq-joint-nearest-k5-replay", "nearest, k5, replay: the default"),
 ]
 
 
