@@ -383,6 +383,16 @@ VARIANTS: dict[str, tuple[str, dict, dict, str]] = {
         "acquire", {**INTRA, **JOINT, **REPLAY}, {"subgoal": "unreachable", **PERROOM_ROOM, **K5},
         "CONTROL: acq-joint-k5-replay, subgoals never reached",
     ),
+    "acq-joint-nearest-k5-replay-r05": (
+        "acquire", {**INTRA, **JOINT, **REPLAY},
+        {**APPROACH, **PERROOM_ROOM, **NEAREST, **K5, "subgoal_radius_scale": 0.5},
+        "acq-joint-nearest-k5-replay, approach bands r = 0.5 √threshold",
+    ),
+    "acq-joint-nearest-k5-replay-r025": (
+        "acquire", {**INTRA, **JOINT, **REPLAY},
+        {**APPROACH, **PERROOM_ROOM, **NEAREST, **K5, "subgoal_radius_scale": 0.25},
+        "acq-joint-nearest-k5-replay, approach bands r = 0.25 √threshold",
+    ),
     "door-paper": ("doorway", {}, {}, "doorway macros, the paper's configuration"),
     "door-intra": ("doorway", INTRA, {}, "doorway + intra-option"),
     "door-intra-interrupt": ("doorway", {**INTRA, **INTERRUPT}, {}, "doorway + intra + interrupt"),
@@ -594,6 +604,12 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive", "acq-joint-nearest-k5-replay", "acQuire, joint, nearest, k5, replay"),
     ("primitive", "acq-joint-doorsg-k5-replay", "acQuire, doorway subgoals, k5, replay"),
     ("acq-combo-perroom-room", "acq-joint-nearest-k5-replay", "nearest, k5, replay: the default"),
+    ("acq-joint-nearest-k5-replay", "acq-joint-nearest-k5-replay-r05", "bands half as deep"),
+    ("acq-joint-nearest-k5-replay", "acq-joint-nearest-k5-replay-r025", "bands a quarter as deep"),
+    ("primitive", "acq-joint-nearest-k5-replay-r05", "acQuire, nearest, k5, replay, r 0.5"),
+    ("primitive", "acq-joint-nearest-k5-replay-r025", "acQuire, nearest, k5, replay, r 0.25"),
+    ("acq-joint-doorsg-k5-replay", "acq-joint-nearest-k5-replay-r05", "r 0.5 against the doorway"),
+    ("acq-joint-doorsg-k5-replay", "acq-joint-nearest-k5-replay-r025", "r 0.25 against the doorway"),
 ]
 
 
