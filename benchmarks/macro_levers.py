@@ -587,8 +587,8 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive", "acq-joint-nearest-k5", "acQuire, joint, nearest, 5 trajectories"),
     ("acq-joint-nearest-k5-unreachable", "acq-joint-nearest-k5", "reaching the subgoals, round 9"),
     ("acq-joint-k5-unreachable", "acq-joint-k5", "reaching the subgoals, 5 trajectories"),
-    ("acq-combo-perroom-room", "acq-joint-k5", "joint, no interruption, 5 trajectories: the default"),
-    ("acq-combo-perroom-room", "acq-joint-k5-replay", "joint, replay, 5 trajectories: the default"),
+    ("acq-combo-perroom-room", "acq-joint-k5", "joint, no interr., k5: the default"),
+    ("acq-combo-perroom-room", "acq-joint-k5-replay", "joint, replay, k5: the default"),
     ("acq-joint-k5", "acq-joint-k3", "3 trajectories, not 5"),
     ("acq-joint-k5", "acq-joint-k5-s06", "support 3 of 5, not 4"),
     ("acq-joint-k5", "acq-joint-k5-replay", "replay, discovery from 5 trajectories"),
@@ -600,7 +600,7 @@ PAIRS = [  # (A, B, what B against A shows)
     ("acq-joint-k5-replay", "acq-joint-nearest-k5-replay", "nearest candidate, k5 + replay"),
     ("acq-joint-k5-replay", "acq-joint-doorsg-k5-replay", "the doorway as subgoal, k5 + replay"),
     ("acq-joint-doorsg-k5-replay", "door-joint-replay", "from step 0, k5 + replay"),
-    ("acq-joint-k5-replay-unreachable", "acq-joint-k5-replay", "reaching the subgoals, k5 + replay"),
+    ("acq-joint-k5-replay-unreachable", "acq-joint-k5-replay", "reaching the subgoals, k5, replay"),
     ("primitive", "acq-joint-nearest-k5-replay", "acQuire, joint, nearest, k5, replay"),
     ("primitive", "acq-joint-doorsg-k5-replay", "acQuire, doorway subgoals, k5, replay"),
     ("acq-combo-perroom-room", "acq-joint-nearest-k5-replay", "nearest, k5, replay: the default"),
@@ -609,7 +609,7 @@ PAIRS = [  # (A, B, what B against A shows)
     ("primitive", "acq-joint-nearest-k5-replay-r05", "acQuire, nearest, k5, replay, r 0.5"),
     ("primitive", "acq-joint-nearest-k5-replay-r025", "acQuire, nearest, k5, replay, r 0.25"),
     ("acq-joint-doorsg-k5-replay", "acq-joint-nearest-k5-replay-r05", "r 0.5 against the doorway"),
-    ("acq-joint-doorsg-k5-replay", "acq-joint-nearest-k5-replay-r025", "r 0.25 against the doorway"),
+    ("acq-joint-doorsg-k5-replay", "acq-joint-nearest-k5-replay-r025", "r 0.25 vs the doorway"),
 ]
 
 

@@ -11,7 +11,7 @@ builder (each run carries its spec to the worker, pickled, so a lambda would not
     register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'acquire-controller', 'acquire-joint', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-joint', 'doorway-joint-replay', 'doorway-paper', 'primitive', 'scripted']
+['acquire', 'acquire-controller', 'acquire-early-near', 'acquire-joint', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-joint', 'doorway-joint-replay', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_spec("doorway").description
 'hand-coded doorway macros'
 """
@@ -32,6 +32,7 @@ if TYPE_CHECKING:  # the builders import the agents lazily: the registry is read
 __all__ = [
     "AGENT_KINDS",
     "DOOR_CONTROLLER",
+    "EARLY_NEAR_DISCOVERY",
     "JOINT_MACROS",
     "PAPER_DISCOVERY",
     "PAPER_LEARNING",
@@ -229,6 +230,20 @@ register_agent(
     AgentSpec("acquire-joint",
               "acQuire-macros, the macros' learnt values on one joint tiling, no interruption",
               Variant("acquire", JOINT_MACROS), AgentRole.DISCOVERS, True, "#bc4749")
+)  # fmt: skip
+EARLY_NEAR_DISCOVERY: dict[str, Any] = {
+    "k": 5,
+    "candidate_order": "nearest",
+    "subgoal_radius_scale": 0.25,
+}
+"""Discovery from the last 5 trajectories, of the candidate nearest the door, with a band a
+quarter as deep (issue 12, round 9)."""
+register_agent(
+    AgentSpec("acquire-early-near",
+              "acquire-joint with replay of 4 transitions per step, discovery from the last 5 "
+              "trajectories of the candidate nearest the door, bands a quarter as deep",
+              Variant("acquire", {**JOINT_MACROS, "macro_replay": 4}, EARLY_NEAR_DISCOVERY),
+              AgentRole.DISCOVERS, True, "#9a031e")
 )  # fmt: skip
 register_agent(
     AgentSpec("scripted", "scripted forager (no learning)", _scripted, AgentRole.REFERENCE,

@@ -27,10 +27,13 @@ CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default 
     "acquire-improved": (80_000, {}),
     "doorway-joint-replay-improved": (20_000, {}),
     "acquire-joint-improved": (80_000, {}),
+    "acquire-early-near-improved": (80_000, {}),
 }  # fmt: skip
 KINDS = {"doorway-joint-replay-improved": "doorway-joint-replay",
-         "acquire-joint-improved": "acquire-joint"}  # fmt: skip
-"""Cases that are a registered agent kind's learning changes over the defaults (round 8)."""
+         "acquire-joint-improved": "acquire-joint",
+         "acquire-early-near-improved": "acquire-early-near"}  # fmt: skip
+"""Cases that are a registered agent kind's learning and discovery changes over the defaults
+(rounds 8 and 9)."""
 
 
 def _digest(*arrays: np.ndarray) -> str:
@@ -50,9 +53,12 @@ def digests(case: str) -> dict[str, object]:
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
     names, n = env.observation_names, int(env.action_space.n)
     paper = not case.endswith("-improved")
-    kind = AGENT_KINDS[KINDS[case]].build.learning if case in KINDS else {}
-    learning = ap.LearningConfig(**(PAPER_LEARNING if paper else {}), **kind)
-    discovery = ap.DiscoveryConfig(**{**(PAPER_DISCOVERY if paper else {}), **CASES[case][1]})
+    build = AGENT_KINDS[KINDS[case]].build if case in KINDS else None
+    learning = ap.LearningConfig(
+        **(PAPER_LEARNING if paper else {}), **(build.learning if build else {})
+    )
+    discovery = ap.DiscoveryConfig(**{**(PAPER_DISCOVERY if paper else {}),
+                                      **(build.discovery if build else {}), **CASES[case][1]})  # fmt: skip
     if case == "primitive":
         agent = ap.PrimitiveQAgent(env.scenario, names, n, learning)
     elif case.startswith("doorway"):
