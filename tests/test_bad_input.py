@@ -191,6 +191,10 @@ CLI_CASES = {
         ["run", "--set", "macro_features=door", "--out", "{tmp}/x"],
         "macro_features",
     ),
+    "candidate-order-unknown": (
+        ["run", "--set", "candidate_order=closest", "--out", "{tmp}/x"],
+        "--set candidate_order",
+    ),
     "macro-action-gap-one": (
         ["run", "--set", "macro_action_gap=1", "--out", "{tmp}/x"],
         "macro_action_gap",
