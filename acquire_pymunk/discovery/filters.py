@@ -29,7 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar, Literal
+from typing import TYPE_CHECKING, ClassVar, Literal, get_args
 
 import numpy as np
 
@@ -190,11 +190,13 @@ MAX_COUNT = 1_000_000_000
 """Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
-SUBGOAL_KINDS = ("cluster", "approach", "region", "doorway", "unreachable")
+SubgoalKind = Literal["cluster", "approach", "region", "doorway", "unreachable"]
+SUBGOAL_KINDS: tuple[str, ...] = get_args(SubgoalKind)
 """The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
 
-CANDIDATE_ORDERS = ("support", "nearest")
-"""The orders in which a peak's candidate subgoals meet the filter (``DiscoveryConfig.candidate_order``)."""
+CandidateOrder = Literal["support", "nearest"]
+CANDIDATE_ORDERS: tuple[str, ...] = get_args(CandidateOrder)
+"""The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 
 
 @dataclass(frozen=True)
@@ -231,14 +233,14 @@ class DiscoveryConfig:
     """``auto``: steps after creation before the greedy share is judged."""
     prune_min_greedy: float = 0.002
     """``auto``: lowest acceptable share of available states where the macro is the best choice."""
-    subgoal: Literal["cluster", "approach", "region", "doorway", "unreachable"] = "approach"
+    subgoal: SubgoalKind = "approach"
     """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
     ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
     (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
     whose band is empty."""
-    candidate_order: Literal["support", "nearest"] = "support"
+    candidate_order: CandidateOrder = "support"
     """The order in which a peak's candidate subgoals meet the filter: most supported first (the
     paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
     distance of the cluster's centre). With the ``room`` filter it picks which candidate becomes
