@@ -204,7 +204,7 @@ CLI_CASES = {
         "macro_replay",
     ),
     "macro-replay-warm-without-replay": (
-        ["run", "--set", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
+        ["run", "--set", "macro_replay=0", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
         "macro_replay_warm_start",
     ),
     "macro-shaping-negative": (

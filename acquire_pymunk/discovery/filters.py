@@ -201,15 +201,18 @@ CANDIDATE_ORDERS: tuple[str, ...] = get_args(CandidateOrder)
 
 @dataclass(frozen=True)
 class DiscoveryConfig:
-    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``, ``filter`` and
-    ``subgoal_initiation``: the paper's are ``PAPER_DISCOVERY``)."""
+    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``, ``filter``,
+    ``subgoal_initiation``, ``k``, ``candidate_order`` and ``subgoal_radius_scale``: the paper's
+    are ``PAPER_DISCOVERY``)."""
 
     cluster_threshold: float = 5.0
     """Squared Euclidean distance within which an observation joins a cluster."""
     room_weight: float = 10.0
     """Weight of ``room`` in the clustering vector (so no cluster spans two rooms)."""
-    k: int = 10
-    """Number of recent trajectories find-common-subsequences looks at."""
+    k: int = 5
+    """Number of recent trajectories find-common-subsequences looks at. SPEC §7 (and the
+    paper's preset): 10; the default since round 10 is 5, which creates macros about twice as
+    soon (README, round 9)."""
     min_support: float = 0.8
     """Fraction of those trajectories a subgoal cluster must appear in."""
     edge_steps: int = 10
@@ -240,19 +243,20 @@ class DiscoveryConfig:
     ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
     (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
     whose band is empty."""
-    candidate_order: CandidateOrder = "support"
+    candidate_order: CandidateOrder = "nearest"
     """The order in which a peak's candidate subgoals meet the filter: most supported first (the
-    paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
-    distance of the cluster's centre). With the ``room`` filter it picks which candidate becomes
-    a room's one macro."""
+    paper's ``find-common-subsequences`` order), or ``nearest`` the door first (the default since
+    round 10; by the door distance of the cluster's centre). With the ``room`` filter it picks
+    which candidate becomes a room's one macro."""
     subgoal_initiation: Initiation = "room"
     """Where a macro with a band subgoal may start: wherever its subgoal does not hold
     (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``, the
     default: the hand-coded doorway macros' initiation set), or only outside it (``outside``: a
     macro that takes the robot *into* the room)."""
-    subgoal_radius_scale: float = 1.0
+    subgoal_radius_scale: float = 0.25
     """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
-    ``√cluster_threshold``."""
+    ``√cluster_threshold``: 0.25 since round 10 (a band a quarter as deep, chosen on root seed
+    17 and confirmed on 18 and 19, README round 9), 1.0 before."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)

@@ -11,7 +11,7 @@ builder (each run carries its spec to the worker, pickled, so a lambda would not
     register_agent(AgentSpec("eager", "primitive Q-learning with ε = 0.3", eager))
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'acquire-controller', 'acquire-early-near', 'acquire-joint', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-joint', 'doorway-joint-replay', 'doorway-paper', 'primitive', 'scripted']
+['acquire', 'acquire-controller', 'acquire-early-near', 'acquire-interrupt', 'acquire-interrupt-unreachable', 'acquire-joint', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-controller', 'doorway-interrupt', 'doorway-joint', 'doorway-joint-replay', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_spec("doorway").description
 'hand-coded doorway macros'
 """
@@ -33,6 +33,8 @@ __all__ = [
     "AGENT_KINDS",
     "DOOR_CONTROLLER",
     "EARLY_NEAR_DISCOVERY",
+    "INTERRUPT_DISCOVERY",
+    "INTERRUPT_LEARNING",
     "JOINT_MACROS",
     "PAPER_DISCOVERY",
     "PAPER_LEARNING",
@@ -136,6 +138,8 @@ PAPER_LEARNING: dict[str, Any] = {
     "intra_option_weight": "greedy",
     "macro_gamma": 0.99,
     "doorway_initiation": "room",
+    "macro_features": "split",
+    "macro_replay": 0,
 }
 """The paper's configuration of the macro levers (issue 12) that the defaults change:
 ``LearningConfig(**PAPER_LEARNING)`` is the configuration ``--preset paper`` runs."""
@@ -143,8 +147,24 @@ PAPER_DISCOVERY: dict[str, Any] = {
     "subgoal": "cluster",
     "subgoal_initiation": "anywhere",
     "filter": "paper",
+    "k": 10,
+    "candidate_order": "support",
+    "subgoal_radius_scale": 1.0,
 }
-"""The paper's subgoal kind, initiation and filter (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
+"""The paper's subgoal kind, initiation, filter, trajectories looked at, candidate order and band
+radius (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""
+INTERRUPT_LEARNING: dict[str, Any] = {
+    "interruption": True,
+    "interruption_margin": 0.05,
+    "macro_features": "split",
+    "macro_replay": 0,
+}
+"""The learning defaults of rounds 2–9 that round 10 changed: interruption with a margin of 0.05,
+the macros' two summed tilings, no replay (``acquire-interrupt``, ``doorway-interrupt``)."""
+INTERRUPT_DISCOVERY: dict[str, Any] = {"k": 10, "candidate_order": "support",
+                                       "subgoal_radius_scale": 1.0}  # fmt: skip
+"""The discovery defaults of rounds 6–9 that round 10 changed (SPEC §7's k = 10, the paper's
+candidate order, bands as deep as the cluster radius)."""
 
 
 def _primitives(env: ForagingEnv) -> tuple[Any, tuple[str, ...], int]:
@@ -180,7 +200,7 @@ def _scripted(env: ForagingEnv, config: ExperimentConfig) -> Any:
 
 register_agent(
     AgentSpec("acquire", "acQuire-macros", _acquire, AgentRole.DISCOVERS, True, "#d62828")
-)
+)  # the defaults: since round 10 those of `acquire-early-near` below
 register_agent(AgentSpec("primitive", "primitive actions only", _primitive, colour="#264653"))
 register_agent(
     AgentSpec("doorway", "hand-coded doorway macros", _doorway, records_subgoals=True,
@@ -200,7 +220,32 @@ register_agent(
     AgentSpec("doorway-paper", "hand-coded doorway macros, the paper's configuration",
               Variant("doorway", PAPER_LEARNING), records_subgoals=True, colour="#8ab17d")
 )  # fmt: skip
-DOOR_CONTROLLER: dict[str, Any] = {"macro_policy": "door_controller", "interruption": False}
+# The kinds below keep what they were measured as in the README's rounds: each is written over
+# the defaults of rounds 6-9 (INTERRUPT_*), so a later change of the defaults leaves it alone.
+register_agent(
+    AgentSpec("acquire-interrupt",
+              "acQuire-macros, the defaults of rounds 6-9: interruption, the macros' split "
+              "tilings, no replay, discovery from 10 trajectories",
+              Variant("acquire", INTERRUPT_LEARNING, INTERRUPT_DISCOVERY), AgentRole.DISCOVERS,
+              True, "#e63946")
+)  # fmt: skip
+register_agent(
+    AgentSpec("acquire-interrupt-unreachable",
+              "CONTROL: acquire-interrupt whose subgoals are never reached",
+              Variant("acquire", INTERRUPT_LEARNING,
+                      {**INTERRUPT_DISCOVERY, "subgoal": "unreachable"}),
+              records_subgoals=True, colour="#c77dff")
+)  # fmt: skip
+register_agent(
+    AgentSpec("doorway-interrupt",
+              "hand-coded doorway macros, the defaults of rounds 2-9: interruption, split tilings",
+              Variant("doorway", INTERRUPT_LEARNING), records_subgoals=True, colour="#52b788")
+)  # fmt: skip
+DOOR_CONTROLLER: dict[str, Any] = {
+    **INTERRUPT_LEARNING,
+    "macro_policy": "door_controller",
+    "interruption": False,
+}
 """Macros that follow the fixed door controller, run to their end (issue 12, round 7)."""
 register_agent(
     AgentSpec("doorway-controller",
@@ -211,10 +256,15 @@ register_agent(
     AgentSpec("acquire-controller",
               "DIAGNOSTIC: acQuire's discovered subgoals, the door controller as every macro's "
               "policy, no interruption",
-              Variant("acquire", DOOR_CONTROLLER), AgentRole.DISCOVERS, True, "#e76f51")
+              Variant("acquire", DOOR_CONTROLLER, INTERRUPT_DISCOVERY), AgentRole.DISCOVERS, True,
+              "#e76f51")
 )  # fmt: skip
-JOINT_MACROS: dict[str, Any] = {"macro_features": "joint", "interruption": False}
-"""Learnt macro policies on one joint tiling, run to their end (issue 12, round 8)."""
+JOINT_MACROS: dict[str, Any] = {
+    **INTERRUPT_LEARNING,
+    "macro_features": "joint",
+    "interruption": False,
+}
+"""Learnt macro policies on one joint tiling, run to their end, no replay (issue 12, round 8)."""
 register_agent(
     AgentSpec("doorway-joint",
               "hand-coded doorway macros, their learnt values on one joint tiling, no interruption",
@@ -222,14 +272,16 @@ register_agent(
 )  # fmt: skip
 register_agent(
     AgentSpec("doorway-joint-replay",
-              "doorway-joint, with replay of 4 stored transitions per step for the macros' values",
+              "doorway-joint, with replay of 4 stored transitions per step for the macros' values "
+              "(the doorway defaults since round 10)",
               Variant("doorway", {**JOINT_MACROS, "macro_replay": 4}), records_subgoals=True,
               colour="#023e8a")
 )  # fmt: skip
 register_agent(
     AgentSpec("acquire-joint",
               "acQuire-macros, the macros' learnt values on one joint tiling, no interruption",
-              Variant("acquire", JOINT_MACROS), AgentRole.DISCOVERS, True, "#bc4749")
+              Variant("acquire", JOINT_MACROS, INTERRUPT_DISCOVERY), AgentRole.DISCOVERS, True,
+              "#bc4749")
 )  # fmt: skip
 EARLY_NEAR_DISCOVERY: dict[str, Any] = {
     "k": 5,
@@ -237,12 +289,14 @@ EARLY_NEAR_DISCOVERY: dict[str, Any] = {
     "subgoal_radius_scale": 0.25,
 }
 """Discovery from the last 5 trajectories, of the candidate nearest the door, with a band a
-quarter as deep (issue 12, round 9)."""
+quarter as deep (issue 12, round 9; the discovery defaults since round 10)."""
 register_agent(
     AgentSpec("acquire-early-near",
               "acquire-joint with replay of 4 transitions per step, discovery from the last 5 "
-              "trajectories of the candidate nearest the door, bands a quarter as deep",
-              Variant("acquire", {**JOINT_MACROS, "macro_replay": 4}, EARLY_NEAR_DISCOVERY),
+              "trajectories of the candidate nearest the door, bands a quarter as deep (the "
+              "acquire defaults since round 10)",
+              Variant("acquire", {**JOINT_MACROS, "macro_replay": 4},
+                      {**INTERRUPT_DISCOVERY, **EARLY_NEAR_DISCOVERY}),
               AgentRole.DISCOVERS, True, "#9a031e")
 )  # fmt: skip
 register_agent(

@@ -126,10 +126,12 @@ class LearningConfig:
     exploration: Literal["all", "primitives"] = "all"
     """What an ε-random choice picks from: primitives and available macros alike (``all``, the
     paper's), or the primitives only (``primitives``; the greedy choice still sees the macros)."""
-    interruption: bool = True
+    interruption: bool = False
     """End a running macro early where another choice's main value beats its own by more than
     ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update (if any)
-    then bootstraps from there, as at a timeout. The paper: off."""
+    then bootstraps from there, as at a timeout. The paper: off; the default: off since round 10
+    (on in rounds 2–9: with learnt policies on the joint tiling, macros run to their end do
+    better, README round 8)."""
     interruption_margin: float = 0.05
     """How much better another choice must be to interrupt (value units, ≥ 0)."""
     macro_values: Literal["smdp", "intra_option", "both"] = "intra_option"
@@ -148,10 +150,11 @@ class LearningConfig:
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the
     doorway from its sonars; the macros' own values still see the door)."""
-    macro_features: MacroFeatures = "split"
+    macro_features: MacroFeatures = "joint"
     """The macros' own tile coding (``tiles.MACRO_FEATURES``): a door tiling and a sonar tiling,
-    summed (``split``), or one tiling over the door's distance and bearing, speed, turn rate and
-    the sonar ahead (``joint``), whose learnt policies reach their subgoal sooner (round 8)."""
+    summed (``split``, the paper's reading), or one tiling over the door's distance and bearing,
+    speed, turn rate and the sonar ahead (``joint``, the default since round 10), whose learnt
+    policies reach their subgoal sooner (round 8)."""
     macro_tilings: int = 1
     """How many displaced copies of each of the macros' own two tilings (``tiles.macro_features``):
     1, the default, is the coarse coding above; more keep its breadth and draw finer lines, so
@@ -170,11 +173,12 @@ class LearningConfig:
     far less than its coarse tiles' errors; the operator widens the gap between the greedy action
     and the rest and keeps the greedy policy of the optimal values. 0 (the paper's): Q-learning.
     β = 0.5 did not make the learnt policies better (README, round 8)."""
-    macro_replay: int = 0
+    macro_replay: int = 4
     """Experience replay of the macros' own values (Lin 1992): every step, this many stored
     transitions, drawn uniformly from the last ``macro_replay_memory``, get the macros' one-step
     update again, each with its subgoal tests redone in its ``s'`` (so a macro created later
-    learns from them too). 0 (the paper's): none. Not with ``macro_shaping``."""
+    learns from them too). 0 (the paper's): none; 4, the default since round 10. Not with
+    ``macro_shaping``."""
     macro_replay_memory: int = 10_000
     """How many of the latest transitions the replay draws from (steps)."""
     macro_replay_warm_start: bool = False

@@ -266,8 +266,9 @@ def _obs(env, room, door_distance):
 )
 def test_band_subgoals_are_read_from_the_clusters_centre(kind, inside, outside):
     """A discovered subgoal of a heading-free kind holds by door distance in the cluster's room
-    (radius √cluster_threshold = √5), whatever the sonars and the bearing say."""
-    env, agent = make_agent(subgoal=kind)
+    (radius √cluster_threshold = √5 at ``subgoal_radius_scale = 1``), whatever the sonars and
+    the bearing say."""
+    env, agent = make_agent(subgoal=kind, subgoal_radius_scale=1.0)
     agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
     (goal,) = agent.bank.subgoals
     assert goal.name == f"{kind}-7" and agent.subgoal_clusters.tolist() == [7]
@@ -377,7 +378,8 @@ def test_the_nearest_order_needs_the_door_distance():
     """Like a band subgoal, the ``nearest`` order reads the door distance of cluster centres."""
     names = ("sonar_0", "door_bearing", "room")
     cidx, cweight = np.arange(3), np.array([1.0, 1.0, 10.0])
-    assert _band_positions(names, cidx, cweight, DiscoveryConfig(subgoal="cluster")) == (-1, -1, -1)
+    paper = DiscoveryConfig(subgoal="cluster", candidate_order="support")
+    assert _band_positions(names, cidx, cweight, paper) == (-1, -1, -1)
     for field, d in (
         ("candidate_order", DiscoveryConfig(subgoal="cluster", candidate_order="nearest")),
         ("subgoal", DiscoveryConfig(subgoal="doorway")),

@@ -23,17 +23,23 @@ CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default 
     "acquire-paper": (80_000, {"filter": "paper"}),
     "acquire-auto": (80_000, {"filter": "auto", "prune_every": 500, "prune_age": 5000,
                               "min_excess_support": 0.0, "prune_min_greedy": 0.05}),
+    "doorway-interrupt-improved": (20_000, {}),
+    "acquire-interrupt-improved": (80_000, {}),
     "doorway-improved": (20_000, {}),
     "acquire-improved": (80_000, {}),
     "doorway-joint-replay-improved": (20_000, {}),
     "acquire-joint-improved": (80_000, {}),
     "acquire-early-near-improved": (80_000, {}),
 }  # fmt: skip
-KINDS = {"doorway-joint-replay-improved": "doorway-joint-replay",
+KINDS = {"doorway-interrupt-improved": "doorway-interrupt",
+         "acquire-interrupt-improved": "acquire-interrupt",
+         "doorway-joint-replay-improved": "doorway-joint-replay",
          "acquire-joint-improved": "acquire-joint",
          "acquire-early-near-improved": "acquire-early-near"}  # fmt: skip
 """Cases that are a registered agent kind's learning and discovery changes over the defaults
-(rounds 8 and 9)."""
+(rounds 6-9). Since round 10 the defaults are ``acquire-early-near``'s and ``doorway-joint-replay``'s,
+so ``acquire-improved`` and ``doorway-improved`` have their digests, and the defaults before round
+10 are ``acquire-interrupt`` and ``doorway-interrupt``, with the digests those cases had then."""
 
 
 def _digest(*arrays: np.ndarray) -> str:

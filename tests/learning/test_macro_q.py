@@ -34,9 +34,9 @@ def ReachX(target: int, name: str = "x==2") -> BandSubgoal:
 
 
 def make_agent(subgoals=(), **cfg) -> MacroQAgent:
-    # the paper's eq. 1 (SMDP updates, no interruption) unless a test says otherwise
+    # the paper's eq. 1 (SMDP updates, no interruption, no replay) unless a test says otherwise
     base = {"alpha": 0.5, "gamma": GAMMA, "macro_gamma": GAMMA, "epsilon": 0.0, "macro_alpha": 0.5, "initial_value": 0.0,
-            "macro_values": "smdp", "interruption": False}  # fmt: skip
+            "macro_values": "smdp", "interruption": False, "macro_replay": 0}  # fmt: skip
     config = LearningConfig(**{**base, **cfg})
     return MacroQAgent(
         load_scenario("two_rooms"),
@@ -438,4 +438,4 @@ def test_warm_start_teaches_a_new_macro_the_steps_before_it(warm, weight):
     np.testing.assert_allclose(agent.bank.w[0, [1, 3], 1], [weight] * 2, rtol=1e-12)
     assert np.count_nonzero(agent.bank.w[0]) == (2 if warm else 0)
     with pytest.raises(ConfigError, match="macro_replay_warm_start"):
-        LearningConfig(macro_replay_warm_start=True)
+        LearningConfig(macro_replay=0, macro_replay_warm_start=True)
