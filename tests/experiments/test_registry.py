@@ -133,3 +133,30 @@ def test_the_paper_kinds_and_preset_hold_the_papers_configuration():
     assert built.discovery == replace(improved.discovery, **PAPER_DISCOVERY)
     door = make_agent("doorway-paper", env, improved)
     assert door.config == replace(improved.learning, **PAPER_LEARNING)
+
+
+def test_the_defaults_are_round_9s_kinds_and_the_old_defaults_keep_a_name():
+    """Round 10: ``acquire`` and ``doorway`` build what ``acquire-early-near`` and
+    ``doorway-joint-replay`` build; ``acquire-interrupt`` and ``doorway-interrupt`` build the
+    defaults of rounds 6-9, whatever the config's defaults are now."""
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.experiments.registry import INTERRUPT_DISCOVERY, INTERRUPT_LEARNING
+    from acquire_pymunk.learning import LearningConfig
+
+    env, config = ForagingEnv("two_rooms", backend="analytic"), ExperimentConfig()
+    for default, kind in (("acquire", "acquire-early-near"), ("doorway", "doorway-joint-replay")):
+        a, b = make_agent(default, env, config), make_agent(kind, env, config)
+        assert a.config == b.config and getattr(a, "discovery", None) == getattr(
+            b, "discovery", None
+        )
+    old = make_agent("acquire-interrupt", env, config)
+    assert old.config == LearningConfig(**INTERRUPT_LEARNING)
+    assert old.discovery == DiscoveryConfig(**INTERRUPT_DISCOVERY)
+    assert (old.config.interruption, old.config.macro_features, old.config.macro_replay) == (
+        True, "split", 0,
+    )  # fmt: skip
+    assert (old.discovery.k, old.discovery.candidate_order) == (10, "support")
+    assert make_agent("doorway-interrupt", env, config).config == old.config
+    control = make_agent("acquire-interrupt-unreachable", env, config)
+    assert control.config == old.config
+    assert control.discovery == replace(old.discovery, subgoal="unreachable")

@@ -4,7 +4,9 @@ an interpreted run (``NUMBA_DISABLE_JIT=1``) equals the compiled one.
 The paper-configuration digests were computed on the commit before the experiment-folder and
 agent-registry work of 2026-12-13 and again after it, and after issue 12's levers: identical. The
 ``-improved`` cases pin the default configuration (issue 12), and those named in ``golden.KINDS``
-the round-8 agent kinds whose runs the README publishes. Update ``golden.json`` (``python -m
+the agent kinds of rounds 6-9 whose runs the README publishes. Round 10 changed the defaults
+without changing a digest: the old default cases are the ``*-interrupt`` kinds now, and the new
+default cases have the digests of ``acquire-early-near`` and ``doorway-joint-replay``. Update ``golden.json`` (``python -m
 tests.learning.golden``) only for an intended change of behaviour, and say so in the commit.
 """
 
