@@ -1,24 +1,112 @@
-"""Whether the analytic backend uses its compiled kernels.
+"""How the package compiles its kernels: ``kernel`` is ``numba.njit`` with the package's cache.
 
-numba is a dependency. The learners' rules exist only as compiled kernels (``learning/_kernels``;
-``NUMBA_DISABLE_JIT=1`` runs them interpreted). The analytic backend keeps its NumPy reference
-(``geometry.WallSet``), which ``ACQUIRE_PYMUNK_KERNELS=numpy`` selects, e.g. to check a result.
+numba keys a cached function on its own source file only, so an edit to a function that it calls in
+another file would go unseen and a stale machine code would run. Here every kernel is cached in a
+folder named after a digest of all the files kernels are compiled from (:data:`KERNEL_SOURCES`):
+an edit to any of them starts a fresh cache. A kernel defined in another file is refused at import.
+
+The cache lives in ``$ACQUIRE_PYMUNK_CACHE_DIR``, else ``$NUMBA_CACHE_DIR/acquire_pymunk``, else the
+user's cache folder (``$XDG_CACHE_HOME`` or ``~/.cache``). With no writable place the kernels are
+compiled in memory (slower to start, the same results), and a warning says so once.
+
+The analytic backend keeps a NumPy reference (``geometry.WallSet``) that
+``ACQUIRE_PYMUNK_KERNELS=numpy`` selects; the learners' rules exist only as kernels
+(``NUMBA_DISABLE_JIT=1`` runs them interpreted, for debugging).
 """
 
 from __future__ import annotations
 
+import hashlib
+import inspect
+import logging
 import os
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
 
-__all__ = ["AVAILABLE", "default_enabled"]
+import numba
 
-try:
-    import numba  # noqa: F401
+__all__ = ["KERNEL_SOURCES", "cache_dir", "default_enabled", "kernel"]
 
-    AVAILABLE = True
-except ImportError:  # pragma: no cover - numba is a dependency, but the code runs without it
-    AVAILABLE = False
+log = logging.getLogger("acquire_pymunk")
+
+_PACKAGE = Path(__file__).resolve().parent
+KERNEL_SOURCES: tuple[Path, ...] = (
+    *sorted((_PACKAGE / "learning" / "kernels").glob("*.py")),
+    _PACKAGE / "backends" / "_kernels.py",
+    _PACKAGE / "dynamics.py",
+)
+"""Every file a kernel is compiled from: their digest names the cache folder."""
+
+
+def _digest() -> str:
+    h = hashlib.sha256(numba.__version__.encode())
+    for path in KERNEL_SOURCES:
+        h.update(path.name.encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _writable(folder: Path) -> bool:
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+        probe = folder / f".probe-{os.getpid()}"
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError:
+        return False
+    return True
+
+
+def _find_cache_dir() -> Path | None:
+    env = os.environ
+    if env.get("ACQUIRE_PYMUNK_CACHE_DIR"):
+        base = Path(env["ACQUIRE_PYMUNK_CACHE_DIR"])
+    elif env.get("NUMBA_CACHE_DIR"):
+        base = Path(env["NUMBA_CACHE_DIR"]) / "acquire_pymunk"
+    else:
+        home = env.get("XDG_CACHE_HOME") or (Path.home() / ".cache" if env.get("HOME") else None)
+        if home is None:
+            return None
+        base = Path(home) / "acquire_pymunk"
+    folder = base / f"kernels-{_digest()}"
+    return folder if _writable(folder) else None
+
+
+_CACHE_DIR = _find_cache_dir()
+if _CACHE_DIR is None:
+    log.warning("no writable cache folder for the compiled kernels: compiling them in memory")
+
+
+def cache_dir() -> Path | None:
+    """The folder the kernels are cached in (``None``: compiled in memory)."""
+    return _CACHE_DIR
+
+
+def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
+    """``numba.njit(cache=True, nogil=True, **options)`` with the package's cache folder.
+
+    Usable bare (``@kernel``) or with options (``@kernel(inline="always")``).
+
+    Raises:
+        RuntimeError: for a function defined outside :data:`KERNEL_SOURCES` (its edits would not
+            reach the cache).
+    """
+    if fn is None:
+        return lambda f: kernel(f, **options)
+    source = Path(inspect.getfile(fn)).resolve()
+    if source not in KERNEL_SOURCES:
+        raise RuntimeError(f"{fn.__qualname__}: a kernel must live in KERNEL_SOURCES, not {source}")
+    if _CACHE_DIR is None:
+        return numba.njit(nogil=True, **options)(fn)
+    saved = numba.config.CACHE_DIR
+    numba.config.CACHE_DIR = str(_CACHE_DIR)  # read once, when the dispatcher's cache is made
+    try:
+        return numba.njit(cache=True, nogil=True, **options)(fn)
+    finally:
+        numba.config.CACHE_DIR = saved
 
 
 def default_enabled() -> bool:
     """Whether new analytic simulators use the compiled kernels."""
-    return AVAILABLE and os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba") != "numpy"
+    return os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba") != "numpy"

@@ -48,15 +48,21 @@ def _is_table_array(value: object) -> bool:
 
 
 def toml_document(data: Mapping[str, object]) -> str:
-    """A TOML document: top-level values first, then arrays of tables and tables (one level)."""
+    """A TOML document: top-level values first, then tables and arrays of tables, nested ones
+    under dotted headers (``[agents.learning]`` after the ``[[agents]]`` it belongs to)."""
+    return "\n".join(_table(data, "")) + "\n"
+
+
+def _table(data: Mapping[str, object], prefix: str) -> list[str]:
     lines = [f"{k} = {toml_value(v)}" for k, v in data.items() if not _nested(v)]
     for key, value in data.items():
+        path = f"{prefix}{key}"
         if _is_table_array(value):
             for table in value:
-                lines += ["", f"[[{key}]]", *(f"{k} = {toml_value(v)}" for k, v in table.items())]
+                lines += ["", f"[[{path}]]", *_table(table, f"{path}.")]
         elif isinstance(value, Mapping):
-            lines += ["", f"[{key}]", *(f"{k} = {toml_value(v)}" for k, v in value.items())]
-    return "\n".join(lines) + "\n"
+            lines += ["", f"[{path}]", *_table(value, f"{path}.")]
+    return lines
 
 
 def _nested(value: object) -> bool:

@@ -4,6 +4,7 @@ Subcommands:
     scenario list | show | new   inspect, check and generate scenario files
     validate                     compare the Pymunk backend with the analytic dynamics
     simulate                     roll out a simple policy and save a picture or animation
+    agents | agents show KIND    the agent kinds; a kind's whole configuration as an agent file
     run                          run an experiment (the paper's: --preset paper) and plot it
     plot                         Figure 2 and report.md of an experiment folder
 """
@@ -113,6 +114,7 @@ def _experiment_config(args: argparse.Namespace):
 
     from acquire_pymunk.experiments.config import (
         ExperimentConfig,
+        config_from_toml,
         parse_overrides,
         preset,
         with_overrides,
@@ -125,7 +127,12 @@ def _experiment_config(args: argparse.Namespace):
             sets["filter"],
             f"contradicts --filter {args.filter}; give the filter once",
         )
-    config = preset(args.preset) if args.preset else ExperimentConfig()
+    if args.config and args.preset:
+        raise ConfigError("--config", args.config, "give --config or --preset, not both")
+    if args.config:
+        config = config_from_toml(args.config)
+    else:
+        config = preset(args.preset) if args.preset else ExperimentConfig()
     changes = {
         key: value
         for key, value in (
@@ -141,9 +148,31 @@ def _experiment_config(args: argparse.Namespace):
     }
     if changes:
         config = replace(config, **changes)
-    if args.filter:
-        config = replace(config, discovery=replace(config.discovery, filter=args.filter))
-    return with_overrides(config, args.set or [])
+    items = list(args.set or [])
+    if args.filter and "filter" not in sets:
+        items.append(f"filter={args.filter}")
+    return with_overrides(config, items)
+
+
+def _cmd_agents(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.agent_file import agent_file_text, resolve_agent
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
+    from acquire_pymunk.plugins import load_plugins
+
+    if args.agents_command == "show":
+        text = agent_file_text(resolve_agent(args.kind))
+        if args.output:
+            path = Path(args.output)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+            print(f"wrote {path}")
+        else:
+            print(text, end="")
+        return 0
+    load_plugins()
+    for name, kind in AGENT_KINDS.items():
+        print(f"{name:<22} {kind.agent:<10} {kind.description}")
+    return 0
 
 
 def _cmd_run(args: argparse.Namespace) -> int:
@@ -160,7 +189,7 @@ def _cmd_run(args: argparse.Namespace) -> int:
         executor = LocalExecutor(args.workers)
     log.info(
         "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
-        config.runs, config.steps, list(config.agents), config.scenario,
+        config.runs, config.steps, list(config.names), config.scenario,
         config.backend.value, out,
     )  # fmt: skip
     try:
@@ -230,32 +259,26 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
 
 
-def _formatter(prog: str) -> argparse.HelpFormatter:
-    return argparse.ArgumentDefaultsHelpFormatter(prog, max_help_position=32)
+class _Formatter(argparse.HelpFormatter):
+    """Each flag's default once: appended where the flag has one (and its help does not name
+    it already); flags whose default comes from the preset say so in their help."""
+
+    def __init__(self, prog: str) -> None:
+        super().__init__(prog, max_help_position=32)
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            default in (None, False, argparse.SUPPRESS)
+            or "default" in text
+            or not action.option_strings
+        ):
+            return text
+        return f"{text} (default: %(default)s)"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argument parser of ``acquire-pymunk``."""
-    from acquire_pymunk._version import package_version
-    from acquire_pymunk.discovery.filters import FILTERS
-    from acquire_pymunk.experiments.config import PRESETS
-    from acquire_pymunk.experiments.registry import AGENT_KINDS
-
-    # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
-    verbose = argparse.ArgumentParser(add_help=False)
-    verbose.add_argument(
-        "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help="log progress"
-    )
-    common = {"parents": [verbose], "formatter_class": _formatter}
-    parser = _Parser(
-        prog="acquire-pymunk",
-        description="acQuire-macros on a Pymunk-backed robot foraging world.",
-        formatter_class=_formatter,
-    )
-    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
-    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-
+def _scenario_parsers(sub, common: dict) -> None:
     sc = sub.add_parser("scenario", help="list, show and generate scenario files", **common)
     scs = sc.add_subparsers(dest="scenario_command", required=True, parser_class=_Parser)
     p = scs.add_parser("list", help="the bundled scenarios", **common)
@@ -274,6 +297,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)
 
+
+def _world_parsers(sub, common: dict) -> None:
     p = sub.add_parser(
         "validate", help="check the Pymunk backend against the analytic dynamics", **common
     )
@@ -282,7 +307,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--steps", type=_integer(1, 10_000_000), default=5000, help="steps per rollout")
     p.add_argument("--seed", type=_SEED, default=0, help="root seed of the rollouts")
     p.set_defaults(func=_cmd_validate)
-
     p = sub.add_parser(
         "simulate", help="roll out a simple policy and save a picture or animation", **common
     )
@@ -301,35 +325,49 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
 
+
+def _agents_parsers(sub, common: dict) -> None:
+    ag = sub.add_parser("agents", help="the agent kinds, and a kind as an agent file", **common)
+    ags = ag.add_subparsers(dest="agents_command", parser_class=_Parser)
+    p = ags.add_parser("list", help="every registered kind (the default)", **common)
+    p = ags.add_parser(
+        "show", help="a kind's whole configuration as an agent file (--agent FILE.toml)", **common
+    )
+    p.add_argument("kind", help="a registered kind, or an agent file to resolve")
+    p.add_argument("-o", "--output", metavar="FILE.toml", help="write it here, not to stdout")
+    ag.set_defaults(func=_cmd_agents, agents_command="list")
+
+
+def _run_parser(sub, common: dict) -> None:
+    from acquire_pymunk.experiments.config import PRESETS
+
     p = sub.add_parser(
         "run",
         help="run an experiment: runs x steps per agent, resumable; then plot it",
-        description="Flags override the preset (default: the paper's experiment, acquire and "
-        "primitive agents); --set overrides any learning or discovery parameter. Flags "
-        "without a default shown take the preset's value.",
+        description="Without --preset or --config: the default acquire and primitive agents, "
+        "30 runs x 1M steps on two_rooms. Flags override the preset or config; --set changes a "
+        "parameter of every agent that has it.",
         **common,
     )
-    p.add_argument("--preset", choices=sorted(PRESETS), help="a named configuration")
-    p.add_argument("--scenario", help="bundled name or .toml path (default two_rooms)")
-    p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics backend (pymunk)")
+    p.add_argument("--preset", choices=sorted(PRESETS), help="a named experiment")
+    p.add_argument("--config", metavar="FILE", help="an experiment's config.toml to run again")
+    p.add_argument("--scenario", help="bundled name or .toml path (default: two_rooms)")
+    p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics (default: pymunk)")
     p.add_argument(
-        "--agent", nargs="+", choices=list(AGENT_KINDS),
-        help="one or more agents (acquire primitive)",
+        "--agent", nargs="+", metavar="KIND",
+        help="registered kinds (acquire-pymunk agents) or agent files (.toml)",
     )  # fmt: skip
-    p.add_argument(
-        "--filter", choices=list(FILTERS),
-        help="the acQuire agent's filter-macro (room; the paper's is paper)",
-    )  # fmt: skip
-    p.add_argument("--runs", type=_COUNT, help="runs per agent (30)")
-    p.add_argument("--steps", type=_COUNT, help="steps per run (1000000)")
-    p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (0)")
+    p.add_argument("--filter", help="the filter-macro of every acQuire agent (room, paper, auto)")
+    p.add_argument("--runs", type=_COUNT, help="runs per agent (default: the preset's, or 30)")
+    p.add_argument("--steps", type=_COUNT, help="steps per run (default: the preset's, or 1M)")
+    p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (default: 0)")
     p.add_argument("--curve-stride", type=_COUNT, help="steps between points of the reward curve")
     p.add_argument(
         "--set", action="extend", nargs="+", metavar="KEY=VALUE",
-        help="learning/discovery parameters; repeatable, each key once",
+        help="learning/discovery parameters (auto.KEY: the auto filter's); each key once",
     )  # fmt: skip
     p.add_argument(
-        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPU count)"
+        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPUs)"
     )
     p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
     p.add_argument(
@@ -341,13 +379,36 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=_cmd_run)
-
     p = sub.add_parser(
         "plot", help="Figure 2, report.md and the CSV tables of an experiment folder", **common
     )
     p.add_argument("dir", metavar="DIR", help="the experiment folder")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=_cmd_plot)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``acquire-pymunk``."""
+    from acquire_pymunk._version import package_version
+
+    # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
+    verbose = argparse.ArgumentParser(add_help=False)
+    verbose.add_argument(
+        "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help="log progress"
+    )
+    common = {"parents": [verbose], "formatter_class": _Formatter}
+    parser = _Parser(
+        prog="acquire-pymunk",
+        description="acQuire-macros on a Pymunk-backed robot foraging world.",
+        formatter_class=_Formatter,
+    )
+    parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
+    parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    _scenario_parsers(sub, common)
+    _world_parsers(sub, common)
+    _agents_parsers(sub, common)
+    _run_parser(sub, common)
     return parser
 
 

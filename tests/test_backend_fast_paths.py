@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import acquire_pymunk as ap
-from acquire_pymunk.backends import AnalyticSimulator, PymunkSimulator, _kernels
+from acquire_pymunk.backends import AnalyticSimulator, PymunkSimulator
 from acquire_pymunk.validate import validation_action_probabilities
 
 SCENARIOS = ap.bundled_scenarios()
@@ -34,7 +34,6 @@ def _roll(fast, slow, scenario, steps: int, seed: int = 0) -> int:
     return collisions
 
 
-@pytest.mark.skipif(not _kernels.AVAILABLE, reason="numba is not installed")
 @pytest.mark.parametrize("name", SCENARIOS)
 def test_analytic_kernels_match_the_numpy_reference(name):
     s = ap.load_scenario(name)

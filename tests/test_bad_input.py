@@ -179,13 +179,13 @@ CLI_CASES = {
     ),
     "k-zero": (["run", "--set", "k=0", "--out", "{tmp}/x"], "--set k"),
     "alpha-nan": (["run", "--set", "alpha=nan", "--out", "{tmp}/x"], "--set alpha"),
-    "macro-policy-unknown": (
-        ["run", "--set", "macro_policy=scripted", "--out", "{tmp}/x"],
-        "--set macro_policy",
+    "removed-lever-macro-policy": (  # levers measured as no gain left the package
+        ["run", "--set", "macro_policy=door_controller", "--out", "{tmp}/x"],
+        "unknown parameter",
     ),
-    "macro-tilings-zero": (
-        ["run", "--set", "macro_tilings=0", "--out", "{tmp}/x"],
-        "macro_tilings",
+    "removed-lever-macro-tilings": (
+        ["run", "--set", "macro_tilings=4", "--out", "{tmp}/x"],
+        "unknown parameter",
     ),
     "macro-features-unknown": (
         ["run", "--set", "macro_features=door", "--out", "{tmp}/x"],
@@ -195,21 +195,21 @@ CLI_CASES = {
         ["run", "--set", "candidate_order=closest", "--out", "{tmp}/x"],
         "--set candidate_order",
     ),
-    "macro-action-gap-one": (
-        ["run", "--set", "macro_action_gap=1", "--out", "{tmp}/x"],
-        "macro_action_gap",
+    "removed-lever-macro-action-gap": (
+        ["run", "--set", "macro_action_gap=0.5", "--out", "{tmp}/x"],
+        "unknown parameter",
     ),
     "macro-replay-too-many": (
         ["run", "--set", "macro_replay=100", "--out", "{tmp}/x"],
         "macro_replay",
     ),
-    "macro-replay-warm-without-replay": (
-        ["run", "--set", "macro_replay=0", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
-        "macro_replay_warm_start",
+    "removed-lever-warm-start": (
+        ["run", "--set", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
+        "unknown parameter",
     ),
-    "macro-shaping-negative": (
-        ["run", "--set", "macro_shaping=-1", "--out", "{tmp}/x"],
-        "macro_shaping",
+    "removed-lever-macro-shaping": (
+        ["run", "--set", "macro_shaping=0.1", "--out", "{tmp}/x"],
+        "unknown parameter",
     ),
     "set-unknown": (["run", "--set", "alhpa=0.1", "--out", "{tmp}/x"], "unknown parameter"),
     "set-bare": (["run", "--set", "--out", "{tmp}/x"], "--set"),
@@ -218,7 +218,8 @@ CLI_CASES = {
         ["run", "--filter", "paper", "--set", "filter=auto", "--out", "{tmp}/x"],
         "contradicts",
     ),
-    "agent-unknown": (["run", "--agent", "wizard", "--out", "{tmp}/x"], "invalid choice"),
+    "agent-unknown": (["run", "--agent", "wizard", "--out", "{tmp}/x"], "'wizard': unknown"),
+    "agent-file-missing": (["run", "--agent", "{tmp}/no.toml", "--out", "{tmp}/x"], "no.toml"),
     "preset-unknown": (["run", "--preset", "huge", "--out", "{tmp}/x"], "invalid choice"),
     "scenario-unknown": (["run", "--scenario", "nowhere", "--out", "{tmp}/x"], "nowhere"),
     "workers-zero": (["run", "--workers", "0", "--out", "{tmp}/x"], "--workers"),

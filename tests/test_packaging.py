@@ -3,6 +3,7 @@
 import os
 import subprocess
 import sys
+import tomllib
 import zipfile
 from pathlib import Path
 
@@ -79,4 +80,5 @@ def test_unpacked_wheel_has_a_version_and_no_git_commit(wheel, tmp_path):
         "import acquire_pymunk; from acquire_pymunk.experiments.provenance import git_commit; "
         "print(acquire_pymunk.__version__, git_commit())",
     )
-    assert done.stdout.split()[0] == "0.1.0" and "(None, None)" in done.stdout
+    version = tomllib.loads((ROOT / "pyproject.toml").read_text())["project"]["version"]
+    assert done.stdout.split()[0] == version and "(None, None)" in done.stdout

@@ -27,9 +27,7 @@ class AnalyticSimulator:
 
     def __init__(self, scenario: Scenario, kernels: bool | None = None) -> None:
         self.scenario = scenario
-        self.kernels = (
-            _kernels.default_enabled() if kernels is None else kernels and _kernels.AVAILABLE
-        )
+        self.kernels = _kernels.default_enabled() if kernels is None else bool(kernels)
         self._walls = w = scenario.wall_set
         self._params = p = scenario.dynamics
         self._radius = scenario.robot.radius

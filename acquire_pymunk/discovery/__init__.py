@@ -1,9 +1,10 @@
 """acQuire-macros: adaptive k-means, reward peaks, common subsequences, filters, the agent."""
 
 from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
+from acquire_pymunk.discovery.config import PAPER_DISCOVERY, DiscoveryConfig
 from acquire_pymunk.discovery.filters import (
     FILTERS,
-    DiscoveryConfig,
+    AutoFilterConfig,
     MacroFilter,
     chance_support,
     excess_support,
@@ -23,8 +24,10 @@ from acquire_pymunk.discovery.subgoals import (
 __all__ = [
     "FILTERS",
     "NEAR_DOORWAY",
+    "PAPER_DISCOVERY",
     "AcquireMacrosAgent",
     "AdaptiveKMeans",
+    "AutoFilterConfig",
     "ClusterSubgoal",
     "DiscoveryConfig",
     "MacroFilter",

@@ -4,9 +4,9 @@ Each step, in the paper's order::
 
     given s_t, select a_t (ε-greedy)        -> returned by the previous step
     transition to s_{t+1}, receive r_t      -> the arguments of step()
-    update Q-values using Macro Q-learning  -> _kernels.agent_step, steps 1-3
+    update Q-values using Macro Q-learning  -> kernels.step.agent_step, steps 1-5
     save (s_t, a_t, r_t)                    -> the cluster of s_t joins the current trajectory
-    cluster perceptual input                -> adaptive k-means (_kernels.cluster_update)
+    cluster perceptual input                -> adaptive k-means (kernels.clusters.cluster_update)
     if check-for-peak(r):                   -> a reward peak closes the trajectory
         sg = find-common-subsequences(k)
         foreach subgoal g in sg:
@@ -25,7 +25,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from acquire_pymunk.discovery.filters import DiscoveryConfig, MacroFilter, filter_named
+from acquire_pymunk.discovery.config import DiscoveryConfig
+from acquire_pymunk.discovery.filters import MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.subgoals import (
@@ -35,8 +36,9 @@ from acquire_pymunk.discovery.subgoals import (
     propose_new_subgoal_macro,
 )
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning import _kernels as K
-from acquire_pymunk.learning.agents import LearningConfig, MacroQAgent
+from acquire_pymunk.learning.agents import MacroQAgent
+from acquire_pymunk.learning.config import LearningConfig
+from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
@@ -75,7 +77,7 @@ def _band_positions(
 
 
 class AcquireMacrosAgent(MacroQAgent):
-    """Macro Q-learning that grows subgoal macros online (paper Table 1, SPEC §7).
+    """Macro Q-learning that grows subgoal macros online (the paper's Table 1).
 
     Args:
         scenario: the world.
@@ -99,42 +101,34 @@ class AcquireMacrosAgent(MacroQAgent):
         macro_features_spec: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
     ) -> None:
-        d = discovery or DiscoveryConfig()
-        super().__init__(
-            scenario,
-            names,
-            n_primitives,
-            config,
-            (),
-            features,
-            macro_features_spec,
-            seed,
-            macro_capacity=d.max_macros,
-        )
-        self.discovery = d
+        d = self.discovery = discovery or DiscoveryConfig()
         self.filter: MacroFilter = filter_named(d.filter)
-        self._cidx, self._cweight = clustering_vector_indices(self.names, None, d.room_weight)
-        grid_dims = _grid_dimensions(
-            tuple(self.names[i] for i in self._cidx), SonarRoles.of(scenario.sensors)
-        )
+        names = tuple(names)
+        self._cidx, self._cweight = clustering_vector_indices(names, None, d.room_weight)
+        vector = tuple(names[i] for i in self._cidx)
+        grid_dims = _grid_dimensions(vector, SonarRoles.of(scenario.sensors))
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)
         self.peaks = PeakDetector(d.peak_threshold)
         self.trajectories = TrajectoryBuffer(d.k)
         self._current = [-1]  # cluster of the newest observation, shared with the subgoals
         self.current_cluster = -1
         self._previous_cluster = -1
-        # per macro, in column order (room for max_macros; the views below show the live ones)
-        self._stats = np.zeros((2, max(1, d.max_macros)), dtype=np.int64)
-        self._band = _band_positions(self.names, self._cidx, self._cweight, d)
-        self._room_pos = [self.names[i] for i in self._cidx].index("room")
-        self._recent_success = np.zeros(0)
-        ki, kf = self._settings
-        ki[K.C_AUTO] = self.filter.counts_greedy_wins
-        kf[K.G_THRESHOLD] = d.cluster_threshold
-        kf[K.G_INV_CELL] = self.kmeans.inv_cell  # the k-means grid's, shared
+        self._band = _band_positions(names, self._cidx, self._cweight, d)
+        self._room_pos = vector.index("room")
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
+        super().__init__(
+            scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
+            macro_capacity=d.max_macros,
+        )  # fmt: skip
+
+    def _clustering_settings(self) -> dict:
+        return {
+            "threshold": self.discovery.cluster_threshold,
+            "inv_cell": self.kmeans.inv_cell,  # the k-means grid's, shared
+            "count_wins": self.filter.counts_greedy_wins,
+        }
 
     @property
     def subgoal_clusters(self) -> np.ndarray:
@@ -145,18 +139,19 @@ class AcquireMacrosAgent(MacroQAgent):
     @property
     def available_steps(self) -> np.ndarray:
         """Per macro, steps at which it was available (a view; counted when the filter asks)."""
-        return self._stats[0, : self.n_macros]
+        return self.bank.stats.ints[K.MS_AVAILABLE, : self.n_macros]
 
     @property
     def greedy_wins(self) -> np.ndarray:
         """Per macro, available steps at which its main value beat every primitive's (a view;
         counted when the filter asks)."""
-        return self._stats[1, : self.n_macros]
+        return self.bank.stats.ints[K.MS_GREEDY_WINS, : self.n_macros]
 
     @property
     def recent_success(self) -> np.ndarray:
-        """Per macro, an exponential average of whether its last ~10 runs reached the subgoal."""
-        return self._recent_success
+        """Per macro, an exponential average of whether its last ~10 runs reached the subgoal
+        (a view of the record the compiled step keeps)."""
+        return self.bank.stats.floats[K.MS_RECENT, : self.n_macros]
 
     @property
     def banned_clusters(self) -> set[int]:
@@ -170,7 +165,7 @@ class AcquireMacrosAgent(MacroQAgent):
     def start(self, obs: np.ndarray) -> int:
         """Cluster the first observation and choose the first action."""
         self._set_cluster(self.kmeans.observe(self._vector(obs)))
-        self._si[K.I_NCLUSTERS] = self.kmeans.n
+        self._state.ints[K.I_NCLUSTERS] = self.kmeans.n
         return super().start(obs)
 
     def _discover_and_prune(self, reward: float) -> bool:
@@ -179,7 +174,7 @@ class AcquireMacrosAgent(MacroQAgent):
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
             self.trajectories.close()
             changed = self._discover()
-        if self.filter.prunes and self.t % self.discovery.prune_every == 0:
+        if self.filter.prunes and self.t % self.discovery.auto.prune_every == 0:
             changed |= self._prune()
         return changed
 
@@ -192,36 +187,36 @@ class AcquireMacrosAgent(MacroQAgent):
         km = self.kmeans
         if km.n == km.capacity:
             km.grow()
-        if self._fused_args is None or km.version != self._grid_version:
-            self._bind_fused()  # (re)indexes the centres
+        if km.version != self._grid_version:
+            self._flat = None  # the centres were reallocated
         peak = self.peaks.would_peak(reward)
-        prune = self.filter.prunes and (self.t + 1) % self.discovery.prune_every == 0
+        prune = self.filter.prunes and (self.t + 1) % self.discovery.auto.prune_every == 0
         slow = peak or prune
         self.trajectories.append(self._previous_cluster)
-        action = self._fused_step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
-        km.n = int(self._si[K.I_NCLUSTERS])
-        self._set_cluster(int(self._si[K.I_CLUSTER]))
+        action = self._step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
+        km.n = int(self._state.ints[K.I_NCLUSTERS])
+        self._set_cluster(int(self._state.ints[K.I_CLUSTER]))
         if not slow:
             self.peaks.push(reward)  # no peak: nothing else to do
             return action
         if not self._discover_and_prune(reward):
-            return self._fused_act(obs, 0)  # from the values the step left
-        self._bind_fused()  # columns came or went
-        return self._fused_act(obs, K.ACT_VALUES)
+            return self._act(obs, 0)  # from the values the step left
+        self._flat = None  # columns came or went
+        return self._act(obs, K.ACT_VALUES)
 
     def _clusters(self) -> K.Clusters:
         km = self.kmeans
         self._grid_version = km.version
-        self._si[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
+        self._state.ints[K.I_NCLUSTERS] = km.n  # from here on the kernel counts them
         dims, _, head, links, q = km.grid
         return K.Clusters(
-            km._centres, km._counts, self._cidx, self._cweight, np.zeros(len(self._cidx)),
-            self._stats, dims, head, links, q,
+            km._centres, km._counts, self._cidx.astype(np.int64), self._cweight,
+            np.zeros(len(self._cidx)), dims, head, links, q,
         )  # fmt: skip
 
     def _set_cluster(self, cluster: int) -> None:
         self._current[0] = cluster
-        self._si[K.I_CLUSTER] = cluster
+        self._state.ints[K.I_CLUSTER] = cluster
         self.current_cluster = cluster
         self._previous_cluster = cluster
 
@@ -248,19 +243,14 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def create_new_macro(self, proposal: MacroProposal) -> int:
         """Add a macro whose subgoal is the proposal's cluster; learning goes on."""
-        g = proposal.cluster
         m = self.add_macro(self._subgoal_of(proposal))
-        if m >= self._stats.shape[1]:  # only when called beyond max_macros by hand
-            self._stats = np.concatenate([self._stats, np.zeros((2, m + 1), np.int64)], axis=1)
         self.bank.records[m].extra.update(
-            cluster=g,
+            cluster=proposal.cluster,
             centre=proposal.centre.tolist(),
             support=proposal.support,
             visit_share=proposal.visit_share,
             room=self.room_of(proposal),
         )
-        self._stats[:, m] = 0
-        self._recent_success = np.append(self._recent_success, 1.0)  # the benefit of the doubt
         return m
 
     def room_of(self, proposal: MacroProposal) -> int:
@@ -308,21 +298,12 @@ class AcquireMacrosAgent(MacroQAgent):
             initiation=self.discovery.subgoal_initiation, cluster=g,
         )  # fmt: skip
 
-    def _on_macro_end(self, m: int, reached: bool) -> None:
-        # an exponential average over the last ~10 runs: early failures, while the macro's own
-        # policy is still untrained, fade instead of condemning it
-        self._recent_success[m] += 0.1 * (float(reached) - self._recent_success[m])
-
     def _prune(self) -> bool:
         """Drop the macros the filter condemns; a dropped subgoal is never proposed again."""
         drop = self.filter.prune(self)
         for m, reason in reversed(drop):
-            rec = self.bank.records[m]
+            self._banned.add(int(self.subgoal_clusters[m]))
+            rec = self.remove_macro(m)
             rec.extra.update(dropped_at=self.t, reason=reason)
             self.dropped.append(rec)
-            self._banned.add(int(self.subgoal_clusters[m]))
-            n = self.n_macros
-            self._stats[:, m : n - 1] = self._stats[:, m + 1 : n].copy()
-            self.remove_macro(m)
-            self._recent_success = np.delete(self._recent_success, m)
         return bool(drop)

@@ -27,15 +27,14 @@ CLI's ``--filter`` choices and the agent read; a third filter is one :func:`regi
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, ClassVar, Literal, get_args
+from typing import TYPE_CHECKING, ClassVar
 
 import numpy as np
 
+from acquire_pymunk._checks import check_integer, check_number
 from acquire_pymunk.discovery.subgoals import MacroProposal, paper_filter
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.options import INITIATIONS, Initiation
 
 if TYPE_CHECKING:
     from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
@@ -43,10 +42,8 @@ if TYPE_CHECKING:
 __all__ = [
     "FILTERS",
     "MAX_COUNT",
-    "MAX_MACROS",
-    "MAX_TRAJECTORIES",
     "AutoFilter",
-    "DiscoveryConfig",
+    "AutoFilterConfig",
     "MacroFilter",
     "PaperFilter",
     "RoomFilter",
@@ -62,13 +59,13 @@ class MacroFilter:
 
     Subclasses set :attr:`name` and override :meth:`accept` (and, to prune, :attr:`prunes` and
     :meth:`prune`). The agent calls :meth:`accept` for every proposal and, every
-    ``prune_every`` steps when :attr:`prunes`, :meth:`prune`.
+    ``auto.prune_every`` steps when :attr:`prunes`, :meth:`prune`.
     """
 
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     prunes: ClassVar[bool] = False
-    """Whether :meth:`prune` is called (every ``prune_every`` steps)."""
+    """Whether :meth:`prune` is called (every ``auto.prune_every`` steps)."""
     counts_greedy_wins: ClassVar[bool] = False
     """Whether the agent counts, per macro, the available steps at which its main value beat
     every primitive's (``AcquireMacrosAgent.greedy_wins``; it costs a little every step)."""
@@ -126,12 +123,13 @@ class AutoFilter(PaperFilter):
     def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
         if not super().accept(agent, proposal) or proposal.cluster in agent.banned_clusters:
             return False
-        d = agent.discovery
-        lengths = [max(0, len(t) - 2 * d.edge_steps) for t in agent.trajectories.finished]
-        return excess_support(proposal, float(np.median(lengths))) >= d.min_excess_support
+        edge = agent.discovery.edge_steps
+        lengths = [max(0, len(t) - 2 * edge) for t in agent.trajectories.finished]
+        need = agent.discovery.auto.min_excess_support
+        return excess_support(proposal, float(np.median(lengths))) >= need
 
     def prune(self, agent: AcquireMacrosAgent) -> list[tuple[int, str]]:
-        d, drop = agent.discovery, []
+        d, drop = agent.discovery.auto, []
         for m, rec in enumerate(agent.macros):
             if agent.t - rec.created_at < d.prune_age:
                 continue  # too young to judge: its own values are still being learnt
@@ -180,121 +178,32 @@ register_filter(AutoFilter())
 register_filter(RoomFilter())
 
 
-MAX_MACROS = 200
-"""Most macros an agent may create (each costs about 4 MB of value tables once created)."""
-
-MAX_TRAJECTORIES = 1000
-"""Most recent trajectories find-common-subsequences may compare."""
-
 MAX_COUNT = 1_000_000_000
 """Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
-SubgoalKind = Literal["cluster", "approach", "region", "doorway", "unreachable"]
-SUBGOAL_KINDS: tuple[str, ...] = get_args(SubgoalKind)
-"""The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
-
-CandidateOrder = Literal["support", "nearest"]
-CANDIDATE_ORDERS: tuple[str, ...] = get_args(CandidateOrder)
-"""The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
-
-
 @dataclass(frozen=True)
-class DiscoveryConfig:
-    """Parameters of acQuire-macros (SPEC §7 defaults, but ``subgoal``, ``filter``,
-    ``subgoal_initiation``, ``k``, ``candidate_order`` and ``subgoal_radius_scale``: the paper's
-    are ``PAPER_DISCOVERY``)."""
+class AutoFilterConfig:
+    """Parameters of the ``auto`` filter (``DiscoveryConfig.auto``; the module docstring)."""
 
-    cluster_threshold: float = 5.0
-    """Squared Euclidean distance within which an observation joins a cluster."""
-    room_weight: float = 10.0
-    """Weight of ``room`` in the clustering vector (so no cluster spans two rooms)."""
-    k: int = 5
-    """Number of recent trajectories find-common-subsequences looks at. SPEC §7 (and the
-    paper's preset): 10; the default since round 10 is 5, which creates macros about twice as
-    soon (README, round 9)."""
-    min_support: float = 0.8
-    """Fraction of those trajectories a subgoal cluster must appear in."""
-    edge_steps: int = 10
-    """Steps at each end of a trajectory whose clusters are left out."""
-    peak_threshold: float = 0.0
-    """A reward peak must exceed this."""
-    max_macros: int = 20
-    """No macro is created beyond this many."""
-    filter: str = "room"
-    """A filter-macro in :data:`FILTERS`: ``paper``, ``auto`` or ``room`` (the default: the
-    paper's test and at most one macro per room; the paper's is ``paper``)."""
     min_excess_support: float = 0.3
-    """``auto``: support above chance a subgoal needs."""
+    """Support above chance a subgoal needs."""
     prune_every: int = 1000
-    """``auto``: steps between pruning checks."""
+    """Steps between pruning checks."""
     prune_min_executions: int = 20
-    """``auto``: runs before the success rate is judged."""
+    """Runs before the success rate is judged."""
     prune_min_success: float = 0.25
-    """``auto``: lowest acceptable fraction of runs that reach the subgoal."""
+    """Lowest acceptable recent fraction of runs that reach the subgoal."""
     prune_age: int = 50_000
-    """``auto``: steps after creation before the greedy share is judged."""
+    """Steps after creation before a macro is judged."""
     prune_min_greedy: float = 0.002
-    """``auto``: lowest acceptable share of available states where the macro is the best choice."""
-    subgoal: SubgoalKind = "approach"
-    """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
-    paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
-    as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
-    ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
-    (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
-    whose band is empty."""
-    candidate_order: CandidateOrder = "nearest"
-    """The order in which a peak's candidate subgoals meet the filter: most supported first (the
-    paper's ``find-common-subsequences`` order), or ``nearest`` the door first (the default since
-    round 10; by the door distance of the cluster's centre). With the ``room`` filter it picks
-    which candidate becomes a room's one macro."""
-    subgoal_initiation: Initiation = "room"
-    """Where a macro with a band subgoal may start: wherever its subgoal does not hold
-    (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``, the
-    default: the hand-coded doorway macros' initiation set), or only outside it (``outside``: a
-    macro that takes the robot *into* the room)."""
-    subgoal_radius_scale: float = 0.25
-    """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
-    ``√cluster_threshold``: 0.25 since round 10 (a band a quarter as deep, chosen on root seed
-    17 and confirmed on 18 and 19, README round 9), 1.0 before."""
+    """Lowest acceptable share of available states where the macro is the best choice."""
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "filter", filter_named(self.filter).name)
-        if self.subgoal not in SUBGOAL_KINDS:
-            raise ConfigError("subgoal", self.subgoal, f"must be one of {list(SUBGOAL_KINDS)}")
-        if self.candidate_order not in CANDIDATE_ORDERS:
-            raise ConfigError(
-                "candidate_order", self.candidate_order, f"must be one of {list(CANDIDATE_ORDERS)}"
-            )
-        if self.subgoal_initiation not in INITIATIONS:
-            raise ConfigError(
-                "subgoal_initiation",
-                self.subgoal_initiation,
-                f"must be one of {list(INITIATIONS)}",
-            )
-        for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < math.inf:
-                raise ConfigError(name, v, "must be a positive finite number")
-        for name, lo, hi in (
-            ("k", 1, MAX_TRAJECTORIES),
-            ("max_macros", 1, MAX_MACROS),
-            ("prune_every", 1, MAX_COUNT),
-            ("prune_min_executions", 1, MAX_COUNT),
-            ("prune_age", 1, MAX_COUNT),
-            ("edge_steps", 0, MAX_COUNT),
-        ):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not lo <= v <= hi:
-                raise ConfigError(name, v, f"must be an integer in [{lo}, {hi:,}]")
-        for name in ("min_support", "min_excess_support", "prune_min_success", "prune_min_greedy"):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int | float) or not 0 <= v <= 1:
-                raise ConfigError(name, v, "must lie in [0, 1]")
-        if not isinstance(self.peak_threshold, int | float) or not math.isfinite(
-            self.peak_threshold
-        ):
-            raise ConfigError("peak_threshold", self.peak_threshold, "must be a finite number")
+        for name in ("prune_every", "prune_min_executions", "prune_age"):
+            check_integer(name, getattr(self, name), 1, MAX_COUNT)
+        for name in ("min_excess_support", "prune_min_success", "prune_min_greedy"):
+            check_number(name, getattr(self, name), 0.0, 1.0)
 
 
 def chance_support(visit_share: float, length: float) -> float:

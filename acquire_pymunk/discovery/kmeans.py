@@ -2,7 +2,7 @@
 
 Each vector joins the nearest centre if its squared Euclidean distance is within ``threshold``,
 moving that centre to the running mean of its members; otherwise it founds a new cluster. The
-rule is one compiled function, ``_kernels.cluster_update``, which acQuire's compiled step calls
+rule is one compiled function, ``kernels.clusters.cluster_update``, which acQuire's compiled step calls
 too. The centres are indexed in a hashed grid over a few of the vector's dimensions, with cells a
 little wider than the threshold's square root, so every centre within the threshold of a vector is
 in its cell or a neighbouring one: the search is exact and does not slow down as clusters
@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning import _kernels as K
+from acquire_pymunk.learning.kernels import clusters as K
 
 __all__ = ["AdaptiveKMeans", "clustering_vector_indices"]
 
@@ -37,7 +37,7 @@ def clustering_vector_indices(
     """Positions and weights of the clustering vector's entries in the observation.
 
     The default vector is the 5 sonars, door distance and bearing, and ``room_weight · room`` so that
-    no cluster spans two rooms (SPEC §7).
+    no cluster spans two rooms.
     """
     if variables is None:
         variables = tuple(n for n in names if n.startswith("sonar_")) + DEFAULT_CLUSTERING[5:]

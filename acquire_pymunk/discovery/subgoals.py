@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from acquire_pymunk.learning import _kernels
+from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.options import SubgoalCode, _Compiled
 
 __all__ = [
@@ -135,7 +135,7 @@ class ClusterSubgoal(_Compiled):
 
     def code(self) -> SubgoalCode:
         """The cluster subgoal as the compiled step tests it."""
-        return SubgoalCode(_kernels.KIND_CLUSTER, self.cluster)
+        return SubgoalCode(R.KIND_CLUSTER, self.cluster)
 
     def _status(self, obs: np.ndarray, current: int = -1) -> tuple[bool, bool]:
         return super()._status(obs, self.current[0])

@@ -1,30 +1,37 @@
 """Experiment configuration: what to run, presets, ``--set KEY=VALUE`` overrides, TOML round trip.
 
+An experiment holds every agent's whole configuration (an :class:`~.registry.AgentKind` each):
+a preset only chooses which kinds run, and how long, so a kind means the same under every preset.
+
 >>> cfg = preset("quick")
->>> cfg.runs, cfg.steps, cfg.agents
+>>> cfg.runs, cfg.steps, cfg.names
 (6, 100000, ('acquire', 'primitive', 'doorway', 'scripted'))
->>> with_overrides(cfg, ["alpha=0.1", "max_macros=5"]).learning.alpha
-0.1
+>>> with_overrides(cfg, ["alpha=0.1", "max_macros=5"]).agent("acquire").discovery.max_macros
+5
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, fields, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
+from acquire_pymunk._checks import check_integer
 from acquire_pymunk._toml import toml_document
 from acquire_pymunk.backends import Backend
-from acquire_pymunk.discovery.filters import DiscoveryConfig
+from acquire_pymunk.discovery.config import DiscoveryConfig
+from acquire_pymunk.discovery.filters import AutoFilterConfig
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING, agent_spec
-from acquire_pymunk.learning.agents import LearningConfig
+from acquire_pymunk.experiments.agent_file import kind_from_mapping, kind_to_mapping, resolve_agent
+from acquire_pymunk.experiments.registry import AgentKind
+from acquire_pymunk.learning.config import LearningConfig
 from acquire_pymunk.scenario import load_scenario
 
 __all__ = [
+    "FORMAT",
     "MAX_RUNS",
     "MAX_SEED",
     "MAX_STEPS",
@@ -37,15 +44,14 @@ __all__ = [
     "with_overrides",
 ]
 
-
 MAX_STEPS = 100_000_000
 """Steps per run: 100 × the paper's; a run keeps 11 bytes per step (about 1.1 GB at the limit)."""
-
 MAX_RUNS = 10_000
 """Runs per agent."""
-
 MAX_SEED = 2**63 - 1
 """The largest root seed (a TOML integer is 64-bit)."""
+FORMAT = 2
+"""The layout of ``config.toml``: 2 holds each agent's whole configuration."""
 
 
 @dataclass(frozen=True)
@@ -56,8 +62,9 @@ class ExperimentConfig:
     """Bundled scenario name or path to a scenario file."""
     backend: Backend = Backend.PYMUNK
     """Physics backend."""
-    agents: tuple[str, ...] = ("acquire", "primitive")
-    """Agents to run, each ``runs`` times: names in :data:`~.registry.AGENT_KINDS`."""
+    agents: tuple[AgentKind, ...] = ("acquire", "primitive")  # type: ignore[assignment]
+    """The agents, each run ``runs`` times: kinds, or registered names and agent files, which
+    are resolved to kinds at construction."""
     runs: int = 30
     """Independent runs per agent."""
     steps: int = 1_000_000
@@ -66,36 +73,44 @@ class ExperimentConfig:
     """Root seed; run k of every agent gets the k-th seed spawned from it."""
     curve_stride: int = 1000
     """The cumulative-reward curve is sampled every this many steps."""
-    learning: LearningConfig = field(default_factory=LearningConfig)
-    discovery: DiscoveryConfig = field(default_factory=DiscoveryConfig)
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "backend", _enum(Backend, "backend", self.backend))
-        if isinstance(self.agents, str):
-            object.__setattr__(self, "agents", (self.agents,))
-        if not isinstance(self.agents, tuple | list):
-            raise ConfigError("agents", self.agents, "must be a list of agent names")
-        agents = tuple(agent_spec(a).name for a in self.agents)
-        if not agents:
+        try:
+            object.__setattr__(self, "backend", Backend(self.backend))
+        except ValueError:
+            raise ConfigError(
+                "backend", self.backend, f"must be one of {[b.value for b in Backend]}"
+            ) from None
+        agents = (self.agents,) if isinstance(self.agents, str | AgentKind) else self.agents
+        if not isinstance(agents, tuple | list) or not agents:
             raise ConfigError("agents", self.agents, "name at least one agent")
-        if len(set(agents)) != len(agents):
-            raise ConfigError("agents", list(agents), "lists an agent twice")
-        object.__setattr__(self, "agents", agents)
+        kinds = tuple(resolve_agent(a) for a in agents)
+        names = [k.name for k in kinds]
+        if len(set(names)) != len(names):
+            raise ConfigError("agents", names, "lists an agent twice")
+        object.__setattr__(self, "agents", kinds)
         for name, hi in (("runs", MAX_RUNS), ("steps", MAX_STEPS), ("curve_stride", MAX_STEPS)):
-            v = getattr(self, name)
-            if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= hi:
-                raise ConfigError(name, v, f"must be an integer in [1, {hi:,}]")
-        seed = self.seed
-        if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= MAX_SEED:
-            raise ConfigError("seed", seed, f"must be an integer in [0, {MAX_SEED}]")
+            check_integer(name, getattr(self, name), 1, hi)
+        check_integer("seed", self.seed, 0, MAX_SEED)
         if self.curve_stride > self.steps:
             raise ConfigError("curve_stride", self.curve_stride, f"exceeds steps ({self.steps})")
         load_scenario(self.scenario)  # a bad scenario fails here, before anything runs
 
     @property
-    def filter(self) -> str:
-        """The acQuire agent's filter."""
-        return self.discovery.filter
+    def names(self) -> tuple[str, ...]:
+        """The agents' names, in order."""
+        return tuple(k.name for k in self.agents)
+
+    def agent(self, name: str) -> AgentKind:
+        """The agent called ``name``.
+
+        Raises:
+            ConfigError: for a name that is not among this experiment's agents.
+        """
+        for kind in self.agents:
+            if kind.name == name:
+                return kind
+        raise ConfigError("agent", name, f"is not among this experiment's {list(self.names)}")
 
 
 PRESETS: dict[str, dict[str, Any]] = {
@@ -106,18 +121,15 @@ PRESETS: dict[str, dict[str, Any]] = {
         "steps": 100_000,
         "curve_stride": 500,
     },
-    # the paper's experiment (SPEC §8): 30 runs x 1,000,000 steps per agent, in the paper's
-    # configuration (the macro levers of issue 12 as the paper has them)
+    # the paper's experiment: 30 runs x 1,000,000 steps per agent, in the paper's configuration
     "paper": {
-        "agents": ("acquire", "primitive", "doorway", "scripted"),
+        "agents": ("acquire-paper", "primitive", "doorway-paper", "scripted"),
         "runs": 30,
         "steps": 1_000_000,
         "curve_stride": 1000,
-        "learning": LearningConfig(**PAPER_LEARNING),
-        "discovery": DiscoveryConfig(**PAPER_DISCOVERY),
     },
-    # the paper's experiment with the improved defaults, beside the paper's configuration and
-    # the control whose subgoals are never reached
+    # the paper's experiment with the defaults, beside the paper's configuration and the control
+    # whose subgoals are never reached
     "improved": {
         "agents": (
             "acquire",
@@ -142,14 +154,6 @@ def preset(name: str) -> ExperimentConfig:
     return ExperimentConfig(**PRESETS[name])
 
 
-def _enum(kind: type[StrEnum], name: str, value: object) -> Any:
-    try:
-        return kind(value)
-    except ValueError:
-        allowed = ", ".join(repr(k.value) for k in kind)
-        raise ConfigError(name, value, f"must be one of {allowed}") from None
-
-
 def _coerce(name: str, current: object, text: str) -> object:
     """Parse ``text`` as the type of ``current``."""
     try:
@@ -161,7 +165,7 @@ def _coerce(name: str, current: object, text: str) -> object:
             raise ValueError
         if isinstance(current, StrEnum):
             return type(current)(text)
-        if isinstance(current, str):  # a registry name: its config checks it
+        if isinstance(current, str):  # a Literal or a registry name: its config checks it
             return text
         if isinstance(current, int):
             return int(text)
@@ -196,82 +200,111 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
     return seen
 
 
+_PARTS = {
+    "learning": {f.name for f in fields(LearningConfig)},
+    "discovery": {f.name for f in fields(DiscoveryConfig)} - {"auto"},
+    "auto": {f"auto.{f.name}" for f in fields(AutoFilterConfig)},
+}
+"""Where each ``--set`` key lives: the learning, discovery or ``auto`` filter parameters."""
+
+
+def _part_of(key: str) -> str:
+    for part, keys in _PARTS.items():
+        if key in keys:
+            return part
+    known = sorted(set().union(*_PARTS.values()))
+    raise ConfigError("--set", key, f"unknown parameter; known: {known}")
+
+
+def _override(kind: AgentKind, part: str, changes: dict[str, str]) -> AgentKind:
+    """``kind`` with ``changes`` (texts) applied to one of its parts."""
+    if part == "auto":
+        auto = kind.discovery.auto  # type: ignore[union-attr]
+        values = {k[5:]: _coerce(k, getattr(auto, k[5:]), t) for k, t in changes.items()}
+        return replace(kind, discovery=replace(kind.discovery, auto=replace(auto, **values)))
+    obj = getattr(kind, part)
+    values = {k: _coerce(k, getattr(obj, k), t) for k, t in changes.items()}
+    return replace(kind, **{part: replace(obj, **values)})
+
+
 def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConfig:
-    """Apply ``KEY=VALUE`` overrides to the learning or discovery parameters (validated).
+    """Apply ``KEY=VALUE`` overrides to every agent that has the parameter (validated).
 
     Raises:
-        ConfigError: for a malformed item, a key given twice, an unknown key or a bad value.
+        ConfigError: for a malformed item, a key given twice, an unknown key, a bad value, or a
+            key no agent of the experiment has (a discovery parameter with no acQuire agent).
     """
-    learning = {f.name for f in fields(LearningConfig)}
-    discovery = {f.name for f in fields(DiscoveryConfig)}
-    lchanges: dict[str, object] = {}
-    dchanges: dict[str, object] = {}
+    by_part: dict[str, dict[str, str]] = {}
     for key, text in parse_overrides(items).items():
-        if key in learning:
-            lchanges[key] = _coerce(key, getattr(config.learning, key), text)
-        elif key in discovery:
-            dchanges[key] = _coerce(key, getattr(config.discovery, key), text)
-        else:
+        by_part.setdefault(_part_of(key), {})[key] = text
+    kinds = list(config.agents)
+    for part, changes in by_part.items():
+        holder = "discovery" if part == "auto" else part
+        if not any(getattr(k, holder) is not None for k in kinds):
+            key = next(iter(changes))
             raise ConfigError(
-                "--set", key, f"unknown parameter; known: {sorted(learning | discovery)}"
+                f"--set {key}", changes[key], f"no agent here has {holder} parameters"
             )
-    try:
-        return replace(
-            config,
-            learning=replace(config.learning, **lchanges),
-            discovery=replace(config.discovery, **dchanges),
-        )
-    except ConfigError as err:
-        raise ConfigError(f"--set {err.field}", err.value, err.problem) from None
+        try:
+            kinds = [_override(k, part, changes) if getattr(k, holder) else k for k in kinds]
+        except ConfigError as err:
+            field = err.field.removeprefix("--set ")
+            field = f"auto.{field}" if part == "auto" and not field.startswith("auto.") else field
+            raise ConfigError(f"--set {field}", err.value, err.problem) from None
+    return replace(config, agents=tuple(kinds))
 
 
 def config_to_toml(config: ExperimentConfig, scenario_file: str | None = None) -> str:
-    """The fully resolved config as TOML (``DIR/config.toml``).
+    """The fully resolved config as TOML (``DIR/config.toml``): every agent's every parameter.
 
     Args:
         scenario_file: written as the ``scenario`` instead of ``config.scenario``: the experiment
             folder's own copy of the world, relative to the config file.
     """
-    top: dict[str, Any] = {}
+    top: dict[str, Any] = {"format": FORMAT}
     for f in fields(config):
-        if f.name not in ("learning", "discovery"):
+        if f.name != "agents":
             top[f.name] = getattr(config, f.name)
     if scenario_file is not None:
         top["scenario"] = scenario_file
-    for part in ("learning", "discovery"):
-        obj = getattr(config, part)
-        top[part] = {f.name: getattr(obj, f.name) for f in fields(obj)}
-    header = "# acquire-pymunk experiment: the fully resolved configuration\n"
-    return header + toml_document(top)
+    top["agents"] = [kind_to_mapping(k) for k in config.agents]
+    return "# acquire-pymunk experiment: the fully resolved configuration\n" + toml_document(top)
 
 
 def config_from_toml(path: str | Path) -> ExperimentConfig:
     """Read a config written by :func:`config_to_toml` (names the file on any error).
 
-    A relative ``scenario`` path that names a file beside the config is taken from there. A
-    macro lever the file does not name (:data:`~.registry.PAPER_LEARNING`,
-    :data:`~.registry.PAPER_DISCOVERY`) takes the paper's value: such a file was written before
-    the lever existed, when every run had the paper's configuration.
+    A relative ``scenario`` path that names a file beside the config is taken from there.
     """
     path = Path(path)
     try:
         data = tomllib.loads(path.read_text(encoding="utf-8"))
+        if data.pop("format", None) != FORMAT:
+            raise ConfigError(
+                "format", None, f"this version reads experiment configs of format {FORMAT}; "
+                "one written by acquire_pymunk 0.1 (a [learning] table for every agent) needs "
+                "acquire_pymunk 0.1 to plot or resume it",
+            )  # fmt: skip
         world = data.get("scenario")
         if isinstance(world, str) and not Path(world).is_absolute():
-            # a relative path is relative to the config file (the experiment folder's own world)
-            beside = path.parent / world
+            beside = path.parent / world  # relative to the config file: the folder's own world
             if beside.is_file():
                 data["scenario"] = str(beside)
-        # a file without the macro levers predates them: its runs had the paper's values, not
-        # today's defaults (reading them as defaults would let a resume mix configurations)
-        learning = LearningConfig(**{**PAPER_LEARNING, **data.pop("learning", {})})
-        discovery = DiscoveryConfig(**{**PAPER_DISCOVERY, **data.pop("discovery", {})})
-        if "agents" in data:
-            data["agents"] = tuple(data["agents"])
-        return ExperimentConfig(**data, learning=learning, discovery=discovery)
+        agents = data.pop("agents", None)
+        if not isinstance(agents, list) or not agents:
+            raise ConfigError("agents", agents, "list the agents as [[agents]] tables")
+        kinds = tuple(_kind(a, i) for i, a in enumerate(agents))
+        return ExperimentConfig(**data, agents=kinds)
     except ConfigError as err:
         raise err.at(str(path)) from None
-    except (tomllib.TOMLDecodeError, TypeError, OSError) as err:
+    except (tomllib.TOMLDecodeError, TypeError, OSError, UnicodeDecodeError) as err:
         raise ConfigError(
             "", str(path), f"not a valid experiment config: {err}", str(path)
         ) from None
+
+
+def _kind(data: object, i: int) -> AgentKind:
+    try:
+        return kind_from_mapping(data)
+    except ConfigError as err:
+        raise err.within(f"agents[{i}]") from None

@@ -15,6 +15,7 @@ steps). The scripted forager is a dashed reference line that does not set the sc
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -24,7 +25,7 @@ from matplotlib.figure import Figure
 from scipy import stats
 
 from acquire_pymunk.discovery.inverse import NEAR_DOORWAY, SUBGOAL_TILE_FRACTION, subgoal_tiles
-from acquire_pymunk.experiments.registry import AgentRole, agent_spec
+from acquire_pymunk.experiments.registry import AgentKind, AgentRole
 from acquire_pymunk.experiments.results import RunResult
 from acquire_pymunk.render import draw_world
 from acquire_pymunk.scenario import Scenario
@@ -208,12 +209,14 @@ def _mean_band(series: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _groups(
-    partitions: dict[str, SubgoalPartition], by_agent: dict[str, list[RunResult]]
+    partitions: dict[str, SubgoalPartition],
+    by_agent: dict[str, list[RunResult]],
+    kinds: Mapping[str, AgentKind],
 ) -> list[tuple[str, float, str, list[RunResult]]]:
     """(colour, line width, legend label, runs) of every learner group to draw, in order."""
     groups = []
     for agent, runs in by_agent.items():
-        spec = agent_spec(agent)
+        spec = kinds[agent]
         if spec.role is AgentRole.REFERENCE:
             continue
         partition = partitions.get(agent)
@@ -253,6 +256,7 @@ def fig2_right(
     partitions: dict[str, SubgoalPartition],
     by_agent: dict[str, list[RunResult]],
     *,
+    kinds: Mapping[str, AgentKind],
     log_scale: bool = False,
     scenario_name: str = "",
 ) -> Figure:
@@ -262,9 +266,10 @@ def fig2_right(
         partitions: the paper's split of each discovering agent's runs (by agent name).
         by_agent: every agent's runs; reference agents (the scripted forager) become dashed
             reference lines.
+        kinds: every agent's kind (its role, description and colour), by name.
     """
-    groups = _groups(partitions, by_agent)
-    references = sum(agent_spec(a).role is AgentRole.REFERENCE for a in by_agent)
+    groups = _groups(partitions, by_agent, kinds)
+    references = sum(kinds[a].role is AgentRole.REFERENCE for a in by_agent)
     legend_rows = math.ceil((len(groups) + references) / 2)
     fig = Figure(figsize=(13.0, 4.9 + 0.2 * legend_rows), layout="constrained")
     FigureCanvasAgg(fig)
@@ -283,7 +288,7 @@ def fig2_right(
         ax.set_ylim(0.0 if not log_scale else None, top[ax] * 1.08 if top[ax] > 0 else None)
     off_scale: dict[Any, list[str]] = {ax_cum: [], ax_rate: []}
     for agent, runs in by_agent.items():
-        spec = agent_spec(agent)
+        spec = kinds[agent]
         if spec.role is not AgentRole.REFERENCE:
             continue
         for slot, steps, series in _panels(runs):

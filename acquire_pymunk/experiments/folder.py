@@ -90,9 +90,15 @@ def open_folder(out_dir: str | Path) -> Folder:
     return Folder(out, config, scenario)
 
 
-def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> bool:
-    """Equal but for the agent list and how the world was named."""
-    return replace(old, agents=new.agents, scenario=new.scenario) == new
+def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None:
+    """Why ``new`` is not ``old`` continued (perhaps with more agents), or None if it is: the
+    same settings but for the world's name, and the same configuration for every agent in both."""
+    if replace(old, agents=new.agents, scenario=new.scenario) != new:
+        return f"its {CONFIG_FILE} differs beyond the agents"
+    for kind in new.agents:
+        if kind.name in old.names and old.agent(kind.name) != kind:
+            return f"its agent {kind.name!r} ran with another configuration"
+    return None
 
 
 def prepare_folder(
@@ -129,15 +135,16 @@ def prepare_folder(
                 f"differs from the world this experiment ran on ({world_path}); "
                 "use another --out, or --force to discard its runs and start afresh",
             )
-        if old_world == text and _same_experiment(old, config):
+        why = _same_experiment(old, config) if old_world == text else "its world differs"
+        if why is None:
             # the same experiment, perhaps with other agents: extend it, keeping every run
-            extra = tuple(a for a in config.agents if a not in old.agents)
+            extra = tuple(a for a in config.agents if a.name not in old.names)
             stored = replace(config, agents=old.agents + extra)
         elif not force:
             raise ConfigError(
                 "--out",
                 str(out),
-                f"holds a different experiment (its {CONFIG_FILE} differs beyond the agents); "
+                f"holds a different experiment ({why}); "
                 "use another --out, or --force to discard its runs and start afresh",
             )
         else:
@@ -214,8 +221,8 @@ class RunScan:
 
 def _expected(config: ExperimentConfig, agent: str, k: int) -> str | None:
     """Why run ``agent-k`` does not belong to ``config`` (None if it does)."""
-    if agent not in config.agents:
-        return f"agent {agent!r} is not among this experiment's {list(config.agents)}"
+    if agent not in config.names:
+        return f"agent {agent!r} is not among this experiment's {list(config.names)}"
     if not 0 <= k < config.runs:
         return f"run index {k} is outside this experiment's {config.runs} runs"
     return None

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from dataclasses import fields
+import shlex
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +17,7 @@ import numpy as np
 from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.folder import Folder, open_folder
 from acquire_pymunk.experiments.provenance import read_provenance
-from acquire_pymunk.experiments.registry import AgentRole, agent_spec
+from acquire_pymunk.experiments.registry import AgentRole
 from acquire_pymunk.experiments.results import RunResult, write_tables, write_text_atomic
 from acquire_pymunk.experiments.runner import load_results
 from acquire_pymunk.experiments.stats import CONFIDENCE, compare, summarise
@@ -31,35 +31,17 @@ FIGURES = ("fig2_left_subgoals.png", "fig2_right_reward.png")
 _STATS_KEY = 0x5747  # spawn key that keeps the report's bootstrap streams apart from the runs'
 
 
-def command_for(config: ExperimentConfig, out_dir: str | Path) -> str:
-    """The ``acquire-pymunk run`` command that reproduces ``config`` exactly."""
-    from acquire_pymunk.discovery.filters import DiscoveryConfig
-    from acquire_pymunk.learning.agents import LearningConfig
+def command_for(out_dir: str | Path) -> str:
+    """The ``acquire-pymunk run`` command that reproduces the experiment in ``out_dir`` exactly
+    (its ``config.toml`` holds every agent's whole configuration), shell-quoted."""
+    out = Path(out_dir)
+    return shlex.join(["acquire-pymunk", "run", "--config", str(out / "config.toml"),
+                       "--out", str(out)])  # fmt: skip
 
-    parts = [
-        "acquire-pymunk run",
-        f"--scenario {config.scenario}",
-        f"--backend {config.backend.value}",
-        "--agent " + " ".join(config.agents),
-        f"--filter {config.discovery.filter}",
-        f"--runs {config.runs}",
-        f"--steps {config.steps}",
-        f"--seed {config.seed}",
-        f"--curve-stride {config.curve_stride}",
-    ]
-    sets = []
-    for obj, default in (
-        (config.learning, LearningConfig()),
-        (config.discovery, DiscoveryConfig()),
-    ):
-        for f in fields(obj):
-            value = getattr(obj, f.name)
-            if f.name != "filter" and value != getattr(default, f.name):
-                sets.append(f"{f.name}={value}")
-    if sets:
-        parts.append("--set " + " ".join(sets))
-    parts.append(f"--out {out_dir}")
-    return " ".join(parts)
+
+def _agents_list(config: ExperimentConfig) -> list[str]:
+    """One line per agent: its name, class and description."""
+    return [f"- `{k.name}` ({k.agent}): {k.description}" for k in config.agents]
 
 
 def _fmt(x: float, digits: int = 0) -> str:
@@ -152,31 +134,36 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     out, config, scenario = folder.path, folder.config, folder.scenario
     results = load_results(out)
     write_tables(out, results, scenario)
-    order = list(config.agents)
+    order = list(config.names)
+    kinds = {k.name: k for k in config.agents}
     by_agent: dict[str, list[RunResult]] = {}
     for r in sorted(results, key=lambda r: (order.index(r.agent), r.run)):
         by_agent.setdefault(r.agent, []).append(r)
-    discovering = [a for a in by_agent if agent_spec(a).role is AgentRole.DISCOVERS]
+    discovering = [a for a in by_agent if kinds[a].role is AgentRole.DISCOVERS]
     partitions = {a: partition_runs(by_agent[a], scenario) for a in discovering}
     first = by_agent[discovering[0]] if discovering else []
     fig2_left(scenario, first).savefig(out / FIGURES[0], dpi=110)
-    fig2_right(partitions, by_agent, log_scale=log_scale, scenario_name=scenario.name).savefig(
-        out / FIGURES[1], dpi=110
-    )
+    fig2_right(
+        partitions, by_agent, kinds=kinds, log_scale=log_scale, scenario_name=scenario.name
+    ).savefig(out / FIGURES[1], dpi=110)
     pairs = len(by_agent) * (len(by_agent) - 1) // 2
     seeds = np.random.SeedSequence(config.seed, spawn_key=(_STATS_KEY,))
     expected = config.runs
     lines = [
         f"# acQuire-macros experiment: {scenario.name}, {config.backend.value} backend",
         "",
-        "Reproduce with:",
+        "Reproduce with (into another folder: change `--out`):",
         "",
         "```sh",
-        command_for(config, out),
+        command_for(out),
         "```",
         "",
         *_provenance_line(folder),
-        f"{config.runs} runs x {config.steps:,} steps per agent; filter `{config.filter}`; "
+        "The agents (`config.toml` holds each one's whole configuration):",
+        "",
+        *_agents_list(config),
+        "",
+        f"{config.runs} runs x {config.steps:,} steps per agent; "
         f"root seed {config.seed}; run k of every agent has the same seed. Finished runs: "
         + ", ".join(f"{a} {len(rs)}/{expected}" for a, rs in by_agent.items())
         + ".",

@@ -24,6 +24,7 @@ import numpy as np
 from acquire_pymunk.discovery.inverse import SubgoalMap
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.agent_file import resolve_agent
 from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.folder import (
     open_folder,
@@ -32,7 +33,7 @@ from acquire_pymunk.experiments.folder import (
     record_finished,
     set_aside_damaged,
 )
-from acquire_pymunk.experiments.registry import AgentSpec, agent_spec
+from acquire_pymunk.experiments.registry import AgentClass, AgentKind, agent_class
 from acquire_pymunk.experiments.results import (
     RunResult,
     run_name,
@@ -64,11 +65,10 @@ class Task(NamedTuple):
 
     config: ExperimentConfig
     scenario: Scenario
-    agent: str
-    """A name in :data:`~acquire_pymunk.experiments.registry.AGENT_KINDS`."""
+    agent: AgentKind
     run: int
-    spec: AgentSpec | None = None
-    """The agent kind itself, so that a worker needs no registry (a kind registered in the
+    agent_class: AgentClass | None = None
+    """The agent's class itself, so that a worker needs no registry (a class registered in the
     caller's script is unknown to a Dask worker); default: looked up by name."""
 
 
@@ -78,13 +78,13 @@ def run_seed(root: int, k: int) -> int:
     return int(child.generate_state(1)[0])
 
 
-def make_agent(kind: str, env: ForagingEnv, config: ExperimentConfig) -> Any:
-    """Build an agent of the registered ``kind`` for ``env``.
+def make_agent(kind: str | AgentKind, env: ForagingEnv) -> Any:
+    """A fresh agent of ``kind`` (a kind, a registered name or an agent file) for ``env``.
 
     Raises:
-        ConfigError: for a kind that is not registered.
+        ConfigError: for a name no kind is registered under, or a bad agent file.
     """
-    return agent_spec(kind).build(env, config)
+    return resolve_agent(kind).build(env)
 
 
 def execute_run(task: Task) -> RunResult:
@@ -92,17 +92,17 @@ def execute_run(task: Task) -> RunResult:
     try:
         return _execute(task)
     except ConfigError as err:
-        raise err.at(f"run {run_name(task.agent, task.run)}") from None
+        raise err.at(f"run {run_name(task.agent.name, task.run)}") from None
 
 
 def _execute(task: Task) -> RunResult:
-    config, scenario, kind, k, spec = task
-    spec = spec or agent_spec(kind)
+    config, scenario, kind, k, cls = task
+    cls = cls or agent_class(kind.agent)
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
-    agent = spec.build(env, config)
+    agent = cls.build(env, kind)
     smap = SubgoalMap(env.scenario)
-    observers = [smap] if spec.records_subgoals else []
+    observers = [smap] if cls.records_subgoals else []
     t0 = time.perf_counter()
     rec = run_agent(env, agent, config.steps, seed, observers=observers)
     seconds = time.perf_counter() - t0
@@ -118,7 +118,7 @@ def _execute(task: Task) -> RunResult:
     n = len(macros)
     hist_shape = (smap.ny, smap.nx)
     return RunResult(
-        agent=kind,
+        agent=kind.name,
         run=k,
         seed=seed,
         steps=config.steps,
@@ -349,13 +349,13 @@ def run_experiment(
         stale.unlink()
     done = set(set_aside_damaged(folder))
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
-    specs = {a: agent_spec(a) for a in config.agents}
+    classes = {k.name: agent_class(k.agent) for k in config.agents}
     tasks = [
-        Task(config, folder.scenario, a, k, specs[a])
+        Task(config, folder.scenario, a, k, classes[a.name])
         for k in range(config.runs)
         for a in config.agents
     ]
-    todo = [t for t in tasks if run_name(t.agent, t.run) not in done]
+    todo = [t for t in tasks if run_name(t.agent.name, t.run) not in done]
     if len(todo) < len(tasks):
         log.info(
             "resuming %s: %d of the %d runs asked for already finished",

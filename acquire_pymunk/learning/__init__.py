@@ -3,12 +3,11 @@
 from acquire_pymunk.learning.agents import (
     Agent,
     DoorwayMacroAgent,
-    LearningConfig,
     MacroQAgent,
     PrimitiveQAgent,
-    ScriptedForager,
     doorway_subgoals,
 )
+from acquire_pymunk.learning.config import PAPER_LEARNING, LearningConfig
 from acquire_pymunk.learning.options import (
     BandSubgoal,
     DoorwaySubgoal,
@@ -19,6 +18,7 @@ from acquire_pymunk.learning.options import (
 )
 from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.run import RunRecord, run_agent
+from acquire_pymunk.learning.scripted import ScriptedForager
 from acquire_pymunk.learning.tiles import (
     FeatureSpec,
     TileCoder,
@@ -30,6 +30,7 @@ from acquire_pymunk.learning.tiles import (
 from acquire_pymunk.learning.values import ActionValues
 
 __all__ = [
+    "PAPER_LEARNING",
     "ActionValues",
     "Agent",
     "BandSubgoal",

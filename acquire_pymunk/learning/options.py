@@ -2,45 +2,41 @@
 
 A macro is available where its subgoal does not hold (and inside its initiation set, for the
 hand-coded doorway macros); it runs its own greedy policy over primitives, gets a pseudo-reward of +1
-on reaching the subgoal, and ends there or after ``timeout`` steps (SPEC §6). All macros share one
-smaller tile coding; their weights are stacked ``(macros, features, primitives)`` so that every
-macro learns off-policy from every primitive transition in one vectorised update.
+on reaching the subgoal, and ends there or after ``timeout`` steps. All macros share one smaller
+tile coding; their weights are stacked ``(macros, features, primitives)`` so that every macro
+learns off-policy from every primitive transition in one compiled update, and their records
+(runs, successes) live beside them, where the compiled step keeps them.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Literal, NamedTuple, Protocol, get_args, runtime_checkable
 
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning import _kernels
+from acquire_pymunk.learning.kernels import records as R
+from acquire_pymunk.learning.kernels.macros import macro_status, subgoal_status
+from acquire_pymunk.learning.kernels.values import bank_values
 
 __all__ = ["BandSubgoal", "DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal", "SubgoalCode"]
 
 
-Initiation = Literal["anywhere", "room", "outside"]
+Initiation = R.Initiation
 """Where a band macro may start (``BandSubgoal.initiation``)."""
 DoorwayInitiation = Literal["room", "outside"]
 """Where a hand-coded doorway macro may start (``DoorwaySubgoal.initiation``)."""
 INITIATIONS: tuple[str, ...] = get_args(Initiation)
 DOORWAY_INITIATIONS: tuple[str, ...] = get_args(DoorwayInitiation)
-_INITIATION = dict(
-    zip(
-        INITIATIONS,
-        (_kernels.INIT_ANYWHERE, _kernels.INIT_ROOM, _kernels.INIT_OUTSIDE),
-        strict=True,
-    )
-)
 
 
 class SubgoalCode(NamedTuple):
-    """A subgoal as the compiled step tests it (``_kernels.subgoal_status``)."""
+    """A subgoal as the compiled step tests it (``kernels.macros.subgoal_status``)."""
 
     kind: int
-    """``_kernels.KIND_CLUSTER`` or ``_kernels.KIND_BAND``."""
+    """``records.KIND_CLUSTER`` or ``records.KIND_BAND`` (a ``SubgoalKind``'s code)."""
     cluster: int = -1
     """The subgoal cluster (cluster kind; kept as provenance by discovered band subgoals)."""
     room: int = -1
@@ -50,7 +46,7 @@ class SubgoalCode(NamedTuple):
     value_index: int = 0
     """Position in the observation of the entry the band bounds."""
     initiation: int = 0
-    """Where the macro may start: ``_kernels.INIT_ANYWHERE`` (wherever its subgoal does not
+    """Where the macro may start: ``records.INIT_ANYWHERE`` (wherever its subgoal does not
     hold), ``INIT_ROOM`` (only inside ``room``) or ``INIT_OUTSIDE`` (only outside it)."""
     low: float = 0.0
     high: float = 0.0
@@ -61,7 +57,7 @@ class SubgoalCode(NamedTuple):
 class Subgoal(Protocol):
     """A region of sensory space a macro tries to reach, described for the compiled step.
 
-    Every macro's status is computed each step by ``_kernels.subgoal_status`` from
+    Every macro's status is computed each step by ``kernels.macros.subgoal_status`` from
     :meth:`code`; a subgoal kind is a :class:`SubgoalCode` (``reached``/``available`` are for
     analysis and run the same compiled test).
     """
@@ -79,7 +75,7 @@ class _Compiled:
     def _status(self, obs: np.ndarray, current: int = -1) -> tuple[bool, bool]:
         sg_i, sg_f = _tables([self.code()])  # type: ignore[attr-defined]
         obs = np.ascontiguousarray(obs, dtype=np.float64)
-        available, reached = _kernels.subgoal_status(obs, current, sg_i, sg_f, 0)
+        available, reached = subgoal_status(obs, current, sg_i, sg_f, 0)
         return bool(available), bool(reached)
 
     def reached(self, obs: np.ndarray) -> bool:
@@ -113,16 +109,16 @@ class BandSubgoal(_Compiled):
     """The cluster the subgoal was derived from (-1: none), kept for the records."""
 
     def __post_init__(self) -> None:
-        if self.initiation not in INITIATIONS:
-            raise ConfigError("initiation", self.initiation, f"must be one of {list(INITIATIONS)}")
+        R.switch_code("initiation", self.initiation, Initiation)
         if self.initiation != "anywhere" and self.room_index < 0:
             raise ConfigError("initiation", self.initiation, "needs a room (room_index >= 0)")
 
     def code(self) -> SubgoalCode:
         """The band as the compiled step tests it."""
         return SubgoalCode(
-            _kernels.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
-            _INITIATION[self.initiation], float(self.low), float(self.high),
+            R.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
+            R.switch_code("initiation", self.initiation, Initiation), float(self.low),
+            float(self.high),
         )  # fmt: skip
 
 
@@ -145,29 +141,23 @@ class DoorwaySubgoal(_Compiled):
     """Where the macro may start: in its room (the earlier work's) or in the other rooms."""
 
     def __post_init__(self) -> None:
-        if self.initiation not in DOORWAY_INITIATIONS:
-            raise ConfigError(
-                "initiation", self.initiation, f"must be one of {list(DOORWAY_INITIATIONS)}"
-            )
+        R.switch_code("initiation", self.initiation, DoorwayInitiation)
 
     def code(self) -> SubgoalCode:
         """A band ``door_distance ∈ [−∞, radius]`` in the room, started only inside it (or
         only outside it)."""
         return SubgoalCode(
-            _kernels.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index,
-            _INITIATION[self.initiation], -math.inf, float(self.radius),
+            R.KIND_BAND, -1, self.room, self.room_index, self.door_distance_index,
+            R.switch_code("initiation", self.initiation, Initiation), -math.inf,
+            float(self.radius),
         )  # fmt: skip
-
-
-_NO_POTENTIAL = np.zeros((2, 1))
-"""``bank_learn``'s potentials where no shaping is asked for (it reads none)."""
 
 
 def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np.ndarray]:
     """The integer and float tables of ``codes`` (one column per subgoal)."""
     n = max(1, capacity, len(codes))
-    sg_i = np.zeros((_kernels.N_SG_INT, n), dtype=np.int64)
-    sg_f = np.zeros((_kernels.N_SG_FLOAT, n))
+    sg_i = np.zeros((R.N_SG_INT, n), dtype=np.int64)
+    sg_f = np.zeros((R.N_SG_FLOAT, n))
     for m, c in enumerate(codes):
         _write(sg_i, sg_f, m, c)
     return sg_i, sg_f
@@ -178,36 +168,95 @@ def _write(sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode) -> None:
     sg_f[:, m] = (c.low, c.high)
 
 
-@dataclass
-class MacroRecord:
-    """What an experiment keeps of a macro."""
+def _check_code(c: SubgoalCode) -> None:
+    if c.kind not in (R.KIND_CLUSTER, R.KIND_BAND):
+        raise ConfigError("subgoal kind", c.kind, f"must be one of {list(get_args(R.SubgoalKind))}")
+    if c.initiation not in (R.INIT_ANYWHERE, R.INIT_ROOM, R.INIT_OUTSIDE):
+        raise ConfigError("subgoal initiation", c.initiation, f"must be one of {list(INITIATIONS)}")
 
-    name: str
-    created_at: int
-    """Agent step at which the macro was created (0 for given macros)."""
-    executions: int = 0
-    """Times the macro was started."""
-    successes: int = 0
-    """Times it ended by reaching its subgoal."""
-    extra: dict = field(default_factory=dict)
+
+class MacroRecord:
+    """What an experiment keeps of a macro: its name, when it was made, its runs and successes.
+
+    While the macro is in a bank, its counts are the bank's (``MacroBank.stats``, which the
+    compiled step keeps); a record taken out of the bank (a dropped macro, the end of a run)
+    keeps a copy.
+    """
+
+    def __init__(self, name: str, created_at: int = 0, extra: dict | None = None) -> None:
+        self.name = name
+        self.created_at = created_at
+        """Agent step at which the macro was created (0 for given macros)."""
+        self.extra: dict = {} if extra is None else extra
+        self._bank: MacroBank | None = None
+        self._slot = -1
+        self._own = [0, 0, 1.0]
+
+    def _get(self, row: int, floats: bool = False) -> float:
+        if self._bank is None:
+            return self._own[2 if floats else row]
+        table = self._bank.stats.floats if floats else self._bank.stats.ints
+        return table[row, self._slot]
+
+    def _set(self, row: int, value: int) -> None:
+        if self._bank is None:
+            self._own[row] = value
+        else:
+            self._bank.stats.ints[row, self._slot] = value
+
+    @property
+    def executions(self) -> int:
+        """Times the macro was started."""
+        return int(self._get(R.MS_EXECUTIONS))
+
+    @executions.setter
+    def executions(self, value: int) -> None:
+        self._set(R.MS_EXECUTIONS, value)
+
+    @property
+    def successes(self) -> int:
+        """Times it ended by reaching its subgoal."""
+        return int(self._get(R.MS_SUCCESSES))
+
+    @successes.setter
+    def successes(self, value: int) -> None:
+        self._set(R.MS_SUCCESSES, value)
+
+    @property
+    def recent_success(self) -> float:
+        """An exponential average of whether its last ~10 runs reached the subgoal."""
+        return float(self._get(R.MS_RECENT, floats=True))
+
+    def detach(self) -> MacroRecord:
+        """Keep a copy of the counts and leave the bank (the record then no longer changes)."""
+        self._own = [self.executions, self.successes, self.recent_success]
+        self._bank, self._slot = None, -1
+        return self
+
+    def __repr__(self) -> str:
+        return (
+            f"MacroRecord({self.name!r}, created_at={self.created_at}, "
+            f"executions={self.executions}, successes={self.successes})"
+        )
+
+
+def _zeros_like_grown(a: np.ndarray, columns: int) -> np.ndarray:
+    grown = np.zeros((*a.shape[:-1], columns), dtype=a.dtype)
+    grown[..., : a.shape[-1]] = a
+    return grown
 
 
 class MacroBank:
-    """The macros' own action values, stacked for vectorised off-policy learning.
+    """The macros' own action values, subgoals and records, one column (or slot) per macro.
 
     Args:
         size: number of features of the macros' tile coding.
         n_primitives: number of primitive actions.
         n_active: active features per state of that coding.
+        capacity: macros to reserve memory for.
     """
 
-    def __init__(
-        self,
-        size: int,
-        n_primitives: int,
-        n_active: int,
-        capacity: int = 0,
-    ) -> None:
+    def __init__(self, size: int, n_primitives: int, n_active: int, capacity: int = 0) -> None:
         self.size = size
         self.n_primitives = n_primitives
         self.n_active = n_active
@@ -218,7 +267,12 @@ class MacroBank:
         self.records: list[MacroRecord] = []
         self.subgoal_codes = _tables([], capacity)
         """Every macro's subgoal as the compiled step tests it: ``(integers, floats)``, one
-        column per macro (rows ``_kernels.SG_*``), kept in column order with the weights."""
+        column per macro (rows ``records.SG_*``), kept in column order with the weights."""
+        n = max(1, capacity)
+        self.stats = R.MacroStats(
+            np.zeros((R.N_MS_INT, n), dtype=np.int64), np.zeros((R.N_MS_FLOAT, n))
+        )
+        """Every macro's record (rows ``records.MS_*``), kept by the compiled step."""
 
     @property
     def w(self) -> np.ndarray:
@@ -229,11 +283,12 @@ class MacroBank:
         return len(self.subgoals)
 
     def add(self, subgoal: Subgoal, created_at: int = 0) -> int:
-        """Add a macro with all-zero values; return its index.
+        """Add a macro with all-zero values and an empty record; return its index.
 
         Raises:
             ConfigError: for a subgoal without a :meth:`~Subgoal.code` (the compiled step could
-                not test it, and would silently never use its Python methods).
+                not test it, and would silently never use its Python methods), or whose code
+                names a kind or initiation the compiled test does not know.
         """
         code = getattr(subgoal, "code", None)
         if not callable(code):
@@ -242,33 +297,41 @@ class MacroBank:
                 "has no code(): describe it as a BandSubgoal, DoorwaySubgoal or ClusterSubgoal "
                 "(the macros' status is computed in the compiled step)",
             )  # fmt: skip
+        c = code()
+        _check_code(c)
         n = len(self.subgoals)
         if n == len(self._w):
             grown = np.zeros((max(1, 2 * n), self.size, self.n_primitives))
             grown[:n] = self._w[:n]
             self._w = grown
-        sg_i, sg_f = self.subgoal_codes
-        if n == sg_i.shape[1]:
-            self.subgoal_codes = sg_i, sg_f = (
-                np.concatenate([sg_i, np.zeros_like(sg_i)], axis=1),
-                np.concatenate([sg_f, np.zeros_like(sg_f)], axis=1),
-            )
-        _write(sg_i, sg_f, n, code())
+        if n == self.stats.ints.shape[1]:
+            cols = 2 * n
+            self.subgoal_codes = tuple(_zeros_like_grown(t, cols) for t in self.subgoal_codes)
+            self.stats = R.MacroStats(*(_zeros_like_grown(t, cols) for t in self.stats))
+        _write(*self.subgoal_codes, n, c)
+        self.stats.ints[:, n] = 0
+        self.stats.floats[R.MS_RECENT, n] = 1.0  # the benefit of the doubt
         if n < self._used:  # zeroing a fresh slot would make all its pages resident
             self._w[n] = 0.0
         self._used = max(self._used, n + 1)
         self.subgoals.append(subgoal)
-        self.records.append(MacroRecord(subgoal.name, created_at))
+        record = MacroRecord(subgoal.name, created_at)
+        record._bank, record._slot = self, n
+        self.records.append(record)
         return n
 
-    def remove(self, index: int) -> None:
-        """Drop a macro (its record goes with it; callers keep what they need first)."""
+    def remove(self, index: int) -> MacroRecord:
+        """Drop a macro; return its record, detached (holding its counts)."""
         n = len(self.subgoals)
+        record = self.records[index].detach()
         self._w[index : n - 1] = self._w[index + 1 : n]
-        for table in self.subgoal_codes:
+        for table in (*self.subgoal_codes, *self.stats):
             table[:, index : n - 1] = table[:, index + 1 : n].copy()
         del self.subgoals[index]
         del self.records[index]
+        for later in self.records[index:]:
+            later._slot -= 1
+        return record
 
     def status(self, obs: np.ndarray, current: int = -1) -> np.ndarray:
         """Per macro, ``(may start here, subgoal reached)`` in ``obs`` (rows of a ``(2, n)``
@@ -276,7 +339,7 @@ class MacroBank:
         n = len(self.subgoals)
         out = np.zeros((2, n), dtype=np.bool_)
         obs = np.ascontiguousarray(obs, dtype=np.float64)
-        _kernels.macro_status(obs, int(current), *self.subgoal_codes, n, out)
+        macro_status(obs, int(current), *self.subgoal_codes, n, out)
         return out
 
     def reached(self, obs: np.ndarray, current: int = -1) -> np.ndarray:
@@ -291,28 +354,4 @@ class MacroBank:
         """``(macros, primitives)`` values in the state with active features ``idx``."""
         m = len(self.subgoals)
         idx = np.ascontiguousarray(idx, dtype=np.int64)
-        return _kernels.bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
-
-    def learn(
-        self,
-        idx: np.ndarray,
-        action: int,
-        reached_next: np.ndarray,
-        values_next: np.ndarray,
-        step: float,
-        gamma: float,
-        which: range | None = None,
-        gap: float = 0.0,
-    ) -> None:
-        """One-step Q-learning of every macro (or those in ``which``) on ``(s, a, s')``
-        (``_kernels.bank_learn``, the agents' compiled rule).
-
-        The pseudo-reward is 1 where the subgoal is reached in ``s'``, which is then terminal.
-        ``gap`` > 0 is advantage learning's β (``LearningConfig.macro_action_gap``).
-        """
-        span = range(len(self)) if which is None else which
-        _kernels.bank_learn(
-            self._w, np.ascontiguousarray(idx, dtype=np.int64), action,
-            np.ascontiguousarray(reached_next, dtype=np.bool_), values_next, float(step),
-            float(gamma), span.start, span.stop, _NO_POTENTIAL, False, float(gap),
-        )  # fmt: skip
+        return bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))

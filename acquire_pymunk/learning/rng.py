@@ -1,12 +1,14 @@
-"""A random stream that Python and compiled code can share: NumPy's ``Generator`` draws, exactly.
+"""A random stream that Python and compiled code share: NumPy's ``Generator`` draws, exactly.
 
-:class:`RandomStream` buffers raw PCG64 outputs and derives from them the same numbers as
-``numpy.random.default_rng(seed).random()`` and ``.integers(0, n)`` (NumPy's conversion to a double,
-its 32-bit halves of a 64-bit output, and Lemire's bounded method), so the compiled agent step can
-consume the very stream the Python reference path consumes, from the same buffer.
+:class:`RandomStream` buffers raw PCG64 outputs, seeded as ``numpy.random.default_rng(seed)``; the
+compiled draws (:mod:`~acquire_pymunk.learning.kernels.draws`) derive from them the numbers that
+``Generator.random()`` and ``.integers(0, n)`` give, from the same buffer.
 
+>>> from acquire_pymunk.learning.kernels import draws
 >>> a, b = RandomStream(7), np.random.default_rng(7)
->>> [a.random(), a.integers(13), a.integers(5)] == [b.random(), b.integers(13), b.integers(5)]
+>>> a.reserve()
+>>> got = [draws.random(a.raw, a.state), draws.integers(a.raw, a.state, 13)]
+>>> got == [b.random(), b.integers(13)]
 True
 """
 
@@ -14,17 +16,15 @@ from __future__ import annotations
 
 import numpy as np
 
-from acquire_pymunk.learning._kernels import TO_DOUBLE
-
-__all__ = ["RandomStream"]
+__all__ = ["BLOCK", "MARGIN", "RandomStream"]
 
 BLOCK = 4096
 """Raw outputs drawn at a time."""
 MARGIN = 256
 """Raw outputs kept available before a compiled step (one step uses a handful)."""
-# positions in RandomStream.state
-POS, END, HAS_HALF, HALF = 0, 1, 2, 3
-_MASK32 = 0xFFFFFFFF
+POS, END = 0, 1
+"""Positions in ``RandomStream.state``: the next output, the end of the valid ones (then whether
+a 32-bit half is buffered, and the half)."""
 
 
 class RandomStream:
@@ -54,36 +54,3 @@ class RandomStream:
         self.raw[:left] = self.raw[s[POS] : s[END]]
         self.raw[left : left + BLOCK] = self._bitgen.random_raw(BLOCK)
         s[POS], s[END] = 0, left + BLOCK
-
-    def _next64(self) -> int:
-        self.reserve(1)
-        s = self.state
-        value = int(self.raw[s[POS]])
-        s[POS] += 1
-        return value
-
-    def _next32(self) -> int:
-        s = self.state
-        if s[HAS_HALF]:
-            s[HAS_HALF] = 0
-            return int(s[HALF])
-        value = self._next64()
-        s[HAS_HALF], s[HALF] = 1, value >> 32
-        return value & _MASK32
-
-    def random(self) -> float:
-        """A double in [0, 1): ``Generator.random()``."""
-        return (self._next64() >> 11) * TO_DOUBLE
-
-    def integers(self, n: int) -> int:
-        """An integer in [0, n): ``Generator.integers(n)`` for ``1 <= n < 2**32``."""
-        if n == 1:
-            return 0  # NumPy draws nothing for a single value
-        m = self._next32() * n
-        leftover = m & _MASK32
-        if leftover < n:
-            threshold = (_MASK32 - (n - 1)) % n
-            while leftover < threshold:
-                m = self._next32() * n
-                leftover = m & _MASK32
-        return m >> 32

@@ -27,7 +27,8 @@ from typing import Literal, get_args
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning import _kernels
+from acquire_pymunk.learning.kernels import records
+from acquire_pymunk.learning.kernels.tiles import tile_indices
 from acquire_pymunk.scenario import SensorSpec
 
 __all__ = [
@@ -127,7 +128,7 @@ class TileCoder:
         names: observation entry names, in observation order.
         spec: the tilings and ranges.
 
-    The coding itself is ``_kernels.tile_indices``, which the agents' compiled step calls too.
+    The coding itself is ``kernels.tiles.tile_indices``, which the agents' compiled step calls too.
     """
 
     def __init__(self, names: tuple[str, ...], spec: FeatureSpec) -> None:
@@ -183,9 +184,9 @@ class TileCoder:
         self.size = base
         self.n_active = n_t
 
-    def packed(self) -> _kernels.Coding:
+    def packed(self) -> records.Coding:
         """The coder's tables for the agents' compiled step."""
-        return _kernels.Coding(
+        return records.Coding(
             np.stack([self._low, self._scale, self._offset, self._top]),
             np.stack([self._gather.astype(np.int64), self._stride]),
             np.stack([self._exact.astype(np.int64), self._base]),
@@ -194,7 +195,7 @@ class TileCoder:
 
     def indices(self, obs: np.ndarray) -> np.ndarray:
         """Global feature index per tiling (offset by the tiling's place in the full vector)."""
-        return _kernels.tile_indices(
+        return tile_indices(
             np.asarray(obs, dtype=np.float64), self._gather, self._low, self._scale,
             self._offset, self._top, self._stride, self._exact, self._memory, self._base,
             self._salt, np.empty(self.n_active, dtype=np.int64),
@@ -336,22 +337,19 @@ def macro_features(
     sensors: SensorSpec,
     n_rooms: int,
     sonar_cap: float = 10.0,
-    copies: int = 1,
     kind: MacroFeatures = "split",
 ) -> FeatureSpec:
     """The smaller tile coding of a macro's own action values: where the door is, and the walls.
 
     Coarse for the same reason as :func:`paper_features`: with 8 × 12 door tiles and 4 tiles per
     sonar, the hand-coded doorway macros reached their subgoal in 14% of their runs after 300k
-    steps; with these, 30% (README, "Learning"). ``split`` (the default) sums two tilings: the
-    door's (room, distance 5, bearing 8, speed 2, turn rate 3) and the sonars' (forward sonars
-    2 tiles, rear ones 1, speed, turn rate). ``joint`` is one tiling over the door's variables
-    and the sonar ahead (3 tiles; none if no sonar looks ahead): a second tiling adds, in every
-    state, per-action terms learnt from everywhere else, and with it the greedy policies learnt
-    after 100k steps reached the doorway from 18 % of random starts, against 57 % with the one
-    tiling (README, round 8). ``copies > 1`` appends that many displaced copies of the tilings
-    in all (a CMAC: as broad a generalisation, finer distinctions); the first ones are always
-    the same.
+    steps; with these, 30%. ``split`` sums two tilings: the door's (room, distance 5, bearing 8,
+    speed 2, turn rate 3) and the sonars' (forward sonars 2 tiles, rear ones 1, speed, turn
+    rate). ``joint`` (the default) is one tiling over the door's variables and the sonar ahead
+    (3 tiles; none if no sonar looks ahead): a second tiling adds, in every state, per-action
+    terms learnt from everywhere else, and with it the greedy policies learnt after 100k steps
+    reached the doorway from 18 % of random starts, against 57 % with the one tiling
+    (docs/results/macro-levers.md).
     """
     if kind not in MACRO_FEATURES:
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
@@ -361,9 +359,11 @@ def macro_features(
     door_res = (1, 5, 8, 2, 3)
     if kind == "joint":
         ahead = () if roles.ahead is None else (roles.ahead,)
-        base = (TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),)
+        tilings = (
+            TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),
+        )
     else:
-        base = (
+        tilings = (
             TilingSpec("door", door_vars, door_res, memory=20_000),
             TilingSpec(
                 "sonars",
@@ -372,9 +372,4 @@ def macro_features(
                 30_000,
             ),
         )
-    extra = tuple(
-        TilingSpec(f"{t.name}-{c}", t.variables, t.resolutions, t.memory)
-        for c in range(2, copies + 1)
-        for t in base
-    )
-    return FeatureSpec(base + extra, ranges, {"room": n_rooms})
+    return FeatureSpec(tilings, ranges, {"room": n_rooms})

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from acquire_pymunk.learning import _kernels
+from acquire_pymunk.learning.kernels import values as kv
 
 __all__ = ["ActionValues"]
 
@@ -35,7 +35,7 @@ class ActionValues:
         initial_value: ``Q(s, a)`` of every state and action before learning.
         capacity: columns to reserve, so that adding actions up to it copies nothing.
 
-    The sums and updates are the compiled rules of ``_kernels`` (``row_sums``, ``column_sum``,
+    The sums and updates are the compiled rules of ``kernels.values`` (``row_sums``, ``column_sum``,
     ``add_to_column``), which the agents' compiled step uses too.
     """
 
@@ -71,25 +71,25 @@ class ActionValues:
         return self._n
 
     def _touch(self, idx: np.ndarray) -> None:
-        _kernels.touch_rows(self._w, self.touched, self.column_init, _rows(idx), self._n)
+        kv.touch_rows(self._w, self.touched, self.column_init, _rows(idx), self._n)
 
     def values(self, idx: np.ndarray) -> np.ndarray:
         """Values of every action in the state with active features ``idx``."""
         idx = _rows(idx)
         self._touch(idx)
-        return _kernels.row_sums(self._w, idx, self._n, np.empty(self._n))
+        return kv.row_sums(self._w, idx, self._n, np.empty(self._n))
 
     def value(self, idx: np.ndarray, action: int) -> float:
         """Value of one action."""
         idx = _rows(idx)
         self._touch(idx)
-        return float(_kernels.column_sum(self._w, idx, action))
+        return float(kv.column_sum(self._w, idx, action))
 
     def update(self, idx: np.ndarray, action: int, step: float) -> None:
         """Add ``step`` to each active weight of ``action`` (the TD error times the step size)."""
         idx = _rows(idx)
         self._touch(idx)
-        _kernels.add_to_column(self._w, idx, action, float(step))
+        kv.add_to_column(self._w, idx, action, float(step))
 
     def add_action(self, initial_value: float | None = None) -> int:
         """Append a column whose values start at ``initial_value`` (default: the primitives')."""

@@ -9,6 +9,7 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import (
     AcquireMacrosAgent,
+    AutoFilterConfig,
     DiscoveryConfig,
     MacroProposal,
     SubgoalMap,
@@ -206,13 +207,13 @@ def test_auto_filter_rejects_a_region_visited_everywhere_and_keeps_a_bottleneck(
 
 
 def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_again():
-    _, agent = warmed_agent(filter="auto", prune_min_executions=10)
+    _, agent = warmed_agent(filter="auto", auto=AutoFilterConfig(prune_min_executions=10))
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
     record = agent.macros[0]
     record.executions, record.successes = 30, 2
-    agent._recent_success[0] = 0.1
+    agent.recent_success[0] = 0.1  # a view of the record the compiled step keeps
     assert not agent._prune()  # too young to judge
-    agent.t = record.created_at + agent.discovery.prune_age
+    agent.t = record.created_at + agent.discovery.auto.prune_age
     assert agent._prune()
     assert agent.n_macros == 0 and agent.q.n_actions == 13
     assert agent.dropped[0].extra["reason"] == "seldom reaches its subgoal"
@@ -220,7 +221,7 @@ def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_a
 
 
 def test_paper_filter_never_prunes():
-    env, agent = warmed_agent(filter="paper", prune_every=100)
+    env, agent = warmed_agent(filter="paper", auto=AutoFilterConfig(prune_every=100))
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
     agent.macros[0].executions = 1000  # would be pruned by "auto"
     for _ in range(500):
@@ -229,14 +230,19 @@ def test_paper_filter_never_prunes():
 
 
 def test_recent_success_forgets_early_failures():
+    from acquire_pymunk.learning.kernels.macros import record_end
+
     _, agent = warmed_agent(filter="auto")
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
+    assert agent.recent_success[0] == 1.0  # the benefit of the doubt
+    state = agent._state.ints
     for _ in range(30):
-        agent._on_macro_end(0, False)  # fails while untrained ...
-    assert agent._recent_success[0] < 0.05
+        record_end(0, False, state, agent.bank.stats)  # fails while untrained ...
+    assert agent.recent_success[0] == pytest.approx(0.9**30)
     for _ in range(30):
-        agent._on_macro_end(0, True)  # ... then learns to succeed
-    assert agent._recent_success[0] > 0.95
+        record_end(0, True, state, agent.bank.stats)  # ... then learns to succeed
+    assert agent.recent_success[0] > 0.95
+    assert (agent.macros[0].executions, agent.macros[0].successes) == (0, 30)
 
 
 def _centre(agent, room, door_distance):

@@ -36,7 +36,9 @@ TINY = ["--runs", "2", "--steps", "4000", "--curve-stride", "500", "--workers", 
 
 def test_presets():
     quick, paper = preset("quick"), preset("paper")
-    assert (paper.runs, paper.steps, paper.learning.alpha) == (30, 1_000_000, 0.05)
+    assert (paper.runs, paper.steps) == (30, 1_000_000)
+    assert paper.names == ("acquire-paper", "primitive", "doorway-paper", "scripted")
+    assert paper.agent("acquire-paper").learning.alpha == 0.05
     assert quick.runs * quick.steps < paper.runs * paper.steps / 40
     with pytest.raises(ConfigError, match="preset"):
         preset("huge")
@@ -45,41 +47,44 @@ def test_presets():
 def test_the_improved_preset_runs_every_kind_with_the_macro_levers_set(tmp_path):
     improved = preset("improved")
     assert (improved.runs, improved.steps) == (30, 1_000_000)
-    assert (
-        improved.learning.macro_values == "intra_option"
-        and improved.discovery.subgoal == "approach"
-    )
-    assert {"acquire-paper", "acquire-unreachable", "doorway-paper"} <= set(improved.agents)
+    acquire = improved.agent("acquire")
+    assert acquire.learning.macro_values == "intra_option"
+    assert acquire.discovery.subgoal == "approach"
+    assert {"acquire-paper", "acquire-unreachable", "doorway-paper"} <= set(improved.names)
     out = tmp_path / "imp"
     assert main(["run", "--preset", "improved", "--out", str(out), "--runs", "1", "--steps",
                  "2000", "--curve-stride", "500", "--workers", "1", "--no-plot"]) == 0  # fmt: skip
     runs = {r["agent"] for r in json.loads((out / "summary.json").read_text())["runs"]}
-    assert runs == set(improved.agents)
+    assert runs == set(improved.names)
     assert 'macro_values = "intra_option"' in (out / "config.toml").read_text()
 
 
 def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
     cfg = with_overrides(ExperimentConfig(), ["macro_values=both", "subgoal=region",
-                                              "new_macro_value=zero", "subgoal_initiation=room",
+                                              "interruption=true", "subgoal_initiation=room",
                                               "candidate_order=nearest"])  # fmt: skip
     path = tmp_path / "c.toml"
     path.write_text(config_to_toml(cfg))
     back = config_from_toml(path)
-    assert back.learning == cfg.learning and back.discovery == cfg.discovery
+    assert back == cfg and back.agent("acquire").discovery.subgoal == "region"
     with pytest.raises(ConfigError, match="subgoal"):
         with_overrides(ExperimentConfig(), ["subgoal=door"])
 
 
 def test_overrides_are_validated():
-    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false"])
-    assert cfg.learning.alpha == 0.1 and cfg.filter == "auto"
-    assert cfg.learning.macro_off_policy is False
+    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false",
+                                              "auto.prune_age=100"])  # fmt: skip
+    acquire, primitive = cfg.agent("acquire"), cfg.agent("primitive")
+    assert acquire.learning.alpha == primitive.learning.alpha == 0.1  # every agent that has it
+    assert acquire.discovery.filter == "auto" and acquire.discovery.auto.prune_age == 100
+    assert primitive.learning.macro_off_policy is False and primitive.discovery is None
     for bad, text in [
         (["alpah=0.1"], "unknown parameter"),
         (["alpha"], "KEY=VALUE"),
         (["alpha=fast"], "not a valid float"),
         (["alpha=2.0"], "alpha"),
         (["k=ten"], "not a valid int"),
+        (["auto.prune_age=0"], "auto.prune_age"),
     ]:
         with pytest.raises(ConfigError, match=text):
             with_overrides(ExperimentConfig(), bad)
@@ -160,7 +165,7 @@ def test_the_same_experiment_can_be_extended_with_more_agents(tmp_path):
     ]
     assert (tmp_path / "runs" / "primitive-0.npz").stat().st_mtime_ns == stamp
     stored = config_from_toml(tmp_path / "config.toml")
-    assert list(stored.agents) == ["primitive", "scripted"]
+    assert stored.names == ("primitive", "scripted")
     with pytest.raises(ConfigError, match="beyond the agents"):
         run_experiment(tiny(tmp_path, agents=("scripted",), seed=4), tmp_path, LocalExecutor(1))
 
@@ -209,7 +214,7 @@ def test_a_tiny_four_rooms_experiment_end_to_end(tmp_path):
     report = write_report(tmp_path)
     text = report.read_text()
     assert "four_rooms" in text and "| doorway | 2 |" in text
-    assert f"acquire-pymunk run --scenario {tmp_path}/scenario.toml" in text
+    assert f"acquire-pymunk run --config {tmp_path}/config.toml --out {tmp_path}" in text
     for name in ("fig2_left_subgoals.png", "fig2_right_reward.png"):
         assert (tmp_path / name).read_bytes()[:4] == b"\x89PNG"
 
@@ -295,18 +300,18 @@ def test_dask_scheduler_from_the_environment(dask_scheduler, tmp_path, monkeypat
     assert len(load_results(tmp_path)) == 2
 
 
-def test_a_config_written_before_the_macro_levers_reads_as_the_papers(tmp_path):
-    """An experiment folder from before issue 12 ran the paper's configuration: its config.toml
-    lacks the levers, and reading them as today's defaults would let a resume mix the two."""
-    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
-
-    text = config_to_toml(preset("paper"))
-    kept = [
-        line for line in text.splitlines()
-        if line.split(" = ")[0] not in {*PAPER_LEARNING, *PAPER_DISCOVERY}
-    ]  # fmt: skip
+def test_a_config_of_the_older_layout_is_a_clear_error(tmp_path):
+    """acquire_pymunk 0.1 wrote one [learning] table for every agent; this version keeps each
+    agent's whole configuration and says which version reads the older folder."""
     path = tmp_path / "config.toml"
-    path.write_text("\n".join(kept) + "\n")
-    old = config_from_toml(path)
-    assert old == preset("paper")
-    assert old.learning.macro_values == "smdp" and old.discovery.subgoal == "cluster"
+    path.write_text('scenario = "two_rooms"\nagents = ["acquire"]\n[learning]\nalpha = 0.05\n')
+    with pytest.raises(ConfigError, match=r"acquire_pymunk 0\.1") as err:
+        config_from_toml(path)
+    assert str(path) in str(err.value)
+
+
+def test_an_agent_with_the_same_name_and_another_configuration_is_refused(tmp_path):
+    run_experiment(tiny(tmp_path, agents=("primitive",)), tmp_path, LocalExecutor(1))
+    other = with_overrides(tiny(tmp_path, agents=("primitive",)), ["alpha=0.2"])
+    with pytest.raises(ConfigError, match="'primitive' ran with another configuration"):
+        run_experiment(other, tmp_path, LocalExecutor(1))

@@ -40,10 +40,20 @@ def _config_of(out: Path) -> str:
 
 def test_repeated_set_flags_accumulate(tmp_path):
     out = tmp_path / "x"
-    argv = ["run", "--agent", "scripted", *TINY, "--no-plot", "--out", str(out)]
+    argv = ["run", "--agent", "acquire", *TINY, "--no-plot", "--out", str(out)]
     assert main([*argv, "--set", "alpha=0.1", "--set", "epsilon=0.2", "max_macros=5"]) == 0
     text = _config_of(out)
     assert "alpha = 0.1\n" in text and "epsilon = 0.2\n" in text and "max_macros = 5\n" in text
+
+
+def test_a_parameter_no_agent_has_is_refused(tmp_path, capsys):
+    out = tmp_path / "x"
+    argv = ["run", "--agent", "primitive", "scripted", *TINY, "--out", str(out)]
+    assert exit_code([*argv, "--set", "max_macros=5"]) == 2
+    assert "no agent here has discovery parameters" in capsys.readouterr().err
+    assert exit_code(["run", "--agent", "scripted", *TINY, "--out", str(out), "--set",
+                      "alpha=0.1"]) == 2  # fmt: skip
+    assert not out.exists()
 
 
 @pytest.mark.parametrize(
@@ -68,7 +78,7 @@ def test_bad_set_flags_are_one_line_errors_and_write_nothing(tmp_path, capsys, e
 
 def test_a_filter_flag_and_an_agreeing_set_are_accepted(tmp_path):
     out = tmp_path / "x"
-    argv = ["run", "--agent", "scripted", *TINY, "--no-plot", "--out", str(out)]
+    argv = ["run", "--agent", "acquire", *TINY, "--no-plot", "--out", str(out)]
     assert main([*argv, "--filter", "auto", "--set", "filter=auto"]) == 0
     assert 'filter = "auto"' in _config_of(out)
 

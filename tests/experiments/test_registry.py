@@ -1,34 +1,58 @@
-"""The agent registry: one place names, builds and describes every agent kind."""
+"""Agent classes, kinds and agent files: one place names, configures and builds every agent."""
 
 from __future__ import annotations
 
 import json
+import os
+import pickle
+import subprocess
+import sys
+import textwrap
 from dataclasses import replace
+from pathlib import Path
 
 import pytest
 
-from acquire_pymunk import ConfigError
-from acquire_pymunk.cli import build_parser, main
-from acquire_pymunk.discovery import DiscoveryConfig
+from acquire_pymunk import ConfigError, LearningConfig
+from acquire_pymunk.cli import main
+from acquire_pymunk.discovery import PAPER_DISCOVERY, DiscoveryConfig
 from acquire_pymunk.discovery.filters import FILTERS, MacroFilter, register_filter
-from acquire_pymunk.experiments import AGENT_KINDS, AgentSpec, ExperimentConfig, register_agent
+from acquire_pymunk.env import ForagingEnv
+from acquire_pymunk.experiments import (
+    AGENT_CLASSES,
+    AGENT_KINDS,
+    PRESETS,
+    AgentClass,
+    AgentKind,
+    ExperimentConfig,
+    agent_file_text,
+    agent_kind,
+    preset,
+    read_agent_file,
+    register_agent,
+    register_agent_class,
+)
 from acquire_pymunk.experiments.runner import make_agent
+from acquire_pymunk.learning import PAPER_LEARNING
 from acquire_pymunk.learning.agents import PrimitiveQAgent
+
+ROOT = Path(__file__).resolve().parents[2]
+
+
+def build_eager(env, kind):
+    """A module-level builder: picklable, so its class can travel to any worker."""
+    return PrimitiveQAgent(env.scenario, env.observation_names, int(env.action_space.n),
+                           kind.learning)  # fmt: skip
 
 
 @pytest.fixture
 def eager():
-    """A new kind, registered in one call (and removed afterwards)."""
-
-    def build(env, config):
-        learning = replace(config.learning, epsilon=0.3)
-        return PrimitiveQAgent(
-            env.scenario, env.observation_names, int(env.action_space.n), learning
-        )
-
-    spec = register_agent(AgentSpec("eager", "primitive Q-learning, ε = 0.3", build))
-    yield spec
-    del AGENT_KINDS["eager"]
+    """A new class and a kind of it, registered in one call each (and removed afterwards)."""
+    register_agent_class(AgentClass("eager-class", build_eager))
+    kind = register_agent(AgentKind("eager", "eager-class", "primitive Q-learning, ε = 0.3",
+                                    LearningConfig(epsilon=0.3)))  # fmt: skip
+    yield kind
+    del AGENT_KINDS["eager"], AGENT_CLASSES["eager-class"]
 
 
 def test_a_registered_kind_runs_from_the_command_line(eager, tmp_path):
@@ -39,23 +63,22 @@ def test_a_registered_kind_runs_from_the_command_line(eager, tmp_path):
     runs = {r["agent"] for r in json.loads((out / "summary.json").read_text())["runs"]}
     assert runs == {"eager", "primitive"}
     assert "| eager | 1 |" in (out / "report.md").read_text()
+    assert 'agent = "eager-class"' in (out / "config.toml").read_text()
 
 
-def test_cli_choices_come_from_the_registry(eager):
-    choices = next(
-        a for a in build_parser()._subparsers._group_actions[0].choices["run"]._actions
-        if a.dest == "agent"
-    ).choices  # fmt: skip
-    assert list(choices) == list(AGENT_KINDS) and "eager" in choices
-
-
-def test_unknown_kinds_are_errors_everywhere():
-    with pytest.raises(ConfigError, match="unknown agent"):
+def test_unknown_names_are_errors_everywhere():
+    with pytest.raises(ConfigError, match="unknown"):
         ExperimentConfig(agents=("wizard",))
-    with pytest.raises(ConfigError, match="unknown agent"):
-        make_agent("wizard", None, ExperimentConfig())
+    with pytest.raises(ConfigError, match="unknown"):
+        make_agent("wizard", ForagingEnv())
+    with pytest.raises(ConfigError, match="unknown"):
+        AgentKind("x", "wizard-class")
     with pytest.raises(ConfigError, match="registered already"):
         register_agent(AGENT_KINDS["primitive"])
+    with pytest.raises(ConfigError, match="discovery"):
+        AgentKind("x", "primitive", discovery=DiscoveryConfig())
+    with pytest.raises(ConfigError, match="learning"):
+        AgentKind("x", "scripted", learning=LearningConfig())
 
 
 class _Nothing(MacroFilter):
@@ -81,82 +104,130 @@ def test_a_registered_filter_runs_from_the_command_line(tmp_path):
         run = json.loads((out / "summary.json").read_text())["runs"][0]
         assert run["macros"] == [] and f.seen > 0  # it was asked, and it said no
         with pytest.raises(ConfigError, match="must be one of 'paper', 'auto', 'room', 'nothing'"):
-            ExperimentConfig(discovery=DiscoveryConfig(filter="nope"))
+            DiscoveryConfig(filter="nope")
     finally:
         del FILTERS["nothing"]
 
 
-def _patient(env, config):
-    """A module-level builder: picklable, so its kind can travel to any worker."""
-    return PrimitiveQAgent(env.scenario, env.observation_names, int(env.action_space.n))
-
-
-def test_a_run_carries_its_kind_so_workers_need_no_registry(tmp_path):
+def test_a_run_carries_its_class_so_workers_need_no_registry(eager):
     from acquire_pymunk import load_scenario
     from acquire_pymunk.experiments import LocalExecutor
     from acquire_pymunk.experiments.runner import Task, execute_run
 
-    spec = register_agent(AgentSpec("patient", "primitive Q-learning", _patient))
-    config = ExperimentConfig(agents=("patient",), runs=2, steps=2000, curve_stride=500)
-    tasks = [Task(config, load_scenario("two_rooms"), "patient", k, spec) for k in range(2)]
-    del AGENT_KINDS["patient"]  # the workers, forked from here on, do not know the name
-    results = list(LocalExecutor(2).map_unordered(execute_run, tasks))
-    assert sorted(r.name for r in results) == ["patient-0", "patient-1"]
+    config = ExperimentConfig(agents=(eager,), runs=2, steps=2000, curve_stride=500)
+    cls = AGENT_CLASSES["eager-class"]
+    tasks = [Task(config, load_scenario("two_rooms"), eager, k, cls) for k in range(2)]
+    del AGENT_CLASSES["eager-class"]  # the workers, forked from here on, do not know the name
+    try:
+        results = list(LocalExecutor(2).map_unordered(execute_run, tasks))
+    finally:
+        AGENT_CLASSES["eager-class"] = cls
+    assert sorted(r.name for r in results) == ["eager-0", "eager-1"]
 
 
-def test_a_variant_is_a_picklable_builder_with_replaced_parameters():
-    import pickle
-
-    from acquire_pymunk.env import ForagingEnv
-    from acquire_pymunk.experiments.registry import Variant
-
-    variant = pickle.loads(pickle.dumps(Variant("acquire", {"epsilon": 0.2}, {"k": 7})))
-    agent = variant(ForagingEnv("two_rooms", backend="analytic"), ExperimentConfig())
-    assert agent.config.epsilon == 0.2 and agent.discovery.k == 7
-    with pytest.raises(ConfigError, match="variant"):
-        Variant("primitive", {"epsilonn": 0.2})(ForagingEnv("two_rooms"), ExperimentConfig())
+def test_every_kind_means_the_same_under_every_preset():
+    for name, fields in PRESETS.items():
+        config = preset(name)
+        for kind in config.agents:
+            assert kind == agent_kind(kind.name), (name, kind.name)
+            assert pickle.loads(pickle.dumps(kind)) == kind
+        assert config.names == tuple(fields["agents"])
 
 
-def test_the_paper_kinds_and_preset_hold_the_papers_configuration():
-    from acquire_pymunk.env import ForagingEnv
-    from acquire_pymunk.experiments.config import preset
-    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
-
-    paper = preset("paper")
-    for key, value in PAPER_LEARNING.items():
-        assert getattr(paper.learning, key) == value, key
-    assert paper.discovery.subgoal == PAPER_DISCOVERY["subgoal"]
+def test_the_paper_kinds_hold_the_papers_configuration():
     env = ForagingEnv("two_rooms", backend="analytic")
-    improved = preset("improved")
-    built = make_agent("acquire-paper", env, improved)
-    assert built.config == replace(improved.learning, **PAPER_LEARNING)
-    assert built.discovery == replace(improved.discovery, **PAPER_DISCOVERY)
-    door = make_agent("doorway-paper", env, improved)
-    assert door.config == replace(improved.learning, **PAPER_LEARNING)
+    acq, door = make_agent("acquire-paper", env), make_agent("doorway-paper", env)
+    assert acq.config == door.config == LearningConfig(**PAPER_LEARNING)
+    assert acq.discovery == DiscoveryConfig(**PAPER_DISCOVERY)
+    assert make_agent("acquire", env).config == LearningConfig()
+    control = agent_kind("acquire-unreachable")
+    assert control.discovery == replace(DiscoveryConfig(), subgoal="unreachable")
+    assert control.learning == LearningConfig()
 
 
-def test_the_defaults_are_round_9s_kinds_and_the_old_defaults_keep_a_name():
-    """Round 10: ``acquire`` and ``doorway`` build what ``acquire-early-near`` and
-    ``doorway-joint-replay`` build; ``acquire-interrupt`` and ``doorway-interrupt`` build the
-    defaults of rounds 6-9, whatever the config's defaults are now."""
-    from acquire_pymunk.env import ForagingEnv
-    from acquire_pymunk.experiments.registry import INTERRUPT_DISCOVERY, INTERRUPT_LEARNING
-    from acquire_pymunk.learning import LearningConfig
+def test_an_agent_file_round_trips_a_kind_and_a_variant_is_a_file(tmp_path):
+    for kind in AGENT_KINDS.values():
+        path = tmp_path / f"{kind.name}.toml"
+        path.write_text(agent_file_text(kind))
+        assert read_agent_file(path) == kind
+    short = tmp_path / "acquire-slow.toml"  # keys left out take the defaults; named by its stem
+    short.write_text(
+        'agent = "acquire"\n[learning]\nalpha = 0.02\n[discovery.auto]\nprune_age = 9\n'
+    )
+    kind = read_agent_file(short)
+    assert kind.name == "acquire-slow" and kind.learning == LearningConfig(alpha=0.02)
+    assert kind.discovery.auto.prune_age == 9
+    assert ExperimentConfig(agents=(str(short), "primitive")).names == ("acquire-slow", "primitive")
 
-    env, config = ForagingEnv("two_rooms", backend="analytic"), ExperimentConfig()
-    for default, kind in (("acquire", "acquire-early-near"), ("doorway", "doorway-joint-replay")):
-        a, b = make_agent(default, env, config), make_agent(kind, env, config)
-        assert a.config == b.config and getattr(a, "discovery", None) == getattr(
-            b, "discovery", None
-        )
-    old = make_agent("acquire-interrupt", env, config)
-    assert old.config == LearningConfig(**INTERRUPT_LEARNING)
-    assert old.discovery == DiscoveryConfig(**INTERRUPT_DISCOVERY)
-    assert (old.config.interruption, old.config.macro_features, old.config.macro_replay) == (
-        True, "split", 0,
-    )  # fmt: skip
-    assert (old.discovery.k, old.discovery.candidate_order) == (10, "support")
-    assert make_agent("doorway-interrupt", env, config).config == old.config
-    control = make_agent("acquire-interrupt-unreachable", env, config)
-    assert control.config == old.config
-    assert control.discovery == replace(old.discovery, subgoal="unreachable")
+
+@pytest.mark.parametrize(
+    ("text", "needle"),
+    [
+        ('agent = "acquire"\n[learning]\nalhpa = 0.1\n', "learning.alhpa"),
+        ('agent = "acquire"\n[learning]\nalpha = 2.0\n', "learning.alpha = 2.0"),
+        ('agent = "acquire"\n[discovery.auto]\nprune_age = 0\n', "discovery.auto.prune_age"),
+        ('agent = "primitive"\n[discovery]\nk = 3\n', "discovery"),
+        ('agent = "acquire"\nrole = "boss"\n', "role"),
+        ('agent = "acquire"\nflavour = 1\n', "flavour"),
+        ("[learning]\nalpha = 0.1\n", "agent"),
+        ('agent = "acquire"\n[learning\n', "not a readable agent file"),
+    ],
+    ids=["key", "value", "auto", "part", "role", "top", "class", "toml"],
+)
+def test_a_bad_agent_file_names_the_file_the_key_and_the_value(tmp_path, text, needle):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(ConfigError) as err:
+        read_agent_file(path)
+    assert str(path) in str(err.value) and needle in str(err.value)
+
+
+def test_agents_show_prints_a_file_that_run_accepts(tmp_path, capsys):
+    assert main(["agents"]) == 0
+    listing = capsys.readouterr().out
+    assert all(name in listing for name in AGENT_KINDS)
+    path = tmp_path / "mine.toml"
+    assert main(["agents", "show", "doorway", "-o", str(path)]) == 0
+    assert read_agent_file(path) == agent_kind("doorway")
+    out = tmp_path / "x"
+    assert main(["run", "--agent", str(path), "--runs", "1", "--steps", "2000", "--curve-stride",
+                 "500", "--workers", "1", "--no-plot", "--out", str(out)]) == 0  # fmt: skip
+    assert (out / "runs" / "doorway-0.npz").is_file()
+
+
+def test_plugins_from_an_installed_package_reach_the_cli_and_a_resumed_folder(tmp_path):
+    """An entry point in acquire_pymunk.plugins registers a class, a kind and a filter; the
+    command line runs them, and a later process (plot, resume) finds them again."""
+    site = tmp_path / "site"
+    (site / "plugpkg").mkdir(parents=True)
+    (site / "plugpkg" / "__init__.py").write_text(
+        textwrap.dedent("""
+        from acquire_pymunk.discovery.filters import MacroFilter, register_filter
+        from acquire_pymunk.experiments import AgentClass, AgentKind, register_agent, register_agent_class
+        from acquire_pymunk.experiments.registry import build_primitive
+
+        class Never(MacroFilter):
+            name = "never"
+            def accept(self, agent, proposal):
+                return False
+
+        def register():
+            register_agent_class(AgentClass("plug-primitive", build_primitive))
+            register_agent(AgentKind("plugged", "plug-primitive", "a plugin's kind"))
+            register_filter(Never())
+    """)
+    )
+    dist = site / "plugpkg-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: plugpkg\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[acquire_pymunk.plugins]\nplug = plugpkg:register\n")
+    env = {**os.environ, "PYTHONPATH": f"{site}{os.pathsep}{ROOT}"}
+    out = tmp_path / "x"
+    cli = [sys.executable, "-m", "acquire_pymunk.cli"]
+    run = [*cli, "run", "--agent", "plugged", "acquire", "--filter", "never", "--runs", "1",
+           "--steps", "2000", "--curve-stride", "500", "--workers", "1", "--out", str(out)]  # fmt: skip
+    for argv in (run, run, [*cli, "plot", str(out)]):  # a run, its resume, a plot
+        done = subprocess.run(argv, env=env, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+    assert 'agent = "plug-primitive"' in (out / "config.toml").read_text()
+    assert "| plugged | 1 |" in (out / "report.md").read_text()

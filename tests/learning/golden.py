@@ -1,5 +1,7 @@
 """Golden digests of short runs, one per agent kind: what "the same behaviour" means in a test.
 
+Each case is a registered kind, or an agent file of a kind that a results page measured
+(``docs/results/agents``), run for a fixed number of steps on two_rooms (Pymunk, seed 7).
 ``python -m tests.learning.golden`` prints the digests of the current code (to update
 ``golden.json`` after an intended change of behaviour; say so in the commit).
 """
@@ -9,37 +11,49 @@ from __future__ import annotations
 import hashlib
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 
 GOLDEN = Path(__file__).with_name("golden.json")
+AGENT_FILES = Path(__file__).resolve().parents[2] / "docs" / "results" / "agents"
 SEED = 7
 
-CASES = {  # name: (steps, DiscoveryConfig overrides); "-improved": the default configuration,
-    # the others the paper's (PAPER_LEARNING, PAPER_DISCOVERY)
-    "primitive": (20_000, {}),
-    "doorway": (20_000, {}),
-    "acquire-paper": (80_000, {"filter": "paper"}),
-    "acquire-auto": (80_000, {"filter": "auto", "prune_every": 500, "prune_age": 5000,
-                              "min_excess_support": 0.0, "prune_min_greedy": 0.05}),
-    "doorway-interrupt-improved": (20_000, {}),
-    "acquire-interrupt-improved": (80_000, {}),
-    "doorway-improved": (20_000, {}),
-    "acquire-improved": (80_000, {}),
-    "doorway-joint-replay-improved": (20_000, {}),
-    "acquire-joint-improved": (80_000, {}),
-    "acquire-early-near-improved": (80_000, {}),
-}  # fmt: skip
-KINDS = {"doorway-interrupt-improved": "doorway-interrupt",
-         "acquire-interrupt-improved": "acquire-interrupt",
-         "doorway-joint-replay-improved": "doorway-joint-replay",
-         "acquire-joint-improved": "acquire-joint",
-         "acquire-early-near-improved": "acquire-early-near"}  # fmt: skip
-"""Cases that are a registered agent kind's learning and discovery changes over the defaults
-(rounds 6-9). Since round 10 the defaults are ``acquire-early-near``'s and ``doorway-joint-replay``'s,
-so ``acquire-improved`` and ``doorway-improved`` have their digests, and the defaults before round
-10 are ``acquire-interrupt`` and ``doorway-interrupt``, with the digests those cases had then."""
+CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FILES)
+    "primitive": (20_000, "primitive"),
+    "doorway-paper": (20_000, "doorway-paper"),
+    "acquire-paper": (80_000, "acquire-paper"),
+    "acquire-paper-auto": (80_000, "acquire-paper"),
+    "doorway": (20_000, "doorway"),
+    "acquire": (80_000, "acquire"),
+    "doorway-interrupt": (20_000, "doorway-interrupt.toml"),
+    "acquire-interrupt": (80_000, "acquire-interrupt.toml"),
+    "doorway-joint-replay": (20_000, "doorway-joint-replay.toml"),
+    "acquire-joint": (80_000, "acquire-joint.toml"),
+    "acquire-early-near": (80_000, "acquire-early-near.toml"),
+}
+"""The digests of ``doorway-joint-replay`` and ``acquire-early-near`` equal the defaults'
+(``doorway``, ``acquire``): they are the same configurations, measured before they became
+the defaults."""
+
+
+def kind_of(case: str):
+    """The agent kind a case runs."""
+    from acquire_pymunk.discovery import AutoFilterConfig
+    from acquire_pymunk.experiments import agent_kind, read_agent_file
+    from acquire_pymunk.learning import PAPER_LEARNING, LearningConfig
+
+    name = CASES[case][1]
+    kind = read_agent_file(AGENT_FILES / name) if name.endswith(".toml") else agent_kind(name)
+    if case == "primitive":  # pinned with the paper's macro settings, which it never reads:
+        # they change only the shape of its empty macro table (a test checks the rest)
+        kind = replace(kind, learning=LearningConfig(**PAPER_LEARNING))
+    if case == "acquire-paper-auto":  # the auto filter, made to prune within a short run
+        auto = AutoFilterConfig(prune_every=500, prune_age=5000, min_excess_support=0.0,
+                                prune_min_greedy=0.05)  # fmt: skip
+        kind = replace(kind, discovery=replace(kind.discovery, filter="auto", auto=auto))
+    return kind
 
 
 def _digest(*arrays: np.ndarray) -> str:
@@ -51,27 +65,14 @@ def _digest(*arrays: np.ndarray) -> str:
     return h.hexdigest()[:16]
 
 
-def digests(case: str) -> dict[str, object]:
-    """Run ``case`` (:data:`CASES`) on two_rooms (Pymunk) and digest what it did."""
+def digests(case: str, steps: int | None = None, kind=None) -> dict[str, object]:
+    """Run ``case`` (:data:`CASES`; or ``kind`` for its steps) on two_rooms (Pymunk) and digest
+    what it did."""
     import acquire_pymunk as ap
-    from acquire_pymunk.experiments.registry import AGENT_KINDS, PAPER_DISCOVERY, PAPER_LEARNING
 
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
-    names, n = env.observation_names, int(env.action_space.n)
-    paper = not case.endswith("-improved")
-    build = AGENT_KINDS[KINDS[case]].build if case in KINDS else None
-    learning = ap.LearningConfig(
-        **(PAPER_LEARNING if paper else {}), **(build.learning if build else {})
-    )
-    discovery = ap.DiscoveryConfig(**{**(PAPER_DISCOVERY if paper else {}),
-                                      **(build.discovery if build else {}), **CASES[case][1]})  # fmt: skip
-    if case == "primitive":
-        agent = ap.PrimitiveQAgent(env.scenario, names, n, learning)
-    elif case.startswith("doorway"):
-        agent = ap.DoorwayMacroAgent(env.scenario, names, n, learning)
-    else:
-        agent = ap.AcquireMacrosAgent(env.scenario, names, n, learning, discovery)
-    rec = ap.run_agent(env, agent, CASES[case][0], SEED)
+    agent = (kind or kind_of(case)).build(env)
+    rec = ap.run_agent(env, agent, steps or CASES[case][0], SEED)
     touched = np.flatnonzero(agent.q.touched)
     main = agent.q._w[touched, : agent.q.n_actions]
     bank = agent.bank._w[: agent.n_macros]

@@ -1,13 +1,10 @@
 """Golden digests pin each agent kind's behaviour (rewards, the running-macro trace, the weights);
 an interpreted run (``NUMBA_DISABLE_JIT=1``) equals the compiled one.
 
-The paper-configuration digests were computed on the commit before the experiment-folder and
-agent-registry work of 2026-12-13 and again after it, and after issue 12's levers: identical. The
-``-improved`` cases pin the default configuration (issue 12), and those named in ``golden.KINDS``
-the agent kinds of rounds 6-9 whose runs the README publishes. Round 10 changed the defaults
-without changing a digest: the old default cases are the ``*-interrupt`` kinds now, and the new
-default cases have the digests of ``acquire-early-near`` and ``doorway-joint-replay``. Update ``golden.json`` (``python -m
-tests.learning.golden``) only for an intended change of behaviour, and say so in the commit.
+The digests were computed before the learners' Python copies were removed, and have held since
+through every change that was meant to keep behaviour: the levers that left the package, the
+kernel's split by concern, the agents as whole configurations. Update ``golden.json`` (``python
+-m tests.learning.golden``) only for an intended change of behaviour, and say so in the commit.
 """
 
 from __future__ import annotations
@@ -31,12 +28,23 @@ def test_each_agent_kind_matches_its_golden_digests(case):
     assert golden.digests(case) == expected
 
 
+def test_the_primitive_kind_runs_as_with_the_papers_macro_settings():
+    """The primitive learner never reads the macros' settings: the registered kind (the defaults)
+    and the golden case (the paper's) differ only in the shape of the empty macro table."""
+    from acquire_pymunk.experiments import agent_kind
+
+    ours = golden.digests("primitive", kind=agent_kind("primitive"))
+    expected = json.loads(golden.GOLDEN.read_text())["primitive"]
+    assert {k: v for k, v in ours.items() if k != "macro_weights"} == {
+        k: v for k, v in expected.items() if k != "macro_weights"
+    }
+
+
 _SHORT = (
     "import json, sys\n"
     "from tests.learning import golden\n"
-    "golden.CASES = {'doorway': (1500, {}), 'acquire-paper': (1500, {'filter': 'paper'}),\n"
-    "                'doorway-improved': (1500, {})}\n"
-    "print(json.dumps({c: golden.digests(c) for c in golden.CASES}))\n"
+    "cases = ('doorway-paper', 'acquire-paper', 'doorway')\n"
+    "print(json.dumps({c: golden.digests(c, 1500) for c in cases}))\n"
 )
 
 
@@ -50,5 +58,5 @@ def test_an_interpreted_run_equals_the_compiled_one():
         assert done.returncode == 0, done.stderr[-2000:]
         runs[mode] = json.loads(done.stdout)
     assert runs["interpreted"] == runs["compiled"]
-    assert runs["compiled"]["doorway"]["executions"] != [0, 0]  # the macros did run
-    assert runs["compiled"]["doorway-improved"]["executions"] != [0, 0]
+    assert runs["compiled"]["doorway-paper"]["executions"] != [0, 0]  # the macros did run
+    assert runs["compiled"]["doorway"]["executions"] != [0, 0]

@@ -12,10 +12,10 @@ from acquire_pymunk.learning import (
     BandSubgoal,
     MacroBank,
     TileCoder,
-    _kernels,
     macro_features,
     paper_features,
 )
+from acquire_pymunk.learning.kernels import clusters, tiles, values
 
 TWO = ap.load_scenario("two_rooms")
 NAMES = ap.ForagingEnv(TWO).observation_names
@@ -27,8 +27,8 @@ def _numpy_indices(coder: TileCoder, obs: np.ndarray) -> np.ndarray:
     q = np.clip(np.floor((x - coder._low) * coder._scale + coder._offset), 0.0, coder._top)
     code = (q.astype(np.int64) * coder._stride).sum(axis=1)
     z = code.astype(np.uint64) ^ coder._salt
-    z = (z ^ (z >> np.uint64(30))) * _kernels.MIX_A
-    z = (z ^ (z >> np.uint64(27))) * _kernels.MIX_B
+    z = (z ^ (z >> np.uint64(30))) * tiles.MIX_A
+    z = (z ^ (z >> np.uint64(27))) * tiles.MIX_B
     z = z ^ (z >> np.uint64(31))
     hashed = (z % coder._memory).astype(np.int64)
     return np.where(coder._exact, code, hashed) + coder._base
@@ -77,7 +77,7 @@ def test_bank_values_and_learning_by_the_stated_rule():
         reached = rng.random(5) < 0.3
         a = int(rng.integers(13))
         nxt = bank.values(idx2)
-        bank.learn(idx, a, reached, nxt, 0.1, 0.99)
+        values.bank_learn(bank._w, idx, a, reached, nxt, 0.1, 0.99, 0, 5)
         target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))
         w[:, idx, a] += (0.1 * (target - w[:, idx, a].sum(axis=1)))[:, None]
         np.testing.assert_array_equal(bank.w, w)
@@ -88,8 +88,8 @@ def test_squared_distances_are_numpys_to_the_bit(dim):
     rng = np.random.default_rng(dim)
     centres = rng.standard_normal((500, dim)) * 10.0 ** rng.integers(-3, 3, (500, dim))
     x = rng.standard_normal(dim)
-    out = _kernels.squared_distances(centres, 400, x, np.zeros(500))
-    np.testing.assert_array_equal(out[:400], np.square(centres[:400] - x).sum(axis=1))
+    out = [clusters.row_distance(centres, j, x) for j in range(400)]
+    np.testing.assert_array_equal(out, np.square(centres[:400] - x).sum(axis=1))
 
 
 def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
@@ -101,15 +101,15 @@ def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
     for threshold in (0.5, 5.0, 40.0):
         km = AdaptiveKMeans(dim=8, threshold=threshold, capacity=4096)
         inv_cell = 1.0 / (np.sqrt(threshold) * (1.0 + 1e-6))
-        head = np.zeros(_kernels.GRID_BUCKETS, dtype=np.int64)
+        head = np.zeros(clusters.GRID_BUCKETS, dtype=np.int64)
         links = np.zeros((3, 4096), dtype=np.int64)
         q = np.zeros((2, 4), dtype=np.int64)
         for _ in range(3000):
             x = rng.uniform(0, 10, 8) // 0.5 * 0.5  # a lattice: many exact ties
             x[7] = 10.0 * rng.integers(2)
-            _kernels.grid_rebuild(km._centres, km.n, dims, inv_cell, head, links, q)
+            clusters.grid_rebuild(km._centres, km.n, dims, inv_cell, head, links, q)
             j, d2 = km.nearest(x)
-            gj, gd2 = _kernels.grid_nearest(km._centres, x, dims, inv_cell, head, links, q)
+            gj, gd2 = clusters.grid_nearest(km._centres, x, dims, inv_cell, head, links, q)
             if d2 <= threshold:
                 assert (gj, gd2) == (j, d2)
             else:
@@ -119,20 +119,20 @@ def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
 
 
 def test_the_flat_boundary_takes_every_array_of_the_records_in_order():
-    """step_flat/act_flat rebuild the records from their arrays: one parameter per field."""
+    """step_flat/act_flat rebuild the records from their arrays: one parameter per field, in the
+    order of the records the step takes, and the agent passes exactly that many arrays."""
     import inspect
 
-    from acquire_pymunk.learning import _kernels as K
+    from acquire_pymunk.learning.kernels import boundary, records, step
 
-    fields = [
-        *(f"k_{f}" for f in K.Settings._fields), "si", "sf", "raw", "rs", *K.Values._fields,
-        *(f"c_{f}" for f in K.Coding._fields), *(f"m_{f}" for f in K.Coding._fields),
-        *K.Workspace._fields, *(f"g_{f}" for f in K.Subgoals._fields), *K.Clusters._fields,
-    ]  # fmt: skip
-    for fn, lead in ((K.step_flat, ["obs", "reward", "mode"]), (K.act_flat, ["obs", "mode"])):
-        params = list(inspect.signature(getattr(fn, "py_func", fn)).parameters)
-        assert params == lead + fields
+    fields = [f"{n}_{f}" for n, rec in records.STEP_RECORDS for f in rec._fields]
+    pairs = ((boundary.step_flat, step.agent_step, 3), (boundary.act_flat, step.agent_act, 2))
+    for flat, target, lead in pairs:
+        params = list(inspect.signature(getattr(flat, "py_func", flat)).parameters)
+        assert params[lead:] == fields
+        wanted = list(inspect.signature(getattr(target, "py_func", target)).parameters)
+        assert wanted[lead:] == [n for n, _ in records.STEP_RECORDS]
     agent = ap.PrimitiveQAgent(
         ap.load_scenario("two_rooms"), ap.ForagingEnv().observation_names, 13
     )
-    assert len(agent._bind_fused()) == len(fields)
+    assert len(agent._records()) == len(fields)

@@ -149,27 +149,29 @@ def test_a_macro_is_not_available_where_its_subgoal_holds():
 
 
 def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: int) -> list[int]:
-    """``n`` columns chosen by the compiled choice (``_kernels._choose_action``) for values
+    """``n`` columns chosen by the compiled choice (``kernels.choice.choose_action``) for values
     ``q`` over 2 primitives and ``len(available)`` macros."""
-    from acquire_pymunk.learning import _kernels as K
+    from acquire_pymunk.learning.kernels import records as R
+    from acquire_pymunk.learning.kernels.choice import choose_action
     from acquire_pymunk.learning.rng import RandomStream
 
-    rng = RandomStream(np.random.SeedSequence(seed))
-    si, sf = np.zeros(K.N_INT, dtype=np.int64), np.zeros(K.N_FLOAT)
-    settings = K.Settings(np.zeros(K.N_CONFIG_INT, dtype=np.int64), np.zeros(K.N_CONFIG_FLOAT))
-    settings.floats[K.G_EPSILON] = epsilon
+    agent = make_agent([ReachX(2)] * len(available), epsilon=epsilon)
+    agent.seed(np.random.SeedSequence(seed))
+    agent._records()
+    work, stats, state = agent._work, agent.bank.stats, agent._state
+    settings = agent._settings
+    rng = agent._rng
+    assert isinstance(rng, RandomStream)
     n_m = len(available)
     qm = np.zeros((max(1, n_m), 2))
-    buf = [np.zeros(2 + n_m, dtype=np.int64) for _ in range(2)]
-    phi = np.zeros(2, dtype=np.int64)
     picked = []
     for _ in range(n):
-        si[K.I_RUNNING] = si[K.I_START] = si[K.I_FORCE] = -1
+        state.ints[R.I_RUNNING] = state.ints[R.I_START] = state.ints[R.I_FORCE] = -1
         rng.reserve()
-        a = K._choose_action(settings, si, sf, rng.raw, rng.state, q, qm, buf[0], buf[1],
-                             np.zeros(2 + n_m),
-                             available, phi, phi.copy(), 2, n_m, -1)  # fmt: skip
-        picked.append(2 + int(si[K.I_START]) if si[K.I_START] >= 0 else int(a))
+        a = choose_action(settings, state.ints, state.floats, rng.raw, rng.state, q, qm, work,
+                          stats, available, 2, n_m, -1)  # fmt: skip
+        started = state.ints[R.I_START]
+        picked.append(2 + int(started) if started >= 0 else int(a))
     return picked
 
 
@@ -201,19 +203,6 @@ def test_removing_a_macro_drops_its_column():
     assert [m.name for m in agent.macros] == ["x==1"]
 
 
-def test_exploring_primitives_only_never_starts_a_macro_at_random():
-    runs = {}
-    for rule in ("all", "primitives"):
-        agent = make_agent([ReachX(2)], epsilon=1.0, exploration=rule, macro_timeout=1)
-        agent.seed(np.random.SeedSequence(7))
-        chosen = {agent.start(s(0, 0))}
-        for _ in range(400):
-            chosen.add(agent.step(0.0, s(0, 0)))
-        runs[rule] = (agent.macros[0].executions, chosen)
-    assert runs["primitives"] == (0, {0, 1})
-    assert runs["all"][0] > 50  # about a third of the choices start the macro
-
-
 def test_interruption_ends_a_macro_where_a_primitive_is_worth_more_by_hand():
     for margin, interrupted in ((0.0, True), (0.4, True), (0.6, False)):
         agent = make_agent([ReachX(2)], interruption=True, interruption_margin=margin)
@@ -233,7 +222,7 @@ def test_interruption_ends_a_macro_where_a_primitive_is_worth_more_by_hand():
 def test_the_new_options_are_validated():
     from acquire_pymunk import ConfigError
 
-    for bad in ({"exploration": "macros"}, {"interruption": 1}, {"interruption_margin": -0.1}):
+    for bad in ({"interruption": 1}, {"interruption_margin": -0.1}, {"macro_values": "td"}):
         with pytest.raises(ConfigError, match=next(iter(bad))):
             LearningConfig(**bad)
 
@@ -282,18 +271,9 @@ def test_which_updates_a_finished_macro_run_makes(mode, expected):
     np.testing.assert_allclose(agent.q.w[[0, 3], 2], [expected] * 2)
 
 
-def test_new_macros_can_start_at_zero():
-    agent = make_agent(initial_value=2.0, new_macro_value="zero")
-    agent.add_macro(ReachX(2))
-    np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(1, 0))), [2.0, 2.0, 0.0])
-
-
-def test_the_macro_levers_are_validated():
-    from acquire_pymunk import ConfigError
-
-    for bad in ({"macro_values": "td"}, {"new_macro_value": 0.0}):
-        with pytest.raises(ConfigError, match=next(iter(bad))):
-            LearningConfig(**bad)
+def test_a_lever_that_left_the_package_is_an_unknown_parameter():
+    with pytest.raises(TypeError, match="exploration"):
+        LearningConfig(exploration="primitives")
 
 
 def test_the_macros_own_discount_is_macro_gamma():
@@ -309,82 +289,6 @@ def test_the_macros_own_discount_is_macro_gamma():
     np.testing.assert_allclose(agent.q.w[:, 1], 0.0)
     with pytest.raises(ConfigError, match="macro_gamma"):
         LearningConfig(macro_gamma=1.5)
-
-
-@pytest.mark.parametrize(("weight", "gain"), [("greedy", 0.25), ("probability", 0.125)])
-def test_an_untrained_macros_intra_option_update_counts_by_its_policys_probability(weight, gain):
-    """The macro's own values tie (both 0): each primitive is its greedy choice with
-    probability 1/2, so ``probability`` halves the update that ``greedy`` makes in full."""
-    agent = make_agent([ReachX(2)], macro_values="intra_option", intra_option_weight=weight)
-    script(agent, [0])
-    agent.start(s(1, 0))
-    agent.step(1.0, s(2, 0))  # Q((1, 0), m) = 0 -> 1 + 0.9 * 0: α/n = 0.25 per feature, × w
-    np.testing.assert_allclose(agent.q.w[:, 2], [0, gain, 0, gain, 0])
-    np.testing.assert_allclose(agent.q.w[:, 0], [0, 0.25, 0, 0.25, 0])  # the primitive: in full
-    with pytest.raises(ConfigError, match="intra_option_weight"):
-        LearningConfig(intra_option_weight="ties")
-
-
-def test_a_macros_unique_greedy_choice_counts_fully_under_either_weight():
-    for weight in ("greedy", "probability"):
-        agent = make_agent([ReachX(2)], macro_values="intra_option", intra_option_weight=weight)
-        agent.bank.w[0, :, 0] = 0.05
-        script(agent, [0])
-        agent.start(s(1, 0))
-        agent.step(1.0, s(2, 0))
-        np.testing.assert_allclose(agent.q.w[:, 2], [0, 0.25, 0, 0.25, 0])
-
-
-@pytest.mark.parametrize(
-    ("start", "end", "target"),
-    [
-        # Φ = −κ · (2 − x) with κ = 0.5: 0.9 · (−0.5) − (−1.0) = 0.55, and max Q_m(s') = 0
-        ((0, 0), (1, 0), 0.55),
-        # into the subgoal: 1 + 0.9 · Φ(s') − Φ(s) = 1 + 0 + 0.5
-        ((1, 0), (2, 0), 1.5),
-        # out of the band's room (y is the room): Φ(s') = −κ · the world's diagonal
-        ((0, 0), (0, 1), 0.9 * -0.5 * float(np.hypot(20.0, 10.0)) + 1.0),
-    ],
-    ids=["closer", "into-the-subgoal", "out-of-its-room"],
-)
-def test_shaped_pseudo_reward_by_hand(start, end, target):
-    """Potential-based shaping of a macro's own values (``macro_shaping`` κ): the target gains
-    ``γ_m Φ(s') − Φ(s)``, ``Φ = −κ d`` with ``d`` the distance from the band."""
-    band = BandSubgoal("x==2 in room 0", value_index=0, low=2, high=2, room_index=1, room=0)
-    agent = make_agent([band], macro_shaping=0.5)
-    script(agent, [1])
-    assert agent.start(s(*start)) == 1
-    agent.step(0.0, s(*end))
-    # α_m/n = 0.25 per active weight (features x and 3 + y of s), from 0
-    rows = [start[0], 3 + start[1]]
-    np.testing.assert_allclose(agent.bank.w[0, rows, 1], [0.25 * target] * 2, rtol=1e-12)
-    with pytest.raises(ConfigError, match="macro_shaping"):
-        LearningConfig(macro_shaping=-0.1)
-
-
-def test_no_shaping_leaves_the_macro_values_as_before():
-    agent = make_agent([ReachX(2)])
-    script(agent, [1])
-    agent.start(s(0, 0))
-    agent.step(0.0, s(1, 0))
-    np.testing.assert_allclose(agent.bank.w[0], 0.0)  # target γ · max Q_m(s') = 0
-
-
-@pytest.mark.parametrize(("beta", "delta"), [(0.0, -0.025), (0.5, -0.0625)], ids=["q", "al"])
-def test_advantage_learning_of_the_macro_values_by_hand(beta, delta):
-    """``macro_action_gap`` β (advantage learning): the target of ``Q_m(s, a)`` loses
-    ``β (max_c Q_m(s, c) − Q_m(s, a))``; β = 0 is one-step Q-learning."""
-    agent = make_agent([ReachX(2)], macro_action_gap=beta)
-    agent.bank.w[0, 0, :] = [0.4, 0.1]  # Q_m(s = (0, 0), ·) = (0.4, 0.1); Q_m(s', ·) = 0
-    script(agent, [1])
-    assert agent.start(s(0, 0)) == 1
-    agent.step(0.0, s(1, 0))
-    # target 0.9 · 0 − β (0.4 − 0.1), current 0.1, α_m/n = 0.25 on rows 0 (x = 0) and 3 (y = 0)
-    np.testing.assert_allclose(agent.bank.w[0, [0, 3], 1], [0.1 + delta, delta], rtol=1e-12)
-    np.testing.assert_allclose(agent.bank.w[0, [0, 3], 0], [0.4, 0.0])
-    for bad in (-0.1, 1.0, float("nan")):
-        with pytest.raises(ConfigError, match="macro_action_gap"):
-            LearningConfig(macro_action_gap=bad)
 
 
 @pytest.mark.parametrize(("replay", "weight"), [(0, 0.25), (1, 0.375)], ids=["none", "once"])
@@ -421,21 +325,3 @@ def test_replay_settings_are_checked():
     for field, bad in (("macro_replay", -1), ("macro_replay", 17), ("macro_replay_memory", 0)):
         with pytest.raises(ConfigError, match=field):
             LearningConfig(**{field: bad})
-    with pytest.raises(ConfigError, match="macro_shaping"):
-        LearningConfig(macro_replay=2, macro_shaping=0.1)
-
-
-@pytest.mark.parametrize(("warm", "weight"), [(False, 0.0), (True, 0.25)], ids=["off", "warm"])
-def test_warm_start_teaches_a_new_macro_the_steps_before_it(warm, weight):
-    """``macro_replay_warm_start``: the memory fills before any macro exists, and a macro
-    created later learns from all of it at once."""
-    agent = make_agent([], macro_replay=1, macro_replay_memory=4, macro_replay_warm_start=warm)
-    script(agent, [1])
-    agent.start(s(1, 0))
-    agent.step(0.0, s(2, 0))  # no macro yet: (s = (1, 0), a = 1, s' = (2, 0)) is stored if warm
-    agent.add_macro(ReachX(2))
-    # the sweep: into the subgoal, target 1, 0.25 · (1 − 0) on rows 1 (x = 1) and 3 (y = 0)
-    np.testing.assert_allclose(agent.bank.w[0, [1, 3], 1], [weight] * 2, rtol=1e-12)
-    assert np.count_nonzero(agent.bank.w[0]) == (2 if warm else 0)
-    with pytest.raises(ConfigError, match="macro_replay_warm_start"):
-        LearningConfig(macro_replay=0, macro_replay_warm_start=True)

@@ -198,33 +198,6 @@ def test_bad_specs_name_the_field(make, field):
     assert err.value.field == field
 
 
-def test_macro_tiling_copies_keep_the_first_two_and_displace_the_rest():
-    from acquire_pymunk import LearningConfig
-    from acquire_pymunk.learning.tiles import TileCoder, macro_features
-
-    two = load_scenario("two_rooms")
-    one, three = macro_features(two.sensors, 2), macro_features(two.sensors, 2, copies=3)
-    assert three.tilings[:2] == one.tilings
-    assert [t.name for t in three.tilings] == ["door", "sonars", "door-2", "sonars-2", "door-3",
-                                               "sonars-3"]  # fmt: skip
-    env = ForagingEnv()
-    obs, _ = env.reset(seed=0)
-    coarse, fine = TileCoder(env.observation_names, one), TileCoder(env.observation_names, three)
-    assert fine.n_active == 3 * coarse.n_active
-    np.testing.assert_array_equal(fine.indices(obs)[:2], coarse.indices(obs))
-    # a copy is displaced: across a sweep of door distances it changes tile elsewhere
-    sweep = [obs.copy() for _ in range(60)]
-    i = env.observation_names.index("door_distance")
-    for k, o in enumerate(sweep):
-        o[i] = 0.25 * k
-    door, door_2 = ([fine.indices(o)[j] for o in sweep] for j in (0, 2))
-    changes = [k for k in range(1, 60) if door[k] != door[k - 1]]
-    changes_2 = [k for k in range(1, 60) if door_2[k] != door_2[k - 1]]
-    assert changes and changes_2 and changes != changes_2
-    with pytest.raises(ConfigError, match="macro_tilings"):
-        LearningConfig(macro_tilings=0)
-
-
 def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
     from acquire_pymunk import LearningConfig
     from acquire_pymunk.learning.tiles import TileCoder, macro_features
@@ -243,8 +216,6 @@ def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
     # no sonar within 45° of the heading: the joint tiling leaves it out
     rear = macro_features(SensorSpec(sonar_bearings_deg=(135.0, -135.0)), 2, kind="joint")
     assert rear.tilings[0].variables[-1] == "angular_velocity"
-    copies = macro_features(two.sensors, 2, copies=2, kind="joint")
-    assert [t.name for t in copies.tilings] == ["door", "door-2"]
     env = ForagingEnv()
     obs, _ = env.reset(seed=0)
     assert TileCoder(env.observation_names, joint).indices(obs).shape == (1,)

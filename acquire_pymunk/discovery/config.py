@@ -1,0 +1,110 @@
+"""``DiscoveryConfig``: the parameters of acQuire-macros (the paper's Table 1), with their checks.
+
+The defaults are the configuration measured best (``docs/results/``); the paper's is
+:data:`PAPER_DISCOVERY`. ``docs/design.md`` says why each default is what it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+from acquire_pymunk._checks import check_choice, check_integer, check_number
+from acquire_pymunk.discovery.filters import AutoFilterConfig, filter_named
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.options import Initiation
+
+__all__ = [
+    "MAX_MACROS",
+    "MAX_TRAJECTORIES",
+    "PAPER_DISCOVERY",
+    "CandidateOrder",
+    "DiscoveryConfig",
+    "SubgoalKind",
+]
+
+MAX_MACROS = 200
+"""Most macros an agent may create (each costs about 4 MB of value tables once created)."""
+MAX_TRAJECTORIES = 1000
+"""Most recent trajectories find-common-subsequences may compare."""
+_MAX_STEPS = 1_000_000_000
+
+SubgoalKind = Literal["cluster", "approach", "region", "doorway", "unreachable"]
+"""The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
+CandidateOrder = Literal["support", "nearest"]
+"""The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
+
+
+@dataclass(frozen=True)
+class DiscoveryConfig:
+    """Parameters of acQuire-macros: distances in the clustering vector's units (feet, with the
+    room weighted), counts in trajectories and steps."""
+
+    cluster_threshold: float = 5.0
+    """Squared Euclidean distance within which an observation joins a cluster."""
+    room_weight: float = 10.0
+    """Weight of ``room`` in the clustering vector (so no cluster spans two rooms)."""
+    k: int = 5
+    """Number of recent trajectories find-common-subsequences looks at. The paper: 10; with 5,
+    macros are created about twice as soon, and early macros are what make them pay."""
+    min_support: float = 0.8
+    """Fraction of those trajectories a subgoal cluster must appear in."""
+    edge_steps: int = 10
+    """Steps at each end of a trajectory whose clusters are left out."""
+    peak_threshold: float = 0.0
+    """A reward peak must exceed this."""
+    max_macros: int = 20
+    """No macro is created beyond this many."""
+    filter: str = "room"
+    """A filter-macro in ``filters.FILTERS``: ``paper`` (the paper's), ``auto`` (its next step:
+    support above chance, then pruning) or ``room`` (the paper's test, and at most one macro per
+    room)."""
+    subgoal: SubgoalKind = "approach"
+    """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
+    paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
+    as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
+    ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
+    (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
+    whose band is empty."""
+    candidate_order: CandidateOrder = "nearest"
+    """The order in which a peak's candidate subgoals meet the filter: most supported first (the
+    paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
+    distance of the cluster's centre). With the ``room`` filter it picks which candidate becomes
+    a room's one macro."""
+    subgoal_initiation: Initiation = "room"
+    """Where a macro with a band subgoal may start: wherever its subgoal does not hold
+    (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``: the
+    hand-coded doorway macros' initiation set), or only outside it (``outside``: a macro that
+    takes the robot *into* the room)."""
+    subgoal_radius_scale: float = 0.25
+    """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
+    ``√cluster_threshold`` (the paper's cluster: 1)."""
+    auto: AutoFilterConfig = field(default_factory=AutoFilterConfig)
+    """The ``auto`` filter's parameters (read only when ``filter = "auto"``)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "filter", filter_named(self.filter).name)
+        check_choice("subgoal", self.subgoal, SubgoalKind)
+        check_choice("candidate_order", self.candidate_order, CandidateOrder)
+        check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
+        for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
+            check_number(name, getattr(self, name), 0.0, low_open=True)
+        check_integer("k", self.k, 1, MAX_TRAJECTORIES)
+        check_integer("max_macros", self.max_macros, 1, MAX_MACROS)
+        check_integer("edge_steps", self.edge_steps, 0, _MAX_STEPS)
+        check_number("min_support", self.min_support, 0.0, 1.0)
+        check_number("peak_threshold", self.peak_threshold)
+        if not isinstance(self.auto, AutoFilterConfig):
+            raise ConfigError("auto", self.auto, "must be an AutoFilterConfig")
+
+
+PAPER_DISCOVERY: dict[str, Any] = {
+    "subgoal": "cluster",
+    "subgoal_initiation": "anywhere",
+    "filter": "paper",
+    "k": 10,
+    "candidate_order": "support",
+    "subgoal_radius_scale": 1.0,
+}
+"""The paper's subgoal kind, initiation, filter, trajectories looked at, candidate order and band
+radius (``DiscoveryConfig(**PAPER_DISCOVERY)``)."""

@@ -1,0 +1,119 @@
+"""``LearningConfig``: the parameters of Macro Q-learning, with their units and their checks.
+
+The defaults are the configuration measured best (``docs/results/``); the paper's configuration
+of the macros is :data:`PAPER_LEARNING` (what the ``acquire-paper`` and ``doorway-paper`` kinds
+run). ``docs/design.md`` says why each default is what it is.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
+from acquire_pymunk.learning.kernels.records import MacroValues
+from acquire_pymunk.learning.options import DoorwayInitiation
+from acquire_pymunk.learning.tiles import MacroFeatures, MainFeatures
+
+__all__ = ["MAX_MACRO_REPLAY", "MAX_MACRO_TIMEOUT", "PAPER_LEARNING", "LearningConfig"]
+
+MAX_MACRO_TIMEOUT = 1_000_000
+"""Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
+MAX_MACRO_REPLAY = 16
+"""At most this many replayed transitions per step (``LearningConfig.macro_replay``): the random
+stream keeps enough draws buffered for one step (``rng.MARGIN``)."""
+MAX_REPLAY_MEMORY = 10_000_000
+"""Most transitions the replay memory may hold."""
+
+
+@dataclass(frozen=True)
+class LearningConfig:
+    """Parameters of Macro Q-learning: step sizes per active feature, discounts per primitive
+    step, values in units of reward (food)."""
+
+    alpha: float = 0.05
+    """Effective step size of the main values, split over the active tilings (α/n per weight)."""
+    gamma: float = 0.99
+    """Discount per primitive step."""
+    epsilon: float = 0.1
+    """Probability of a uniformly random choice among primitives and available macros."""
+    initial_value: float = 1.0
+    """Q(s, a) before learning, for primitives and for new macros' main values. The paper starts
+    at 0, but then a tile-coded learner stalls (one action's first positive value generalises
+    everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
+    untried action looks better than a tried one) yet below the value of a good policy (≈ 3)."""
+    macro_alpha: float = 0.2
+    """Effective step size of the macros' own values (the paper gives none; 0.2 learnt the
+    doorway macros' policies faster than 0.05)."""
+    macro_timeout: int = 100
+    """A running macro ends after this many primitive steps."""
+    macro_gamma: float = 0.99
+    """Discount per step of the macros' own values, in their pseudo-reward task (the paper has
+    one discount for both; 0.95 made the doorway macros' policies worse)."""
+    macro_off_policy: bool = True
+    """Every macro learns from every primitive transition (else only the running one)."""
+    doorway_radius: float = 1.5
+    """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
+    (half the paper's 3 ft opening)."""
+    doorway_initiation: DoorwayInitiation = "room"
+    """Where a hand-coded doorway macro of room r may start: inside r (the earlier macro work's
+    "go to the doorway"), or outside r (``outside``: "enter room r", ending at its doorway)."""
+    interruption: bool = False
+    """End a running macro early where another choice's main value beats its own by more than
+    ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update (if any)
+    then bootstraps from there, as at a timeout. Off in the paper and by default: with learnt
+    policies on the joint tiling, macros run to their end do better."""
+    interruption_margin: float = 0.05
+    """How much better another choice must be to interrupt (value units, ≥ 0)."""
+    macro_values: MacroValues = "intra_option"
+    """How the macros' main values ``Q(s, m)`` learn: from each finished run of the macro
+    (``smdp``, the paper's eq. 1), on every step whose primitive the macro's own greedy policy
+    would have taken (``intra_option``, Sutton, Precup & Singh 1998), or both."""
+    main_features: MainFeatures = "paper"
+    """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
+    ``doorless``, without door distance and bearing (a world in which the learner must find the
+    doorway from its sonars; the macros' own values still see the door)."""
+    macro_features: MacroFeatures = "joint"
+    """The macros' own tile coding (``tiles.MACRO_FEATURES``): a door tiling and a sonar tiling,
+    summed (``split``, the paper's reading), or one tiling over the door's distance and bearing,
+    speed, turn rate and the sonar ahead (``joint``), whose learnt policies reach their subgoal
+    sooner."""
+    macro_replay: int = 4
+    """Experience replay of the macros' own values (Lin 1992): every step, this many stored
+    transitions, drawn uniformly from the last ``macro_replay_memory``, get the macros' one-step
+    update again, each with its subgoal tests redone in its ``s'`` (so a macro created later
+    learns from them too). 0 (the paper's): none."""
+    macro_replay_memory: int = 10_000
+    """How many of the latest transitions the replay draws from (steps)."""
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "macro_alpha"):
+            check_number(name, getattr(self, name), 0.0, 1.0, low_open=True)
+        for name in ("gamma", "macro_gamma", "epsilon"):
+            check_number(name, getattr(self, name), 0.0, 1.0)
+        check_number("initial_value", self.initial_value)
+        check_number("doorway_radius", self.doorway_radius, 0.0, low_open=True)
+        check_number("interruption_margin", self.interruption_margin, 0.0)
+        check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)
+        check_integer("macro_replay", self.macro_replay, 0, MAX_MACRO_REPLAY)
+        check_integer("macro_replay_memory", self.macro_replay_memory, 1, MAX_REPLAY_MEMORY)
+        for name in ("macro_off_policy", "interruption"):
+            check_flag(name, getattr(self, name))
+        check_choice("doorway_initiation", self.doorway_initiation, DoorwayInitiation)
+        check_choice("macro_values", self.macro_values, MacroValues)
+        check_choice("main_features", self.main_features, MainFeatures)
+        check_choice("macro_features", self.macro_features, MacroFeatures)
+
+
+PAPER_LEARNING: dict[str, Any] = {
+    "macro_values": "smdp",
+    "interruption": False,
+    "interruption_margin": 0.0,
+    "macro_timeout": 100,
+    "macro_gamma": 0.99,
+    "doorway_initiation": "room",
+    "macro_features": "split",
+    "macro_replay": 0,
+}
+"""The paper's configuration of the macros, where the defaults differ or might: SMDP values only
+at a macro's end, no interruption, the two summed macro tilings, no replay."""

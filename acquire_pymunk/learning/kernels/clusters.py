@@ -1,0 +1,181 @@
+"""Adaptive k-means in compiled code (MacQueen's rule) over a hashed grid of its centres.
+
+The nearest-centre search looks only at the centres in the query's grid cell and its neighbours.
+Cells are a little wider than ``sqrt(threshold)`` along the grid's dimensions, so every centre
+within the threshold lies in a neighbouring cell; those get NumPy's exact distance, so the
+decision is the full scan's (``nearest_centre``; tested), at a cost that follows the local density,
+not the number of clusters.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from acquire_pymunk._compiled import kernel
+from acquire_pymunk.learning.kernels.tiles import MIX_A
+
+__all__ = [
+    "GRID_BUCKETS",
+    "cluster_update",
+    "grid_nearest",
+    "grid_rebuild",
+    "nearest_centre",
+    "row_distance",
+]
+
+GRID_BUCKETS = 4096
+"""Hash buckets of the cluster grid (a power of two)."""
+_GRID_MASK = np.uint64(GRID_BUCKETS - 1)
+_S31 = np.uint64(31)
+
+
+@kernel
+def row_distance(centres, j, x):
+    """``np.square(centres[j] - x).sum()``, added as NumPy does (pairwise over 8 lanes)."""
+    dim = x.shape[0]
+    if dim < 8:
+        res = 0.0
+        for k in range(dim):
+            d = centres[j, k] - x[k]
+            res += d * d
+        return res
+    d0, d1 = centres[j, 0] - x[0], centres[j, 1] - x[1]
+    d2, d3 = centres[j, 2] - x[2], centres[j, 3] - x[3]
+    d4, d5 = centres[j, 4] - x[4], centres[j, 5] - x[5]
+    d6, d7 = centres[j, 6] - x[6], centres[j, 7] - x[7]
+    r0, r1, r2, r3 = d0 * d0, d1 * d1, d2 * d2, d3 * d3
+    r4, r5, r6, r7 = d4 * d4, d5 * d5, d6 * d6, d7 * d7
+    i = 8
+    while i + 8 <= dim:
+        e = centres[j, i] - x[i]
+        r0 += e * e
+        e = centres[j, i + 1] - x[i + 1]
+        r1 += e * e
+        e = centres[j, i + 2] - x[i + 2]
+        r2 += e * e
+        e = centres[j, i + 3] - x[i + 3]
+        r3 += e * e
+        e = centres[j, i + 4] - x[i + 4]
+        r4 += e * e
+        e = centres[j, i + 5] - x[i + 5]
+        r5 += e * e
+        e = centres[j, i + 6] - x[i + 6]
+        r6 += e * e
+        e = centres[j, i + 7] - x[i + 7]
+        r7 += e * e
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < dim:
+        e = centres[j, i] - x[i]
+        res += e * e
+        i += 1
+    return res
+
+
+@kernel
+def _bucket(q):
+    """Hash bucket of integer cell coordinates ``q``."""
+    z = np.uint64(0x9E3779B97F4A7C15)
+    for g in range(q.shape[0]):
+        z = (z ^ np.uint64(q[g] + 0x40000000)) * MIX_A
+        z = z ^ (z >> _S31)
+    return np.int64(z & _GRID_MASK)
+
+
+@kernel
+def _cell(v, grid_dims, inv_cell, q):
+    for g in range(grid_dims.shape[0]):
+        q[g] = np.int64(np.floor(v[grid_dims[g]] * inv_cell))
+    return q
+
+
+@kernel
+def _link(j, b, head, links):
+    links[0, j] = head[b]
+    links[1, j] = -1
+    if head[b] >= 0:
+        links[1, head[b]] = j
+    head[b] = j
+    links[2, j] = b
+
+
+@kernel
+def _unlink(j, head, links):
+    p, n = links[1, j], links[0, j]
+    if p >= 0:
+        links[0, p] = n
+    else:
+        head[links[2, j]] = n
+    if n >= 0:
+        links[1, n] = p
+
+
+@kernel
+def grid_rebuild(centres, n, grid_dims, inv_cell, head, links, q):
+    """Index centres ``0..n-1`` in the grid from scratch."""
+    head[:] = -1
+    for j in range(n):
+        _link(j, _bucket(_cell(centres[j], grid_dims, inv_cell, q[0])), head, links)
+
+
+@kernel
+def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q):
+    """The nearest centre among those in ``x``'s grid cell and its neighbours, ``(j, d2)``: the
+    first (lowest-index) of the smallest, as ``nearest_centre``. A farther nearest centre does
+    not matter: ``x`` then founds a cluster either way."""
+    base = _cell(x, grid_dims, inv_cell, q[0])
+    probe = q[1]
+    n_g = grid_dims.shape[0]
+    best_j = -1
+    best = np.inf
+    for c in range(3**n_g):
+        r = c
+        for g in range(n_g):
+            probe[g] = base[g] + (r % 3) - 1
+            r //= 3
+        j = head[_bucket(probe)]
+        while j >= 0:
+            d = row_distance(centres, j, x)
+            if d < best or (d == best and j < best_j):
+                best = d
+                best_j = j
+            j = links[0, j]
+    return best_j, best
+
+
+@kernel
+def nearest_centre(centres, n, x):
+    """The nearest of centres ``0..n-1`` to ``x`` over all of them (the first of the smallest),
+    with its squared distance; ``(-1, inf)`` for ``n == 0``."""
+    best_j = -1
+    best = np.inf
+    for j in range(n):
+        d = row_distance(centres, j, x)
+        if d < best:
+            best = d
+            best_j = j
+    return best_j, best
+
+
+@kernel
+def cluster_update(centres, counts, n, x, j_near, d_near, threshold, grid_dims, inv_cell, head,
+                   links, q):  # fmt: skip
+    """MacQueen's rule for ``x``, whose nearest centre is ``j_near`` at squared distance
+    ``d_near``: within ``threshold`` it joins that cluster, whose centre moves to the running mean
+    ``c += (x − c) / count``; otherwise ``x`` founds cluster ``n``. Keeps the grid index current.
+    Returns ``(cluster, number of clusters)``."""
+    if d_near <= threshold:
+        counts[j_near] += 1
+        cnt = counts[j_near]
+        for k in range(x.shape[0]):
+            centres[j_near, k] += (x[k] - centres[j_near, k]) / cnt
+        b = _bucket(_cell(centres[j_near], grid_dims, inv_cell, q[0]))
+        if b != links[2, j_near]:  # the centre moved to another cell
+            _unlink(j_near, head, links)
+            _link(j_near, b, head, links)
+        return j_near, n
+    for k in range(x.shape[0]):
+        centres[n, k] = x[k]
+    counts[n] = 1
+    _link(n, _bucket(_cell(x, grid_dims, inv_cell, q[0])), head, links)
+    return n, n + 1

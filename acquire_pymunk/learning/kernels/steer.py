@@ -1,0 +1,48 @@
+"""The scripted forager's controller in compiled code: steer to a target at a given bearing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from acquire_pymunk._compiled import kernel
+
+__all__ = ["steer"]
+
+FRICTION_KEEP = 0.9
+"""1 − μ: the controller's one-step forecast of the speeds (the paper's friction)."""
+ANGULAR = np.array([0.0, -0.15, -0.10, -0.05, 0.05, 0.10, 0.15])
+ANGULAR_ACTIONS = np.array([0, 7, 8, 9, 10, 11, 12])
+"""The angular accelerations and their actions (the paper's action order), "none" first."""
+
+
+@kernel
+def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
+    """A proportional controller that steers to a target at egocentric ``bearing``
+    (radians, positive to the left), given the turn rate ``omega`` and speed ``v``: it turns
+    until the target is ahead, then accelerates to ``cruise_speed``, less when the target
+    is off to the side, at most 0.1 ft/step when the wall ``ahead`` is nearer than 1.2 ft
+    (``ahead`` < 0: no sonar ahead). Returns the primitive action (the paper's order)."""
+    if abs(bearing) > 2.5 and omega != 0.0:  # behind: keep turning the way we already turn
+        bearing = math.copysign(abs(bearing), omega)
+    want_omega = min(max(turn_gain * bearing, -0.35), 0.35)
+    # the angular acceleration whose next θ̇ comes closest to the one wanted
+    k = 0
+    best = abs(FRICTION_KEEP * omega + ANGULAR[0] - want_omega)
+    for j in range(1, ANGULAR.shape[0]):
+        err = abs(FRICTION_KEEP * omega + ANGULAR[j] - want_omega)
+        if err < best:
+            k, best = j, err
+    # math.pow, not **: the same correctly rounded pow as CPython's float ** 4
+    want_v = cruise_speed * math.pow(max(0.0, math.cos(bearing)), 4.0)
+    if 0.0 <= ahead < 1.2:
+        want_v = min(want_v, 0.1)
+    if best > 0.02 or abs(bearing) > 0.6:
+        return ANGULAR_ACTIONS[k]
+    dv = want_v - FRICTION_KEEP * v
+    if dv > 0.025:
+        return 4 if dv < 0.075 else (5 if dv < 0.125 else 6)
+    if dv < -0.025:
+        return 3 if dv > -0.075 else (2 if dv > -0.125 else 1)
+    return 0

@@ -1,0 +1,118 @@
+"""Linear action values in compiled code: sums over the active features and TD updates.
+
+The sums add in NumPy's orders, so that the numbers are those the NumPy code of earlier versions
+gave (the golden digests pin them): an axis-0 sum adds the rows in sequence from the first; a 1-D
+sum is sequential from 0.0 below 8 terms and pairwise over 8 lanes from 8 on (``column_sum``).
+"""
+
+from __future__ import annotations
+
+from acquire_pymunk._compiled import kernel
+
+__all__ = [
+    "add_to_column",
+    "bank_learn",
+    "bank_values",
+    "column_sum",
+    "row_sums",
+    "touch_rows",
+]
+
+
+@kernel
+def row_sums(w, idx, n, out):
+    """``w[idx, :n].sum(axis=0)``: every action's value, the first row then the others in order."""
+    first = idx[0]
+    for j in range(n):
+        out[j] = w[first, j]
+    for k in range(1, idx.shape[0]):
+        r = idx[k]
+        for j in range(n):
+            out[j] += w[r, j]
+    return out
+
+
+@kernel
+def column_sum(w, rows, col):
+    """``Σ_k w[rows[k], col]``: one action's value, added as NumPy adds a 1-D array."""
+    n = rows.shape[0]
+    if n < 8:
+        res = 0.0
+        for k in range(n):
+            res += w[rows[k], col]
+        return res
+    r0, r1, r2, r3 = w[rows[0], col], w[rows[1], col], w[rows[2], col], w[rows[3], col]
+    r4, r5, r6, r7 = w[rows[4], col], w[rows[5], col], w[rows[6], col], w[rows[7], col]
+    i = 8
+    while i + 8 <= n:
+        r0 += w[rows[i], col]
+        r1 += w[rows[i + 1], col]
+        r2 += w[rows[i + 2], col]
+        r3 += w[rows[i + 3], col]
+        r4 += w[rows[i + 4], col]
+        r5 += w[rows[i + 5], col]
+        r6 += w[rows[i + 6], col]
+        r7 += w[rows[i + 7], col]
+        i += 8
+    res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+    while i < n:
+        res += w[rows[i], col]
+        i += 1
+    return res
+
+
+@kernel
+def add_to_column(w, rows, col, delta):
+    """The TD update of one action: ``w[rows, col] += delta`` (delta = α/n · TD error)."""
+    for k in range(rows.shape[0]):
+        w[rows[k], col] += delta
+
+
+@kernel
+def touch_rows(w, touched, column_init, rows, ncol):
+    """Give the rows not yet used their columns' initial weights (values start lazily)."""
+    for k in range(rows.shape[0]):
+        r = rows[k]
+        if not touched[r]:
+            for j in range(ncol):
+                w[r, j] = column_init[j]
+            touched[r] = 1
+
+
+@kernel
+def bank_values(w, idx, m, out):
+    """``w[:m, idx, :].sum(axis=1)``: the own values of macros ``0..m-1``, ``(m, primitives)``."""
+    n_a = w.shape[2]
+    first = idx[0]
+    for b in range(m):
+        for a in range(n_a):
+            out[b, a] = w[b, first, a]
+        for k in range(1, idx.shape[0]):
+            r = idx[k]
+            for a in range(n_a):
+                out[b, a] += w[b, r, a]
+    return out
+
+
+@kernel
+def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
+    """One-step Q-learning of macros ``first..last-1``'s own values on ``(s, a, s')``:
+    ``Q_m(s, a) += α_m/n [ρ_m + γ_m (1 − ρ_m) max_b Q_m(s', b) − Q_m(s, a)]``, with the
+    pseudo-reward ``ρ_m = 1`` where ``m``'s subgoal holds in ``s'`` (then terminal). Each current
+    value is the sum of the active weights in order from 0."""
+    n_a = values_next.shape[1]
+    for b in range(first, last):
+        if reached[b]:
+            target = 1.0
+        else:
+            best = values_next[b, 0]
+            for a in range(1, n_a):
+                if values_next[b, a] > best:
+                    best = values_next[b, a]
+            target = gamma * best
+        current = 0.0
+        for k in range(idx.shape[0]):
+            current += w[b, idx[k], action]
+        delta = step * (target - current)
+        for k in range(idx.shape[0]):
+            w[b, idx[k], action] += delta

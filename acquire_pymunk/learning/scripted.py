@@ -1,0 +1,71 @@
+"""``ScriptedForager``: a hand-written controller with no learning, the ceiling on the plots."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from acquire_pymunk.learning.kernels.steer import steer
+from acquire_pymunk.learning.options import MacroRecord
+
+__all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager"]
+
+TURN_GAIN = 0.5
+"""The controller's desired angular velocity per radian of bearing error (1/step)."""
+CRUISE_SPEED = 0.45
+"""The controller's speed when its target is straight ahead (ft/step)."""
+
+
+@dataclass
+class ScriptedForager:
+    """Steer to the food when it is in the robot's room, else to the nearest doorway; no learning.
+
+    A proportional controller on the bearing (``kernels.steer.steer``): it turns until the target
+    is ahead, then accelerates to a cruising speed that drops when the target is off to the side
+    or a wall is close ahead.
+
+    Args:
+        names: the observation's entry names.
+        turn_gain: desired angular velocity per radian of bearing error.
+        cruise_speed: speed when the target is straight ahead, ft/step.
+        ahead_sonar: the sonar that says a wall is close ahead (default ``sonar_0`` where the
+            robot has one; with none, the controller does not slow down for walls).
+    """
+
+    names: tuple[str, ...]
+    turn_gain: float = TURN_GAIN
+    cruise_speed: float = CRUISE_SPEED
+    ahead_sonar: str | None = None
+    macros: list[MacroRecord] = field(default_factory=list)
+    running_macro: int = -1
+
+    def __post_init__(self) -> None:
+        n = self.names
+        self._i = {k: n.index(k) for k in (
+            "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
+            "angular_velocity", "food_distance", "food_eaten_in_room",
+        )}  # fmt: skip
+        ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
+        self._ahead = n.index(ahead) if ahead is not None else -1
+
+    def seed(self, seed: np.random.SeedSequence | int) -> None:
+        """Nothing to seed: the controller is deterministic."""
+
+    def start(self, obs: np.ndarray) -> int:
+        """First action."""
+        return self._act(obs)
+
+    def step(self, reward: float, obs: np.ndarray) -> int:
+        """Next action (no learning)."""
+        return self._act(obs)
+
+    def _act(self, obs: np.ndarray) -> int:
+        i = self._i
+        if obs[i["food_visible"]] > 0.5 and obs[i["food_eaten_in_room"]] < 0.5:
+            bearing = obs[i["food_bearing"]]
+        else:  # the food is in another room (maybe visible through the wall): the doorway first
+            bearing = obs[i["door_bearing"]]
+        ahead = float(obs[self._ahead]) if self._ahead >= 0 else -1.0
+        return int(steer(float(bearing), float(obs[i["angular_velocity"]]),
+                         float(obs[i["speed"]]), ahead, self.turn_gain, self.cruise_speed))  # fmt: skip
