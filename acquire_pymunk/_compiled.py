@@ -20,6 +20,7 @@ import hashlib
 import inspect
 import logging
 import os
+import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
@@ -70,7 +71,25 @@ def _find_cache_dir() -> Path | None:
             return None
         base = Path(home) / "acquire_pymunk"
     folder = base / f"kernels-{_digest()}"
-    return folder if _writable(folder) else None
+    if not _writable(folder):
+        return None
+    _prune(base, folder)
+    return folder
+
+
+KEEP = 8
+"""Cache folders kept: those of the sources' latest versions (an edit makes a new one)."""
+
+
+def _prune(base: Path, current: Path) -> None:
+    """Mark ``current`` as used and remove all but the :data:`KEEP` most recently used."""
+    try:
+        os.utime(current)
+        folders = sorted(base.glob("kernels-*"), key=lambda p: p.stat().st_mtime, reverse=True)
+        for old in folders[KEEP:]:
+            shutil.rmtree(old, ignore_errors=True)
+    except OSError:  # another process pruned first
+        pass
 
 
 _CACHE_DIR = _find_cache_dir()

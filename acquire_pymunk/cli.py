@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -106,117 +105,6 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     else:
         save_animation(env, traj, out, title, max_frames=args.frames)
     print(f"{len(traj.eaten_at)} food eaten in {args.steps} steps; wrote {out}")
-    return 0
-
-
-def _experiment_config(args: argparse.Namespace):
-    from dataclasses import replace
-
-    from acquire_pymunk.experiments.config import (
-        ExperimentConfig,
-        config_from_toml,
-        parse_overrides,
-        preset,
-        with_overrides,
-    )
-
-    sets = parse_overrides(args.set or [])
-    if args.filter and "filter" in sets and sets["filter"] != args.filter:
-        raise ConfigError(
-            "--set filter",
-            sets["filter"],
-            f"contradicts --filter {args.filter}; give the filter once",
-        )
-    if args.config and args.preset:
-        raise ConfigError("--config", args.config, "give --config or --preset, not both")
-    if args.config:
-        config = config_from_toml(args.config)
-    else:
-        config = preset(args.preset) if args.preset else ExperimentConfig()
-    changes = {
-        key: value
-        for key, value in (
-            ("scenario", args.scenario),
-            ("backend", args.backend),
-            ("agents", tuple(args.agent) if args.agent else None),
-            ("runs", args.runs),
-            ("steps", args.steps),
-            ("seed", args.seed),
-            ("curve_stride", args.curve_stride),
-        )
-        if value is not None
-    }
-    if changes:
-        config = replace(config, **changes)
-    items = list(args.set or [])
-    if args.filter and "filter" not in sets:
-        items.append(f"filter={args.filter}")
-    return with_overrides(config, items)
-
-
-def _cmd_agents(args: argparse.Namespace) -> int:
-    from acquire_pymunk.experiments.agent_file import agent_file_text, resolve_agent
-    from acquire_pymunk.experiments.registry import AGENT_KINDS
-    from acquire_pymunk.plugins import load_plugins
-
-    if args.agents_command == "show":
-        text = agent_file_text(resolve_agent(args.kind))
-        if args.output:
-            path = Path(args.output)
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_text(text, encoding="utf-8")
-            print(f"wrote {path}")
-        else:
-            print(text, end="")
-        return 0
-    load_plugins()
-    for name, kind in AGENT_KINDS.items():
-        print(f"{name:<22} {kind.agent:<10} {kind.description}")
-    return 0
-
-
-def _cmd_run(args: argparse.Namespace) -> int:
-    from acquire_pymunk.experiments.folder import check_out_dir
-    from acquire_pymunk.experiments.report import write_report
-    from acquire_pymunk.experiments.runner import DaskExecutor, LocalExecutor, run_experiment
-
-    config = _experiment_config(args)  # every check happens before anything runs
-    out = check_out_dir(args.out)
-    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if scheduler:
-        executor = DaskExecutor(scheduler, timeout=args.connect_timeout)
-    else:
-        executor = LocalExecutor(args.workers)
-    log.info(
-        "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
-        config.runs, config.steps, list(config.names), config.scenario,
-        config.backend.value, out,
-    )  # fmt: skip
-    try:
-        results = run_experiment(
-            config, out, executor, force=args.force, command_line=["acquire-pymunk", *args.argv]
-        )
-    except KeyboardInterrupt:
-        kept = len(list((out / "runs").glob("*.npz"))) if (out / "runs").is_dir() else 0
-        print(
-            f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
-            "run the same command again to resume",
-            file=sys.stderr,
-        )
-        return 130
-    finally:
-        executor.close()
-    print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
-    if not args.no_plot:
-        report = write_report(out, log_scale=args.log)
-        print(f"figures, tables and {report} written")
-    return 0
-
-
-def _cmd_plot(args: argparse.Namespace) -> int:
-    from acquire_pymunk.experiments.report import write_report
-
-    print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
     return 0
 
 
@@ -327,6 +215,8 @@ def _world_parsers(sub, common: dict) -> None:
 
 
 def _agents_parsers(sub, common: dict) -> None:
+    from acquire_pymunk.experiments import commands
+
     ag = sub.add_parser("agents", help="the agent kinds, and a kind as an agent file", **common)
     ags = ag.add_subparsers(dest="agents_command", parser_class=_Parser)
     p = ags.add_parser("list", help="every registered kind (the default)", **common)
@@ -335,10 +225,11 @@ def _agents_parsers(sub, common: dict) -> None:
     )
     p.add_argument("kind", help="a registered kind, or an agent file to resolve")
     p.add_argument("-o", "--output", metavar="FILE.toml", help="write it here, not to stdout")
-    ag.set_defaults(func=_cmd_agents, agents_command="list")
+    ag.set_defaults(func=commands.cmd_agents, agents_command="list")
 
 
 def _run_parser(sub, common: dict) -> None:
+    from acquire_pymunk.experiments import commands
     from acquire_pymunk.experiments.config import PRESETS
 
     p = sub.add_parser(
@@ -378,13 +269,13 @@ def _run_parser(sub, common: dict) -> None:
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
-    p.set_defaults(func=_cmd_run)
+    p.set_defaults(func=commands.cmd_run)
     p = sub.add_parser(
         "plot", help="Figure 2, report.md and the CSV tables of an experiment folder", **common
     )
     p.add_argument("dir", metavar="DIR", help="the experiment folder")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
-    p.set_defaults(func=_cmd_plot)
+    p.set_defaults(func=commands.cmd_plot)
 
 
 def build_parser() -> argparse.ArgumentParser:

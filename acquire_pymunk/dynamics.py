@@ -1,4 +1,4 @@
-"""The robot's equations of motion (paper §3.1, SPEC §3) as pure functions.
+"""The robot's equations of motion (paper §3.1; ``docs/design.md``, "Dynamics") as pure functions.
 
 One step from ``(x, y, θ, v, θ̇)`` with action ``(a, θ̈)``:
 
@@ -67,7 +67,7 @@ class DynamicsParams:
     """Parameters of the equations of motion.
 
     The action set is derived: index 0 is "no acceleration", then one action per linear acceleration,
-    then one per angular acceleration (SPEC §3 order).
+    then one per angular acceleration (the action order of ``docs/design.md``).
     """
 
     friction: float = 0.1

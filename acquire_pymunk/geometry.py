@@ -1,6 +1,6 @@
 """Plane geometry of the world: wall segments derived from rooms and doors, and exact queries.
 
-Walls are zero-thickness segments (SPEC §2). They are never written in a scenario file: they are the
+Walls are zero-thickness segments. They are never written in a scenario file: they are the
 boundaries of the rooms, merged where two rooms share a wall, with the door openings cut out.
 
 The point–segment distance uses the clamped projection onto the segment (closest point

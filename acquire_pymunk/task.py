@@ -1,4 +1,4 @@
-"""The foraging task: food, reward and the robot's egocentric sensors (SPEC §2, §5).
+"""The foraging task: food, reward and the robot's egocentric sensors (``docs/design.md``).
 
 The task sits on a :class:`~acquire_pymunk.backends.Simulator` and knows nothing of its physics: the
 sonars are the simulator's ray casts (Pymunk segment queries on the Pymunk backend).
@@ -72,7 +72,7 @@ class SensorBlock:
 
 @dataclass(frozen=True)
 class ObservationLayout:
-    """The observation, written once: its sensor blocks, in order (SPEC §5).
+    """The observation, written once: its sensor blocks, in order (``docs/design.md``, "Observation").
 
     Names, bounds and every block's offset derive from :attr:`blocks`; the task writes each block
     at its offset (:meth:`ForagingTask.observe`).
@@ -141,7 +141,7 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
 
 
 def observation_names(scenario: Scenario) -> tuple[str, ...]:
-    """Names of the observation entries, in order (SPEC §5).
+    """Names of the observation entries, in order (``docs/design.md``, "Observation").
 
     >>> from acquire_pymunk import load_scenario
     >>> observation_names(load_scenario("two_rooms"))[:7]

@@ -68,7 +68,7 @@ def test_collision_reverts_position_and_zeroes_speeds(sim):
 
 
 def test_touching_is_not_overlapping(sim):
-    # distance exactly equal to the radius is allowed (SPEC: overlap is distance < radius)
+    # distance exactly equal to the radius is allowed (the revert rule: overlap is distance < radius)
     sim.reset(RobotState(5.0, 1.0, 3 * math.pi / 2, 0.5, 0.0))
     assert not sim.step(0)
     assert sim.state.y == 0.5

@@ -1,4 +1,4 @@
-"""The equations of motion: action order, closed forms and invariants (SPEC §3)."""
+"""The equations of motion: action order, closed forms and invariants (docs/design.md)."""
 
 import math
 

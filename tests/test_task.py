@@ -1,4 +1,4 @@
-"""Sensors, food and reward, checked against answers computed by hand at chosen poses (SPEC §2, §5)."""
+"""Sensors, food and reward, checked against answers computed by hand at chosen poses (docs/design.md)."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ __all__ = ["AnalyticSimulator"]
 
 
 class AnalyticSimulator:
-    """SPEC §3 dynamics with exact point–segment distances and ray–segment intersections.
+    """The dynamics (``dynamics``) with exact point–segment distances and ray–segment intersections.
 
     Args:
         scenario: the world.

@@ -16,7 +16,7 @@ __all__ = ["Simulator", "check_state", "start_state"]
 
 @runtime_checkable
 class Simulator(Protocol):
-    """A robot world that steps the SPEC §3 dynamics and casts sensor rays.
+    """A robot world that steps the dynamics (``dynamics``) and casts sensor rays.
 
     The true state is for the task and for analysis; an agent sees only the task's observation.
     """

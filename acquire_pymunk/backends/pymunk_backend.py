@@ -39,7 +39,7 @@ ROBOT_CATEGORY = 0b10
 
 
 class PymunkSimulator:
-    """SPEC §3 dynamics integrated by Pymunk.
+    """The dynamics (``dynamics``) integrated by Pymunk.
 
     Args:
         scenario: the world.
@@ -121,7 +121,7 @@ class PymunkSimulator:
         """Whether a robot disk at ``(x, y)`` overlaps a wall, by Pymunk's nearest-point query.
 
         Chipmunk returns a shape only when its distance is strictly below ``max_distance``: the
-        SPEC's "distance < radius" rule.
+        revert rule, "distance < radius".
         """
         return self.space.point_query_nearest((x, y), self._radius, self._walls_only) is not None
 

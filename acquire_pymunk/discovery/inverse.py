@@ -5,7 +5,7 @@ whose observation fell in that cluster (the simulator knows; the agent never see
 subgoal histogram is its cluster's; its centroid and the doorways it is near follow from it.
 
 **The subgoal's tiles** are those holding at least 10 % of its busiest tile's visits (so a stray visit
-does not count); Figure 2 left paints these. **Near a doorway** (SPEC §8: within 2.5 ft): the
+does not count); Figure 2 left paints these. **Near a doorway** (within 2.5 ft of its centre): the
 subgoal's tiles fall into connected regions (8-neighbour), and a doorway is near the subgoal when the
 visit-weighted centroid of one of those regions lies within 2.5 ft of the doorway's centre. A
 subgoal in one place is tested by its centroid, as the paper does; a subgoal with two places (the

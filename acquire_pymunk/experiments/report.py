@@ -126,6 +126,52 @@ def _provenance_line(folder: Folder) -> list[str]:
     ]
 
 
+def _split_lines(agent: str, partition, runs: list[RunResult], seeds) -> list[str]:
+    """The paper's split of one discovering agent's runs (Figure 2 right, in numbers)."""
+    near = partition.frequent_near_doorway
+    lines = [
+        f"## The paper's split of the {agent} runs",
+        "",
+        f"{agent} runs with a macro ending in a tile chosen ≥ {partition.threshold} times: "
+        f"{len(partition.frequent)} of {len(runs)}"
+        + ("" if math.isnan(near) else f" ({near:.0%} of those macros near a doorway)")
+        + ".",
+    ]
+    for name, group in (("frequent", partition.frequent), ("other", partition.other)):
+        if group:
+            st = summarise(np.array([r.total_reward for r in group]), _next(seeds))
+            last = np.mean([r.reward_per_10k(0.9) for r in group])
+            lines.append(
+                f"- {name}: total reward {_fmt(st.mean)} {_ci(st.ci)}, "
+                f"last-10% reward/10k {last:.1f}"
+            )
+    return [*lines, ""]
+
+
+def _header_lines(folder: Folder, by_agent: dict[str, list[RunResult]]) -> list[str]:
+    config, out = folder.config, folder.path
+    return [
+        f"# acQuire-macros experiment: {folder.scenario.name}, {config.backend.value} backend",
+        "",
+        "Reproduce with (into another folder: change `--out`):",
+        "",
+        "```sh",
+        command_for(out),
+        "```",
+        "",
+        *_provenance_line(folder),
+        "The agents (`config.toml` holds each one's whole configuration):",
+        "",
+        *_agents_list(config),
+        "",
+        f"{config.runs} runs x {config.steps:,} steps per agent; "
+        f"root seed {config.seed}; run k of every agent has the same seed. Finished runs: "
+        + ", ".join(f"{a} {len(rs)}/{config.runs}" for a, rs in by_agent.items())
+        + ".",
+        "",
+    ]
+
+
 def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     """Write the figures, ``report.md``, ``summary.json``, ``runs.csv`` and ``curves.csv``."""
     from acquire_pymunk.experiments.figures import fig2_left, fig2_right, partition_runs
@@ -146,28 +192,9 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     fig2_right(
         partitions, by_agent, kinds=kinds, log_scale=log_scale, scenario_name=scenario.name
     ).savefig(out / FIGURES[1], dpi=110)
-    pairs = len(by_agent) * (len(by_agent) - 1) // 2
     seeds = np.random.SeedSequence(config.seed, spawn_key=(_STATS_KEY,))
-    expected = config.runs
     lines = [
-        f"# acQuire-macros experiment: {scenario.name}, {config.backend.value} backend",
-        "",
-        "Reproduce with (into another folder: change `--out`):",
-        "",
-        "```sh",
-        command_for(out),
-        "```",
-        "",
-        *_provenance_line(folder),
-        "The agents (`config.toml` holds each one's whole configuration):",
-        "",
-        *_agents_list(config),
-        "",
-        f"{config.runs} runs x {config.steps:,} steps per agent; "
-        f"root seed {config.seed}; run k of every agent has the same seed. Finished runs: "
-        + ", ".join(f"{a} {len(rs)}/{expected}" for a, rs in by_agent.items())
-        + ".",
-        "",
+        *_header_lines(folder, by_agent),
         f"## Per agent ({CONFIDENCE:.0%} percentile-bootstrap CIs of the mean, 10,000 resamples)",
         "",
         *_agent_table(by_agent, scenario, seeds),
@@ -177,7 +204,7 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
         "that ended in their subgoal.",
         "",
     ]
-    if pairs:
+    if len(by_agent) > 1:
         lines += [
             "## Pairwise comparisons of total reward",
             "",
@@ -188,25 +215,7 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
             "",
         ]
     for agent, partition in partitions.items():
-        near = partition.frequent_near_doorway
-        runs = by_agent[agent]
-        lines += [
-            f"## The paper's split of the {agent} runs",
-            "",
-            f"{agent} runs with a macro ending in a tile chosen ≥ {partition.threshold} times: "
-            f"{len(partition.frequent)} of {len(runs)}"
-            + ("" if math.isnan(near) else f" ({near:.0%} of those macros near a doorway)")
-            + ".",
-        ]
-        for name, group in (("frequent", partition.frequent), ("other", partition.other)):
-            if group:
-                st = summarise(np.array([r.total_reward for r in group]), _next(seeds))
-                last = np.mean([r.reward_per_10k(0.9) for r in group])
-                lines.append(
-                    f"- {name}: total reward {_fmt(st.mean)} {_ci(st.ci)}, "
-                    f"last-10% reward/10k {last:.1f}"
-                )
-        lines.append("")
+        lines += _split_lines(agent, partition, by_agent[agent], seeds)
     lines += [
         "## Figure 2",
         "",

@@ -57,7 +57,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class RunResult:
-    """Everything one run records (SPEC §8)."""
+    """Everything one run records."""
 
     agent: str
     run: int

@@ -284,22 +284,25 @@ class MacroQAgent:
             q=np.zeros((2, 1), dtype=np.int64),
         )  # fmt: skip
 
-    def _prepare(self) -> tuple:
-        args = self._records()
-        self._rng.reserve()
-        if self._forced and self._state.ints[R.I_FORCE] < 0:
+    def _force_next(self) -> None:
+        if self._state.ints[R.I_FORCE] < 0:
             self._state.ints[R.I_FORCE] = self._forced.popleft()
-        return args
 
     def _step(self, reward: float, obs: np.ndarray, mode: int) -> int:
-        """One step of ``kernels.step.agent_step``."""
-        args = self._prepare()
-        return int(step_flat(obs, float(reward), mode, *args))
+        """One step of ``kernels.step.agent_step`` (the agent's hot path: kept lean)."""
+        args = self._flat or self._records()
+        self._rng.reserve()
+        if self._forced:
+            self._force_next()
+        return step_flat(obs, float(reward), mode, *args)
 
     def _act(self, obs: np.ndarray, mode: int) -> int:
         """A choice outside a learning step (``kernels.step.agent_act``)."""
-        args = self._prepare()
-        return int(act_flat(obs, mode, *args))
+        args = self._flat or self._records()
+        self._rng.reserve()
+        if self._forced:
+            self._force_next()
+        return act_flat(obs, mode, *args)
 
 
 class PrimitiveQAgent(MacroQAgent):

@@ -270,7 +270,7 @@ def paper_features(
     With ``see_door=False`` the first tiling leaves out door distance and bearing (it is then
     called ``room``): a learner that must find the doorway from its sonars (``MAIN_FEATURES``).
 
-    The paper gives no resolutions or ranges; these were chosen by measurement (README, "Learning").
+    The paper gives no resolutions or ranges; these were chosen by measurement (``docs/design.md``, "Tile coding").
     Sonars are clipped at ``sonar_cap`` feet (a wall farther than that does not matter for the next
     few steps). Resolutions are coarse: every tiling carries 7–10 variables, and finer tiles (3–5
     per sonar) made one-step-apart states share only ~4.5 of 10 tiles, so that nothing learnt in one

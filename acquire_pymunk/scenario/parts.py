@@ -1,6 +1,6 @@
 """The parts of a scenario: rooms, doors, robot, food and sensors, each validated at construction.
 
-The package's limits on worlds (``MAX_*``) live here; see the README's "Bad input".
+The package's limits on worlds (``MAX_*``) live here; the README's "Bad input" lists them.
 """
 
 from __future__ import annotations

@@ -24,6 +24,14 @@ __all__ = ["validate"]
 
 def validate(s: Scenario) -> None:
     """Check a whole world (raises ConfigError naming the field); called at construction."""
+    _check_parts(s)
+    _check_rooms(s)
+    _check_doors(s)
+    _check_connected(s)
+    _check_robot_and_food(s)
+
+
+def _check_parts(s: Scenario) -> None:
     if not isinstance(s.name, str) or not s.name:
         raise ConfigError("name", s.name, "must be a non-empty string")
     for fname, kind in (
@@ -36,6 +44,10 @@ def validate(s: Scenario) -> None:
             raise ConfigError(fname, getattr(s, fname), f"must be a {kind.__name__}")
     object.__setattr__(s, "rooms", tuple(s.rooms))
     object.__setattr__(s, "doors", tuple(s.doors))
+
+
+def _check_rooms(s: Scenario) -> None:
+    """Enough rooms, each big enough for the robot (and its food), uniquely named, apart."""
     if len(s.rooms) < 2:
         raise ConfigError(
             "rooms", len(s.rooms), "a world needs at least two rooms (food changes rooms)"
@@ -45,6 +57,7 @@ def validate(s: Scenario) -> None:
     diameter = 2.0 * s.robot.radius
     # random_point food keeps a robot diameter from the walls, so such rooms need two more
     need = 2.0 * diameter if s.food.respawn is RespawnRule.RANDOM_POINT else diameter
+    seen: set[str] = set()
     for i, room in enumerate(s.rooms):
         if min(room.width, room.height) <= need:
             why = (
@@ -57,11 +70,10 @@ def validate(s: Scenario) -> None:
                 room.name,
                 f"is {room.width:g} x {room.height:g} ft; {why} ({need:g} ft) in both x and y",
             )
-    seen: dict[str, int] = {}
     for i, room in enumerate(s.rooms):
         if room.name in seen:
             raise ConfigError(f"rooms[{i}].name", room.name, "room names must be unique")
-        seen[room.name] = i
+        seen.add(room.name)
     for i in range(len(s.rooms)):
         for j in range(i):
             if _overlap_area(s.rooms[i], s.rooms[j]) > 0.0:
@@ -70,10 +82,16 @@ def validate(s: Scenario) -> None:
                     s.rooms[i].name,
                     f"overlaps room {s.rooms[j].name!r} (rooms may share walls, not area)",
                 )
+
+
+def _check_doors(s: Scenario) -> None:
+    """Each door between known rooms, wide enough for the robot, apart from the others."""
+    names = {room.name for room in s.rooms}
     for i, door in enumerate(s.doors):
         for name in door.rooms:
-            if name not in seen:
+            if name not in names:
                 raise ConfigError(f"doors[{i}].rooms", list(door.rooms), f"unknown room {name!r}")
+    diameter = 2.0 * s.robot.radius
     openings = s.door_openings  # validates each door's place on its wall
     for i, (door, op) in enumerate(zip(s.doors, openings, strict=True)):
         if door.width <= diameter:
@@ -93,7 +111,11 @@ def validate(s: Scenario) -> None:
                 raise ConfigError(
                     f"doors[{i}].center", door.center, f"overlaps the opening of doors[{j}]"
                 )
-    _check_connected(s)
+
+
+def _check_robot_and_food(s: Scenario) -> None:
+    """No jump through a wall in one step; the robot starts clear of the walls; food inside."""
+    diameter = 2.0 * s.robot.radius
     if s.dynamics.max_speed >= diameter:
         raise ConfigError(
             "dynamics.max_speed",

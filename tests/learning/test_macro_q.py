@@ -1,4 +1,4 @@
-"""Macro Q-learning against updates computed by hand (paper eq. 1, SPEC §6).
+"""Macro Q-learning against updates computed by hand (paper eq. 1).
 
 A tiny world: the observation is ``(x, y)`` with x ∈ {0, 1, 2} and y ∈ {0, 1}, one tiling per
 variable (features x and 3 + y), two primitives, α = 0.5 (0.25 per weight), γ = 0.9. The agent's
@@ -21,7 +21,7 @@ from acquire_pymunk.learning import (
 )
 
 NAMES = ("x", "y")
-SPEC = FeatureSpec(
+TINY = FeatureSpec(
     (TilingSpec("x", ("x",), (1,), memory=3), TilingSpec("y", ("y",), (1,), memory=2)),
     discrete={"x": 3, "y": 2},
 )
@@ -44,8 +44,8 @@ def make_agent(subgoals=(), **cfg) -> MacroQAgent:
         2,
         config,
         list(subgoals),
-        SPEC,
-        SPEC,
+        TINY,
+        TINY,
         seed=0,
     )
 

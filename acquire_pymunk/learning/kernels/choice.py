@@ -35,7 +35,7 @@ def greedy(values, n, raw, rs, ties):
     return ties[draws.integers(raw, rs, k)]
 
 
-@kernel
+@kernel(inline="always")
 def _candidates(options, n_p, n_m, available):
     """The columns one may choose: every primitive, then the available macros; their count."""
     n_o = 0
@@ -49,7 +49,7 @@ def _candidates(options, n_p, n_m, available):
     return n_o
 
 
-@kernel
+@kernel(inline="always")
 def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_p, n_m, running):
     """The next primitive action: the running macro's greedy one, else ε-greedy over the
     primitives and the available macros (ties at random, a scripted choice first: ``I_FORCE``).

@@ -72,8 +72,8 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
     if kind == KIND_CLUSTER:
         reached = sg_i[SG_CLUSTER, m] == current
         return not reached, reached
-    if kind != KIND_BAND:
-        raise ValueError("unknown subgoal kind")  # MacroBank.add refuses one
+    if kind != KIND_BAND:  # never: MacroBank.add refuses any other kind (no raise in the
+        return False, False  # hot path: it would make every caller check for an exception)
     ri = sg_i[SG_ROOM_INDEX, m]
     in_room = ri < 0 or obs[ri] == sg_i[SG_ROOM, m]
     x = obs[sg_i[SG_VALUE_INDEX, m]]
@@ -87,7 +87,7 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
     return not reached, reached
 
 
-@kernel
+@kernel(inline="always")
 def macro_status(obs, current, sg_i, sg_f, n_m, status):
     """Every macro's ``subgoal_status`` in ``obs`` into ``status[0]`` (may start) and
     ``status[1]`` (reached)."""
@@ -95,7 +95,7 @@ def macro_status(obs, current, sg_i, sg_f, n_m, status):
         status[0, m], status[1, m] = subgoal_status(obs, current, sg_i, sg_f, m)
 
 
-@kernel
+@kernel(inline="always")
 def macro_ends(m, reached, age, timeout, interrupt, q_macro, best_next, margin, stats):
     """The termination rule of running macro ``m`` after ``age`` steps, in ``s'``: it ends in its
     subgoal or at the timeout; with interruption (Sutton, Singh, Precup & Ravindran 1998) also
@@ -107,14 +107,14 @@ def macro_ends(m, reached, age, timeout, interrupt, q_macro, best_next, margin, 
     return interrupt != 0 and best_next > q_macro + margin
 
 
-@kernel
+@kernel(inline="always")
 def record_start(m, si, stats):
     """Macro ``m`` starts: one more run in its record, and the event for the caller."""
     si[I_START] = m
     stats.ints[MS_EXECUTIONS, m] += 1
 
 
-@kernel
+@kernel(inline="always")
 def record_end(m, reached, si, stats):
     """Macro ``m`` ended, in its subgoal or not: its record and the event for the caller. The
     recent success rate is an exponential average, so early failures, while the macro's own
@@ -127,7 +127,7 @@ def record_end(m, reached, si, stats):
     stats.floats[MS_RECENT, m] = recent + RECENT_WEIGHT * ((1.0 if reached else 0.0) - recent)
 
 
-@kernel
+@kernel(inline="always")
 def smdp_update(w, touched, column_init, macro_phi, col, ncol, ret, age, gamma, best_next, step):
     """The paper's eq. 1 for the macro of column ``col``, started in ``s_t`` (features
     ``macro_phi``) and ended after ``n = age`` steps in ``s'``:
@@ -139,7 +139,7 @@ def smdp_update(w, touched, column_init, macro_phi, col, ncol, ret, age, gamma, 
     add_to_column(w, macro_phi, col, step * (target - current))
 
 
-@kernel
+@kernel(inline="always")
 def _greedy_takes(values, n, a):
     """Whether ``a`` is one of the greedy choices over ``values[:n]``."""
     va = values[a]
@@ -149,7 +149,7 @@ def _greedy_takes(values, n, a):
     return True
 
 
-@kernel
+@kernel(inline="always")
 def intra_option_update(w, phi, a, reward, gamma, step, n_p, n_m, could_start, reached, qm, q2,
                         best_next):  # fmt: skip
     """Intra-option learning of the macros' main values (Sutton, Precup & Singh 1998): on every
@@ -166,7 +166,7 @@ def intra_option_update(w, phi, a, reward, gamma, step, n_p, n_m, could_start, r
             add_to_column(w, phi, col, step * (reward + gamma * u - current))
 
 
-@kernel
+@kernel(inline="always")
 def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, replay_meta):
     """Store ``(s, a, s')`` in the macros' replay ring, over its oldest entry."""
     j = si[I_REPLAY_N] % replay_idx.shape[0]
@@ -178,7 +178,7 @@ def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, rep
     si[I_REPLAY_N] += 1
 
 
-@kernel
+@kernel(inline="always")
 def replay(bank_w, k, sg_i, sg_f, n_m, first, last, step, gamma, si, raw, rs, replay_idx,
            replay_obs, replay_meta, replay_status, replay_q):  # fmt: skip
     """Experience replay of the macros' own values (Lin 1992): ``k`` transitions drawn uniformly

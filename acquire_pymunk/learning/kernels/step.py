@@ -81,7 +81,7 @@ from acquire_pymunk.learning.kernels.values import (
 __all__ = ["agent_act", "agent_step"]
 
 
-@kernel
+@kernel(inline="always")
 def _nearest_cluster(obs, settings, clusters):
     """acQuire's clustering vector of ``obs`` and its nearest centre ``(j, d2)``."""
     c = clusters
@@ -91,7 +91,7 @@ def _nearest_cluster(obs, settings, clusters):
                         c.links, c.q)  # fmt: skip
 
 
-@kernel
+@kernel(inline="always")
 def _best(q2, n_p, n_m, available):
     """``max(max_b Q(s', b) over primitives, the best primitive)``: the max over the primitives
     and the macros available in ``s'``, and over the primitives alone."""
@@ -109,7 +109,7 @@ def _best(q2, n_p, n_m, available):
     return best_next, best_p
 
 
-@kernel
+@kernel(inline="always")
 def _observe(obs, cluster_mode, settings, si, values, coding, work, subgoals, clusters, n_m):
     """Step 1: ``s'``'s cluster (``current``, -1 for a vector that founds one), every macro's
     status in ``s'`` (keeping whether it could have started in ``s``), the main values ``q2``;
@@ -131,7 +131,7 @@ def _observe(obs, cluster_mode, settings, si, values, coding, work, subgoals, cl
     return current, j_near, d_near, best_next, best_p
 
 
-@kernel
+@kernel(inline="always")
 def _learn_primitive(values, phi, a, reward, gamma, step, best_next, ncol):
     """Step 2: one-step Q-learning of the primitive taken."""
     w, touched, column_init, _ = values
@@ -140,7 +140,7 @@ def _learn_primitive(values, phi, a, reward, gamma, step, best_next, ncol):
     add_to_column(w, phi, a, step * (reward + gamma * best_next - current))
 
 
-@kernel
+@kernel(inline="always")
 def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_coding, work,
                       subgoals, n_m, running):  # fmt: skip
     """Step 4: every macro's own values (or only the running one's, on-policy) learn from
@@ -163,7 +163,7 @@ def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_codi
                work.replay_obs, work.replay_meta, work.replay_status, work.replay_q)  # fmt: skip
 
 
-@kernel
+@kernel(inline="always")
 def _end_running(reward, settings, si, sf, values, work, stats, best_next, running):
     """Step 5: the running macro gains the reward in its return; if it ends (``macro_ends``),
     its SMDP update (eq. 1) unless its values learn intra-option only, and its record."""
@@ -183,7 +183,7 @@ def _end_running(reward, settings, si, sf, values, work, stats, best_next, runni
         record_end(m, done, si, stats)
 
 
-@kernel
+@kernel(inline="always")
 def _cluster(settings, si, work, stats, clusters, j_near, d_near, best_p, n_m):
     """Step 6: the k-means update of ``s'``'s vector, and the macros' availability and greedy
     wins when the filter counts them."""

@@ -1,0 +1,130 @@
+"""The experiment commands of ``acquire-pymunk``: ``run``, ``plot`` and ``agents``.
+
+Each takes the parsed arguments (``cli.build_parser``) and returns the exit status; every check
+happens before anything runs or is written.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import sys
+from pathlib import Path
+
+from acquire_pymunk.errors import ConfigError
+
+__all__ = ["cmd_agents", "cmd_plot", "cmd_run", "experiment_config"]
+
+log = logging.getLogger("acquire_pymunk")
+
+
+def experiment_config(args: argparse.Namespace):
+    from dataclasses import replace
+
+    from acquire_pymunk.experiments.config import (
+        ExperimentConfig,
+        config_from_toml,
+        parse_overrides,
+        preset,
+        with_overrides,
+    )
+
+    sets = parse_overrides(args.set or [])
+    if args.filter and "filter" in sets and sets["filter"] != args.filter:
+        raise ConfigError(
+            "--set filter",
+            sets["filter"],
+            f"contradicts --filter {args.filter}; give the filter once",
+        )
+    if args.config and args.preset:
+        raise ConfigError("--config", args.config, "give --config or --preset, not both")
+    if args.config:
+        config = config_from_toml(args.config)
+    else:
+        config = preset(args.preset) if args.preset else ExperimentConfig()
+    changes = {
+        key: value
+        for key, value in (
+            ("scenario", args.scenario),
+            ("backend", args.backend),
+            ("agents", tuple(args.agent) if args.agent else None),
+            ("runs", args.runs),
+            ("steps", args.steps),
+            ("seed", args.seed),
+            ("curve_stride", args.curve_stride),
+        )
+        if value is not None
+    }
+    if changes:
+        config = replace(config, **changes)
+    items = list(args.set or [])
+    if args.filter and "filter" not in sets:
+        items.append(f"filter={args.filter}")
+    return with_overrides(config, items)
+
+
+def cmd_agents(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.agent_file import agent_file_text, resolve_agent
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
+    from acquire_pymunk.plugins import load_plugins
+
+    if args.agents_command == "show":
+        text = agent_file_text(resolve_agent(args.kind))
+        if args.output:
+            path = Path(args.output)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_text(text, encoding="utf-8")
+            print(f"wrote {path}")
+        else:
+            print(text, end="")
+        return 0
+    load_plugins()
+    for name, kind in AGENT_KINDS.items():
+        print(f"{name:<22} {kind.agent:<10} {kind.description}")
+    return 0
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.folder import check_out_dir
+    from acquire_pymunk.experiments.report import write_report
+    from acquire_pymunk.experiments.runner import DaskExecutor, LocalExecutor, run_experiment
+
+    config = experiment_config(args)  # every check happens before anything runs
+    out = check_out_dir(args.out)
+    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if scheduler:
+        executor = DaskExecutor(scheduler, timeout=args.connect_timeout)
+    else:
+        executor = LocalExecutor(args.workers)
+    log.info(
+        "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
+        config.runs, config.steps, list(config.names), config.scenario,
+        config.backend.value, out,
+    )  # fmt: skip
+    try:
+        results = run_experiment(
+            config, out, executor, force=args.force, command_line=["acquire-pymunk", *args.argv]
+        )
+    except KeyboardInterrupt:
+        kept = len(list((out / "runs").glob("*.npz"))) if (out / "runs").is_dir() else 0
+        print(
+            f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
+            "run the same command again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    finally:
+        executor.close()
+    print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
+    if not args.no_plot:
+        report = write_report(out, log_scale=args.log)
+        print(f"figures, tables and {report} written")
+    return 0
+
+
+def cmd_plot(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.report import write_report
+
+    print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
+    return 0
