@@ -3,9 +3,10 @@
     python benchmarks/agent.py [--steps 20000] [--backend pymunk]
 
 Each configuration runs in a fresh process, so its peak resident memory (``ru_maxrss``) is its own.
-A 1,000-step warm-up (which loads or compiles the kernels) precedes the timed run.
-The "n macros" rows are Macro Q-learning with n doorway-style subgoals of different radii: the cost
-of the macros' vectorised off-policy updates grows with n.
+A 1,000-step warm-up (which loads or compiles the kernels) precedes the timed run. The named rows
+are registered agent kinds; the "n macros" rows are Macro Q-learning (the default configuration)
+with n doorway-style subgoals of different radii: the cost of the macros' off-policy updates and
+their replay grows with n.
 """
 
 from __future__ import annotations
@@ -16,27 +17,15 @@ import time
 from concurrent.futures import ProcessPoolExecutor
 
 import acquire_pymunk as ap
+from acquire_pymunk.experiments.runner import make_agent
 from acquire_pymunk.learning import DoorwaySubgoal
 
 
 def measure(kind: str, n_macros: int, steps: int, backend: str) -> tuple[str, float, float]:
     env = ap.ForagingEnv("two_rooms", backend=backend)
     s, names = env.scenario, env.observation_names
-    if kind == "scripted":
-        agent = ap.ScriptedForager(names)
-    elif kind == "primitive":
-        agent = ap.PrimitiveQAgent(s, names, 13)
-    elif kind == "doorway":
-        agent = ap.DoorwayMacroAgent(s, names, 13)
-    elif kind == "doorway-controller":  # the fixed door controller as the macros' policy
-        config = ap.LearningConfig(macro_policy="door_controller", interruption=False)
-        agent = ap.DoorwayMacroAgent(s, names, 13, config)
-    elif kind == "doorway-joint":  # round 8: one joint macro tiling, no interruption
-        config = ap.LearningConfig(macro_features="joint", interruption=False)
-        agent = ap.DoorwayMacroAgent(s, names, 13, config)
-    elif kind == "doorway-joint-replay":  # ... and replay of 4 transitions per step
-        config = ap.LearningConfig(macro_features="joint", interruption=False, macro_replay=4)
-        agent = ap.DoorwayMacroAgent(s, names, 13, config)
+    if kind != "macros":  # a registered kind, or an agent file
+        agent = make_agent(kind, env)
     else:
         subgoals = [
             DoorwaySubgoal(
@@ -61,9 +50,8 @@ def main() -> None:
     parser.add_argument("--backend", default="pymunk")
     args = parser.parse_args()
     configs = [
-        ("scripted", 0), ("primitive", 0), ("doorway", 0), ("doorway-controller", 0),
-        ("doorway-joint", 0), ("doorway-joint-replay", 0),
-        ("macros", 0), ("macros", 5), ("macros", 20),
+        ("scripted", 0), ("primitive", 0), ("doorway", 0), ("doorway-paper", 0),
+        ("acquire", 0), ("acquire-paper", 0), ("macros", 0), ("macros", 5), ("macros", 20),
     ]  # fmt: skip
     print(f"two_rooms, {args.backend} backend, {args.steps} steps each, one process per row")
     print(f"{'agent':<20} {'steps/s':>9} {'peak MB':>8}")

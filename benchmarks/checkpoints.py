@@ -11,8 +11,7 @@ once) the table gives, per point, both means, their ratio, the paired difference
 ``B − A`` with its 95 % bootstrap CI (run k of A against run k of B: the same seed), and how many
 seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of the pairs and
 points, so the same command always prints the same table (another list of pairs may give CIs
-that differ in the last digit). Folders made by ``benchmarks/macro_levers.py`` need its
-variants registered; this script registers them.
+that differ in the last digit).
 
 With ``--pool`` the folders are independent experiments (e.g. two root seeds): each pair is
 formed within a folder, and the paired differences of all folders are pooled into one CI.
@@ -21,16 +20,12 @@ formed within a folder, and the paired differences of all folders are pooled int
 from __future__ import annotations
 
 import argparse
-import sys
 from pathlib import Path
 
 import numpy as np
 
 from acquire_pymunk.experiments import load_results
 from acquire_pymunk.experiments.stats import compare
-
-sys.path.insert(0, str(Path(__file__).resolve().parent))
-import macro_levers
 
 
 def reward_at(run, steps: int) -> float:
@@ -94,7 +89,6 @@ def main(argv: list[str] | None = None) -> int:
         if not sep or not a or not b:
             ap.error(f"--pairs {p!r}: expected B:A")
         pairs.append((b, a))
-    macro_levers.register_variants()
     results = [(f, r) for f, folder in enumerate(args.folders) for r in load_results(folder)]
     print("\n".join(table(results, pairs, args.at, args.seed, args.pool)))
     return 0

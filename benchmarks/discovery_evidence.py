@@ -18,8 +18,13 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import acquire_pymunk as ap
-from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig, SubgoalMap
-from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
+from acquire_pymunk.discovery import (
+    PAPER_DISCOVERY,
+    AcquireMacrosAgent,
+    DiscoveryConfig,
+    SubgoalMap,
+)
+from acquire_pymunk.learning import PAPER_LEARNING
 
 
 def one_run(kind: str, seed: int, steps: int) -> dict:

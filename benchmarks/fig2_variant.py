@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 
-import macro_levers
 import numpy as np
 
 from acquire_pymunk.experiments import load_results
@@ -31,7 +30,6 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--out", required=True, help="path prefix of the two PNG files")
     p.add_argument("--seed", type=int, default=0, help="root seed of the bootstrap")
     args = p.parse_args(argv)
-    macro_levers.register_variants()
     folder = open_folder(args.folder)
     results = load_results(folder.path)
     by_agent = {
@@ -44,9 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     runs = by_agent[args.agent]
     partition = partition_runs(runs, folder.scenario)
     fig2_left(folder.scenario, runs).savefig(f"{args.out}_fig2_left.png", dpi=110)
-    fig2_right({args.agent: partition}, by_agent, scenario_name=folder.scenario.name).savefig(
-        f"{args.out}_fig2_right.png", dpi=110
-    )
+    kinds = {k.name: k for k in folder.config.agents}
+    fig2_right(
+        {args.agent: partition}, by_agent, kinds=kinds, scenario_name=folder.scenario.name
+    ).savefig(f"{args.out}_fig2_right.png", dpi=110)
     print(f"the paper's split: {len(partition.frequent)} runs with a frequent subgoal tile "
           f"(chosen >= {partition.threshold}x), {len(partition.other)} others")  # fmt: skip
     seeds = np.random.SeedSequence(args.seed)

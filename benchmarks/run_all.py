@@ -69,9 +69,8 @@ def _configs():
     """The learning and discovery configs of the acquire rows: the paper's (the README's table)
     or, with ``--levers default``, the package defaults (read from the environment, so that the
     isolated processes see it)."""
-    from acquire_pymunk.discovery import DiscoveryConfig
-    from acquire_pymunk.experiments.registry import PAPER_DISCOVERY, PAPER_LEARNING
-    from acquire_pymunk.learning import LearningConfig
+    from acquire_pymunk.discovery import PAPER_DISCOVERY, DiscoveryConfig
+    from acquire_pymunk.learning import PAPER_LEARNING, LearningConfig
 
     if os.environ.get("ACQUIRE_BENCH_LEVERS", "paper") == "paper":
         return LearningConfig(**PAPER_LEARNING), DiscoveryConfig(**PAPER_DISCOVERY)
@@ -121,8 +120,10 @@ def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
 
 def _continue(env, agent, steps: int) -> float:
     """Steps/s of ``steps`` more steps of a run in progress (the loop of run_agent)."""
+    from acquire_pymunk.learning.kernels import records as R
+
     advance, step = env.advance, agent.step
-    action = agent._action
+    action = agent._state.ints[R.I_ACTION]
     t0 = time.perf_counter()
     for _ in range(steps):
         obs, reward = advance(action)
@@ -169,20 +170,20 @@ def long_run(steps: int, snapshots: bool) -> dict:
         for _ in range(3):
             for at in rates:
                 e, a = pickle.loads(saved[at])
-                a._fused_args = None
+                a._flat = None
                 rates[at].append(_continue(e, a, min(window, 30_000)))
         out["early"], out["late"] = (float(np.median(rates[at])) for at in rates)
     return out
 
 
 def paper_preset_minutes(keep: str | None = None) -> float:
-    """Wall minutes of ``acquire-pymunk run --preset paper --agent acquire --workers 2``."""
+    """Wall minutes of ``acquire-pymunk run --preset paper --agent acquire-paper --workers 2``."""
     with tempfile.TemporaryDirectory() as tmp:
         out = keep or tmp
         t0 = time.perf_counter()
         subprocess.run(
             [sys.executable, "-m", "acquire_pymunk.cli", "run", "--preset", "paper",
-             "--agent", "acquire", "--workers", "2", "--out", out, "--no-plot"],
+             "--agent", "acquire-paper", "--workers", "2", "--out", out, "--no-plot"],
             check=True,
         )  # fmt: skip
         return (time.perf_counter() - t0) / 60
