@@ -30,6 +30,7 @@ from acquire_pymunk.discovery.filters import MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.subgoals import (
+    SUBGOAL_BANDS,
     ClusterSubgoal,
     MacroProposal,
     find_common_subsequences,
@@ -264,17 +265,10 @@ class AcquireMacrosAgent(MacroQAgent):
         return float(proposal.centre[door_pos]) / self._cweight[door_pos]
 
     def _subgoal_of(self, proposal: MacroProposal) -> ClusterSubgoal | BandSubgoal:
-        """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``).
-
-        - ``cluster`` (the paper's): the proposal's cluster;
-        - ``approach``: in the cluster's room, at most ``r`` farther from the door than the
-          cluster's centre (``door_distance ≤ d_c + r``): where the cluster lies, whatever the
-          robot's heading, and everywhere nearer the door;
-        - ``region``: in that room, ``|door_distance − d_c| ≤ r`` (a ring around the door);
-        - ``doorway`` (a diagnostic): in that room, ``door_distance ≤ doorway_radius``, the
-          hand-coded doorway macros' subgoal, whatever ``d_c``;
-        - ``unreachable`` (a control): the approach band made empty, so the macro never
-          succeeds but is otherwise the same.
+        """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``): the
+        proposal's cluster (``cluster``, the paper's), or a heading-free band of door distance in
+        the cluster's room (``subgoals.SUBGOAL_BANDS``: e.g. ``approach``, ``door_distance ≤
+        d_c + r``: where the cluster lies, whatever the heading, and everywhere nearer the door).
 
         ``r`` is ``subgoal_radius_scale · √cluster_threshold`` (the cluster's own radius), and
         ``d_c`` and the room are read from the cluster's centre. With ``subgoal_initiation =
@@ -284,18 +278,14 @@ class AcquireMacrosAgent(MacroQAgent):
         if kind == "cluster":
             return ClusterSubgoal(g, f"cluster-{g}", self._current)
         _, room_index, door_index = self._band
-        room = self.room_of(proposal)
-        d_c = self._door_distance_of(proposal)
-        r = self.discovery.subgoal_radius_scale * float(np.sqrt(self.discovery.cluster_threshold))
-        low, high = {
-            "approach": (-np.inf, d_c + r),
-            "region": (d_c - r, d_c + r),
-            "doorway": (-np.inf, self.config.doorway_radius),
-            "unreachable": (np.inf, -np.inf),
-        }[kind]
+        d = self.discovery
+        r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
+        low, high = SUBGOAL_BANDS[kind].band(
+            self._door_distance_of(proposal), r, self.config.doorway_radius
+        )
         return BandSubgoal(
-            f"{kind}-{g}", door_index, low, high, room_index=room_index, room=room,
-            initiation=self.discovery.subgoal_initiation, cluster=g,
+            f"{kind}-{g}", door_index, low, high, room_index=room_index,
+            room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
         )  # fmt: skip
 
     def _prune(self) -> bool:

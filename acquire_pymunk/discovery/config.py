@@ -11,6 +11,7 @@ from typing import Any, Literal
 
 from acquire_pymunk._checks import check_choice, check_integer, check_number
 from acquire_pymunk.discovery.filters import AutoFilterConfig, filter_named
+from acquire_pymunk.discovery.subgoals import subgoal_kinds
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.options import Initiation
 
@@ -29,8 +30,10 @@ MAX_TRAJECTORIES = 1000
 """Most recent trajectories find-common-subsequences may compare."""
 _MAX_STEPS = 1_000_000_000
 
-SubgoalKind = Literal["cluster", "approach", "region", "doorway", "unreachable"]
-"""The subgoal kinds of discovered macros (``DiscoveryConfig.subgoal``)."""
+SubgoalKind = str
+"""A subgoal kind of discovered macros (``DiscoveryConfig.subgoal``): ``cluster`` or a band in
+``subgoals.SUBGOAL_BANDS`` (``approach``, ``region``, ``doorway``, ``unreachable``, and any
+registered)."""
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 
@@ -84,7 +87,8 @@ class DiscoveryConfig:
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
-        check_choice("subgoal", self.subgoal, SubgoalKind)
+        if self.subgoal not in subgoal_kinds():
+            raise ConfigError("subgoal", self.subgoal, f"must be one of {subgoal_kinds()}")
         check_choice("candidate_order", self.candidate_order, CandidateOrder)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):

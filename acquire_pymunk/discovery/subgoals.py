@@ -1,24 +1,31 @@
-"""find-common-subsequences, propose-new-subgoal-macro, filter-macro (paper) and the cluster subgoal.
+"""find-common-subsequences, propose-new-subgoal-macro, filter-macro (paper), and the subgoals of
+discovered macros: the paper's cluster, and the registered heading-free bands.
 
 Each is a separate function over plain data so it can be tested on constructed trajectories.
 """
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import math
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.options import SubgoalCode, _Compiled
 
 __all__ = [
+    "SUBGOAL_BANDS",
     "ClusterSubgoal",
     "MacroProposal",
+    "SubgoalBand",
     "find_common_subsequences",
     "paper_filter",
     "propose_new_subgoal_macro",
+    "register_subgoal_band",
+    "subgoal_kinds",
 ]
 
 
@@ -139,3 +146,49 @@ class ClusterSubgoal(_Compiled):
 
     def _status(self, obs: np.ndarray, current: int = -1) -> tuple[bool, bool]:
         return super()._status(obs, self.current[0])
+
+
+@dataclass(frozen=True)
+class SubgoalBand:
+    """A kind of heading-free subgoal for discovered macros: a band of door distance in the
+    cluster's room, from the cluster centre's door distance ``d_c`` and the band radius ``r``
+    (``DiscoveryConfig.subgoal`` names one; the paper's ``cluster`` subgoal is not a band)."""
+
+    name: str
+    description: str
+    band: Callable[[float, float, float], tuple[float, float]]
+    """``(d_c, r, doorway_radius) -> (low, high)``; ``low > high`` is a band never reached."""
+
+
+SUBGOAL_BANDS: dict[str, SubgoalBand] = {}
+"""Every registered band kind, by name (``register_subgoal_band`` adds one)."""
+
+
+def register_subgoal_band(kind: SubgoalBand, *, replace: bool = False) -> SubgoalBand:
+    """Add ``kind`` to :data:`SUBGOAL_BANDS` (an existing name needs ``replace=True``)."""
+    if kind.name == "cluster":
+        raise ConfigError("subgoal", kind.name, "names the paper's cluster subgoal, not a band")
+    if kind.name in SUBGOAL_BANDS and not replace:
+        raise ConfigError("subgoal", kind.name, "is registered already (pass replace=True)")
+    SUBGOAL_BANDS[kind.name] = kind
+    return kind
+
+
+def subgoal_kinds() -> list[str]:
+    """The names ``DiscoveryConfig.subgoal`` accepts: ``cluster`` and every band kind."""
+    return ["cluster", *SUBGOAL_BANDS]
+
+
+register_subgoal_band(SubgoalBand(
+    "approach", "as near the door as the cluster or nearer", lambda d, r, _: (-math.inf, d + r)
+))  # fmt: skip
+register_subgoal_band(SubgoalBand(
+    "region", "as near the door as the cluster, ± the radius", lambda d, r, _: (d - r, d + r)
+))  # fmt: skip
+register_subgoal_band(SubgoalBand(
+    "doorway", "DIAGNOSTIC: the hand-coded doorway macros' subgoal in the cluster's room",
+    lambda d, r, radius: (-math.inf, radius),
+))  # fmt: skip
+register_subgoal_band(SubgoalBand(
+    "unreachable", "CONTROL: an empty band, never reached", lambda d, r, _: (math.inf, -math.inf)
+))  # fmt: skip

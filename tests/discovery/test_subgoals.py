@@ -285,6 +285,29 @@ def test_band_subgoals_are_read_from_the_clusters_centre(kind, inside, outside):
     assert not goal.reached(_obs(env, 0, 3.0))  # the other room
 
 
+def test_a_registered_band_kind_is_a_subgoal_discovered_macros_can_have():
+    from acquire_pymunk.discovery.subgoals import (
+        SUBGOAL_BANDS,
+        SubgoalBand,
+        register_subgoal_band,
+    )
+
+    register_subgoal_band(
+        SubgoalBand("beyond", "farther than the cluster", lambda d, r, _: (d, 99))
+    )
+    try:
+        env, agent = make_agent(subgoal="beyond")
+        agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
+        (goal,) = agent.bank.subgoals
+        assert goal.reached(_obs(env, 1, 4.0)) and not goal.reached(_obs(env, 1, 2.0))
+        with pytest.raises(ConfigError, match="registered already"):
+            register_subgoal_band(SUBGOAL_BANDS["beyond"])
+    finally:
+        del SUBGOAL_BANDS["beyond"]
+    with pytest.raises(ConfigError, match="subgoal = 'beyond'"):
+        DiscoveryConfig(subgoal="beyond")
+
+
 def test_the_cluster_subgoal_compares_the_current_cluster():
     env, agent = make_agent(subgoal="cluster")
     agent.create_new_macro(MacroProposal(4, _centre(agent, 0, 2.0), 1.0, 0.01, 0))
