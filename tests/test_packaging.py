@@ -32,16 +32,38 @@ def test_wheel_contains_scenarios_and_marker(wheel):
     assert "acquire_pymunk/py.typed" in names
 
 
-def _run_unpacked(wheel: Path, tmp_path: Path, code: str) -> subprocess.CompletedProcess:
-    """Run ``code`` with only the unpacked wheel on the path, outside the checkout."""
+def _run_unpacked(
+    wheel: Path, tmp_path: Path, code: str, *args: str
+) -> subprocess.CompletedProcess:
+    """Run ``code`` (or, with ``args``, ``python -m``) with only the unpacked wheel on the path,
+    outside the checkout."""
     site = tmp_path / "site"
-    zipfile.ZipFile(wheel).extractall(site)
+    if not site.exists():
+        zipfile.ZipFile(wheel).extractall(site)
     env = {**os.environ, "PYTHONPATH": str(site)}
-    done = subprocess.run(
-        [sys.executable, "-c", code], cwd=tmp_path, env=env, capture_output=True, text=True
-    )
-    assert done.returncode == 0, done.stderr
+    argv = [sys.executable, "-m", code, *args] if args else [sys.executable, "-c", code]
+    done = subprocess.run(argv, cwd=tmp_path, env=env, capture_output=True, text=True, timeout=600)
+    assert done.returncode == 0, done.stderr[-3000:]
     return done
+
+
+def test_the_installed_package_runs_an_experiment_plots_validates_and_writes_a_world(
+    wheel, tmp_path
+):
+    """What a user does first, with the wheel's code only and no git checkout around it."""
+    cli = "acquire_pymunk.cli"
+    _run_unpacked(wheel, tmp_path, cli, "run", "--preset", "quick", "--runs", "1", "--steps",
+                  "4000", "--curve-stride", "500", "--workers", "2", "--out", "q")  # fmt: skip
+    report = (tmp_path / "q" / "report.md").read_text()
+    assert "not from a git checkout" in report and "| acquire | 1 |" in report
+    (tmp_path / "q" / "report.md").unlink()
+    _run_unpacked(wheel, tmp_path, cli, "plot", "q")
+    assert (tmp_path / "q" / "report.md").is_file()
+    _run_unpacked(
+        wheel, tmp_path, cli, "validate", "two_rooms", "--rollouts", "1", "--steps", "300"
+    )
+    _run_unpacked(wheel, tmp_path, cli, "scenario", "new", "--rooms", "3", "-o", "three.toml")
+    assert "[[rooms]]" in (tmp_path / "three.toml").read_text()
 
 
 def test_unpacked_wheel_loads_bundled_scenarios_outside_the_checkout(wheel, tmp_path):

@@ -115,10 +115,15 @@ def _provenance_line(folder: Folder) -> list[str]:
     if prov is None:
         return []
     commit = prov.get("git_commit")
-    code = f"commit `{commit[:12]}`" + (" (with local changes)" if prov.get("git_dirty") else "")
+    if isinstance(commit, str) and commit:
+        code = f"commit `{commit[:12]}`" + (
+            " (with local changes)" if prov.get("git_dirty") else ""
+        )
+    else:
+        code = "not from a git checkout"
     return [
         f"acquire_pymunk {prov.get('package_version')}, "
-        + (code if commit else "not from a git checkout")
+        + code
         + f"; Python {prov.get('python')}, NumPy {prov.get('numpy')}, Pymunk {prov.get('pymunk')}, "
         f"numba {prov.get('numba')}; {prov.get('platform')}; started {prov.get('started_at')} "
         "(`provenance.json` has the full record).",
