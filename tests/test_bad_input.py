@@ -19,7 +19,10 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
+import acquire_pymunk as ap
 from acquire_pymunk import ConfigError, ForagingEnv, ScenarioError, load_scenario
 from acquire_pymunk.cli import main
 from acquire_pymunk.experiments import ExperimentConfig, LocalExecutor, run_experiment
@@ -561,3 +564,100 @@ def test_bad_env_construction_is_a_config_error():
         ForagingEnv(backend="bullet")
     with pytest.raises(ConfigError, match="render_mode"):
         ForagingEnv(render_mode="human")
+
+
+# ---- observations and rewards an agent refuses (memory safety) ---------------------------------
+
+_KINDS = ("primitive", "doorway", "acquire", "acquire-paper", "scripted")
+_BAD_OBSERVATIONS = {
+    "nan": lambda ok: np.where(np.arange(ok.size) == 3, np.nan, ok),
+    "inf": lambda ok: np.where(np.arange(ok.size) == 0, np.inf, ok),
+    "minus-inf": lambda ok: np.where(np.arange(ok.size) == 6, -np.inf, ok),
+    "huge": lambda ok: np.where(np.arange(ok.size) == 5, 1e300, ok),
+    "huge-room": lambda ok: np.where(np.arange(ok.size) == 18, 4e18, ok),
+    "short": lambda ok: ok[:5],
+    "empty": lambda ok: ok[:0],
+    "long": lambda ok: np.append(ok, 1.0),
+    "matrix": lambda ok: np.stack([ok, ok]),
+    "text": lambda ok: "sonar",
+    "none": lambda ok: None,
+}
+
+
+def _twins(kind: str):
+    """Two agents of ``kind`` started alike, and a valid observation."""
+    from acquire_pymunk.experiments.runner import make_agent
+
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    obs, _ = env.reset(seed=0)
+    agents = []
+    for _ in range(2):
+        agent = make_agent(kind, env)
+        agent.seed(np.random.SeedSequence(4))
+        agent.start(obs)
+        agents.append(agent)
+    return env, obs, agents
+
+
+@pytest.mark.parametrize("kind", _KINDS)
+def test_every_kind_refuses_bad_observations_and_is_unchanged_by_them(kind):
+    """NaN, ±inf, huge and wrong-shaped observations are a ConfigError, never a crash or a
+    write out of an array; the agent then runs exactly as its twin that never saw them."""
+    env, obs, (hit, twin) = _twins(kind)
+    actions = []
+    for step in range(300):
+        obs, reward = env.advance(actions[-1] if actions else 0)
+        if step % 30 == 0:
+            for name, make in _BAD_OBSERVATIONS.items():
+                with pytest.raises(ConfigError, match="observation"):
+                    hit.step(0.0, make(obs.copy()))
+                    pytest.fail(f"{name} was accepted")
+            with pytest.raises(ConfigError, match="reward"):
+                hit.step(float("nan"), obs)
+        a, b = hit.step(reward, obs), twin.step(reward, obs)
+        assert a == b
+        actions.append(a)
+    if hasattr(hit, "q"):
+        np.testing.assert_array_equal(hit.q._w, twin.q._w)
+
+
+@pytest.mark.parametrize("kind", _KINDS)
+def test_a_step_before_start_is_refused(kind):
+    from acquire_pymunk.experiments.runner import make_agent
+
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    obs, _ = env.reset(seed=0)
+    agent = make_agent(kind, env)
+    if kind == "scripted":  # a controller has nothing to start: it just steers
+        assert 0 <= agent.step(0.0, obs) < 13
+        return
+    with pytest.raises(ConfigError, match="start"):
+        agent.step(0.0, obs)
+
+
+@settings(max_examples=60, deadline=None)
+@given(data=st.data())
+def test_fuzzed_observations_never_crash_an_agent(data):
+    """Any float64 vector (specials included) of any length is accepted or refused with a
+    ConfigError; accepted ones give a valid action."""
+    _, _, (agent, _) = _cached_twins("acquire")
+    n = data.draw(st.sampled_from([22, 22, 22, 21, 23, 0]), label="length")
+    values = data.draw(
+        st.lists(st.floats(allow_nan=True, allow_infinity=True, width=64), min_size=n,
+                 max_size=n),
+        label="values",
+    )  # fmt: skip
+    try:
+        action = agent.step(0.0, np.array(values, dtype=np.float64))
+    except ConfigError:
+        return
+    assert 0 <= action < 13
+
+
+_TWINS: dict = {}
+
+
+def _cached_twins(kind: str):
+    if kind not in _TWINS:
+        _TWINS[kind] = _twins(kind)
+    return _TWINS[kind]

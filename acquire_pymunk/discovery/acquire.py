@@ -37,7 +37,7 @@ from acquire_pymunk.discovery.subgoals import (
     propose_new_subgoal_macro,
 )
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.agents import MacroQAgent
+from acquire_pymunk.learning.agents import _F64, MacroQAgent
 from acquire_pymunk.learning.config import LearningConfig
 from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
@@ -165,6 +165,7 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def start(self, obs: np.ndarray) -> int:
         """Cluster the first observation and choose the first action."""
+        obs = self._checked(obs)
         self._set_cluster(self.kmeans.observe(self._vector(obs)))
         self._state.ints[K.I_NCLUSTERS] = self.kmeans.n
         return super().start(obs)
@@ -185,6 +186,13 @@ class AcquireMacrosAgent(MacroQAgent):
         Peaks depend on the rewards alone, so whether discovery (or pruning) runs this step is
         known beforehand; only then does the choice wait for Python.
         """
+        if (
+            not self._started
+            or type(obs) is not np.ndarray
+            or obs.dtype is not _F64
+            or obs.ndim != 1
+        ):
+            obs = self._guard(obs)
         km = self.kmeans
         if km.n == km.capacity:
             km.grow()
@@ -193,8 +201,9 @@ class AcquireMacrosAgent(MacroQAgent):
         peak = self.peaks.would_peak(reward)
         prune = self.filter.prunes and (self.t + 1) % self.discovery.auto.prune_every == 0
         slow = peak or prune
-        self.trajectories.append(self._previous_cluster)
+        previous = self._previous_cluster
         action = self._step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
+        self.trajectories.append(previous)  # after the step, which may refuse the observation
         km.n = int(self._state.ints[K.I_NCLUSTERS])
         self._set_cluster(int(self._state.ints[K.I_CLUSTER]))
         if not slow:

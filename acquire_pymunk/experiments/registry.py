@@ -219,11 +219,13 @@ def build_doorway(env: ForagingEnv, kind: AgentKind) -> Any:
 
 def build_scripted(env: ForagingEnv, kind: AgentKind) -> Any:
     """The ``ScriptedForager`` (it steers by the sonar ahead, if the robot has one)."""
+    from acquire_pymunk.learning.agents import admissible_bounds
     from acquire_pymunk.learning.scripted import ScriptedForager
     from acquire_pymunk.learning.tiles import SonarRoles
 
     ahead = SonarRoles.of(env.scenario.sensors).ahead
-    return ScriptedForager(env.observation_names, ahead_sonar=ahead)
+    bounds = admissible_bounds(env.scenario, env.observation_names)
+    return ScriptedForager(env.observation_names, ahead_sonar=ahead, bounds=bounds)
 
 
 register_agent_class(AgentClass("acquire", build_acquire, discovers=True,

@@ -19,6 +19,7 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.config import LearningConfig
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.boundary import act_flat, flat_records, step_flat
@@ -39,6 +40,8 @@ __all__ = [
     "DoorwayMacroAgent",
     "MacroQAgent",
     "PrimitiveQAgent",
+    "admissible_bounds",
+    "checked_observation",
     "doorway_subgoals",
 ]
 
@@ -84,6 +87,53 @@ def doorway_subgoals(
         )
         for r, room in enumerate(scenario.rooms)
     ]
+
+
+def admissible_bounds(scenario: Scenario, names: tuple[str, ...]) -> np.ndarray:
+    """``(2, len(names))``: the range an agent accepts of each observation entry: the scenario's
+    observation space widened by its width on each side (noise passes; a value that no sensor
+    can give, or one that is not finite, does not). Entries the scenario's space does not name
+    may be any finite number."""
+    from acquire_pymunk.task import observation_bounds, observation_names
+
+    big = np.finfo(np.float64).max
+    out = np.array([[-big] * len(names), [big] * len(names)])
+    if tuple(names) == observation_names(scenario):
+        low, high = observation_bounds(scenario)
+        width = high - low
+        out[0], out[1] = low - width, high + width
+    return out
+
+
+def checked_observation(obs: object, bounds: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
+    """``obs`` as a contiguous float64 vector within ``bounds``.
+
+    Raises:
+        ConfigError: naming the entry (or the length) that is wrong.
+    """
+    try:
+        x = np.ascontiguousarray(obs, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise ConfigError("observation", obs, "must be a vector of numbers") from None
+    if x.shape != (bounds.shape[1],):
+        raise ConfigError(
+            "observation",
+            f"shape {x.shape}",
+            f"must have {bounds.shape[1]} entries ({names[:3]} …)",
+        )
+    bad = ~((bounds[0] <= x) & (x <= bounds[1]))
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        raise ConfigError(
+            f"observation[{names[k]}]", float(x[k]),
+            f"must be finite and within [{bounds[0, k]:g}, {bounds[1, k]:g}]",
+        )  # fmt: skip
+    return x
+
+
+_BAD = R.BAD_OBSERVATION
+_F64 = np.dtype(np.float64)
+"""The dtype of the observations the compiled step takes (NumPy's float64 is a singleton)."""
 
 
 class _Slot:
@@ -150,8 +200,9 @@ class MacroQAgent:
         )
         self._settings = R.build_settings(
             cfg, n_primitives, self.coder.n_active, self.macro_coder.n_active,
-            **self._clustering_settings(),
+            admissible_bounds(scenario, self.names), **self._clustering_settings(),
         )  # fmt: skip
+        self._started = False
         self._state = R.new_state(n_primitives)
         self._rng = RandomStream(seed)
         self._forced: deque[int] = deque()
@@ -238,12 +289,30 @@ class MacroQAgent:
         self._flat = None
 
     def start(self, obs: np.ndarray) -> int:
-        """Choose the first action."""
+        """Choose the first action.
+
+        Raises:
+            ConfigError: for an observation of another length, or with an entry that is not
+                finite or far outside the observation space (``admissible_bounds``).
+        """
+        obs = self._checked(obs)
         self.running_macro = -1
+        self._started = True
         return self._act(obs, R.ACT_FEATURES | R.ACT_VALUES)
 
     def step(self, reward: float, obs: np.ndarray) -> int:
-        """Learn from ``(s, a, r, s')`` and return the next primitive action."""
+        """Learn from ``(s, a, r, s')`` and return the next primitive action.
+
+        Raises:
+            ConfigError: before ``start``, or for an observation ``start`` would refuse.
+        """
+        if (
+            not self._started
+            or type(obs) is not np.ndarray
+            or obs.dtype is not _F64
+            or obs.ndim != 1
+        ):
+            obs = self._guard(obs)
         return self._step(reward, obs, R.MODE_ACT)
 
     def force_choices(self, columns: Iterable[int]) -> None:
@@ -288,13 +357,31 @@ class MacroQAgent:
         if self._state.ints[R.I_FORCE] < 0:
             self._state.ints[R.I_FORCE] = self._forced.popleft()
 
+    def _guard(self, obs: object) -> np.ndarray:
+        """The slow path of a step's checks: before ``start``, or an observation that is not a
+        1-D float64 array (it is converted, or refused)."""
+        if not self._started:
+            raise ConfigError("step", "before start", "call start(obs) first")
+        return self._checked(obs)
+
     def _step(self, reward: float, obs: np.ndarray, mode: int) -> int:
-        """One step of ``kernels.step.agent_step`` (the agent's hot path: kept lean)."""
+        """One step of ``kernels.step.agent_step`` (the agent's hot path: kept lean). The step
+        refuses a reward or an observation entry that is not finite or outside the bounds,
+        before it changes anything."""
         args = self._flat or self._records()
         self._rng.reserve()
         if self._forced:
             self._force_next()
-        return step_flat(obs, float(reward), mode, *args)
+        try:
+            r = float(reward)
+        except (TypeError, ValueError):
+            raise ConfigError("reward", reward, "must be a finite number") from None
+        action = step_flat(obs, r, mode, *args)
+        if action == _BAD:
+            if r - r != 0.0:
+                raise ConfigError("reward", reward, "must be a finite number")
+            self._checked(obs)  # raises, naming the entry
+        return action
 
     def _act(self, obs: np.ndarray, mode: int) -> int:
         """A choice outside a learning step (``kernels.step.agent_act``)."""
@@ -303,6 +390,10 @@ class MacroQAgent:
         if self._forced:
             self._force_next()
         return act_flat(obs, mode, *args)
+
+    def _checked(self, obs: object) -> np.ndarray:
+        """``obs`` as the compiled step reads it, or a ConfigError naming what is wrong."""
+        return checked_observation(obs, R.observation_bounds(self._settings), self.names)
 
 
 class PrimitiveQAgent(MacroQAgent):

@@ -6,6 +6,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.agents import checked_observation
 from acquire_pymunk.learning.kernels.steer import steer
 from acquire_pymunk.learning.options import MacroRecord
 
@@ -31,12 +33,15 @@ class ScriptedForager:
         cruise_speed: speed when the target is straight ahead, ft/step.
         ahead_sonar: the sonar that says a wall is close ahead (default ``sonar_0`` where the
             robot has one; with none, the controller does not slow down for walls).
+        bounds: ``(2, entries)``, the range it accepts of each entry (``agents.admissible_bounds``;
+            default: any finite number).
     """
 
     names: tuple[str, ...]
     turn_gain: float = TURN_GAIN
     cruise_speed: float = CRUISE_SPEED
     ahead_sonar: str | None = None
+    bounds: np.ndarray | None = None
     macros: list[MacroRecord] = field(default_factory=list)
     running_macro: int = -1
 
@@ -48,6 +53,9 @@ class ScriptedForager:
         )}  # fmt: skip
         ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
         self._ahead = n.index(ahead) if ahead is not None else -1
+        if self.bounds is None:
+            big = np.finfo(np.float64).max
+            self.bounds = np.array([[-big] * len(n), [big] * len(n)])
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:
         """Nothing to seed: the controller is deterministic."""
@@ -57,10 +65,13 @@ class ScriptedForager:
         return self._act(obs)
 
     def step(self, reward: float, obs: np.ndarray) -> int:
-        """Next action (no learning)."""
+        """Next action (no learning; the reward must still be a finite number)."""
+        if not isinstance(reward, int | float | np.number) or not np.isfinite(reward):
+            raise ConfigError("reward", reward, "must be a finite number")
         return self._act(obs)
 
     def _act(self, obs: np.ndarray) -> int:
+        obs = checked_observation(obs, self.bounds, self.names)
         i = self._i
         if obs[i["food_visible"]] > 0.5 and obs[i["food_eaten_in_room"]] < 0.5:
             bearing = obs[i["food_bearing"]]

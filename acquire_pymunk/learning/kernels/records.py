@@ -32,6 +32,7 @@ __all__ = [
     "Workspace",
     "build_settings",
     "new_state",
+    "observation_bounds",
     "switch_code",
 ]
 
@@ -78,6 +79,8 @@ N_MS_FLOAT = 1
 RECENT_WEIGHT = 0.1
 """How fast ``MS_RECENT`` forgets: about the last ten runs count."""
 
+BAD_OBSERVATION = -2
+"""What ``agent_step`` and ``agent_act`` return for an observation they refuse (nothing changed)."""
 MODE_ACT, MODE_CLUSTER = 1, 2
 """``agent_step``: choose the next action; cluster the observation (acQuire)."""
 ACT_FEATURES, ACT_VALUES = 4, 8
@@ -93,7 +96,11 @@ class Settings(NamedTuple):
     learn, transitions replayed per step, whether to count the macros' greedy wins."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, γ_m, ε, the interruption margin, the
-    cluster threshold, the cluster grid's inverse cell size."""
+    cluster threshold, the cluster grid's inverse cell size; then, from ``N_CONFIG_FLOAT``, the
+    lowest value of every observation entry and then the highest (``observation_bounds``): the
+    step refuses an observation of another length, or with an entry outside these or not
+    finite (``BAD_OBSERVATION``), before it reads anything. (One array, not two: every array
+    a compiled call takes costs its dispatch about 75 ns.)"""
 
 
 class State(NamedTuple):
@@ -229,6 +236,7 @@ def build_settings(
     n_primitives: int,
     n_active: int,
     n_macro_active: int,
+    bounds: np.ndarray,
     *,
     threshold: float = 0.0,
     inv_cell: float = 0.0,
@@ -241,6 +249,7 @@ def build_settings(
         n_primitives: primitive actions.
         n_active, n_macro_active: active features of the main and the macros' coding (the step
             sizes are split over them).
+        bounds: ``(2, observation)``, the admissible range of each observation entry.
         threshold, inv_cell: acQuire's cluster threshold and the inverse cell size of its grid.
         count_wins: count every macro's availability and greedy wins (the ``auto`` filter).
     """
@@ -261,7 +270,14 @@ def build_settings(
     floats[G_MARGIN] = config.interruption_margin
     floats[G_THRESHOLD] = threshold
     floats[G_INV_CELL] = inv_cell
-    return Settings(ints, floats)
+    bounds = np.asarray(bounds, dtype=np.float64)
+    return Settings(ints, np.concatenate([floats, bounds[0], bounds[1]]))
+
+
+def observation_bounds(settings: Settings) -> np.ndarray:
+    """``(2, observation)``: the bounds ``build_settings`` wrote after the ``G_*`` rows."""
+    b = settings.floats[N_CONFIG_FLOAT:]
+    return b.reshape(2, b.shape[0] // 2)
 
 
 def new_state(n_primitives: int) -> State:

@@ -36,6 +36,7 @@ from acquire_pymunk.learning.kernels.macros import (
 from acquire_pymunk.learning.kernels.records import (
     ACT_FEATURES,
     ACT_VALUES,
+    BAD_OBSERVATION,
     C_COUNT_WINS,
     C_INTERRUPT,
     C_MACRO_VALUES,
@@ -67,6 +68,7 @@ from acquire_pymunk.learning.kernels.records import (
     MS_GREEDY_WINS,
     MV_INTRA,
     MV_SMDP,
+    N_CONFIG_FLOAT,
 )
 from acquire_pymunk.learning.kernels.tiles import code_observation
 from acquire_pymunk.learning.kernels.values import (
@@ -78,7 +80,24 @@ from acquire_pymunk.learning.kernels.values import (
     touch_rows,
 )
 
-__all__ = ["agent_act", "agent_step"]
+__all__ = ["agent_act", "agent_step", "refuses"]
+
+
+@kernel(inline="always")
+def refuses(obs, reward, floats):
+    """Whether the step must refuse its input: a reward that is not finite, or an observation
+    of another length than its bounds (``floats`` from ``N_CONFIG_FLOAT``, lows then highs) or
+    with an entry outside them (a NaN is outside any bounds). Checked before anything is read,
+    so no entry ever becomes an index out of an array, and nothing changes."""
+    if reward - reward != 0.0:  # NaN or ±inf
+        return True
+    n = (floats.shape[0] - N_CONFIG_FLOAT) // 2
+    if obs.shape[0] != n:
+        return True
+    for k in range(n):
+        if not (floats[N_CONFIG_FLOAT + k] <= obs[k] <= floats[N_CONFIG_FLOAT + n + k]):
+            return True
+    return False
 
 
 @kernel(inline="always")
@@ -207,6 +226,8 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
                subgoals, stats, clusters):  # fmt: skip
     """One step (the module docstring's 1-7) from ``s`` to ``s' = obs`` with ``reward``; the
     next action, or -1 without ``MODE_ACT`` (the caller then chooses, with ``agent_act``)."""
+    if refuses(obs, reward, settings.floats):
+        return BAD_OBSERVATION
     si, sf = state
     raw, rs = stream
     ki, kf = settings.ints, settings.floats
@@ -250,6 +271,8 @@ def agent_act(obs, mode, settings, state, stream, values, coding, macro_coding, 
     ``ACT_VALUES`` it chooses from the values and the macros' status ``agent_step`` left; with
     it, both are recomputed in ``obs`` (a cluster subgoal compares with ``I_CLUSTER``, the
     cluster after this step's k-means update)."""
+    if refuses(obs, 0.0, settings.floats):
+        return BAD_OBSERVATION
     si, sf = state
     raw, rs = stream
     w, touched, column_init, bank_w = values

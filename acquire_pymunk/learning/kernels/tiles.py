@@ -30,7 +30,7 @@ def tile_indices(obs, gather, low, scale, offset, top, stride, exact, memory, ba
             g = gather[i, j]
             x = obs[g] if g < n_obs else 0.0
             q = np.floor((x - low[i, j]) * scale[i, j] + offset[i, j])
-            if q < 0.0:
+            if not q >= 0.0:  # below the range, or NaN: every index is bounded by construction
                 q = 0.0
             if q > top[i, j]:
                 q = top[i, j]
