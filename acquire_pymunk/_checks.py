@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import unicodedata
 from typing import Any, get_args
 
 from acquire_pymunk.errors import ConfigError
@@ -22,6 +23,7 @@ __all__ = [
     "check_flag",
     "check_integer",
     "check_number",
+    "check_text",
     "config_from_mapping",
     "config_to_mapping",
 ]
@@ -64,6 +66,15 @@ def check_integer(field: str, value: object, low: int, high: int) -> None:
     """An integer (not a bool) in ``[low, high]``."""
     if isinstance(value, bool) or not isinstance(value, int) or not low <= value <= high:
         raise ConfigError(field, value, f"must be an integer in [{low:,}, {high:,}]")
+
+
+def check_text(field: str, value: object, *, empty: bool = True) -> None:
+    """A string with no control characters (a name or description written to files that must
+    read back)."""
+    if not isinstance(value, str) or (not empty and not value):
+        raise ConfigError(field, value, "must be a " + ("string" if empty else "non-empty string"))
+    if any(unicodedata.category(c) == "Cc" for c in value):
+        raise ConfigError(field, value, "must not hold control characters (newlines, tabs, …)")
 
 
 def check_flag(field: str, value: object) -> None:

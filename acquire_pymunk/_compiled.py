@@ -74,7 +74,35 @@ def _find_cache_dir() -> Path | None:
     if not _writable(folder):
         return None
     _prune(base, folder)
+    _repair(folder)
     return folder
+
+
+def _intact(data: bytes) -> bool:
+    """Whether ``data`` looks like a whole pickle (numba's cache files are pickles): it starts
+    with the protocol opcode and ends with the stop opcode. An empty, truncated or garbage file
+    does not (the check reads two bytes, so it costs nothing at start-up)."""
+    return len(data) > 2 and data[:1] == b"\x80" and data[-1:] == b"."
+
+
+def _repair(folder: Path) -> None:
+    """Remove the cache entries that cannot be read back (numba would fail on them at every
+    call until they were deleted by hand): they are compiled again, once."""
+    removed = 0
+    for index in folder.rglob("*.nbi"):
+        stem = index.name[: -len(".nbi")]
+        files = [index, *index.parent.glob(f"{stem}.*.nbc")]
+        try:
+            damaged = [f for f in files if not _intact(f.read_bytes())]
+        except OSError:
+            continue
+        if damaged:
+            for f in files:
+                f.unlink(missing_ok=True)
+            removed += 1
+    if removed:
+        log.warning("%d damaged kernel cache entries removed from %s: compiling them again",
+                    removed, folder)  # fmt: skip
 
 
 KEEP = 8

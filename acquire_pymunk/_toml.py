@@ -17,10 +17,35 @@ radius = 0.5
 from __future__ import annotations
 
 import math
+import tomllib
 from collections.abc import Mapping
 from enum import Enum
+from typing import Any
 
-__all__ = ["toml_document", "toml_value"]
+__all__ = ["MAX_TOML_BYTES", "parse_toml", "toml_document", "toml_value"]
+
+MAX_TOML_BYTES = 10_000_000
+"""The largest TOML file read (a scenario, an agent file or a config is a few kilobytes)."""
+
+
+def parse_toml(raw: bytes) -> dict[str, Any]:
+    """The TOML document in ``raw`` (a byte-order mark allowed).
+
+    Raises:
+        ValueError: with one line for any problem: too large, not UTF-8, not TOML, nested too
+            deeply for the parser.
+    """
+    if len(raw) > MAX_TOML_BYTES:
+        raise ValueError(f"{len(raw):,} bytes; a TOML file here is at most {MAX_TOML_BYTES:,}")
+    try:
+        # a byte-order mark (as some Windows editors write) is not part of the TOML
+        return tomllib.loads(raw.decode("utf-8-sig"))
+    except UnicodeDecodeError as err:
+        raise ValueError(f"not UTF-8 text ({err.reason} at byte {err.start})") from None
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"not valid TOML: {err}") from None
+    except RecursionError:
+        raise ValueError("not valid TOML here: nested too deeply") from None
 
 
 def toml_value(value: object) -> str:

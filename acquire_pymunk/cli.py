@@ -18,7 +18,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
-from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.errors import ConfigError, RunError
 from acquire_pymunk.scenario import (
     bundled_scenarios,
     load_scenario,
@@ -318,6 +318,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ConfigError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    except RunError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 1
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

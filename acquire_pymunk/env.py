@@ -189,7 +189,10 @@ def _real(name: str, value: Any) -> float:
     """A finite real number (Python or NumPy, integer or float; not a bool)."""
     if isinstance(value, bool | np.bool_) or not isinstance(value, numbers.Real):
         raise ConfigError(name, value, "must be a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:  # an integer beyond any float
+        raise ConfigError(name, value, "must be finite") from None
     if not math.isfinite(value):
         raise ConfigError(name, value, "must be finite")
     return value

@@ -7,7 +7,7 @@ w.toml: rooms[1].max = [0, -1]: sizes must be positive
 
 from __future__ import annotations
 
-__all__ = ["ConfigError", "ScenarioError"]
+__all__ = ["ConfigError", "RunError", "ScenarioError"]
 
 
 class ConfigError(ValueError):
@@ -35,7 +35,7 @@ class ConfigError(ValueError):
     def _message(self) -> str:
         where = f"{self.source}: " if self.source else ""
         if self.field:
-            return f"{where}{self.field} = {self.value!r}: {self.problem}"
+            return f"{where}{self.field} = {_shown(self.value)}: {self.problem}"
         return f"{where}{self.problem}"
 
     def within(self, prefix: str) -> ConfigError:
@@ -50,5 +50,20 @@ class ConfigError(ValueError):
         return type(self)(self.field, self.value, self.problem, self.source or source)
 
 
+MAX_SHOWN = 80
+"""The longest value an error message repeats (a value may be a 400-digit number)."""
+
+
+def _shown(value: object) -> str:
+    """``repr(value)`` on one line, cut to :data:`MAX_SHOWN` characters."""
+    text = repr(value)
+    return text if len(text) <= MAX_SHOWN else f"{text[: MAX_SHOWN - 1]}…"
+
+
 class ScenarioError(ConfigError):
     """A bad scenario file or scenario object."""
+
+
+class RunError(RuntimeError):
+    """A run could not finish for a reason outside the configuration (a worker died); the
+    message says which runs, and that the finished ones are kept."""

@@ -7,9 +7,11 @@ errors inside worker processes, Ctrl-C, and the environment's API.
 from __future__ import annotations
 
 import glob
+import json
 import os
 import pickle
 import re
+import shutil
 import signal
 import socket
 import subprocess
@@ -107,7 +109,7 @@ BAD_WORLDS = {
     ),
     "huge-robot": (_sub(r"^radius = 0\.5", "radius = 1e200"), "±20000"),
     "not-toml": ("rooms = [[[", "not valid TOML"),
-    "not-utf8": (None, "not valid TOML"),
+    "not-utf8": (None, "not UTF-8 text"),
 }
 
 
@@ -401,6 +403,8 @@ def _damage(runs: Path, how: str) -> str:
         arrays["curve"] = arrays["curve"][:3]
         with open(target, "wb") as f:
             np.savez(f, **arrays)
+    elif how in _EDITS:  # hand-edited, but well-formed
+        _edit(target, *_EDITS[how])
     elif how == "directory":
         target.unlink()
         target.mkdir()
@@ -412,9 +416,38 @@ def _damage(runs: Path, how: str) -> str:
     return target.name
 
 
+def _one_macro(xy=(2.0, 3.0), hist=(10, 20)) -> dict:
+    return {
+        "macro_created_at": np.array([0]), "macro_executions": np.array([2]),
+        "macro_successes": np.array([1]), "macro_subgoal_xy": np.array([xy]),
+        "macro_dropped": np.array([False]), "macro_histograms": np.zeros((1, *hist), np.int32),
+    }  # fmt: skip
+
+
+_EDITS = {  # (meta changes, array changes) of a run file that still loads
+    "nan-total": ({"total_reward": float("nan")}, {}),
+    "inf-seconds": ({"seconds": float("inf")}, {}),
+    "total-vs-curve": ({"total_reward": 99999.0}, {}),
+    "falling-curve": ({}, {"curve": np.array([5, 4, 4, 4, 4, 4])}),
+    "inf-subgoal": ({"macro_names": ["m"]}, _one_macro(xy=(float("inf"), 1.0))),
+    "histogram-shape": ({"macro_names": ["m"]}, _one_macro(hist=(3, 3))),
+    "more-successes": ({"macro_names": ["m"]}, {**_one_macro(), "macro_successes": np.array([9])}),
+}
+
+
+def _edit(target: Path, meta_changes: dict, array_changes: dict) -> None:
+    with np.load(target) as z:
+        arrays = {k: z[k] for k in z.files}
+    meta = {**json.loads(str(arrays.pop("meta"))), **meta_changes}
+    arrays.update(array_changes)
+    text = json.dumps(meta)  # NaN and inf as JSON's extensions, as a hand edit would write them
+    with open(target, "wb") as f:
+        np.savez(f, **arrays, meta=np.array(text))
+
+
 DAMAGE = [
     "truncated", "garbage", "empty", "object-array", "missing-key", "bad-meta", "short-curve",
-    "directory", "dangling-link",
+    "directory", "dangling-link", *_EDITS,
 ]  # fmt: skip
 
 
@@ -495,7 +528,10 @@ def test_a_folder_without_finished_runs_takes_a_corrected_config(tmp_path):
     (out / "runs").mkdir(parents=True)
     from acquire_pymunk.experiments.config import config_to_toml
 
-    (out / "config.toml").write_text(config_to_toml(_tiny(tmp_path, steps=5000)))
+    (out / "config.toml").write_text(
+        config_to_toml(_tiny(tmp_path, steps=5000), scenario_file="scenario.toml")
+    )
+    (out / "scenario.toml").write_text(TWO_ROOMS)
     results = run_experiment(_tiny(tmp_path), out, LocalExecutor(1))  # nothing to lose
     assert {r.steps for r in results} == {3000}
 
@@ -661,3 +697,319 @@ def _cached_twins(kind: str):
     if kind not in _TWINS:
         _TWINS[kind] = _twins(kind)
     return _TWINS[kind]
+
+
+# ---- one writer per folder; a folder is data, never instructions ------------------------------
+
+
+def test_a_second_writer_is_refused_and_plot_says_the_folder_is_being_written(tmp_path, capsys):
+    from acquire_pymunk.experiments.folder import writer_lock
+
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    before = files_under(out)
+    with writer_lock(out):  # another run, holding the folder
+        assert exit_code(["run", "--agent", "primitive", "scripted", *TINY, "--out", str(out)]) == 2
+        assert exit_code(["plot", str(out)]) == 0
+    err = capsys.readouterr().err
+    assert f"is being written by another run (pid {os.getpid()})" in err.splitlines()[0]
+    assert "note: " in err.splitlines()[1] and "being written" in err.splitlines()[1]
+    assert {k: v for k, v in files_under(out).items() if k in before}.keys() == before.keys()
+    assert exit_code(["run", "--agent", "primitive", "scripted", *TINY, "--out", str(out)]) == 0
+
+
+def test_a_killed_writer_leaves_no_stuck_lock(tmp_path):
+    out = tmp_path / "exp"
+    code = (
+        "import os, sys\n"
+        "from acquire_pymunk.experiments.folder import writer_lock\n"
+        f"with writer_lock({str(out)!r}):\n"
+        "    os.kill(os.getpid(), 9)\n"
+    )
+    subprocess.run([sys.executable, "-c", code], timeout=60)
+    assert (out / ".lock").exists()  # left behind, but no process holds it
+    assert run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+
+
+def test_links_in_a_folder_are_never_written_through(tmp_path, capsys):
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    victim = tmp_path / "victim.txt"
+    victim.write_text("keep me")
+    figure = out / "fig2_left_subgoals.png"
+    figure.symlink_to(victim)
+    assert exit_code(["plot", str(out)]) == 0
+    assert victim.read_text() == "keep me" and not figure.is_symlink()  # the link was replaced
+    elsewhere = tmp_path / "elsewhere"
+    shutil.move(out / "runs", elsewhere)
+    (out / "runs").symlink_to(elsewhere)
+    before = files_under(elsewhere)
+    assert exit_code(["run", "--agent", "primitive", "scripted", *TINY, "--out", str(out)]) == 2
+    assert exit_code(["run", "--agent", "primitive", "scripted", *TINY, "--force", "--out",
+                      str(out)]) == 2  # fmt: skip
+    assert exit_code(["plot", str(out)]) == 2
+    assert "is a symbolic link" in capsys.readouterr().err
+    assert files_under(elsewhere) == before
+
+
+@pytest.mark.parametrize(
+    "world",
+    ['"/etc/passwd"', '"../../../../etc/passwd"', '"four_rooms"', '"two_rooms"'],
+    ids=["absolute", "relative", "bundled-name", "other-name"],
+)
+def test_a_folder_names_no_world_but_its_own(world, tmp_path, capsys):
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    cfg = out / "config.toml"
+    cfg.write_text(cfg.read_text().replace('scenario = "scenario.toml"', f"scenario = {world}"))
+    assert exit_code(["plot", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "world is the scenario.toml beside its config" in err and "Traceback" not in err
+
+
+def test_a_folder_without_its_world_is_refused(tmp_path, capsys):
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    (out / "scenario.toml").unlink()
+    (tmp_path / "scenario.toml").write_text(TWO_ROOMS)  # one in the current directory is no help
+    assert exit_code(["plot", str(out)]) == 2
+    assert "the folder has no world" in capsys.readouterr().err
+
+
+def test_the_reproduce_line_is_shell_quoted(tmp_path):
+    import shlex
+
+    out = tmp_path / "with space; rm -rf x"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    from acquire_pymunk.experiments.report import write_report
+
+    text = write_report(out).read_text()
+    line = next(ln for ln in text.splitlines() if ln.startswith("acquire-pymunk run --config"))
+    assert shlex.split(line)[-1] == str(out) and shlex.split(line)[3] == str(out / "config.toml")
+
+
+# ---- parsers: any depth, size or encoding is one line -----------------------------------------
+
+_DEEP = "a = " + "[" * 5000 + "]" * 5000 + "\n"
+
+
+@pytest.mark.parametrize(
+    "make, needle",
+    [
+        (lambda: _DEEP, "nested too deeply"),
+        (lambda: TWO_ROOMS.replace("width = 3.0", "width = " + "9" * 400), "doors[0].width"),
+        (lambda: b'name = "\xff"\n', "not UTF-8"),
+        (lambda: TWO_ROOMS.replace('name = "two_rooms"', 'name = "two\\u0007rooms"'), "control"),
+        (lambda: TWO_ROOMS.replace('description = "', 'description = "x\\n'), "control"),
+    ],
+    ids=["deep", "huge-integer", "not-utf8", "control-in-name", "control-in-description"],
+)
+def test_a_bad_scenario_of_any_depth_size_or_encoding_is_one_line(make, needle, tmp_path, capsys):
+    path = tmp_path / "w.toml"
+    data = make()
+    (path.write_bytes if isinstance(data, bytes) else path.write_text)(data)
+    assert exit_code(["scenario", "show", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and needle in err and len(err) < 400
+
+
+def test_a_bad_agent_file_or_config_of_any_depth_is_one_line(tmp_path, capsys):
+    agent = tmp_path / "deep.toml"
+    agent.write_text('agent = "acquire"\n' + _DEEP)
+    assert exit_code(["run", "--agent", str(agent), "--out", str(tmp_path / "x")]) == 2
+    out = tmp_path / "exp"
+    run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    (out / "config.toml").write_text(_DEEP)
+    assert exit_code(["plot", str(out)]) == 2
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 2 and all("nested too deeply" in line for line in lines)
+    assert not (tmp_path / "x").exists()
+
+
+def test_control_characters_are_refused_before_anything_is_written(tmp_path, capsys):
+    out = tmp_path / "w.toml"
+    assert exit_code(["scenario", "new", "--rooms", "3", "--name", "a\nb", "-o", str(out)]) == 2
+    agent = tmp_path / "a.toml"
+    agent.write_text('agent = "primitive"\ndescription = "tab\\there"\n')
+    assert exit_code(["run", "--agent", str(agent), "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert err.count("control characters") == 2
+    assert not out.exists() and not (tmp_path / "x").exists()
+
+
+def test_reset_options_beyond_any_float_are_a_config_error():
+    env = ForagingEnv()
+    for options in ({"state": {"x": 10**400, "y": 1.0}}, {"food": [10**400, 1.0]}):
+        with pytest.raises(ConfigError, match="must be finite"):
+            env.reset(seed=0, options=options)
+
+
+# ---- processes: workers die with their parent; a dead worker is one line ----------------------
+
+
+def _workers_of(pid: int) -> list[int]:
+    """The processes whose command line says they are pool workers of ``pid``'s experiment."""
+    found = []
+    for proc in Path("/proc").iterdir():
+        if proc.name.isdigit() and int(proc.name) != pid:
+            try:
+                cmd = (proc / "cmdline").read_bytes()
+                status = (proc / "status").read_text()
+            except OSError:
+                continue
+            if b"multiprocessing" in cmd and f"PPid:\t{pid}" in status:
+                found.append(int(proc.name))
+    return found
+
+
+def _alive(pids: list[int]) -> list[int]:
+    alive = []
+    for p in pids:
+        try:
+            state = Path(f"/proc/{p}/status").read_text()
+        except OSError:
+            continue
+        if "State:\tZ" not in state:
+            alive.append(p)
+    return alive
+
+
+def _start_experiment(out: Path) -> subprocess.Popen:
+    args = ["run", "--agent", "primitive", "scripted", "--runs", "8", "--steps", "40000",
+            "--workers", "2", "--no-plot", "--out", str(out)]  # fmt: skip
+    proc = subprocess.Popen([sys.executable, "-m", "acquire_pymunk.cli", *args],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while not glob.glob(str(out / "runs" / "*.npz")) and time.monotonic() < deadline:
+        time.sleep(0.05)
+    return proc
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
+@pytest.mark.parametrize("signum", [signal.SIGKILL, signal.SIGTERM, signal.SIGHUP],
+                         ids=["SIGKILL", "SIGTERM", "SIGHUP"])  # fmt: skip
+def test_the_workers_die_with_their_parent(signum, tmp_path):
+    out = tmp_path / "exp"
+    proc = _start_experiment(out)
+    family = _workers_of(proc.pid)  # the pool's workers (and multiprocessing's resource tracker)
+    assert len(family) >= 2, "no worker processes found"
+    proc.send_signal(signum)
+    _, err = proc.communicate(timeout=30)
+    deadline = time.monotonic() + 10
+    while _alive(family) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not _alive(family), f"workers outlived their parent: {_alive(family)}"
+    if signum != signal.SIGKILL:
+        assert proc.returncode == 128 + signum
+        assert err.strip().startswith(f"interrupted by {signal.Signals(signum).name}: ")
+
+
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
+def test_a_killed_worker_is_one_line_naming_the_runs_and_the_finished_ones_are_kept(tmp_path):
+    out = tmp_path / "exp"
+    proc = _start_experiment(out)
+    workers = [
+        w for w in _workers_of(proc.pid) if b"spawn_main" in Path(f"/proc/{w}/cmdline").read_bytes()
+    ]
+    assert workers, "no worker processes found"
+    os.kill(workers[0], signal.SIGKILL)
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 1 and err.count("\n") == 1, err[-1500:]
+    assert "a worker process died" in err and "primitive-" in err and "Traceback" not in err
+    kept = len(list((out / "runs").glob("*.npz")))
+    assert kept >= 1
+    done = subprocess.run([sys.executable, "-m", "acquire_pymunk.cli", "run", "--agent",
+                           "primitive", "scripted", "--runs", "8", "--steps", "40000",
+                           "--workers", "2", "--no-plot", "--out", str(out)],
+                          capture_output=True, text=True, timeout=300)  # fmt: skip
+    assert done.returncode == 0, done.stderr[-1500:]
+    assert len(list((out / "runs").glob("*.npz"))) == 16
+
+
+# ---- Dask: no workers, schemes this install cannot use ----------------------------------------
+
+
+def test_a_scheduler_with_no_workers_says_so_within_the_connect_timeout(tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the Dask extra is not installed")
+    dask = shutil.which("dask", path=str(Path(sys.executable).parent)) or shutil.which("dask")
+    if dask is None:
+        pytest.skip("the dask command is not installed: pip install 'acquire_pymunk[dask]'")
+    port = _free_port()
+    scheduler = subprocess.Popen(
+        [dask, "scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+        stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+    )  # fmt: skip
+    try:
+        address = f"tcp://127.0.0.1:{port}"
+        for _ in range(100):  # until it listens
+            with socket.socket() as s:
+                if s.connect_ex(("127.0.0.1", port)) == 0:
+                    break
+            time.sleep(0.1)
+        t0 = time.monotonic()
+        code = exit_code(["run", "--agent", "scripted", "--scheduler", address,
+                          "--connect-timeout", "3", "--out", str(tmp_path / "x")])  # fmt: skip
+        assert time.monotonic() - t0 < 15
+    finally:
+        os.killpg(scheduler.pid, signal.SIGTERM)
+        scheduler.wait(timeout=20)
+    err = capsys.readouterr().err
+    assert code == 2 and "has no workers (none joined within 3 s)" in err
+    assert err.count("\n") == 1 and not (tmp_path / "x").exists()
+
+
+@pytest.mark.parametrize(
+    "address", ["inproc://127.0.0.1/1/2", "tls://127.0.0.1:1", "ucx://127.0.0.1:1"]
+)
+def test_a_scheduler_scheme_this_install_cannot_use_is_one_line(address, tmp_path, capsys):
+    pytest.importorskip("distributed", reason="the Dask extra is not installed")
+    code = exit_code(["run", "--agent", "scripted", "--scheduler", address, "--connect-timeout",
+                      "2", "--out", str(tmp_path / "x")])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and err.startswith("error: --scheduler")
+    assert "Traceback" not in err and not (tmp_path / "x").exists()
+
+
+# ---- the kernels' cache: none writable, or damaged ---------------------------------------------
+
+_TINY_KERNEL = (
+    "import numpy as np\n"
+    "from acquire_pymunk.learning.kernels import choice\n"
+    "from acquire_pymunk.learning.rng import RandomStream\n"
+    "s = RandomStream(3); s.reserve()\n"
+    "print(choice.greedy(np.ones(3), 3, s.raw, s.state, np.zeros(3, dtype=np.int64)))\n"
+)
+
+
+def _python(code: str, env: dict) -> subprocess.CompletedProcess:
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          timeout=300)  # fmt: skip
+
+
+def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path):
+    env = {
+        k: v
+        for k, v in os.environ.items()
+        if k not in ("HOME", "XDG_CACHE_HOME", "NUMBA_CACHE_DIR", "ACQUIRE_PYMUNK_CACHE_DIR")
+    }
+    for extra in ({}, {"ACQUIRE_PYMUNK_CACHE_DIR": "/proc/no-such-place"}):
+        done = _python(_TINY_KERNEL, {**env, **extra})
+        assert done.returncode == 0, done.stderr[-1500:]
+        assert done.stderr.count("compiling them in memory") == 1
+    done = subprocess.run([sys.executable, "-m", "acquire_pymunk.cli", "--help"],
+                          env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
+    assert done.returncode == 0 and "usage: acquire-pymunk" in done.stdout
+
+
+def test_a_damaged_cache_is_rebuilt_not_fatal(tmp_path):
+    cache = tmp_path / "cache"
+    env = {**os.environ, "ACQUIRE_PYMUNK_CACHE_DIR": str(cache)}
+    assert _python(_TINY_KERNEL, env).returncode == 0
+    files = sorted(cache.rglob("*.nb*"))
+    assert files
+    files[0].write_bytes(b"")
+    files[-1].write_bytes(os.urandom(200))
+    for _ in range(2):  # rebuilt once, then loaded as usual
+        done = _python(_TINY_KERNEL, env)
+        assert done.returncode == 0, done.stderr[-1500:]
+    assert all(f.stat().st_size > 2 for f in cache.rglob("*.nb*"))

@@ -17,12 +17,11 @@ The same tables describe each agent of an experiment's ``config.toml``, which ho
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
 from acquire_pymunk._checks import config_from_mapping, config_to_mapping
-from acquire_pymunk._toml import toml_document
+from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk._version import package_version
 from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.errors import ConfigError
@@ -102,11 +101,11 @@ def read_agent_file(path: str | Path) -> AgentKind:
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8-sig"))
+        data = parse_toml(path.read_bytes())
         return kind_from_mapping(data, default_name=path.stem)
     except ConfigError as err:
         raise err.at(str(path)) from None
-    except (tomllib.TOMLDecodeError, OSError, UnicodeDecodeError) as err:
+    except (ValueError, OSError) as err:
         raise ConfigError("", str(path), f"not a readable agent file: {err}", str(path)) from None
 
 

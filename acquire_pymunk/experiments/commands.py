@@ -7,9 +7,12 @@ happens before anything runs or is written.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import logging
 import os
+import signal
 import sys
+from collections.abc import Iterator
 from pathlib import Path
 
 from acquire_pymunk.errors import ConfigError
@@ -85,6 +88,22 @@ def cmd_agents(args: argparse.Namespace) -> int:
     return 0
 
 
+@contextlib.contextmanager
+def _stopped_by(*signums: int) -> Iterator[None]:
+    """Within the block, these signals stop a run as Ctrl-C does (its workers with it, the
+    finished runs kept), instead of ending the process with its workers left behind."""
+
+    def stop(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt(f" by {signal.Signals(signum).name}", signum)
+
+    saved = {s: signal.signal(s, stop) for s in signums if hasattr(signal, s.name)}
+    try:
+        yield
+    finally:
+        for s, handler in saved.items():
+            signal.signal(s, handler)
+
+
 def cmd_run(args: argparse.Namespace) -> int:
     from acquire_pymunk.experiments.folder import check_out_dir
     from acquire_pymunk.experiments.report import write_report
@@ -103,17 +122,19 @@ def cmd_run(args: argparse.Namespace) -> int:
         config.backend.value, out,
     )  # fmt: skip
     try:
-        results = run_experiment(
-            config, out, executor, force=args.force, command_line=["acquire-pymunk", *args.argv]
-        )
-    except KeyboardInterrupt:
+        with _stopped_by(signal.SIGTERM, signal.SIGHUP):
+            results = run_experiment(
+                config, out, executor, force=args.force,
+                command_line=["acquire-pymunk", *args.argv],
+            )  # fmt: skip
+    except KeyboardInterrupt as stop:
         kept = len(list((out / "runs").glob("*.npz"))) if (out / "runs").is_dir() else 0
         print(
-            f"interrupted: {kept} finished run(s) kept in {out / 'runs'}; "
-            "run the same command again to resume",
+            f"interrupted{stop.args[0] if stop.args else ''}: {kept} finished run(s) kept in "
+            f"{out / 'runs'}; run the same command again to resume",
             file=sys.stderr,
         )
-        return 130
+        return 128 + (stop.args[1] if len(stop.args) > 1 else signal.SIGINT)
     finally:
         executor.close()
     print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
@@ -124,7 +145,12 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def cmd_plot(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.folder import writer_of
     from acquire_pymunk.experiments.report import write_report
 
+    writer = writer_of(args.dir)
+    if writer is not None:
+        print(f"note: {args.dir} is being written by another run (pid {writer}); the report "
+              "shows the runs finished so far", file=sys.stderr)  # fmt: skip
     print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
     return 0

@@ -13,14 +13,13 @@ a preset only chooses which kinds run, and how long, so a kind means the same un
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, fields, replace
 from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
 from acquire_pymunk._checks import check_integer
-from acquire_pymunk._toml import toml_document
+from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.discovery.filters import AutoFilterConfig
@@ -36,6 +35,7 @@ __all__ = [
     "MAX_SEED",
     "MAX_STEPS",
     "PRESETS",
+    "SCENARIO_FILE",
     "ExperimentConfig",
     "config_from_toml",
     "config_to_toml",
@@ -52,6 +52,8 @@ MAX_SEED = 2**63 - 1
 """The largest root seed (a TOML integer is 64-bit)."""
 FORMAT = 2
 """The layout of ``config.toml``: 2 holds each agent's whole configuration."""
+SCENARIO_FILE = "scenario.toml"
+"""An experiment folder's own copy of its world, beside its ``config.toml``."""
 
 
 @dataclass(frozen=True)
@@ -274,11 +276,13 @@ def config_to_toml(config: ExperimentConfig, scenario_file: str | None = None) -
 def config_from_toml(path: str | Path) -> ExperimentConfig:
     """Read a config written by :func:`config_to_toml` (names the file on any error).
 
-    A relative ``scenario`` path that names a file beside the config is taken from there.
+    Its world is always the ``scenario.toml`` beside it (an experiment folder's own copy): a
+    config that names another world, or a path, is refused, so a folder is data, never a way to
+    make the package open some other file.
     """
     path = Path(path)
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        data = parse_toml(path.read_bytes())
         if data.pop("format", None) != FORMAT:
             raise ConfigError(
                 "format", None, f"this version reads experiment configs of format {FORMAT}; "
@@ -286,10 +290,14 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
                 "acquire_pymunk 0.1 to plot or resume it",
             )  # fmt: skip
         world = data.get("scenario")
-        if isinstance(world, str) and not Path(world).is_absolute():
-            beside = path.parent / world  # relative to the config file: the folder's own world
-            if beside.is_file():
-                data["scenario"] = str(beside)
+        if world != SCENARIO_FILE:
+            raise ConfigError(
+                "scenario", world, f"an experiment's world is the {SCENARIO_FILE} beside its config"
+            )
+        beside = path.parent / SCENARIO_FILE
+        if not beside.is_file():
+            raise ConfigError("scenario", str(beside), "is missing: the folder has no world")
+        data["scenario"] = str(beside)
         agents = data.pop("agents", None)
         if not isinstance(agents, list) or not agents:
             raise ConfigError("agents", agents, "list the agents as [[agents]] tables")
@@ -297,7 +305,7 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
         return ExperimentConfig(**data, agents=kinds)
     except ConfigError as err:
         raise err.at(str(path)) from None
-    except (tomllib.TOMLDecodeError, TypeError, OSError, UnicodeDecodeError) as err:
+    except (ValueError, TypeError, OSError) as err:  # parse_toml's, a bad key, the file's
         raise ConfigError(
             "", str(path), f"not a valid experiment config: {err}", str(path)
         ) from None

@@ -16,15 +16,22 @@ or path it was given as); other agents extend it; anything else is refused unles
 
 from __future__ import annotations
 
+import contextlib
 import logging
+import os
 import shutil
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.config import ExperimentConfig, config_from_toml, config_to_toml
+from acquire_pymunk.experiments.config import (
+    SCENARIO_FILE,
+    ExperimentConfig,
+    config_from_toml,
+    config_to_toml,
+)
 from acquire_pymunk.experiments.provenance import provenance_record, read_provenance
 from acquire_pymunk.experiments.results import (
     DamagedRun,
@@ -39,6 +46,7 @@ from acquire_pymunk.scenario import Scenario, load_scenario, scenario_to_toml
 __all__ = [
     "CONFIG_FILE",
     "CORRUPT_DIR",
+    "LOCK_FILE",
     "PROVENANCE_FILE",
     "SCENARIO_FILE",
     "Folder",
@@ -48,12 +56,18 @@ __all__ = [
     "prepare_folder",
     "read_runs",
     "scan_runs",
+    "writer_lock",
+    "writer_of",
 ]
+
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not POSIX: folders are not locked there
+    fcntl = None
 
 log = logging.getLogger("acquire_pymunk")
 
 CONFIG_FILE = "config.toml"
-SCENARIO_FILE = "scenario.toml"
 PROVENANCE_FILE = "provenance.json"
 CORRUPT_DIR = "corrupt"
 """Damaged run files are moved to ``DIR/runs/corrupt/`` (and the runs redone)."""
@@ -83,11 +97,19 @@ def open_folder(out_dir: str | Path) -> Folder:
     cfg = out / CONFIG_FILE
     if not cfg.is_file():
         raise ConfigError("DIR", str(out), f"is not an experiment folder (no {CONFIG_FILE})")
-    config = config_from_toml(cfg)
-    world = out / SCENARIO_FILE
-    # folders written before scenario.toml existed name their world in config.toml only
-    scenario = load_scenario(world if world.is_file() else config.scenario)
-    return Folder(out, config, scenario)
+    _refuse_links(out)
+    config = config_from_toml(cfg)  # its world: the folder's own scenario.toml, nothing else
+    return Folder(out, config, load_scenario(out / SCENARIO_FILE))
+
+
+def _refuse_links(out: Path) -> None:
+    """A folder's runs are its own: ``runs/`` (and ``runs/corrupt/``) may not be links, which a
+    run would then write through."""
+    for sub in (out / "runs", out / "runs" / CORRUPT_DIR):
+        if sub.is_symlink():
+            raise ConfigError(
+                "DIR", str(out), f"{sub} is a symbolic link: a folder's files must be its own"
+            )
 
 
 def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None:
@@ -118,6 +140,7 @@ def prepare_folder(
             ``force`` is false.
     """
     out = Path(out_dir)
+    _refuse_links(out)
     scenario = load_scenario(config.scenario)
     text = scenario_to_toml(scenario)
     stored = config
@@ -151,13 +174,78 @@ def prepare_folder(
             log.warning("--force: discarding the runs in %s", out / "runs")
             shutil.rmtree(out / "runs", ignore_errors=True)
     if not force:
-        _refuse_foreign(scan_runs(out / "runs", stored))  # before anything is written
+        _refuse_foreign(scan_runs(out / "runs", stored, scenario))  # before anything is written
     _make_folder(out)
     write_text_atomic(world_path, text)
     stored = replace(stored, scenario=str(world_path))
     write_text_atomic(cfg_path, config_to_toml(stored, scenario_file=SCENARIO_FILE))
     _add_provenance(out / PROVENANCE_FILE, provenance_record(command_line))
     return Folder(out, stored, scenario)
+
+
+LOCK_FILE = ".lock"
+"""Held (an advisory ``flock``) by the one process that writes a folder; the lock goes with the
+process, so a crashed or killed writer never leaves it stuck."""
+
+
+def _open_lock(path: Path, flags: int) -> int:
+    """The lock file's descriptor, never through a symbolic link planted at its name."""
+    try:
+        return os.open(path, flags | getattr(os, "O_NOFOLLOW", 0), 0o644)
+    except OSError as err:
+        raise ConfigError(
+            "--out", str(path.parent), f"cannot use its {LOCK_FILE}: {err.strerror}"
+        ) from None
+
+
+@contextlib.contextmanager
+def writer_lock(out_dir: str | Path) -> Iterator[None]:
+    """Hold ``DIR/.lock`` while the block writes the folder; a second writer is refused. A
+    folder created here and refused before anything else was written is removed again.
+
+    Raises:
+        ConfigError: if another process holds the folder.
+    """
+    out = check_out_dir(out_dir)
+    created = not out.exists()
+    _make_folder(out, runs=False)
+    if fcntl is None:  # pragma: no cover - not POSIX
+        yield
+        return
+    fd = _open_lock(out / LOCK_FILE, os.O_RDWR | os.O_CREAT)
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            raise ConfigError(
+                "--out", str(out), f"is being written by another run (pid {holder}); wait for it "
+                "to finish, or use another --out",
+            ) from None  # fmt: skip
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    except BaseException:
+        if created and [p.name for p in out.iterdir()] == [LOCK_FILE]:
+            shutil.rmtree(out, ignore_errors=True)  # refused before anything was written
+        raise
+    finally:
+        os.close(fd)  # releases the lock
+
+
+def writer_of(out_dir: str | Path) -> str | None:
+    """The pid of the process writing ``out_dir`` now, or None."""
+    path = Path(out_dir) / LOCK_FILE
+    if fcntl is None or not path.is_file() or path.is_symlink():
+        return None
+    fd = _open_lock(path, os.O_RDONLY)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
+    except BlockingIOError:
+        return os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+    finally:
+        os.close(fd)
+    return None
 
 
 def check_out_dir(out_dir: str | Path) -> Path:
@@ -180,10 +268,10 @@ def check_out_dir(out_dir: str | Path) -> Path:
     return out
 
 
-def _make_folder(out: Path) -> None:
+def _make_folder(out: Path, runs: bool = True) -> None:
     check_out_dir(out)
     try:
-        (out / "runs").mkdir(parents=True, exist_ok=True)
+        (out / "runs" if runs else out).mkdir(parents=True, exist_ok=True)
     except OSError as err:
         raise ConfigError("--out", str(out), f"cannot create the folder: {err.strerror}") from None
 
@@ -228,16 +316,22 @@ def _expected(config: ExperimentConfig, agent: str, k: int) -> str | None:
     return None
 
 
-def scan_runs(runs_dir: Path, config: ExperimentConfig) -> RunScan:
-    """Read every ``*.npz`` entry of ``runs_dir`` and sort it into good, damaged and foreign."""
+def scan_runs(runs_dir: Path, config: ExperimentConfig, scenario: Scenario) -> RunScan:
+    """Read every ``*.npz`` entry of ``runs_dir`` and sort it into good, damaged and foreign
+    (a run whose subgoal histograms do not fit ``scenario``'s grid is damaged)."""
+    from acquire_pymunk.discovery.inverse import SubgoalMap
     from acquire_pymunk.experiments.runner import run_seed
 
+    grid = SubgoalMap(scenario)
     good: dict[str, RunResult] = {}
     damaged: list[DamagedRun] = []
     foreign: list[tuple[Path, str]] = []
     for path in sorted(runs_dir.glob("*.npz")) if runs_dir.is_dir() else []:
         try:
             r = load_run(path)
+            if r.macro_histograms.shape[1:] != (grid.ny, grid.nx):
+                raise DamagedRun(path, f"macro_histograms are {r.macro_histograms.shape[1:]}, "
+                                 f"not the world's {(grid.ny, grid.nx)} tiles")  # fmt: skip
         except DamagedRun as err:
             damaged.append(err)
             continue
@@ -275,7 +369,7 @@ def read_runs(folder: Folder) -> list[RunResult]:
     Raises:
         ConfigError: naming a run file that belongs to another experiment.
     """
-    scan = scan_runs(folder.runs_dir, folder.config)
+    scan = scan_runs(folder.runs_dir, folder.config, folder.scenario)
     _refuse_foreign(scan)
     for err in scan.damaged:
         log.warning("skipping damaged run file %s: %s (a new run redoes it)", err.path, err.reason)
@@ -288,7 +382,7 @@ def set_aside_damaged(folder: Folder) -> dict[str, RunResult]:
     Raises:
         ConfigError: naming a run file that belongs to another experiment (nothing is moved).
     """
-    scan = scan_runs(folder.runs_dir, folder.config)
+    scan = scan_runs(folder.runs_dir, folder.config, folder.scenario)
     _refuse_foreign(scan)
     if scan.damaged:
         corrupt = folder.runs_dir / CORRUPT_DIR

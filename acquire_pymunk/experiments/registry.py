@@ -28,6 +28,7 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import TYPE_CHECKING, Any
 
+from acquire_pymunk._checks import check_text
 from acquire_pymunk.discovery.config import PAPER_DISCOVERY, DiscoveryConfig
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.config import PAPER_LEARNING, LearningConfig
@@ -127,8 +128,8 @@ class AgentKind:
             elif not wanted and value is not None:
                 raise ConfigError(part, "...", f"an agent of class {self.agent!r} has none")
         object.__setattr__(self, "role", AgentRole(self.role or cls.role))
-        if not isinstance(self.description, str) or not isinstance(self.colour, str):
-            raise ConfigError("description", self.description, "must be text")
+        check_text("description", self.description)
+        check_text("colour", self.colour, empty=False)
 
     @property
     def records_subgoals(self) -> bool:

@@ -18,7 +18,12 @@ from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.folder import Folder, open_folder
 from acquire_pymunk.experiments.provenance import read_provenance
 from acquire_pymunk.experiments.registry import AgentRole
-from acquire_pymunk.experiments.results import RunResult, write_tables, write_text_atomic
+from acquire_pymunk.experiments.results import (
+    RunResult,
+    save_figure_atomic,
+    write_tables,
+    write_text_atomic,
+)
 from acquire_pymunk.experiments.runner import load_results
 from acquire_pymunk.experiments.stats import CONFIDENCE, compare, summarise
 from acquire_pymunk.scenario import Scenario
@@ -193,10 +198,11 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     discovering = [a for a in by_agent if kinds[a].role is AgentRole.DISCOVERS]
     partitions = {a: partition_runs(by_agent[a], scenario) for a in discovering}
     first = by_agent[discovering[0]] if discovering else []
-    fig2_left(scenario, first).savefig(out / FIGURES[0], dpi=110)
-    fig2_right(
+    save_figure_atomic(fig2_left(scenario, first), out / FIGURES[0])
+    right = fig2_right(
         partitions, by_agent, kinds=kinds, log_scale=log_scale, scenario_name=scenario.name
-    ).savefig(out / FIGURES[1], dpi=110)
+    )
+    save_figure_atomic(right, out / FIGURES[1])
     seeds = np.random.SeedSequence(config.seed, spawn_key=(_STATS_KEY,))
     lines = [
         *_header_lines(folder, by_agent),

@@ -47,8 +47,10 @@ __all__ = [
     "load_run",
     "run_name",
     "runs_rows",
+    "save_figure_atomic",
     "save_run",
     "summary_dict",
+    "write_bytes_atomic",
     "write_json_atomic",
     "write_tables",
     "write_text_atomic",
@@ -200,23 +202,47 @@ def _check_shapes(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None
     hist = arrays["macro_histograms"]
     if hist.ndim != 3 or len(hist) != n or hist.dtype.kind not in "iu":
         raise DamagedRun(path, f"macro_histograms has shape {hist.shape}, not ({n}, ny, nx)")
+    _check_values(path, arrays, meta)
+
+
+def _check_values(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None:
+    """Values a run can have: a curve that only grows, by at most one food a step, ending at
+    the total; finite times and positions; counts that add up. A hand-edited file that breaks
+    one is damaged, like a truncated one."""
+    curve, steps, stride = arrays["curve"], meta["steps"], meta["curve_stride"]
+    total, seconds = meta["total_reward"], meta["seconds"]
+    gains = np.diff(curve, prepend=0)
+    if len(curve) and (gains.min() < 0 or gains.max() > stride):
+        raise DamagedRun(path, "its curve is not a cumulative reward of one food a step at most")
+    last = int(curve[-1]) if len(curve) else 0
+    if not math.isfinite(total) or not last <= total <= last + steps % stride:
+        raise DamagedRun(
+            path, f"its total_reward {total} disagrees with its curve (ends at {last})"
+        )
+    if not (math.isfinite(seconds) and seconds >= 0):
+        raise DamagedRun(path, f"its seconds {seconds} is not a finite time")
+    xy = arrays["macro_subgoal_xy"]
+    if np.isinf(xy).any():
+        raise DamagedRun(path, "macro_subgoal_xy holds an infinite position")
+    ex, ok, at = arrays["macro_executions"], arrays["macro_successes"], arrays["macro_created_at"]
+    if (ex < 0).any() or (ok < 0).any() or (ok > ex).any() or (at < 0).any() or (at > steps).any():
+        raise DamagedRun(
+            path, "its macro counts do not add up (negative, or more successes than runs)"
+        )
+    if (arrays["macro_histograms"] < 0).any():
+        raise DamagedRun(path, "macro_histograms holds a negative count")
 
 
 def save_run(result: RunResult, runs_dir: Path) -> Path:
     """Write ``runs_dir/<agent>-<k>.npz`` atomically (a temporary file, fsync, rename)."""
     runs_dir.mkdir(parents=True, exist_ok=True)
     path = runs_dir / f"{result.name}.npz"
-    tmp = runs_dir / f".{result.name}.{os.getpid()}.tmp"
     meta = {key: getattr(result, key) for key in _META}
-    with open(tmp, "wb") as f:
-        np.savez(
-            f,
-            **{key: getattr(result, key) for key in _ARRAYS},
-            meta=np.array(json.dumps(meta)),
-        )
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
+    buffer = io.BytesIO()
+    np.savez(
+        buffer, **{key: getattr(result, key) for key in _ARRAYS}, meta=np.array(json.dumps(meta))
+    )
+    write_bytes_atomic(path, buffer.getvalue(), fsync=True)
     return path
 
 
@@ -312,10 +338,38 @@ def write_tables(out_dir: str | Path, results: list[RunResult], scenario: Scenar
 
 
 def write_text_atomic(path: Path, text: str) -> None:
-    """Write text through a temporary file and a rename."""
+    """Write text through a temporary file and a rename (which replaces a symbolic link at
+    ``path`` itself, never the file it points to)."""
+    write_bytes_atomic(path, text.encode("utf-8"))
+
+
+def write_bytes_atomic(path: Path, data: bytes, *, fsync: bool = False) -> None:
+    """Write bytes through a new temporary file beside ``path`` (created afresh: never through
+    a link planted at its name) and a rename; with ``fsync``, flushed to the disk first."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text, encoding="utf-8")
-    os.replace(tmp, path)
+    flags = os.O_WRONLY | os.O_CREAT | os.O_EXCL | getattr(os, "O_NOFOLLOW", 0)
+    try:
+        fd = os.open(tmp, flags, 0o644)
+    except FileExistsError:  # left by a killed process of the same pid, or planted
+        os.unlink(tmp)
+        fd = os.open(tmp, flags, 0o644)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+            if fsync:
+                f.flush()
+                os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def save_figure_atomic(figure: object, path: Path, dpi: int = 110) -> None:
+    """A matplotlib figure as a PNG, written atomically (a kill never leaves a partial file)."""
+    buffer = io.BytesIO()
+    figure.savefig(buffer, format="png", dpi=dpi)  # type: ignore[attr-defined]
+    write_bytes_atomic(path, buffer.getvalue())
 
 
 def write_json_atomic(path: Path, data: dict) -> None:

@@ -9,15 +9,11 @@ an output folder that holds a different experiment.
 from __future__ import annotations
 
 import logging
-import math
-import os
-import signal
 import sys
 import time
-from collections.abc import Callable, Iterator, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NamedTuple, Protocol
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -26,12 +22,20 @@ from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.agent_file import resolve_agent
 from acquire_pymunk.experiments.config import ExperimentConfig
+from acquire_pymunk.experiments.executors import (
+    DASK_PROTOCOLS,
+    DaskExecutor,
+    Executor,
+    LocalExecutor,
+    check_scheduler_address,
+)
 from acquire_pymunk.experiments.folder import (
     open_folder,
     prepare_folder,
     read_runs,
     record_finished,
     set_aside_damaged,
+    writer_lock,
 )
 from acquire_pymunk.experiments.registry import AgentClass, AgentKind, agent_class
 from acquire_pymunk.experiments.results import (
@@ -138,167 +142,6 @@ def _execute(task: Task) -> RunResult:
     )
 
 
-class Executor(Protocol):
-    """Runs tasks and yields their results as they finish."""
-
-    def map_unordered(
-        self, fn: Callable[[Task], RunResult], tasks: list[Task]
-    ) -> Iterator[RunResult]:
-        """Submit every task; yield results in completion order."""
-        ...
-
-    def close(self) -> None:
-        """Release the executor's resources."""
-        ...
-
-
-def _ignore_interrupts() -> None:
-    """Worker initializer: Ctrl-C is the parent's to handle (workers would print tracebacks)."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
-def _stop_workers(pool: ProcessPoolExecutor) -> None:
-    """End a pool's worker processes now (the parent was interrupted or a run failed)."""
-    terminate = getattr(pool, "terminate_workers", None)  # Python >= 3.14
-    if terminate is not None:
-        terminate()
-        return
-    for process in list((getattr(pool, "_processes", None) or {}).values()):
-        process.terminate()
-
-
-class LocalExecutor:
-    """A local process pool (``workers`` processes; ``workers == 1`` runs in this process).
-
-    Args:
-        workers: processes; default the CPU count.
-    """
-
-    def __init__(self, workers: int | None = None) -> None:
-        self.workers = workers or os.cpu_count() or 1
-        if self.workers < 1:
-            raise ConfigError("--workers", workers, "must be at least 1")
-
-    def map_unordered(
-        self, fn: Callable[[Task], RunResult], tasks: list[Task]
-    ) -> Iterator[RunResult]:
-        """Yield results as runs finish.
-
-        If a run raises, the runs not yet started are cancelled, those already running are
-        still yielded as they finish, and then the first error is raised (the same exception as
-        with one worker). On Ctrl-C the workers are stopped at once.
-        """
-        if self.workers == 1:
-            for task in tasks:
-                yield fn(task)
-            return
-        pool = ProcessPoolExecutor(self.workers, initializer=_ignore_interrupts)
-        try:
-            futures = [pool.submit(fn, task) for task in tasks]
-            error: BaseException | None = None
-            for future in as_completed(futures):
-                if future.cancelled():
-                    continue
-                failure = future.exception()
-                if failure is None:
-                    yield future.result()
-                elif error is None:
-                    error = failure
-                    for other in futures:
-                        other.cancel()
-            if error is not None:
-                raise error
-        except BaseException:
-            _stop_workers(pool)
-            raise
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-    def close(self) -> None:
-        """Nothing to release: the pool lives only inside :meth:`map_unordered`."""
-
-
-DASK_PROTOCOLS = ("tcp", "tls", "inproc", "ucx", "ws", "wss")
-"""Address schemes a Dask scheduler listens on."""
-
-
-def check_scheduler_address(address: str) -> str:
-    """``address`` if it reads as ``PROTOCOL://HOST:PORT`` (``tcp://10.0.0.5:8786``).
-
-    Raises:
-        ConfigError: naming the address and the expected form.
-    """
-    from urllib.parse import urlsplit
-
-    expected = "must look like tcp://HOST:PORT"
-    try:
-        parts = urlsplit(address)
-        port = parts.port
-    except ValueError:
-        raise ConfigError("--scheduler", address, f"{expected} (bad port)") from None
-    if parts.scheme not in DASK_PROTOCOLS:
-        raise ConfigError(
-            "--scheduler", address, f"{expected}; protocols: {', '.join(DASK_PROTOCOLS)}"
-        )
-    if parts.scheme != "inproc" and (not parts.hostname or port is None):
-        raise ConfigError("--scheduler", address, expected)
-    return address
-
-
-class DaskExecutor:
-    """Runs on a Dask distributed cluster (``pip install 'acquire_pymunk[dask]'``).
-
-    Args:
-        address: the scheduler, ``tcp://HOST:PORT``; default ``$DASK_SCHEDULER_ADDRESS``.
-        timeout: seconds to wait for the scheduler to answer.
-    """
-
-    def __init__(self, address: str | None = None, timeout: float = 10.0) -> None:
-        try:
-            from distributed import Client
-        except ImportError:  # pragma: no cover - depends on the install
-            raise ConfigError(
-                "--scheduler",
-                address,
-                "the Dask backend needs the extra: pip install 'acquire_pymunk[dask]'",
-            ) from None
-        address = address or os.environ.get("DASK_SCHEDULER_ADDRESS")
-        if not address:
-            raise ConfigError(
-                "--scheduler", address, "give --scheduler tcp://HOST:PORT or DASK_SCHEDULER_ADDRESS"
-            )
-        if not (isinstance(timeout, int | float) and 0 < timeout < math.inf):
-            raise ConfigError("--connect-timeout", timeout, "must be a positive number of seconds")
-        check_scheduler_address(address)
-        try:
-            self.client = Client(address, timeout=timeout)
-        except (OSError, TimeoutError) as err:
-            raise ConfigError(
-                "--scheduler",
-                address,
-                f"no Dask scheduler answered within {timeout:g} s ({type(err).__name__}); "
-                "is it running? (--connect-timeout waits longer)",
-            ) from None
-
-    def map_unordered(
-        self, fn: Callable[[Task], RunResult], tasks: list[Task]
-    ) -> Iterator[RunResult]:
-        """Yield results as runs finish on the cluster; a failed run cancels the rest."""
-        from distributed import as_completed as dask_as_completed
-
-        futures = [self.client.submit(fn, task, pure=False) for task in tasks]
-        try:
-            for future in dask_as_completed(futures):
-                yield future.result()
-        except BaseException:
-            self.client.cancel(futures)
-            raise
-
-    def close(self) -> None:
-        """Disconnect from the scheduler."""
-        self.client.close()
-
-
 def load_results(out_dir: str | Path) -> list[RunResult]:
     """Every finished run of the experiment in ``out_dir``, sorted by name.
 
@@ -343,6 +186,11 @@ def run_experiment(
     Raises:
         ConfigError: if ``out_dir`` holds a different experiment or world and ``force`` is false.
     """
+    with writer_lock(out_dir):
+        return _run_locked(config, out_dir, executor, force, command_line)
+
+
+def _run_locked(config, out_dir, executor, force, command_line) -> list[RunResult]:
     folder = prepare_folder(config, out_dir, force=force, command_line=command_line)
     out, runs_dir = folder.path, folder.runs_dir
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing

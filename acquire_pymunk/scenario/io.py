@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import fields
 from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from acquire_pymunk._toml import toml_document
+from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.scenario.model import Scenario, _as_scenario_error
@@ -146,10 +145,9 @@ def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
     except OSError as err:
         raise ScenarioError("", text, f"cannot read the file: {err.strerror}", str(path)) from None
     try:
-        # a byte-order mark (as some Windows editors write) is not part of the TOML
-        data = tomllib.loads(raw.decode("utf-8-sig"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ScenarioError("", text, f"not valid TOML: {err}", str(path)) from None
+        data = parse_toml(raw)
+    except ValueError as err:
+        raise ScenarioError("", text, str(err), str(path)) from None
     return scenario_from_dict(data, str(path))
 
 

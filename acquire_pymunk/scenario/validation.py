@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from typing import TYPE_CHECKING
 
+from acquire_pymunk._checks import check_text
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.geometry import LINE_TOLERANCE
@@ -32,8 +33,8 @@ def validate(s: Scenario) -> None:
 
 
 def _check_parts(s: Scenario) -> None:
-    if not isinstance(s.name, str) or not s.name:
-        raise ConfigError("name", s.name, "must be a non-empty string")
+    check_text("name", s.name, empty=False)
+    check_text("description", s.description)
     for fname, kind in (
         ("robot", RobotSpec),
         ("dynamics", DynamicsParams),

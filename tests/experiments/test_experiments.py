@@ -10,6 +10,7 @@ import socket
 import subprocess
 import sys
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -59,13 +60,23 @@ def test_the_improved_preset_runs_every_kind_with_the_macro_levers_set(tmp_path)
     assert 'macro_values = "intra_option"' in (out / "config.toml").read_text()
 
 
+def _round_trip(cfg: ExperimentConfig, folder: Path) -> ExperimentConfig:
+    """``cfg`` written as an experiment folder's config.toml (beside its world) and read back."""
+    from acquire_pymunk import load_scenario
+    from acquire_pymunk.scenario import scenario_to_toml
+
+    (folder / "scenario.toml").write_text(scenario_to_toml(load_scenario(cfg.scenario)))
+    (folder / "config.toml").write_text(config_to_toml(cfg, scenario_file="scenario.toml"))
+    back = config_from_toml(folder / "config.toml")
+    assert back.scenario == str(folder / "scenario.toml")
+    return replace(back, scenario=cfg.scenario)
+
+
 def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
     cfg = with_overrides(ExperimentConfig(), ["macro_values=both", "subgoal=region",
                                               "interruption=true", "subgoal_initiation=room",
                                               "candidate_order=nearest"])  # fmt: skip
-    path = tmp_path / "c.toml"
-    path.write_text(config_to_toml(cfg))
-    back = config_from_toml(path)
+    back = _round_trip(cfg, tmp_path)
     assert back == cfg and back.agent("acquire").discovery.subgoal == "region"
     with pytest.raises(ConfigError, match="subgoal"):
         with_overrides(ExperimentConfig(), ["subgoal=door"])
@@ -103,9 +114,7 @@ def test_cli_rejects_bad_settings_before_running(tmp_path, capsys):
 
 def test_config_round_trips_through_toml(tmp_path):
     cfg = with_overrides(preset("quick"), ["epsilon=0.05", "max_macros=7"])
-    path = tmp_path / "config.toml"
-    path.write_text(config_to_toml(cfg))
-    assert config_from_toml(path) == cfg
+    assert _round_trip(cfg, tmp_path) == cfg
 
 
 def test_seeds_are_spawned_from_one_root():
