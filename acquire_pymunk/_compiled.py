@@ -27,14 +27,17 @@ from typing import Any
 
 import numba
 
-__all__ = ["KERNEL_SOURCES", "cache_dir", "default_enabled", "kernel"]
+__all__ = ["KERNEL_SOURCES", "cache_dir", "default_enabled", "flat_entry", "kernel"]
 
 log = logging.getLogger("acquire_pymunk")
 
 _PACKAGE = Path(__file__).resolve().parent
 KERNEL_SOURCES: tuple[Path, ...] = (
     *sorted((_PACKAGE / "learning" / "kernels").glob("*.py")),
+    _PACKAGE / "backends" / "_chipmunk.py",
     _PACKAGE / "backends" / "_kernels.py",
+    _PACKAGE / "_rooms.py",
+    _PACKAGE / "_world.py",
     _PACKAGE / "dynamics.py",
 )
 """Every file a kernel is compiled from: their digest names the cache folder."""
@@ -152,6 +155,39 @@ def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
         return numba.njit(cache=True, nogil=True, **options)(fn)
     finally:
         numba.config.CACHE_DIR = saved
+
+
+def flat_entry(
+    filename: str, module: str, name: str, lead: str, target: Callable[..., Any], *records: type
+) -> Any:
+    """A kernel ``name(lead..., <every array of records>)`` that calls ``target(lead...,
+    *records)`` with the records rebuilt in compiled code.
+
+    numba's dispatcher unboxes array arguments in C but tuples in Python (a record passed whole
+    costs microseconds per call), so Python passes the records' arrays one by one, in field order
+    (``tuple(a for record in records for a in record)``). The parameter list is generated from
+    the records' fields, so it cannot drift from them; ``filename`` (a kernel source) is where
+    the generated code claims to live, so that numba caches it with that file's kernels.
+
+    Args:
+        filename, module: the calling kernel source's ``__file__`` and ``__name__``.
+        name: the entry point's name.
+        lead: its leading parameters (``"a, b"``, or ``""``).
+        target: the kernel it calls.
+        records: the NamedTuple types of the records ``target`` takes after ``lead``.
+    """
+    params, rebuilt = [], []
+    for i, rec in enumerate(records):
+        fields = [f"r{i}_{f}" for f in rec._fields]
+        params += fields
+        rebuilt.append(f"{rec.__name__}({', '.join(fields)})")
+    head = ", ".join([*([lead] if lead else []), *params])
+    call = ", ".join([*([lead] if lead else []), *rebuilt])
+    source = f"def {name}({head}):\n    return {target.__name__}({call})\n"
+    namespace: dict[str, Any] = {"__name__": module, target.__name__: target}
+    namespace.update({rec.__name__: rec for rec in records})
+    exec(compile(source, filename, "exec"), namespace)
+    return kernel(namespace[name])
 
 
 def default_enabled() -> bool:

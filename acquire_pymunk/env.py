@@ -90,9 +90,8 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
 
     def step(self, action: Any) -> tuple[np.ndarray, SupportsFloat, bool, bool, dict[str, Any]]:
         """One step of the continuing task; ``terminated`` is always ``False``."""
-        reward = self.task.advance(self._action(action))
-        obs = self.task.observe()
-        return obs.copy(), reward, False, False, self._info()
+        reward = self.task.step(self._action(action))
+        return self.task.obs.copy(), reward, False, False, self._info()
 
     def advance(self, action: int) -> tuple[np.ndarray, float]:
         """:meth:`step` for a learning loop: no action check, no copy, no ``info``.
@@ -101,8 +100,8 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
             The observation (the task's own buffer: overwritten by the next step, so read it or
             copy it before stepping again) and the reward.
         """
-        reward = self.task.advance(action)
-        return self.task.observe(), reward
+        reward = self.task.step(action)
+        return self.task.obs, reward
 
     def position(self) -> tuple[float, float]:
         """The robot's true centre ``(x, y)`` in feet (for analysis: the agent never sees it)."""

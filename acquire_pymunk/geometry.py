@@ -147,6 +147,14 @@ class WallSet:
     def __len__(self) -> int:
         return len(self.segments)
 
+    @property
+    def packed(self) -> np.ndarray:
+        """``(9, walls)``: the point query's ``b, d = a − b, |d|²`` (x and y) and the ray casts'
+        ``a, e = b − a``, rows ``bx, by, dx, dy, len2, ax, ay, ex, ey`` (the compiled kernels'
+        arrays)."""
+        return np.array([self._bx, self._by, self._dx, self._dy, self._len2, self._ax,
+                         self._ay, self._ex, self._ey])  # fmt: skip
+
     def distances(self, px: float, py: float) -> np.ndarray:
         """Distance from a point to every wall, in feet."""
         t = (self._dx * (px - self._bx) + self._dy * (py - self._by)) / self._len2

@@ -1,7 +1,8 @@
 """The foraging task: food, reward and the robot's egocentric sensors (``docs/design.md``).
 
 The task sits on a :class:`~acquire_pymunk.backends.Simulator` and knows nothing of its physics: the
-sonars are the simulator's ray casts (Pymunk segment queries on the Pymunk backend).
+sonars are the simulator's ray casts (Pymunk segment queries on the Pymunk backend). Its rules are
+compiled (``acquire_pymunk._world``): one call steps the physics, the food and every sensor.
 
 The observation is a float64 vector whose entries are named by :func:`observation_names`:
 
@@ -27,9 +28,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acquire_pymunk import _world as W
+from acquire_pymunk._world import N_FOOD_SLICES, wrap_bearing
 from acquire_pymunk.backends import Simulator, start_state
-from acquire_pymunk.dynamics import TWO_PI, RobotState
+from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.scenario import RespawnRule, Scenario
 
 __all__ = [
@@ -42,19 +46,6 @@ __all__ = [
     "observation_names",
     "wrap_bearing",
 ]
-
-N_FOOD_SLICES = 8
-SLICE_WIDTH = TWO_PI / N_FOOD_SLICES
-
-
-def wrap_bearing(angle: float) -> float:
-    """Wrap an angle to (−π, π].
-
-    >>> wrap_bearing(math.pi), wrap_bearing(-math.pi), round(wrap_bearing(3 * math.pi / 2), 12)
-    (3.141592653589793, 3.141592653589793, -1.570796326795)
-    """
-    angle = math.remainder(angle, TWO_PI)  # in [−π, π], exact
-    return math.pi if angle <= -math.pi else angle
 
 
 @dataclass(frozen=True)
@@ -158,6 +149,9 @@ def observation_bounds(scenario: Scenario) -> tuple[np.ndarray, np.ndarray]:
 class ForagingTask:
     """Food, reward and sensors over a simulator.
 
+    The state lives in :attr:`world` (``_world.World``), which the compiled step reads and
+    writes; the attributes below are views of it.
+
     Args:
         sim: the simulator (its scenario is the task's world).
     """
@@ -170,36 +164,95 @@ class ForagingTask:
         self.layout = layout
         self.names = layout.names
         self.n_obs = len(self.names)
-        self._n_sonar = len(s.sensors.sonar_bearings_deg)
-        self._bearings = np.array(s.sensors.sonar_bearings)
-        self._angles = np.empty(self._n_sonar)
-        self._sonar_range = s.sensors.sonar_range
-        self._food_range = s.sensors.food_range
-        self._eat_radius = s.food.eat_radius
-        self._eat_radius2 = self._eat_radius * self._eat_radius
-        self._room_boxes = tuple((*r.min, *r.max) for r in s.rooms)
-        self._door_centres = tuple(
-            tuple(s.door_openings[d].center for d in doors) for doors in s.room_doors
-        )
-        self._i_door = layout.offset("door")
-        self._i_food = layout.offset("food")
-        self._i_slice = layout.offset("food_slices")
-        self._i_room = layout.offset("place")
-        self._i_motion = layout.offset("motion")
         self.obs = np.zeros(self.n_obs)
-        self._sonar = self.obs[: self._n_sonar]
-        self._lit = -1  # the food slice that is non-zero, if any (the others stay 0)
-        self.room = 0
-        self.food = s.food.start
-        self.food_room = 0
-        self.collided = False
-        self.ate = False
-        self._rng: np.random.Generator = np.random.default_rng(0)
+        self._draws = s.n_rooms > 2 or s.food.respawn is not RespawnRule.ROOM_CENTRE
+        """Whether a respawn draws random numbers (two rooms and their centres draw none)."""
+        self._generator: np.random.Generator | None = None
+        self._stream = RandomStream(0)
+        self._constants = _constants(s, sim)
+        self.world = self._build()
+
+    def _build(self) -> W.World:
+        """The world record around the simulator's state and the task's buffers."""
+        c, layout = self._constants, self.layout
+        ints = np.zeros(W.N_WORLD_INT, dtype=np.int64)
+        ints[W.W_BACKEND] = _backend_code(self.sim)
+        ints[W.W_LIT] = -1
+        ints[W.W_RESPAWN] = (
+            W.RESPAWN_CENTRE
+            if self.scenario.food.respawn is RespawnRule.ROOM_CENTRE
+            else W.RESPAWN_UNIFORM
+        )
+        for slot, key in ((W.W_I_DOOR, "door"), (W.W_I_FOOD, "food"),
+                          (W.W_I_SLICE, "food_slices"), (W.W_I_PLACE, "place"),
+                          (W.W_I_MOTION, "motion")):  # fmt: skip
+            ints[slot] = layout.offset(key)
+        floats = c["floats"].copy()
+        fx, fy = self.scenario.food.start
+        floats[W.V_FOOD_X], floats[W.V_FOOD_Y] = fx, fy
+        pointers = getattr(self.sim, "pointers", None)
+        return W.World(
+            ints, floats, self.sim.state_array, c["actions"], c["walls"],
+            pointers if pointers is not None else np.zeros(1, dtype=np.int64),
+            getattr(self.sim, "info", np.zeros((2, 6))), c["sonar"].copy(), c["rooms"],
+            c["doors"], c["room_doors"], self.obs, self._stream.raw, self._stream.state,
+        )  # fmt: skip
+
+    def __getstate__(self) -> dict:
+        state = self.__dict__.copy()
+        state["world"] = None  # rebuilt around the unpickled simulator's pointers
+        state["_values"] = (self.world.ints.copy(), self.world.floats.copy())
+        return state
 
     def __setstate__(self, state: dict) -> None:
-        # a pickled view comes back as a copy: point the sonar slice at the observation again
+        ints, floats = state.pop("_values")
         self.__dict__.update(state)
-        self._sonar = self.obs[: self._n_sonar]
+        self.world = self._build()
+        self.world.ints[W.W_ROOM :] = ints[W.W_ROOM :]
+        self.world.floats[:] = floats
+
+    # ---- views of the world record -------------------------------------------------------------
+    @property
+    def room(self) -> int:
+        """Index of the robot's room."""
+        return int(self.world.ints[W.W_ROOM])
+
+    @property
+    def food(self) -> tuple[float, float]:
+        """The food's position, feet."""
+        f = self.world.floats
+        return float(f[W.V_FOOD_X]), float(f[W.V_FOOD_Y])
+
+    @property
+    def food_room(self) -> int:
+        """Index of the food's room."""
+        return int(self.world.ints[W.W_FOOD_ROOM])
+
+    @property
+    def collided(self) -> bool:
+        """Whether the last step collided (and was reverted)."""
+        return bool(self.world.ints[W.W_COLLIDED])
+
+    @property
+    def ate(self) -> bool:
+        """Whether the last step ate the food."""
+        return bool(self.world.ints[W.W_ATE])
+
+    @property
+    def compiled(self) -> bool:
+        """Whether one compiled call steps the physics and the task (else the simulator's Python
+        step and ray casts run between the compiled rules)."""
+        return int(self.world.ints[W.W_BACKEND]) != W.BACKEND_PYTHON
+
+    @property
+    def draws(self) -> bool:
+        """Whether a respawn draws from the random stream (``stream`` then must be kept filled)."""
+        return self._draws
+
+    @property
+    def stream(self) -> RandomStream:
+        """The food's random stream (over the generator ``reset`` was given)."""
+        return self._stream
 
     # ---- episode control ---------------------------------------------------------------------
     def reset(
@@ -211,7 +264,8 @@ class ForagingTask:
         """Place robot and food, and return the first observation (the task's own buffer).
 
         Args:
-            rng: the generator food respawns draw from (the environment's ``np_random``).
+            rng: the generator food respawns draw from (the environment's ``np_random``; its
+                outputs are read ahead, a block at a time, where respawns draw at all).
             state: the robot's state; default the scenario's start pose at rest.
             food: the food's position; default the scenario's first food position.
         """
@@ -220,99 +274,87 @@ class ForagingTask:
         fx, fy = (float(food[0]), float(food[1]))
         if not all(math.isfinite(v) for v in (fx, fy)) or not self.scenario.inside(fx, fy):
             raise ConfigError("food", [fx, fy], "must be a point inside the world")
+        if self._draws and rng is not self._generator:
+            stream = RandomStream(rng.bit_generator)  # checks the generator first
+            self._generator, self._stream = rng, stream
+            self.world = self._build()
         self.sim.reset(state if state is not None else start_state(self.scenario))  # checks it
-        self._rng = rng
-        self.collided = self.ate = False
-        x, y = self.sim.state[:2]
-        self.room = self._room_of(x, y, None)
-        self._place_food(fx, fy)
+        if self._draws:
+            self._stream.reserve()
+        wi, wf = self.world.ints, self.world.floats
+        wi[W.W_COLLIDED] = wi[W.W_ATE] = 0
+        x, y = self.sim.position
+        wi[W.W_ROOM] = self._room_of(x, y)
+        wf[W.V_FOOD_X], wf[W.V_FOOD_Y] = fx, fy
+        wi[W.W_FOOD_ROOM] = self._room_of(fx, fy)
         return self.observe()
+
+    def step(self, action: int) -> float:
+        """:meth:`advance` and :meth:`observe` in one call; the reward (the observation is in
+        :attr:`obs`)."""
+        if self.world.ints[W.W_BACKEND] == W.BACKEND_PYTHON:
+            reward = self.advance(action)
+            self.observe()
+            return reward
+        reward = W.env_step_flat(action, *self.world)
+        if reward and self._draws:
+            self._stream.reserve()
+        return reward
 
     def advance(self, action: int) -> float:
         """Advance the world one step with a primitive action; eat and respawn food.
 
-        Returns the reward and sets :attr:`collided` and :attr:`ate` (the hot path of a run)."""
-        self.collided = collided = self.sim.step(action)
-        x, y = self.sim.position
-        if not collided:  # a reverted step stays in its room
-            x0, y0, x1, y1 = self._room_boxes[self.room]
-            if not (x0 <= x <= x1 and y0 <= y <= y1):
-                self.room = self._room_of(x, y, self.room)
-        dx, dy = self.food[0] - x, self.food[1] - y
-        self.ate = ate = dx * dx + dy * dy <= self._eat_radius2
-        if ate:
-            self._respawn()
-            return 1.0
-        return 0.0
+        Returns the reward and sets :attr:`collided` and :attr:`ate`."""
+        reward = W.after_move_flat(self.sim.step(action), *self.world)
+        if reward and self._draws:
+            self._stream.reserve()
+        return reward
 
     # ---- sensors -----------------------------------------------------------------------------
     def observe(self) -> np.ndarray:
         """Compute the observation into the task's buffer and return it."""
-        obs = self.obs
-        x, y, theta, v, omega = self.sim.state
-        np.add(self._bearings, theta, out=self._angles)
-        self.sim.cast_rays(self._angles, self._sonar_range, out=self._sonar)
-        hypot, atan2 = math.hypot, math.atan2
-        # nearest doorway of the current room
-        best = math.inf
-        bx = by = 0.0
-        for cx, cy in self._door_centres[self.room]:
-            d = hypot(cx - x, cy - y)
-            if d < best:
-                best, bx, by = d, cx, cy
-        i = self._i_door
-        obs[i] = best
-        obs[i + 1] = wrap_bearing(atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
-        # food
-        fx, fy = self.food
-        dist = hypot(fx - x, fy - y)
-        i = self._i_food
-        j = self._i_slice
-        if self._lit >= 0:
-            obs[self._lit] = 0.0
-            self._lit = -1
-        if dist <= self._food_range:
-            bearing = wrap_bearing(atan2(fy - y, fx - x) - theta) if dist > 0.0 else 0.0
-            obs[i] = 1.0
-            obs[i + 1] = dist
-            obs[i + 2] = bearing
-            k = min(int((bearing % TWO_PI) // SLICE_WIDTH), N_FOOD_SLICES - 1)
-            self._lit = j + k
-            obs[j + k] = 1.0 - dist / self._food_range
-        else:
-            obs[i] = 0.0
-            obs[i + 1] = self._food_range
-            obs[i + 2] = 0.0
-        i = self._i_room
-        obs[i] = self.room
-        obs[i + 1] = 1.0 if self.food_room != self.room else 0.0
-        i = self._i_motion
-        obs[i] = v
-        obs[i + 1] = omega
-        return obs
+        w = self.world
+        np.add(w.sonar[0], self.sim.state_array[2], out=w.sonar[1])
+        self.sim.cast_rays(
+            w.sonar[1], self._constants["sonar_range"], out=self.obs[: w.sonar.shape[1]]
+        )
+        W.sense_flat(*w)
+        return self.obs
 
-    # ---- food --------------------------------------------------------------------------------
-    def _room_of(self, x: float, y: float, previous: int | None) -> int:
-        room = self.scenario.room_at(x, y, previous)
-        if room is None:  # pragma: no cover - the dynamics keep the robot inside
-            raise RuntimeError(f"robot centre ({x}, {y}) left the world")
+    def _room_of(self, x: float, y: float) -> int:
+        room = self.scenario.room_at(x, y)
+        if room is None:  # pragma: no cover - checked before
+            raise RuntimeError(f"({x}, {y}) lies outside every room")
         return room
 
-    def _place_food(self, fx: float, fy: float) -> None:
-        self.food = (fx, fy)
-        room = self.scenario.room_at(fx, fy, self.room)
-        assert room is not None
-        self.food_room = room
 
-    def _respawn(self) -> None:
-        others = [r for r in range(self.scenario.n_rooms) if r != self.room]
-        index = others[int(self._rng.integers(len(others)))]
-        target = self.scenario.rooms[index]
-        if self.scenario.food.respawn is RespawnRule.ROOM_CENTRE:
-            fx, fy = target.centre
-        else:
-            margin = 2.0 * self.scenario.robot.radius
-            fx = float(self._rng.uniform(target.min[0] + margin, target.max[0] - margin))
-            fy = float(self._rng.uniform(target.min[1] + margin, target.max[1] - margin))
-        self.food = (fx, fy)
-        self.food_room = index
+def _backend_code(sim: Simulator) -> int:
+    """Who moves the robot in the compiled step (``_world.BACKEND_*``)."""
+    if getattr(sim, "compiled", False):
+        return W.BACKEND_CHIPMUNK
+    if getattr(sim, "kernels", False):
+        return W.BACKEND_ANALYTIC
+    return W.BACKEND_PYTHON
+
+
+def _constants(s: Scenario, sim: Simulator) -> dict:
+    """The world record's constant arrays (shared, never written)."""
+    dyn, sn = s.dynamics, s.sensors
+    floats = np.zeros(W.N_WORLD_FLOAT)
+    floats[W.V_KEEP] = 1.0 - dyn.friction
+    floats[W.V_MAX_SPEED], floats[W.V_CAP] = dyn.max_speed, dyn.max_angular_speed
+    floats[W.V_RADIUS] = s.robot.radius
+    floats[W.V_SONAR_RANGE], floats[W.V_FOOD_RANGE] = sn.sonar_range, sn.food_range
+    floats[W.V_EAT2] = s.food.eat_radius * s.food.eat_radius
+    floats[W.V_MARGIN] = 2.0 * s.robot.radius
+    centres = [s.door_openings[d].center for doors in s.room_doors for d in doors]
+    return {
+        "floats": floats,
+        "actions": np.array(dyn.action_table, dtype=np.float64),
+        "walls": s.wall_set.packed,
+        "sonar": np.array([sn.sonar_bearings, sn.sonar_bearings], dtype=np.float64),
+        "rooms": np.ascontiguousarray(s.room_boxes),
+        "doors": np.array(centres, dtype=np.float64).reshape(-1, 2),
+        "room_doors": np.cumsum([0, *(len(d) for d in s.room_doors)]).astype(np.int64),
+        "sonar_range": sn.sonar_range,
+    }

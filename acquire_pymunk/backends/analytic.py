@@ -48,6 +48,11 @@ class AnalyticSimulator:
         return RobotState(*self._s.tolist())
 
     @property
+    def state_array(self) -> np.ndarray:
+        """The state ``[x, y, θ, v, θ̇]`` itself (the compiled world step updates it)."""
+        return self._s
+
+    @property
     def position(self) -> tuple[float, float]:
         """The robot's centre ``(x, y)``, feet."""
         return float(self._s[0]), float(self._s[1])

@@ -37,6 +37,12 @@ class Simulator(Protocol):
         ...
 
     @property
+    def state_array(self) -> np.ndarray:
+        """The state ``[x, y, θ, v, θ̇]`` as a float64 array that the simulator keeps current
+        (the task's compiled step reads it, and updates it on a compiled backend)."""
+        ...
+
+    @property
     def position(self) -> tuple[float, float]:
         """The robot's centre ``(x, y)``, feet (cheaper than :attr:`state`)."""
         ...

@@ -214,6 +214,26 @@ class AcquireMacrosAgent(MacroQAgent):
         self._flat = None  # columns came or went
         return self._act(obs, K.ACT_VALUES)
 
+    # ---- the run's compiled loop (``learning.run``) ----------------------------------------------
+    def loop_chunk(self):
+        """Steps of a run in compiled code (``kernels.loop.run_macro_q`` with acQuire's record:
+        the loop stops before a step that discovers or prunes, or that needs a table grown,
+        and :meth:`step` takes that one); ``None`` for a subclass that changed :meth:`step`."""
+        if type(self).step is not AcquireMacrosAgent.step or self._forced:
+            return None
+        return self._chunk
+
+    def _loop_record(self) -> tuple:
+        every = self.discovery.auto.prune_every if self.filter.prunes else 0
+        limits = np.array([1, every, self.kmeans.capacity], dtype=np.int64)
+        t = self.trajectories
+        return self.peaks.history, t.buffer, t.length, limits
+
+    def loop_synced(self) -> None:
+        """The cluster count and the current cluster, from the state the loop left."""
+        self.kmeans.n = int(self._state.ints[K.I_NCLUSTERS])
+        self._set_cluster(int(self._state.ints[K.I_CLUSTER]))
+
     def _clusters(self) -> K.Clusters:
         km = self.kmeans
         self._grid_version = km.version

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from acquire_pymunk.learning.kernels.history import map_add, map_tile
+from acquire_pymunk.learning.kernels.loop import MAP_CLUSTERS, MAP_MACROS, MAP_NONE
 from acquire_pymunk.scenario import Scenario
 
 __all__ = [
@@ -118,6 +120,8 @@ class SubgoalMap:
         self.tile = tile
         self.nx = max(1, math.ceil((x1 - x0) / tile))
         self.ny = max(1, math.ceil((y1 - y0) / tile))
+        self.grid = np.array([x0, y0, tile, self.nx, self.ny], dtype=np.float64)
+        """``[x0, y0, tile, nx, ny]``, as ``kernels.history.map_tile`` reads it."""
         self.counts = np.zeros((64, self.ny, self.nx), dtype=np.int32)
         self.macro_counts: np.ndarray | None = None
 
@@ -128,25 +132,46 @@ class SubgoalMap:
         macro instead, filled where the macro's subgoal holds.
         """
         cluster = getattr(agent, "current_cluster", None)
-        ix = min(self.nx - 1, max(0, int((x - self.origin[0]) / self.tile)))
-        iy = min(self.ny - 1, max(0, int((y - self.origin[1]) / self.tile)))
         if cluster is None:
-            bank = getattr(agent, "bank", None)
-            if bank is None or not len(bank):
+            counts = self.macro_rows(agent)
+            if counts is None:
                 return
-            if self.macro_counts is None or len(self.macro_counts) != len(bank):
-                self.macro_counts = np.zeros((len(bank), self.ny, self.nx), dtype=np.int32)
             # the agent's compiled step has just tested every subgoal in obs
             reached = getattr(agent, "macros_reached", None)
-            self.macro_counts[bank.reached(obs) if reached is None else reached, iy, ix] += 1
+            iy, ix = map_tile(self.grid, x, y)
+            counts[agent.bank.reached(obs) if reached is None else reached, iy, ix] += 1
             return
         if cluster < 0:
             return
+        self.make_room(cluster)
+        map_add(self.counts, cluster, self.grid, x, y)
+
+    def make_room(self, cluster: int) -> None:
+        """Make sure cluster ``cluster`` has a histogram (the table doubles as it fills)."""
         if cluster >= len(self.counts):
             grown = np.zeros((2 * cluster + 1, self.ny, self.nx), dtype=np.int32)
             grown[: len(self.counts)] = self.counts
             self.counts = grown
-        self.counts[cluster, iy, ix] += 1
+
+    def macro_rows(self, agent: object) -> np.ndarray | None:
+        """The per-macro histograms of an agent with fixed macros (made on first use), or
+        ``None`` for an agent without macros."""
+        bank = getattr(agent, "bank", None)
+        if bank is None or not len(bank):
+            return None
+        if self.macro_counts is None or len(self.macro_counts) != len(bank):
+            self.macro_counts = np.zeros((len(bank), self.ny, self.nx), dtype=np.int32)
+        return self.macro_counts
+
+    def loop_counts(self, agent: object) -> tuple[int, np.ndarray]:
+        """What the run's compiled loop counts for ``agent``, as :meth:`observe` would: the
+        kind (``kernels.loop.MAP_*``) and the histograms it adds to."""
+        if getattr(agent, "current_cluster", None) is not None:
+            return MAP_CLUSTERS, self.counts
+        counts = self.macro_rows(agent)
+        if counts is None:
+            return MAP_NONE, self.counts
+        return MAP_MACROS, counts
 
     def summary(self, cluster: int) -> SubgoalSummary:
         """Histogram, centroid and doorway test of one cluster."""

@@ -15,6 +15,8 @@ from collections import deque
 
 import numpy as np
 
+from acquire_pymunk.learning.kernels.history import append_cluster, push_reward, would_peak
+
 __all__ = ["PeakDetector", "TrajectoryBuffer"]
 
 
@@ -27,22 +29,17 @@ class PeakDetector:
 
     def __init__(self, threshold: float = 0.0) -> None:
         self.threshold = float(threshold)
-        self._before = -np.inf  # reward before the candidate
-        self._candidate = -np.inf  # reward of the previous step
+        self.history = np.array([-np.inf, -np.inf, self.threshold])
+        """``[reward before the candidate, the previous step's reward, the threshold]``
+        (``kernels.history``: the compiled loop pushes rewards into it too)."""
 
     def would_peak(self, reward: float) -> bool:
         """What :meth:`push` will return for ``reward``, without pushing it."""
-        return (
-            self._candidate > self.threshold
-            and self._candidate > self._before
-            and self._candidate >= reward
-        )
+        return bool(would_peak(self.history, float(reward)))
 
     def push(self, reward: float) -> bool:
         """Add the next reward; return whether the *previous* step was a peak."""
-        peak = self.would_peak(reward)
-        self._before, self._candidate = self._candidate, float(reward)
-        return peak
+        return bool(push_reward(self.history, float(reward)))
 
 
 class TrajectoryBuffer:
@@ -58,18 +55,27 @@ class TrajectoryBuffer:
     def __init__(self, k: int = 10) -> None:
         self.k = k
         self.finished: deque[np.ndarray] = deque(maxlen=k)
-        self._current: list[int] = []
+        self.buffer = np.zeros(1024, dtype=np.int64)
+        """The current trajectory in its first :attr:`current_length` entries (it doubles as it
+        fills; the compiled loop appends to it while it has room)."""
+        self.length = np.zeros(1, dtype=np.int64)
 
     def append(self, cluster: int) -> None:
         """Record the cluster of the newest step."""
-        self._current.append(cluster)
+        self.make_room()
+        append_cluster(self.buffer, self.length, cluster)
+
+    def make_room(self) -> None:
+        """Make sure one more step fits."""
+        if self.length[0] == len(self.buffer):
+            self.buffer = np.concatenate([self.buffer, np.zeros_like(self.buffer)])
 
     def close(self) -> None:
         """End the trajectory at a peak; the next step starts a new one."""
-        self.finished.append(np.array(self._current, dtype=np.int64))
-        self._current = []
+        self.finished.append(self.buffer[: self.length[0]].copy())
+        self.length[0] = 0
 
     @property
     def current_length(self) -> int:
         """Steps recorded since the last peak."""
-        return len(self._current)
+        return int(self.length[0])

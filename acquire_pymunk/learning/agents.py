@@ -14,7 +14,7 @@ subgoals.
 from __future__ import annotations
 
 from collections import deque
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -23,6 +23,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.config import LearningConfig
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.boundary import act_flat, flat_records, step_flat
+from acquire_pymunk.learning.kernels.loop import run_macro_q_flat
 from acquire_pymunk.learning.options import (
     DoorwayInitiation,
     DoorwaySubgoal,
@@ -207,6 +208,7 @@ class MacroQAgent:
         self._rng = RandomStream(seed)
         self._forced: deque[int] = deque()
         self._flat: tuple | None = None
+        self._no_acquire: tuple | None = None
         self._work = self._new_workspace(capacity)
         for g in subgoals:
             self.add_macro(g)
@@ -394,6 +396,34 @@ class MacroQAgent:
     def _checked(self, obs: object) -> np.ndarray:
         """``obs`` as the compiled step reads it, or a ConfigError naming what is wrong."""
         return checked_observation(obs, R.observation_bounds(self._settings), self.names)
+
+    # ---- the run's compiled loop (``learning.run``) ----------------------------------------------
+    def loop_chunk(self) -> Callable[..., tuple] | None:
+        """Steps of a run in compiled code: ``chunk(t, end, action, world, recorder)`` runs
+        ``kernels.loop.run_macro_q`` (see ``learning.run``); ``None`` where the loop would not
+        be this agent's step: a subclass that changed :meth:`step`, or scripted choices."""
+        if type(self).step is not MacroQAgent.step or self._forced:
+            return None
+        return self._chunk
+
+    def _chunk(self, t: int, end: int, action: int, world: tuple, recorder: tuple) -> tuple:
+        acquire = self._loop_record()
+        return run_macro_q_flat(t, end, action, *world, *recorder, *acquire,
+                                *(self._flat or self._records()))  # fmt: skip
+
+    def _loop_record(self) -> tuple:
+        """The loop's acQuire record (``kernels.loop.Acquire``): placeholders here."""
+        if self._no_acquire is None:
+            z = np.zeros(1, dtype=np.int64)
+            self._no_acquire = (np.zeros(3), z, z.copy(), np.zeros(3, dtype=np.int64))
+        return self._no_acquire
+
+    def loop_refill(self) -> None:
+        """Refill the random stream (the loop stops when it runs low)."""
+        self._rng.reserve()
+
+    def loop_synced(self) -> None:
+        """Bring the Python views up to date after the loop ran (nothing to do here)."""
 
 
 class PrimitiveQAgent(MacroQAgent):

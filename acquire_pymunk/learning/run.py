@@ -15,6 +15,7 @@ import numpy as np
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import Agent
+from acquire_pymunk.learning.kernels.loop import EXIT_AGENT, EXIT_REFILL, MAP_NONE, Recorder
 from acquire_pymunk.learning.options import MacroRecord
 
 __all__ = ["RunRecord", "StepObserver", "run_agent"]
@@ -96,30 +97,102 @@ def run_agent(
     positions = np.zeros((steps, 2)) if record_positions else None
     obs, _ = env.reset(seed=int(env_seed.generate_state(1)[0]))
     action = agent.start(obs)
-    if isinstance(env, ForagingEnv):  # no copy of the observation, no info dict
-        advance, position = env.advance, env.position
-    else:
-        advance, position = _generic_step(env)
-    agent_step = agent.step
-    need_position = positions is not None or bool(observers)
     every = progress_every if progress is not None else steps
+    run = _Run(env, agent, rewards, running, positions, list(observers))
+    loop = run.compiled_loop()
     for start in range(0, steps, every):
-        for t in range(start, min(steps, start + every)):
+        end = min(steps, start + every)
+        if loop is not None:
+            action = run.compiled(loop, start, end, action)
+        else:
+            action = run.python(start, end, action)
+        if progress is not None:
+            progress(end)
+    dropped = list(getattr(agent, "dropped", []))
+    return RunRecord(rewards, running, list(agent.macros), positions, dropped)
+
+
+class _Run:
+    """One run's loop: compiled (``kernels.loop``) where the env, the agent and the observers
+    allow it, else in Python (the reference, for any Gymnasium env, agent and observer)."""
+
+    def __init__(self, env, agent, rewards, running, positions, observers) -> None:
+        self.env, self.agent, self.observers = env, agent, observers
+        self.rewards, self.running, self.positions = rewards, running, positions
+        if isinstance(env, ForagingEnv):  # no copy of the observation, no info dict
+            self.advance, self.position = env.advance, env.position
+        else:
+            self.advance, self.position = _generic_step(env)
+
+    def compiled_loop(self) -> Callable[..., tuple] | None:
+        """The agent's compiled chunk, if the whole step can run compiled: a ``ForagingEnv``
+        itself (not wrapped) on a compiled backend, an agent whose step the loop is, and no
+        observer but the experiments' subgoal map."""
+        from acquire_pymunk.discovery.inverse import SubgoalMap  # discovery builds on learning
+
+        env, chunk = self.env, getattr(self.agent, "loop_chunk", None)
+        if type(env) is not ForagingEnv or not env.task.compiled or chunk is None:
+            return None
+        if len(self.observers) > 1 or any(type(o) is not SubgoalMap for o in self.observers):
+            return None
+        return chunk()
+
+    def python(self, start: int, end: int, action: int) -> int:
+        """Steps ``start`` to ``end`` in Python; the next action."""
+        agent, advance, running, rewards = self.agent, self.advance, self.running, self.rewards
+        agent_step, observers, positions = agent.step, self.observers, self.positions
+        need_position = positions is not None or bool(observers)
+        for t in range(start, end):
             running[t] = agent.running_macro
             obs, reward = advance(action)
             if reward:
                 rewards[t] = reward
             action = agent_step(reward, obs)
             if need_position:
-                x, y = position()
-                if positions is not None:
-                    positions[t] = (x, y)
-                for observer in observers:
-                    observer.observe(obs, x, y, agent)
-        if progress is not None:
-            progress(min(steps, start + every))
-    dropped = list(getattr(agent, "dropped", []))
-    return RunRecord(rewards, running, list(agent.macros), positions, dropped)
+                self._record(t, obs)
+        return action
+
+    def _record(self, t: int, obs: np.ndarray) -> None:
+        x, y = self.position()
+        if self.positions is not None:
+            self.positions[t] = (x, y)
+        for observer in self.observers:
+            observer.observe(obs, x, y, self.agent)
+
+    def compiled(self, chunk: Callable[..., tuple], start: int, end: int, action: int) -> int:
+        """Steps ``start`` to ``end`` in the compiled loop, Python taking the steps it leaves;
+        the next action."""
+        env, agent = self.env, self.agent
+        world, task = tuple(env.task.world), env.task
+        t = start
+        while t < end:
+            t, action, status, reward = chunk(t, end, action, world, self._recorder())
+            agent.loop_synced()
+            if status == EXIT_REFILL:
+                agent.loop_refill()
+                if task.draws:
+                    task.stream.reserve()
+                world = tuple(task.world)
+            elif status == EXIT_AGENT:  # the world has stepped: the agent's step in Python
+                action = agent.step(reward, task.obs)
+                self._record(t, task.obs)
+                t += 1
+        return action
+
+    def _recorder(self) -> tuple:
+        smap = self.observers[0] if self.observers else None
+        kind, counts = smap.loop_counts(self.agent) if smap else (MAP_NONE, _NO_COUNTS)
+        flags = np.array([kind, self.positions is not None, self.env.task.draws], dtype=np.int64)
+        return Recorder(
+            self.rewards, self.running,
+            self.positions if self.positions is not None else _NO_POSITIONS,
+            counts, smap.grid if smap else _NO_GRID, flags,
+        )  # fmt: skip
+
+
+_NO_POSITIONS = np.zeros((0, 2))
+_NO_COUNTS = np.zeros((1, 1, 1), dtype=np.int32)
+_NO_GRID = np.ones(5)
 
 
 def _generic_step(env) -> tuple[Callable, Callable]:

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import checked_observation
-from acquire_pymunk.learning.kernels.steer import steer
+from acquire_pymunk.learning.kernels.loop import run_scripted_flat
+from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.options import MacroRecord
 
 __all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager"]
@@ -23,7 +25,7 @@ CRUISE_SPEED = 0.45
 class ScriptedForager:
     """Steer to the food when it is in the robot's room, else to the nearest doorway; no learning.
 
-    A proportional controller on the bearing (``kernels.steer.steer``): it turns until the target
+    A proportional controller on the bearing (``kernels.steer.scripted_act``): it turns until the target
     is ahead, then accelerates to a cruising speed that drops when the target is off to the side
     or a wall is close ahead.
 
@@ -47,12 +49,15 @@ class ScriptedForager:
 
     def __post_init__(self) -> None:
         n = self.names
-        self._i = {k: n.index(k) for k in (
-            "food_visible", "food_bearing", "door_bearing", "door_distance", "speed",
-            "angular_velocity", "food_distance", "food_eaten_in_room",
-        )}  # fmt: skip
         ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
-        self._ahead = n.index(ahead) if ahead is not None else -1
+        self.entries = np.array(
+            [n.index(k) for k in ("food_visible", "food_bearing", "door_bearing", "speed",
+                                  "angular_velocity", "food_eaten_in_room")]
+            + [n.index(ahead) if ahead is not None else -1],
+            dtype=np.int64,
+        )  # fmt: skip
+        """The entries the controller reads (``kernels.steer.S_*``)."""
+        self.params = np.array([self.turn_gain, self.cruise_speed], dtype=np.float64)
         if self.bounds is None:
             big = np.finfo(np.float64).max
             self.bounds = np.array([[-big] * len(n), [big] * len(n)])
@@ -70,13 +75,24 @@ class ScriptedForager:
             raise ConfigError("reward", reward, "must be a finite number")
         return self._act(obs)
 
+    def loop_chunk(self) -> Callable[..., tuple] | None:
+        """Steps of a run in compiled code (``kernels.loop.run_scripted``; see
+        ``learning.run``); ``None`` for a subclass that changed the controller."""
+        cls = type(self)
+        if cls.step is not ScriptedForager.step or cls._act is not ScriptedForager._act:
+            return None
+        return self._chunk
+
+    def _chunk(self, t: int, end: int, action: int, world: tuple, recorder: tuple) -> tuple:
+        return run_scripted_flat(t, end, action, self.entries, self.params, self.bounds, *world,
+                                 *recorder)  # fmt: skip
+
+    def loop_refill(self) -> None:
+        """Nothing to refill: the controller draws no random numbers."""
+
+    def loop_synced(self) -> None:
+        """Nothing to bring up to date."""
+
     def _act(self, obs: np.ndarray) -> int:
         obs = checked_observation(obs, self.bounds, self.names)
-        i = self._i
-        if obs[i["food_visible"]] > 0.5 and obs[i["food_eaten_in_room"]] < 0.5:
-            bearing = obs[i["food_bearing"]]
-        else:  # the food is in another room (maybe visible through the wall): the doorway first
-            bearing = obs[i["door_bearing"]]
-        ahead = float(obs[self._ahead]) if self._ahead >= 0 else -1.0
-        return int(steer(float(bearing), float(obs[i["angular_velocity"]]),
-                         float(obs[i["speed"]]), ahead, self.turn_gain, self.cruise_speed))  # fmt: skip
+        return int(scripted_act(obs, self.entries, self.params, self.bounds))

@@ -11,6 +11,9 @@ from functools import cached_property
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
+from acquire_pymunk._rooms import room_at
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.geometry import (
@@ -98,6 +101,13 @@ class Scenario:
         return wall_lines(edges, openings)
 
     @cached_property
+    def room_boxes(self) -> np.ndarray:
+        """``(rooms, 6)``: each room's ``x0, y0, x1, y1`` and centre ``cx, cy``, feet (read-only)."""
+        boxes = np.array([(*r.min, *r.max, *r.centre) for r in self.rooms], dtype=np.float64)
+        boxes.flags.writeable = False
+        return boxes
+
+    @cached_property
     def wall_set(self) -> WallSet:
         """The walls as arrays for vectorised queries."""
         return WallSet(self.walls)
@@ -124,12 +134,8 @@ class Scenario:
 
         Returns ``None`` for a point outside every room.
         """
-        if previous is not None and self.rooms[previous].contains(x, y):
-            return previous
-        for i, room in enumerate(self.rooms):
-            if room.contains(x, y):
-                return i
-        return None
+        room = room_at(self.room_boxes, float(x), float(y), -1 if previous is None else previous)
+        return None if room < 0 else int(room)
 
     def inside(self, x: float, y: float) -> bool:
         """Whether a point lies in the world (in some room, doorways included)."""

@@ -125,7 +125,7 @@ def test_the_flat_boundary_takes_every_array_of_the_records_in_order():
 
     from acquire_pymunk.learning.kernels import boundary, records, step
 
-    fields = [f"{n}_{f}" for n, rec in records.STEP_RECORDS for f in rec._fields]
+    fields = [f"r{i}_{f}" for i, (_, rec) in enumerate(records.STEP_RECORDS) for f in rec._fields]
     pairs = ((boundary.step_flat, step.agent_step, 3), (boundary.act_flat, step.agent_act, 2))
     for flat, target, lead in pairs:
         params = list(inspect.signature(getattr(flat, "py_func", flat)).parameters)

@@ -46,3 +46,29 @@ def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
     if dv < -0.025:
         return 3 if dv > -0.075 else (2 if dv > -0.125 else 1)
     return 0
+
+
+# ScriptedForager's observation entries (``idx``), in this order
+S_FOOD_VISIBLE, S_FOOD_BEARING, S_DOOR_BEARING, S_SPEED, S_ANGULAR, S_EATEN_IN_ROOM, S_AHEAD = (
+    range(7)
+)
+N_SCRIPTED = 7
+
+
+@kernel
+def scripted_act(obs, idx, params, bounds):
+    """The scripted forager's action: steer to the food when it is in the robot's room, else to
+    the nearest doorway. ``idx`` holds the entries it reads (``S_*``; ``S_AHEAD`` < 0: no sonar
+    ahead), ``params`` the turn gain and the cruise speed, ``bounds`` ``(2, entries)`` the range
+    it accepts; -2 for an observation outside them (or of another length), read no further."""
+    if obs.shape[0] != bounds.shape[1]:
+        return -2
+    for k in range(obs.shape[0]):
+        if not (bounds[0, k] <= obs[k] <= bounds[1, k]):
+            return -2
+    if obs[idx[S_FOOD_VISIBLE]] > 0.5 and obs[idx[S_EATEN_IN_ROOM]] < 0.5:
+        bearing = obs[idx[S_FOOD_BEARING]]
+    else:  # the food is in another room (maybe visible through the wall): the doorway first
+        bearing = obs[idx[S_DOOR_BEARING]]
+    ahead = obs[idx[S_AHEAD]] if idx[S_AHEAD] >= 0 else -1.0
+    return steer(bearing, obs[idx[S_ANGULAR]], obs[idx[S_SPEED]], ahead, params[0], params[1])

@@ -1,0 +1,301 @@
+"""The foraging world's step in compiled code: the physics of either backend, food and reward, sensors.
+
+:class:`~acquire_pymunk.task.ForagingTask` keeps its whole state in a :class:`World` record, and
+these kernels are the task's rules (the only copy): :func:`after_move` (the room, eating, the
+food's respawn), :func:`sense` (every observation entry but the sonars) and, around them,
+:func:`env_step`, which moves the robot first (the analytic backend's kernel, or Chipmunk called
+from compiled code) and casts the sonars after. A simulator that cannot run compiled (the NumPy
+reference, Pymunk's wrapper path) moves and casts in Python, between the same two rules.
+
+The arithmetic is the Python task's, operation for operation: :func:`hypot` is CPython's
+``math.hypot`` (lossless squaring, one correction; numba's would call the C library's) and
+:func:`remainder` is ``math.remainder``, so that results stay bit-identical (a test compares them).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+
+from acquire_pymunk._compiled import flat_entry, kernel
+from acquire_pymunk._rooms import room_at
+from acquire_pymunk.backends._chipmunk import chipmunk_rays, chipmunk_step
+from acquire_pymunk.backends._kernels import analytic_step, cast_rays
+from acquire_pymunk.learning.kernels.draws import integers, random
+
+__all__ = [
+    "BACKEND_ANALYTIC",
+    "BACKEND_CHIPMUNK",
+    "BACKEND_PYTHON",
+    "N_FOOD_SLICES",
+    "World",
+    "after_move_flat",
+    "env_step_flat",
+    "hypot",
+    "remainder",
+    "sense_flat",
+    "wrap_bearing",
+]
+
+TWO_PI = 2.0 * math.pi
+N_FOOD_SLICES = 8
+SLICE_WIDTH = TWO_PI / N_FOOD_SLICES
+
+BACKEND_ANALYTIC, BACKEND_CHIPMUNK, BACKEND_PYTHON = range(3)
+"""Who moves the robot and casts the sonars: the analytic kernels, Chipmunk from compiled code, or
+the simulator's Python methods (the compiled step then is not used)."""
+RESPAWN_CENTRE, RESPAWN_UNIFORM = range(2)
+# World.ints
+W_BACKEND, W_ROOM, W_FOOD_ROOM, W_LIT, W_COLLIDED, W_ATE, W_RESPAWN = range(7)
+W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION = range(7, 12)
+N_WORLD_INT = 12
+# World.floats
+V_KEEP, V_MAX_SPEED, V_CAP, V_RADIUS, V_SONAR_RANGE, V_FOOD_RANGE = range(6)
+V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y = range(6, 10)
+N_WORLD_FLOAT = 10
+
+
+class World(NamedTuple):
+    """The task's state and its world's constants, as the compiled step reads them."""
+
+    ints: np.ndarray
+    """``W_*``: the backend, the robot's room, the food's room, the lit food slice (or -1),
+    whether the last step collided and ate, the respawn rule, the sensor blocks' offsets."""
+    floats: np.ndarray
+    """``V_*``: 1 − μ, the speed caps, the robot's radius, the sonar and food ranges, the eat
+    radius squared, the respawn margin, the food's position."""
+    state: np.ndarray
+    """The simulator's ``[x, y, θ, v, θ̇]``."""
+    actions: np.ndarray
+    """``(actions, 2)``: ``(a, θ̈)`` per primitive."""
+    walls: np.ndarray
+    """``(9, walls)``: the analytic wall arrays (``geometry.WallSet``), point query then rays."""
+    pointers: np.ndarray
+    """Chipmunk's addresses (``_chipmunk.bind``; zeros off the Pymunk backend)."""
+    info: np.ndarray
+    """``(2, 6)``: Chipmunk's query out-structs."""
+    sonar: np.ndarray
+    """``(2, sonars)``: the sonars' bearings, and their world-frame angles this step."""
+    rooms: np.ndarray
+    """``(rooms, 6)``: ``Scenario.room_boxes``."""
+    doors: np.ndarray
+    """``(doors of every room, 2)``: each room's door centres, room after room ..."""
+    room_doors: np.ndarray
+    """... room ``r``'s in rows ``room_doors[r]:room_doors[r + 1]``."""
+    obs: np.ndarray
+    """The observation."""
+    raw: np.ndarray
+    rs: np.ndarray
+    """The food's random stream (``rng.RandomStream`` over the environment's generator)."""
+
+
+@kernel(inline="always")
+def _two_product(x, y):
+    """``x·y`` and its rounding error, exactly (Dekker's product: no fused multiply-add)."""
+    z = x * y
+    c = 134217729.0  # 2**27 + 1
+    t = c * x
+    xh = t - (t - x)
+    xl = x - xh
+    t = c * y
+    yh = t - (t - y)
+    yl = y - yh
+    return z, xh * yh - z + xh * yl + xl * yh + xl * yl
+
+
+@kernel
+def hypot(x, y):
+    """``math.hypot(x, y)``, bit for bit: CPython's scaled, losslessly squared sum with one
+    differential correction."""
+    ax, ay = abs(x), abs(y)
+    big = max(ax, ay)
+    if math.isinf(ax) or math.isinf(ay):
+        return math.inf
+    if math.isnan(ax) or math.isnan(ay):
+        return math.nan
+    if big == 0.0:
+        return big
+    _, e = math.frexp(big)
+    if e < -1023:  # subnormal: scale up first, as CPython does
+        tiny = 2.2250738585072014e-308
+        return tiny * hypot(ax / tiny, ay / tiny)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (ax, ay):
+        hi, lo = _two_product(v * scale, v * scale)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = _two_product(-h, h)
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h)
+    return h / scale
+
+
+@kernel
+def remainder(x, y):
+    """``math.remainder(x, y)`` for finite ``x`` and ``y != 0``: IEEE 754's, exact."""
+    ax, ay = abs(x), abs(y)
+    m = np.fmod(ax, ay)
+    c = ay - m
+    if m < c:
+        r = m
+    elif m > c:
+        r = -c
+    else:  # halfway: the even multiple
+        r = m - 2.0 * np.fmod(0.5 * (ax - m), ay)
+    return math.copysign(1.0, x) * r
+
+
+@kernel
+def wrap_bearing(angle):
+    """Wrap an angle to (−π, π].
+
+    >>> wrap_bearing(math.pi), wrap_bearing(-math.pi), round(wrap_bearing(3 * math.pi / 2), 12)
+    (3.141592653589793, 3.141592653589793, -1.570796326795)
+    """
+    angle = remainder(angle, TWO_PI)  # in [−π, π], exact
+    return math.pi if angle <= -math.pi else angle
+
+
+@kernel(inline="always")
+def _respawn(world):
+    """The food reappears in a room the robot is not in, drawn uniformly among them: at its
+    centre, or at a uniform point ``margin`` from its walls."""
+    wi, wf, rooms = world.ints, world.floats, world.rooms
+    room = wi[W_ROOM]
+    k = integers(world.raw, world.rs, rooms.shape[0] - 1)
+    target = k if k < room else k + 1
+    if wi[W_RESPAWN] == RESPAWN_CENTRE:
+        fx, fy = rooms[target, 4], rooms[target, 5]
+    else:  # Generator.uniform(low, high): low + (high - low) * random()
+        m = wf[V_MARGIN]
+        low, high = rooms[target, 0] + m, rooms[target, 2] - m
+        fx = low + (high - low) * random(world.raw, world.rs)
+        low, high = rooms[target, 1] + m, rooms[target, 3] - m
+        fy = low + (high - low) * random(world.raw, world.rs)
+    wf[V_FOOD_X], wf[V_FOOD_Y] = fx, fy
+    wi[W_FOOD_ROOM] = target
+
+
+@kernel(inline="always")
+def after_move(world, collided):
+    """After the robot moved (or reverted): its room, whether it ate, the food's respawn; the
+    reward."""
+    wi, wf, s, rooms = world.ints, world.floats, world.state, world.rooms
+    wi[W_COLLIDED] = collided
+    x, y = s[0], s[1]
+    if not collided:  # a reverted step stays in its room
+        b = rooms[wi[W_ROOM]]
+        if not (b[0] <= x <= b[2] and b[1] <= y <= b[3]):
+            room = room_at(rooms, x, y, wi[W_ROOM])
+            if room < 0:
+                raise RuntimeError("the robot's centre left the world")
+            wi[W_ROOM] = room
+    dx, dy = wf[V_FOOD_X] - x, wf[V_FOOD_Y] - y
+    ate = dx * dx + dy * dy <= wf[V_EAT2]
+    wi[W_ATE] = ate
+    if ate:
+        _respawn(world)
+        return 1.0
+    return 0.0
+
+
+@kernel(inline="always")
+def sense(world):
+    """Every observation entry but the sonars (the table in ``task``'s docstring)."""
+    wi, wf, obs = world.ints, world.floats, world.obs
+    s = world.state
+    x, y, theta, v, omega = s[0], s[1], s[2], s[3], s[4]
+    room = wi[W_ROOM]
+    best, bx, by = math.inf, 0.0, 0.0  # the nearest doorway of the robot's room
+    for j in range(world.room_doors[room], world.room_doors[room + 1]):
+        cx, cy = world.doors[j, 0], world.doors[j, 1]
+        d = hypot(cx - x, cy - y)
+        if d < best:
+            best, bx, by = d, cx, cy
+    i = wi[W_I_DOOR]
+    obs[i] = best
+    obs[i + 1] = wrap_bearing(math.atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
+    fx, fy, food_range = wf[V_FOOD_X], wf[V_FOOD_Y], wf[V_FOOD_RANGE]
+    dist = hypot(fx - x, fy - y)
+    i, j = wi[W_I_FOOD], wi[W_I_SLICE]
+    if wi[W_LIT] >= 0:
+        obs[wi[W_LIT]] = 0.0
+        wi[W_LIT] = -1
+    if dist <= food_range:
+        bearing = wrap_bearing(math.atan2(fy - y, fx - x) - theta) if dist > 0.0 else 0.0
+        obs[i], obs[i + 1], obs[i + 2] = 1.0, dist, bearing
+        k = min(int((bearing % TWO_PI) // SLICE_WIDTH), N_FOOD_SLICES - 1)
+        wi[W_LIT] = j + k
+        obs[j + k] = 1.0 - dist / food_range
+    else:
+        obs[i], obs[i + 1], obs[i + 2] = 0.0, food_range, 0.0
+    i = wi[W_I_PLACE]
+    obs[i] = room
+    obs[i + 1] = 1.0 if wi[W_FOOD_ROOM] != room else 0.0
+    i = wi[W_I_MOTION]
+    obs[i], obs[i + 1] = v, omega
+
+
+@kernel(inline="always")
+def _move(world, action):
+    """The physics step of a compiled backend; whether it collided."""
+    a, alpha = world.actions[action, 0], world.actions[action, 1]
+    f = world.floats
+    if world.ints[W_BACKEND] == BACKEND_CHIPMUNK:
+        return chipmunk_step(world.state, world.pointers, world.info, a, alpha, f[V_KEEP],
+                             f[V_MAX_SPEED], f[V_CAP], f[V_RADIUS])  # fmt: skip
+    w = world.walls
+    return analytic_step(world.state, a, alpha, f[V_KEEP], f[V_MAX_SPEED], f[V_CAP],
+                         f[V_RADIUS], w[0], w[1], w[2], w[3], w[4])  # fmt: skip
+
+
+@kernel(inline="always")
+def _cast(world):
+    """The sonars of a compiled backend, into the observation's first entries."""
+    sonar, s = world.sonar, world.state
+    n = sonar.shape[1]
+    for k in range(n):
+        sonar[1, k] = sonar[0, k] + s[2]
+    out = world.obs[:n]
+    if world.ints[W_BACKEND] == BACKEND_CHIPMUNK:
+        chipmunk_rays(s, world.pointers, world.info, sonar[1], world.floats[V_SONAR_RANGE], out)
+    else:
+        w = world.walls
+        cast_rays(s[0], s[1], sonar[1], world.floats[V_SONAR_RANGE], w[5], w[6], w[7], w[8], out)
+
+
+@kernel(inline="always")
+def env_step(action, world):
+    """One step of the task on a compiled backend: move, the room, eat, the sonars and the
+    other sensors; the reward (the observation is left in ``world.obs``)."""
+    reward = after_move(world, _move(world, action))
+    _cast(world)
+    sense(world)
+    return reward
+
+
+@kernel
+def _after_move_entry(collided, world):
+    return after_move(world, collided)
+
+
+@kernel
+def _sense_entry(world):
+    sense(world)
+
+
+env_step_flat = flat_entry(__file__, __name__, "env_step_flat", "action", env_step, World)
+"""``env_step(action, World(...))`` with the record's arrays one by one (numba unboxes arrays
+fast, tuples slowly)."""
+after_move_flat = flat_entry(__file__, __name__, "after_move_flat", "collided", _after_move_entry,
+                             World)  # fmt: skip
+sense_flat = flat_entry(__file__, __name__, "sense_flat", "", _sense_entry, World)
