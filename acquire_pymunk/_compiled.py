@@ -33,6 +33,7 @@ log = logging.getLogger("acquire_pymunk")
 
 _PACKAGE = Path(__file__).resolve().parent
 KERNEL_SOURCES: tuple[Path, ...] = (
+    Path(__file__).resolve(),  # flat_entry generates code, with the options kernels compile under
     *sorted((_PACKAGE / "learning" / "kernels").glob("*.py")),
     _PACKAGE / "backends" / "_chipmunk.py",
     _PACKAGE / "backends" / "_kernels.py",
@@ -134,7 +135,13 @@ def cache_dir() -> Path | None:
 
 
 def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
-    """``numba.njit(cache=True, nogil=True, **options)`` with the package's cache folder.
+    """``numba.njit(cache=True, nogil=True, _nrt=False, **options)`` with the package's cache.
+
+    Without numba's runtime (``_nrt=False``) compiled code neither allocates arrays nor counts
+    references to them: every array a kernel touches is one its caller passed (a kernel returns
+    only such arrays), and a step no longer spends half its time on the atomic reference counts
+    of the records' arrays. Every kernel compiles this way, so that a kernel called both from
+    Python and from another kernel has one compiled form.
 
     Usable bare (``@kernel``) or with options (``@kernel(inline="always")``).
 
@@ -147,12 +154,13 @@ def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     source = Path(inspect.getfile(fn)).resolve()
     if source not in KERNEL_SOURCES:
         raise RuntimeError(f"{fn.__qualname__}: a kernel must live in KERNEL_SOURCES, not {source}")
+    options = {"nogil": True, "_nrt": False, **options}
     if _CACHE_DIR is None:
-        return numba.njit(nogil=True, **options)(fn)
+        return numba.njit(**options)(fn)
     saved = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = str(_CACHE_DIR)  # read once, when the dispatcher's cache is made
     try:
-        return numba.njit(cache=True, nogil=True, **options)(fn)
+        return numba.njit(cache=True, **options)(fn)
     finally:
         numba.config.CACHE_DIR = saved
 

@@ -82,8 +82,8 @@ class AdaptiveKMeans:
         self.version = 0
         """Counts reallocations of the arrays (compiled code that holds them notices by it)."""
         self._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-        self._links = np.full((3, capacity), -1, dtype=np.int64)
-        self._q = np.zeros((2, len(self.grid_dims)), dtype=np.int64)
+        self._links = np.full((4, capacity), -1, dtype=np.int64)
+        self._q = np.zeros((3, len(self.grid_dims)), dtype=np.int64)
 
     @property
     def centres(self) -> np.ndarray:
@@ -113,7 +113,7 @@ class AdaptiveKMeans:
 
     def _within(self, x: np.ndarray) -> tuple[int, float]:
         dims, inv_cell, head, links, q = self.grid
-        j, d2 = K.grid_nearest(self._centres, x, dims, inv_cell, head, links, q)
+        j, d2 = K.grid_nearest(self._centres, x, dims, inv_cell, head, links, q, self.threshold)
         return int(j), float(d2)
 
     def query(self, x: np.ndarray) -> int:
@@ -144,7 +144,7 @@ class AdaptiveKMeans:
         counts = np.zeros(cap, dtype=np.int64)
         counts[:n] = self._counts[:n]
         self._centres, self._counts = centres, counts
-        self._links = np.full((3, cap), -1, dtype=np.int64)
+        self._links = np.full((4, cap), -1, dtype=np.int64)
         self.reindex()
 
     def reindex(self) -> None:

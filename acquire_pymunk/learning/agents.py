@@ -351,7 +351,7 @@ class MacroQAgent:
         z = np.zeros(1, dtype=np.int64)
         return R.Clusters(
             centres=np.zeros((1, 1)), counts=z, cidx=z, cweight=np.zeros(1), vec=np.zeros(1),
-            grid_dims=z, head=z, links=np.zeros((3, 1), dtype=np.int64),
+            grid_dims=z, head=z, links=np.zeros((4, 1), dtype=np.int64),
             q=np.zeros((2, 1), dtype=np.int64),
         )  # fmt: skip
 

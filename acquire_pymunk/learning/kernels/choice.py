@@ -14,6 +14,7 @@ from acquire_pymunk.learning.kernels.records import (
     I_FORCE,
     I_RUNNING,
 )
+from acquire_pymunk.learning.kernels.values import copy_into
 
 __all__ = ["choose_action", "greedy"]
 
@@ -74,7 +75,7 @@ def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_
         else:
             m = col - n_p
             si[I_RUNNING] = m
-            work.macro_phi[:] = work.phi
+            copy_into(work.macro_phi, work.phi)
             sf[F_RETURN] = 0.0
             si[I_AGE] = 0
             record_start(m, si, stats)

@@ -25,7 +25,7 @@ __all__ = [
 
 GRID_BUCKETS = 4096
 """Hash buckets of the cluster grid (a power of two)."""
-_GRID_MASK = np.uint64(GRID_BUCKETS - 1)
+_GRID_MASK_I = np.int64(GRID_BUCKETS - 1)
 _S31 = np.uint64(31)
 
 
@@ -73,13 +73,13 @@ def row_distance(centres, j, x):
 
 
 @kernel
-def _bucket(q):
-    """Hash bucket of integer cell coordinates ``q``."""
+def _key(q):
+    """Hash key of integer cell coordinates ``q`` (its low bits are the bucket)."""
     z = np.uint64(0x9E3779B97F4A7C15)
     for g in range(q.shape[0]):
         z = (z ^ np.uint64(q[g] + 0x40000000)) * MIX_A
         z = z ^ (z >> _S31)
-    return np.int64(z & _GRID_MASK)
+    return np.int64(z)
 
 
 @kernel
@@ -90,13 +90,15 @@ def _cell(v, grid_dims, inv_cell, q):
 
 
 @kernel
-def _link(j, b, head, links):
+def _link(j, key, head, links):
+    b = key & _GRID_MASK_I
     links[0, j] = head[b]
     links[1, j] = -1
     if head[b] >= 0:
         links[1, head[b]] = j
     head[b] = j
     links[2, j] = b
+    links[3, j] = key
 
 
 @kernel
@@ -113,33 +115,61 @@ def _unlink(j, head, links):
 @kernel
 def grid_rebuild(centres, n, grid_dims, inv_cell, head, links, q):
     """Index centres ``0..n-1`` in the grid from scratch."""
-    head[:] = -1
+    for b in range(head.shape[0]):
+        head[b] = -1
     for j in range(n):
-        _link(j, _bucket(_cell(centres[j], grid_dims, inv_cell, q[0])), head, links)
+        _link(j, _key(_cell(centres[j], grid_dims, inv_cell, q[0])), head, links)
+
+
+SAFE = 1.0 - 1e-9
+"""Lower bounds on distances are shrunk by this much, so that rounding never makes one exceed
+the distance it bounds."""
 
 
 @kernel
-def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q):
-    """The nearest centre among those in ``x``'s grid cell and its neighbours, ``(j, d2)``: the
-    first (lowest-index) of the smallest, as ``nearest_centre``. A farther nearest centre does
-    not matter: ``x`` then founds a cluster either way."""
-    base = _cell(x, grid_dims, inv_cell, q[0])
-    probe = q[1]
+def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold):
+    """The nearest centre within ``threshold`` of ``x``, ``(j, d2)``: the first (lowest-index)
+    of the smallest, as ``nearest_centre``; with none within it, some farther one or ``(-1,
+    inf)`` (``x`` then founds a cluster whatever its nearest centre).
+
+    Every centre within the threshold lies in ``x``'s grid cell or a neighbouring one; those
+    are visited, the nearest cell first, skipping a cell whose distance from ``x`` (along the
+    grid's dimensions) already exceeds the best so far or the threshold, and a centre of
+    another cell whose bucket a probed cell shares."""
     n_g = grid_dims.shape[0]
+    base, probe, digit = q[0], q[1], q[2]
+    for g in range(n_g):
+        base[g] = np.int64(np.floor(x[grid_dims[g]] * inv_cell))
+        digit[g] = 0
     best_j = -1
     best = np.inf
-    for c in range(3**n_g):
-        r = c
+    for _ in range(3**n_g):
+        bound = 0.0  # the squared distance from x to the cell, along the grid's dimensions
         for g in range(n_g):
-            probe[g] = base[g] + (r % 3) - 1
-            r //= 3
-        j = head[_bucket(probe)]
-        while j >= 0:
-            d = row_distance(centres, j, x)
-            if d < best or (d == best and j < best_j):
-                best = d
-                best_j = j
-            j = links[0, j]
+            o = digit[g]
+            if o == 0:
+                probe[g] = base[g]
+            else:
+                t = x[grid_dims[g]] * inv_cell
+                frac = t - np.floor(t)
+                probe[g] = base[g] - 1 if o == 1 else base[g] + 1
+                gap = (frac if o == 1 else 1.0 - frac) / inv_cell
+                bound += SAFE * gap * gap
+        if bound <= threshold and bound <= best:
+            key = _key(probe)
+            j = head[key & _GRID_MASK_I]
+            while j >= 0:
+                if links[3, j] == key:
+                    d = row_distance(centres, j, x)
+                    if d < best or (d == best and j < best_j):
+                        best = d
+                        best_j = j
+                j = links[0, j]
+        for g in range(n_g):  # the next cell: count in base 3 (0, then -1, then +1)
+            digit[g] += 1
+            if digit[g] < 3:
+                break
+            digit[g] = 0
     return best_j, best
 
 
@@ -169,13 +199,13 @@ def cluster_update(centres, counts, n, x, j_near, d_near, threshold, grid_dims, 
         cnt = counts[j_near]
         for k in range(x.shape[0]):
             centres[j_near, k] += (x[k] - centres[j_near, k]) / cnt
-        b = _bucket(_cell(centres[j_near], grid_dims, inv_cell, q[0]))
-        if b != links[2, j_near]:  # the centre moved to another cell
+        key = _key(_cell(centres[j_near], grid_dims, inv_cell, q[0]))
+        if key != links[3, j_near]:  # the centre moved to another cell
             _unlink(j_near, head, links)
-            _link(j_near, b, head, links)
+            _link(j_near, key, head, links)
         return j_near, n
     for k in range(x.shape[0]):
         centres[n, k] = x[k]
     counts[n] = 1
-    _link(n, _bucket(_cell(x, grid_dims, inv_cell, q[0])), head, links)
+    _link(n, _key(_cell(x, grid_dims, inv_cell, q[0])), head, links)
     return n, n + 1

@@ -111,13 +111,19 @@ def _needs_python(reward, acq, rec, si):
 
 
 @kernel(inline="always")
-def _record_after(t, world, rec, si, status, n_p):
-    """The position and the subgoal map after the agent's step ``t``."""
-    x, y = world.state[0], world.state[1]
+def _record_position(t, world, rec):
+    """The robot's true position after step ``t``, if the run keeps them."""
     if rec.flags[R_POSITIONS]:
-        rec.positions[t, 0] = x
-        rec.positions[t, 1] = y
+        rec.positions[t, 0] = world.state[0]
+        rec.positions[t, 1] = world.state[1]
+
+
+@kernel(inline="always")
+def _record_map(world, rec, si, status, n_p):
+    """The subgoal map after the agent's step: the current cluster's visit, or every reached
+    macro's."""
     kind = rec.flags[R_MAP]
+    x, y = world.state[0], world.state[1]
     if kind == MAP_CLUSTERS:
         if si[I_CLUSTER] >= 0:
             map_add(rec.counts, si[I_CLUSTER], rec.grid, x, y)
@@ -152,17 +158,16 @@ def run_macro_q(t, end, action, world, rec, acq, settings, state, stream, values
         if acquire:  # save (s_t, a_t, r_t): the cluster of s_t joins the trajectory
             append_cluster(acq.trajectory, acq.length, previous)
             push_reward(acq.history, reward)
-        _record_after(t, world, rec, si, work.status, n_p)
+        _record_position(t, world, rec)
+        _record_map(world, rec, si, work.status, n_p)
         t += 1
     return t, action, EXIT_DONE, 0.0
 
 
 @kernel
 def run_scripted(t, end, action, world, rec, entries, params, bounds):
-    """Steps ``t`` to ``end`` of the scripted forager (``steer.scripted_act``)."""
-    si = np.zeros(records.N_STATE_INT, dtype=np.int64)
-    si[I_CLUSTER] = -1
-    status = np.zeros((2, 1), dtype=np.bool_)
+    """Steps ``t`` to ``end`` of the scripted forager (``steer.scripted_act``; it has no macros
+    and no clusters, so no subgoal map)."""
     while t < end:
         if rec.flags[R_TASK_DRAWS] != 0 and world.rs[1] - world.rs[0] < MARGIN:
             return t, action, EXIT_REFILL, 0.0
@@ -171,7 +176,7 @@ def run_scripted(t, end, action, world, rec, entries, params, bounds):
         if nxt < 0:
             return t, action, EXIT_AGENT, reward
         action = nxt
-        _record_after(t, world, rec, si, status, 0)
+        _record_position(t, world, rec)
         t += 1
     return t, action, EXIT_DONE, 0.0
 

@@ -39,6 +39,7 @@ from acquire_pymunk.learning.kernels.values import (
     bank_learn,
     bank_values,
     column_sum,
+    copy_into,
     touch_rows,
 )
 
@@ -170,9 +171,9 @@ def intra_option_update(w, phi, a, reward, gamma, step, n_p, n_m, could_start, r
 def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, replay_meta):
     """Store ``(s, a, s')`` in the macros' replay ring, over its oldest entry."""
     j = si[I_REPLAY_N] % replay_idx.shape[0]
-    replay_idx[j, 0, :] = idx
-    replay_idx[j, 1, :] = idx_next
-    replay_obs[j, :] = obs
+    copy_into(replay_idx[j, 0], idx)
+    copy_into(replay_idx[j, 1], idx_next)
+    copy_into(replay_obs[j], obs)
     replay_meta[j, 0] = a
     replay_meta[j, 1] = current
     si[I_REPLAY_N] += 1

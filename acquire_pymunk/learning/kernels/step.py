@@ -76,6 +76,7 @@ from acquire_pymunk.learning.kernels.values import (
     bank_learn,
     bank_values,
     column_sum,
+    copy_into,
     row_sums,
     touch_rows,
 )
@@ -106,8 +107,9 @@ def _nearest_cluster(obs, settings, clusters):
     c = clusters
     for k in range(c.cidx.shape[0]):
         c.vec[k] = obs[c.cidx[k]] * c.cweight[k]
-    return grid_nearest(c.centres, c.vec, c.grid_dims, settings.floats[G_INV_CELL], c.head,
-                        c.links, c.q)  # fmt: skip
+    kf = settings.floats
+    return grid_nearest(c.centres, c.vec, c.grid_dims, kf[G_INV_CELL], c.head, c.links, c.q,
+                        kf[G_THRESHOLD])  # fmt: skip
 
 
 @kernel(inline="always")
@@ -253,8 +255,8 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
                           subgoals, n_m, running)  # fmt: skip
         if running >= 0:
             _end_running(reward, settings, si, sf, values, work, stats, best_next, running)
-        work.phi_m[:] = work.phi2_m
-    work.phi[:] = work.phi2
+        copy_into(work.phi_m, work.phi2_m)
+    copy_into(work.phi, work.phi2)
     if cluster_mode:
         _cluster(settings, si, work, stats, clusters, j_near, d_near, best_p, n_m)
     if not (mode & MODE_ACT):

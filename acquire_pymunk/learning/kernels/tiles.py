@@ -48,7 +48,7 @@ def tile_indices(obs, gather, low, scale, offset, top, stride, exact, memory, ba
 
 @kernel
 def code_observation(obs, c, out):
-    """``tile_indices`` with a :class:`~.records.Coding`'s tables."""
-    return tile_indices(obs, c.ints[0], c.floats[0], c.floats[1], c.floats[2], c.floats[3],
+    """``tile_indices`` with a :class:`~.records.Coding`'s tables, into ``out``."""
+    tile_indices(obs, c.ints[0], c.floats[0], c.floats[1], c.floats[2], c.floats[3],
                         c.ints[1], c.tilings[0], c.hashing[0], c.tilings[1], c.hashing[1],
                         out)  # fmt: skip

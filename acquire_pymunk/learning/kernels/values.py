@@ -14,9 +14,18 @@ __all__ = [
     "bank_learn",
     "bank_values",
     "column_sum",
+    "copy_into",
     "row_sums",
     "touch_rows",
 ]
+
+
+@kernel(inline="always")
+def copy_into(dst, src):
+    """``dst[:] = src`` for 1-D arrays of one length, without a temporary (the compiled loop runs
+    without numba's allocator)."""
+    for k in range(src.shape[0]):
+        dst[k] = src[k]
 
 
 @kernel
