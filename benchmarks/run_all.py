@@ -1,6 +1,6 @@
 """Every speed and memory target of the package in one table: figure, target, pass or short.
 
-    python benchmarks/run_all.py [--quick] [--paper]
+    python benchmarks/run_all.py [--quick] [--paper] [--levers paper|default]
 
 One core, Pymunk backend, two_rooms, unless a row says otherwise. Each measurement runs in a fresh
 process (so its peak memory is its own), one after the other, so the figures compare like with like.
@@ -9,9 +9,13 @@ Compiled kernels are warmed up (compiled or loaded from numba's cache) before an
 Rows:
 
 - ``env``: ``ForagingEnv.step`` with random actions (forward accelerations three times as likely, so
-  the robot roams and collides), full observation; best of three passes.
+  the robot roams and collides), full observation; best of three passes; ``gym.make``: the same
+  through Gymnasium's wrappers (target: 1.5 × the 59k steps/s it ran at before the world's step
+  was compiled).
 - ``analytic / pymunk``: the same for the analytic backend, as a ratio.
 - ``primitive``: the primitive Q-learner with its env through :func:`run_agent`.
+- ``acquire``: a fresh acQuire-macros agent (default configuration) learning for 300k steps,
+  discovery included.
 - ``acquire, 20 macros``: acQuire-macros with 20 macros alive: the agent learns for a while, then
   gets macros for its 20 most visited clusters (``max_macros`` stops it making more), then is timed.
 - ``cost growth``: steps/s of a 1M-step acQuire run's state at 900k steps over that at 100k (the
@@ -19,8 +23,9 @@ Rows:
   and timed alternately, so the machine's drift cancels; the note also gives the live rates of the
   run's 2nd and last 10% (the issue's literal definition), which include that drift.
 - ``peak memory``: the largest resident set of the 20-macro and the 1M-step processes.
-- ``paper preset``: 30 runs × 1M steps of one agent (acquire) on 2 workers: estimated as
-  15 × the 1M-step run's time, or measured with ``--paper`` (about half an hour).
+- ``paper / improved preset``: 30 runs × 1M steps of each of the preset's agents on 2 workers:
+  estimated from one run of each agent (15 × the sum of their times), or measured with ``--paper``.
+
 """
 
 from __future__ import annotations
@@ -45,13 +50,19 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def env_rate(backend: str, steps: int) -> float:
-    """Steps/s of ForagingEnv.step with roaming random actions (best of three passes)."""
+def env_rate(backend: str, steps: int, made: bool = False) -> float:
+    """Steps/s of ForagingEnv.step with roaming random actions (best of three passes); through
+    ``gym.make`` (its wrappers) with ``made``."""
+    import gymnasium as gym
+
     import acquire_pymunk as ap
     from acquire_pymunk.validate import validation_action_probabilities
 
-    env = ap.ForagingEnv(SCENARIO, backend=backend)
-    dyn = env.scenario.dynamics
+    if made:
+        env = gym.make(ap.ENV_ID, scenario=SCENARIO, backend=backend)
+    else:
+        env = ap.ForagingEnv(SCENARIO, backend=backend)
+    dyn = env.unwrapped.scenario.dynamics
     probs = validation_action_probabilities(dyn.n_actions, len(dyn.linear_accelerations))
     actions = np.random.default_rng(0).choice(dyn.n_actions, size=steps, p=probs).tolist()
     best = 0.0
@@ -89,6 +100,31 @@ def primitive_rate(steps: int) -> tuple[float, float]:
     return steps / (time.perf_counter() - t0), _peak_mb()
 
 
+def acquire_rate(steps: int) -> tuple[float, int, int]:
+    """Steps/s of a fresh acQuire-macros agent learning (discovery included), its macros and
+    clusters at the end."""
+    import acquire_pymunk as ap
+    from acquire_pymunk.discovery import AcquireMacrosAgent
+
+    env = ap.ForagingEnv(SCENARIO, backend="pymunk")
+    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13, *_configs())
+    ap.run_agent(env, agent, 2_000, seed=1)  # warm-up
+    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13, *_configs())
+    t0 = time.perf_counter()
+    ap.run_agent(env, agent, steps, seed=0)
+    return steps / (time.perf_counter() - t0), agent.n_macros, agent.kmeans.n
+
+
+def run_seconds(kind: str, steps: int) -> float:
+    """Seconds of one run of an agent kind as an experiment runs it (``execute_run``)."""
+    from acquire_pymunk.experiments.config import ExperimentConfig
+    from acquire_pymunk.experiments.runner import Task, execute_run
+    from acquire_pymunk.scenario import load_scenario
+
+    config = ExperimentConfig(agents=(kind,), runs=1, steps=steps, curve_stride=1000)
+    return execute_run(Task(config, load_scenario(SCENARIO), config.agents[0], 0)).seconds
+
+
 def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
     """Steps/s and peak MB of acQuire-macros with 20 macros alive, and its cluster count."""
     import acquire_pymunk as ap
@@ -119,15 +155,14 @@ def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
 
 
 def _continue(env, agent, steps: int) -> float:
-    """Steps/s of ``steps`` more steps of a run in progress (the loop of run_agent)."""
+    """Steps/s of ``steps`` more steps of a run in progress (run_agent's compiled loop)."""
     from acquire_pymunk.learning.kernels import records as R
+    from acquire_pymunk.learning.run import _Run
 
-    advance, step = env.advance, agent.step
-    action = agent._state.ints[R.I_ACTION]
+    run = _Run(env, agent, np.zeros(steps, np.uint8), np.zeros(steps, np.int16), None, [])
+    action = int(agent._state.ints[R.I_ACTION])
     t0 = time.perf_counter()
-    for _ in range(steps):
-        obs, reward = advance(action)
-        action = step(reward, obs)
+    run.compiled(run.compiled_loop(), 0, steps, action)
     return steps / (time.perf_counter() - t0)
 
 
@@ -176,17 +211,29 @@ def long_run(steps: int, snapshots: bool) -> dict:
     return out
 
 
-def paper_preset_minutes(keep: str | None = None) -> float:
-    """Wall minutes of ``acquire-pymunk run --preset paper --agent acquire-paper --workers 2``."""
+def preset_minutes(name: str, keep: str | None = None) -> float:
+    """Wall minutes of ``acquire-pymunk run --preset NAME --workers 2`` (the real thing)."""
     with tempfile.TemporaryDirectory() as tmp:
         out = keep or tmp
         t0 = time.perf_counter()
         subprocess.run(
-            [sys.executable, "-m", "acquire_pymunk.cli", "run", "--preset", "paper",
-             "--agent", "acquire-paper", "--workers", "2", "--out", out, "--no-plot"],
+            [sys.executable, "-m", "acquire_pymunk.cli", "run", "--preset", name,
+             "--workers", "2", "--out", out, "--no-plot"],
             check=True,
         )  # fmt: skip
         return (time.perf_counter() - t0) / 60
+
+
+def preset_estimate(name: str, steps: int) -> tuple[float, str]:
+    """Minutes a preset's 30 runs per agent take on 2 workers, estimated from one run of each
+    agent (``steps`` long, scaled to the preset's), and the per-agent seconds."""
+    from acquire_pymunk.experiments.config import PRESETS
+
+    p = PRESETS[name]
+    scale = p["steps"] / steps
+    seconds = {k: isolated(run_seconds, k, steps) * scale for k in p["agents"]}
+    minutes = sum(seconds.values()) * p["runs"] / 2 / 60
+    return minutes, ", ".join(f"{k} {v:.1f}" for k, v in seconds.items())
 
 
 def isolated(fn, *args):
@@ -221,17 +268,20 @@ class Row:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="shorter runs (200k-step long run)")
-    parser.add_argument("--paper", action="store_true", help="also run the real paper preset")
-    parser.add_argument("--paper-out", help="keep the paper preset's results in this new folder")
+    parser.add_argument(
+        "--paper", action="store_true",
+        help="run the paper and improved presets for real (about 10 minutes), not estimates",
+    )  # fmt: skip
     parser.add_argument(
         "--levers", choices=["paper", "default"], default="paper",
         help="the acquire rows' configuration: the paper's (as in the README) or the defaults",
     )  # fmt: skip
     args = parser.parse_args()
     os.environ["ACQUIRE_BENCH_LEVERS"] = args.levers
-    env_steps = 20_000 if args.quick else 50_000
-    agent_steps = 20_000 if args.quick else 50_000
+    env_steps = 50_000 if args.quick else 100_000
+    agent_steps = 100_000 if args.quick else 300_000
     long_steps = 200_000 if args.quick else 1_000_000
+    live_steps = 300_000
     kernels = os.environ.get("ACQUIRE_PYMUNK_KERNELS", "numba")
     print(f"# {time.strftime('%Y-%m-%d')}, {os.cpu_count()} cores, kernels: {kernels}, "
           f"acquire levers: {args.levers}", flush=True)  # fmt: skip
@@ -239,14 +289,20 @@ def main() -> None:
     rows: list[Row] = []
     pym = isolated(env_rate, "pymunk", env_steps)
     rows.append(Row("env (Pymunk), random actions", pym, "steps/s", 40_000))
+    made = isolated(env_rate, "pymunk", env_steps, True)
+    rows.append(Row("env through gym.make", made, "steps/s", 88_000,
+                    note="1.5 × 59k before the compiled step"))  # fmt: skip
     ana = isolated(env_rate, "analytic", env_steps)
     rows.append(Row("analytic / Pymunk env", ana / pym, "×", 1.0, note=f"analytic {ana:,.0f}/s"))
     prim, prim_mb = isolated(primitive_rate, agent_steps)
     rows.append(
-        Row("primitive agent + env", prim, "steps/s", 30_000, note=f"peak {prim_mb:.0f} MB")
+        Row("primitive agent + env", prim, "steps/s", 200_000, note=f"peak {prim_mb:.0f} MB")
     )
+    live, macros, clusters = isolated(acquire_rate, live_steps)
+    rows.append(Row(f"acquire agent + env, learning {live_steps // 1000}k steps", live,
+                    "steps/s", 100_000, note=f"{macros} macros, {clusters:,} clusters"))  # fmt: skip
     acq, acq_mb, clusters = isolated(acquire_20_rate, agent_steps, 100_000)
-    rows.append(Row("acquire agent + env, 20 macros", acq, "steps/s", 20_000,
+    rows.append(Row("acquire agent + env, 20 macros", acq, "steps/s", 80_000,
                     note=f"{clusters:,} clusters"))  # fmt: skip
     long = isolated(long_run, long_steps, True)
     plain = isolated(long_run, long_steps, False)
@@ -260,16 +316,15 @@ def main() -> None:
     ))  # fmt: skip
     rows.append(Row("peak memory, 20 macros", acq_mb, "MB", 400, at_most=True,
                     note=f"{k}k-step run: {plain['peak_mb']:.0f} MB"))  # fmt: skip
-    seconds = plain["seconds"]
-    if args.paper:
-        minutes = paper_preset_minutes(args.paper_out)
-        rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,
-                        note="measured"))  # fmt: skip
-    else:
-        minutes = seconds * (1_000_000 / long_steps) * 30 / 2 / 60
-        rows.append(Row("paper preset, acquire, 2 workers", minutes, "min", 30, at_most=True,
-                        note=f"estimated: 15 × one 1M-step run ({seconds:.0f} s"
-                        + (f" for {long_steps // 1000}k)" if long_steps != 1_000_000 else ")")))  # fmt: skip
+    for name, target in (("paper", 10), ("improved", 15)):
+        if args.paper:
+            minutes = isolated(preset_minutes, name, None)
+            note = "measured"
+        else:
+            minutes, per = preset_estimate(name, long_steps)
+            note = f"estimated from one run of each agent (s per 1M steps: {per})"
+        rows.append(Row(f"{name} preset, all agents, 2 workers", minutes, "min", target,
+                        at_most=True, note=note))  # fmt: skip
 
     print("| figure | measured | target | | |")
     print("|---|---|---|---|---|")

@@ -2,6 +2,12 @@
 
 Memory grows only with what is recorded: one reward (uint8) and one running-macro index (int16) per
 step, preallocated; per-step cost is constant in the step count.
+
+On a :class:`~acquire_pymunk.ForagingEnv` of a compiled backend, with an agent of this package and no
+observer but a :class:`~acquire_pymunk.discovery.SubgoalMap`, the steps run in one compiled loop
+(``kernels.loop``: the world, the agent and the records), which hands Python the steps that need it
+(discovery, pruning, a table to grow); anything else runs the Python loop, step by step, which is
+the reference (a test compares the two on every backend and agent kind).
 """
 
 from __future__ import annotations
@@ -165,8 +171,9 @@ class _Run:
         env, agent = self.env, self.agent
         world, task = tuple(env.task.world), env.task
         t = start
-        while t < end:
-            t, action, status, reward = chunk(t, end, action, world, self._recorder())
+        while t < end:  # Python regains control every CHUNK steps at least (Ctrl-C, signals)
+            stop = min(end, t + CHUNK)
+            t, action, status, reward = chunk(t, stop, action, world, self._recorder())
             agent.loop_synced()
             if status == EXIT_REFILL:
                 agent.loop_refill()
@@ -190,6 +197,8 @@ class _Run:
         )  # fmt: skip
 
 
+CHUNK = 1 << 16
+"""Most steps the compiled loop takes in one call (about half a second)."""
 _NO_POSITIONS = np.zeros((0, 2))
 _NO_COUNTS = np.zeros((1, 1, 1), dtype=np.int32)
 _NO_GRID = np.ones(5)
