@@ -155,12 +155,21 @@ def acquire_20_rate(steps: int, warmup: int) -> tuple[float, float, int]:
 
 
 def _continue(env, agent, steps: int) -> float:
-    """Steps/s of ``steps`` more steps of a run in progress (run_agent's compiled loop)."""
+    """Steps/s of ``steps`` more steps of a run in progress (run_agent's compiled loop; the
+    Python loop in versions without it, so that this script times older code too)."""
     from acquire_pymunk.learning.kernels import records as R
-    from acquire_pymunk.learning.run import _Run
 
-    run = _Run(env, agent, np.zeros(steps, np.uint8), np.zeros(steps, np.int16), None, [])
     action = int(agent._state.ints[R.I_ACTION])
+    try:
+        from acquire_pymunk.learning.run import _Run
+    except ImportError:  # before the compiled loop
+        advance, step = env.advance, agent.step
+        t0 = time.perf_counter()
+        for _ in range(steps):
+            obs, reward = advance(action)
+            action = step(reward, obs)
+        return steps / (time.perf_counter() - t0)
+    run = _Run(env, agent, np.zeros(steps, np.uint8), np.zeros(steps, np.int16), None, [])
     t0 = time.perf_counter()
     run.compiled(run.compiled_loop(), 0, steps, action)
     return steps / (time.perf_counter() - t0)

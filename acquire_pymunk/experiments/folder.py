@@ -16,11 +16,9 @@ or path it was given as); other agents extend it; anything else is refused unles
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import os
 import shutil
-from collections.abc import Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -41,6 +39,13 @@ from acquire_pymunk.experiments.results import (
     write_json_atomic,
     write_text_atomic,
 )
+from acquire_pymunk.experiments.writer import (
+    LOCK_FILE,
+    check_out_dir,
+    make_folder,
+    writer_lock,
+    writer_of,
+)
 from acquire_pymunk.scenario import Scenario, load_scenario, scenario_to_toml
 
 __all__ = [
@@ -59,11 +64,6 @@ __all__ = [
     "writer_lock",
     "writer_of",
 ]
-
-try:
-    import fcntl
-except ImportError:  # pragma: no cover - not POSIX: folders are not locked there
-    fcntl = None
 
 log = logging.getLogger("acquire_pymunk")
 
@@ -175,105 +175,12 @@ def prepare_folder(
             shutil.rmtree(out / "runs", ignore_errors=True)
     if not force:
         _refuse_foreign(scan_runs(out / "runs", stored, scenario))  # before anything is written
-    _make_folder(out)
+    make_folder(out)
     write_text_atomic(world_path, text)
     stored = replace(stored, scenario=str(world_path))
     write_text_atomic(cfg_path, config_to_toml(stored, scenario_file=SCENARIO_FILE))
     _add_provenance(out / PROVENANCE_FILE, provenance_record(command_line))
     return Folder(out, stored, scenario)
-
-
-LOCK_FILE = ".lock"
-"""Held (an advisory ``flock``) by the one process that writes a folder; the lock goes with the
-process, so a crashed or killed writer never leaves it stuck."""
-
-
-def _open_lock(path: Path, flags: int) -> int:
-    """The lock file's descriptor, never through a symbolic link planted at its name."""
-    try:
-        return os.open(path, flags | getattr(os, "O_NOFOLLOW", 0), 0o644)
-    except OSError as err:
-        raise ConfigError(
-            "--out", str(path.parent), f"cannot use its {LOCK_FILE}: {err.strerror}"
-        ) from None
-
-
-@contextlib.contextmanager
-def writer_lock(out_dir: str | Path) -> Iterator[None]:
-    """Hold ``DIR/.lock`` while the block writes the folder; a second writer is refused. A
-    folder created here and refused before anything else was written is removed again.
-
-    Raises:
-        ConfigError: if another process holds the folder.
-    """
-    out = check_out_dir(out_dir)
-    created = not out.exists()
-    _make_folder(out, runs=False)
-    if fcntl is None:  # pragma: no cover - not POSIX
-        yield
-        return
-    fd = _open_lock(out / LOCK_FILE, os.O_RDWR | os.O_CREAT)
-    try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-            raise ConfigError(
-                "--out", str(out), f"is being written by another run (pid {holder}); wait for it "
-                "to finish, or use another --out",
-            ) from None  # fmt: skip
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, str(os.getpid()).encode(), 0)
-        yield
-    except BaseException:
-        if created and [p.name for p in out.iterdir()] == [LOCK_FILE]:
-            shutil.rmtree(out, ignore_errors=True)  # refused before anything was written
-        raise
-    finally:
-        os.close(fd)  # releases the lock
-
-
-def writer_of(out_dir: str | Path) -> str | None:
-    """The pid of the process writing ``out_dir`` now, or None."""
-    path = Path(out_dir) / LOCK_FILE
-    if fcntl is None or not path.is_file() or path.is_symlink():
-        return None
-    fd = _open_lock(path, os.O_RDONLY)
-    try:
-        fcntl.flock(fd, fcntl.LOCK_SH | fcntl.LOCK_NB)
-    except BlockingIOError:
-        return os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-    finally:
-        os.close(fd)
-    return None
-
-
-def check_out_dir(out_dir: str | Path) -> Path:
-    """``out_dir`` as a Path, if it can be (or is) a folder; checked before anything runs.
-
-    Raises:
-        ConfigError: for an empty path, a path naming a file or device, or one under a file.
-    """
-    text = str(out_dir)
-    if not text.strip():
-        raise ConfigError("--out", text, "must name a folder")
-    out = Path(text)
-    if out.exists() and not out.is_dir():
-        raise ConfigError("--out", text, "is a file, not a folder")
-    for parent in out.absolute().parents:
-        if parent.exists():
-            if not parent.is_dir():
-                raise ConfigError("--out", text, f"lies under {parent}, which is a file")
-            break
-    return out
-
-
-def _make_folder(out: Path, runs: bool = True) -> None:
-    check_out_dir(out)
-    try:
-        (out / "runs" if runs else out).mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ConfigError("--out", str(out), f"cannot create the folder: {err.strerror}") from None
 
 
 def _add_provenance(path: Path, record: dict[str, Any]) -> None:

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 from collections import deque
 from collections.abc import Callable, Iterable
-from typing import Protocol, runtime_checkable
 
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.config import LearningConfig
+from acquire_pymunk.learning.interface import Agent, admissible_bounds, checked_observation
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.boundary import act_flat, flat_records, step_flat
 from acquire_pymunk.learning.kernels.loop import run_macro_q_flat
@@ -47,28 +47,6 @@ __all__ = [
 ]
 
 
-@runtime_checkable
-class Agent(Protocol):
-    """The continuing-task interface every agent implements."""
-
-    macros: list[MacroRecord]
-    """Records of the agent's macros (empty for agents without)."""
-    running_macro: int
-    """Index of the macro that chose the last action, or -1."""
-
-    def seed(self, seed: np.random.SeedSequence) -> None:
-        """Reset the agent's random generator."""
-        ...
-
-    def start(self, obs: np.ndarray) -> int:
-        """First action, from the first observation."""
-        ...
-
-    def step(self, reward: float, obs: np.ndarray) -> int:
-        """Learn from the reward and new observation; return the next primitive action."""
-        ...
-
-
 def doorway_subgoals(
     scenario: Scenario,
     names: tuple[str, ...],
@@ -88,48 +66,6 @@ def doorway_subgoals(
         )
         for r, room in enumerate(scenario.rooms)
     ]
-
-
-def admissible_bounds(scenario: Scenario, names: tuple[str, ...]) -> np.ndarray:
-    """``(2, len(names))``: the range an agent accepts of each observation entry: the scenario's
-    observation space widened by its width on each side (noise passes; a value that no sensor
-    can give, or one that is not finite, does not). Entries the scenario's space does not name
-    may be any finite number."""
-    from acquire_pymunk.task import observation_bounds, observation_names
-
-    big = np.finfo(np.float64).max
-    out = np.array([[-big] * len(names), [big] * len(names)])
-    if tuple(names) == observation_names(scenario):
-        low, high = observation_bounds(scenario)
-        width = high - low
-        out[0], out[1] = low - width, high + width
-    return out
-
-
-def checked_observation(obs: object, bounds: np.ndarray, names: tuple[str, ...]) -> np.ndarray:
-    """``obs`` as a contiguous float64 vector within ``bounds``.
-
-    Raises:
-        ConfigError: naming the entry (or the length) that is wrong.
-    """
-    try:
-        x = np.ascontiguousarray(obs, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ConfigError("observation", obs, "must be a vector of numbers") from None
-    if x.shape != (bounds.shape[1],):
-        raise ConfigError(
-            "observation",
-            f"shape {x.shape}",
-            f"must have {bounds.shape[1]} entries ({names[:3]} …)",
-        )
-    bad = ~((bounds[0] <= x) & (x <= bounds[1]))
-    if bad.any():
-        k = int(np.flatnonzero(bad)[0])
-        raise ConfigError(
-            f"observation[{names[k]}]", float(x[k]),
-            f"must be finite and within [{bounds[0, k]:g}, {bounds[1, k]:g}]",
-        )  # fmt: skip
-    return x
 
 
 _BAD = R.BAD_OBSERVATION
