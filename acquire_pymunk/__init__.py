@@ -24,6 +24,7 @@ from acquire_pymunk.learning import (
     ScriptedForager,
     run_agent,
 )
+from acquire_pymunk.saving import load_agent, load_env, save_agent, save_env
 from acquire_pymunk.scenario import (
     Scenario,
     bundled_scenarios,
@@ -52,10 +53,14 @@ __all__ = [
     "Simulator",
     "SubgoalMap",
     "bundled_scenarios",
+    "load_agent",
+    "load_env",
     "load_scenario",
     "make_simulator",
     "n_room_scenario",
     "run_agent",
+    "save_agent",
+    "save_env",
 ]
 
 __version__ = package_version()

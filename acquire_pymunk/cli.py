@@ -135,6 +135,17 @@ def _positive_number(text: str) -> float:
     return value
 
 
+def _probability(text: str) -> float:
+    """An argparse type: a number in [0, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0.0 <= value <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text} is not in [0, 1]")
+    return value
+
+
 _COUNT = _integer(1, 10**9)
 _SEED = _integer(0, 2**63 - 1)
 _MAX_WORKERS = 1024
@@ -267,6 +278,10 @@ def _run_parser(sub, common: dict) -> None:
     )  # fmt: skip
     p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
+    p.add_argument(
+        "--save-agents", action="store_true",
+        help="keep every run's trained agent in DIR/agents/ (for evaluate, watch, --init-from)",
+    )  # fmt: skip
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=commands.cmd_run)
@@ -276,6 +291,30 @@ def _run_parser(sub, common: dict) -> None:
     p.add_argument("dir", metavar="DIR", help="the experiment folder")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=commands.cmd_plot)
+    p = sub.add_parser(
+        "evaluate", help="run an experiment's saved agents with learning off", **common
+    )
+    p.add_argument("dir", metavar="DIR", help="an experiment folder run with --save-agents")
+    p.add_argument("--steps", type=_COUNT, default=100_000, help="steps per agent")
+    p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
+    p.add_argument(
+        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPUs)"
+    )
+    p.set_defaults(func=commands.cmd_evaluate)
+    p = sub.add_parser(
+        "watch", help="draw or animate a saved agent (path coloured by its running macro)",
+        **common,
+    )  # fmt: skip
+    p.add_argument("source", metavar="DIR|FILE", help="an experiment folder, or an agent file")
+    p.add_argument("--run", help="the run whose agent to watch, e.g. acquire-3 (with DIR)")
+    p.add_argument("-o", "--out", default="watch.gif", help="a .gif animation or a .png still")
+    p.add_argument("--steps", type=_COUNT, default=2_000, help="steps to watch")
+    p.add_argument("--seed", type=_SEED, default=0, help="the episode's seed")
+    p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
+    p.add_argument(
+        "--scenario", default="two_rooms", help="the world of an agent file (a folder has its own)"
+    )
+    p.set_defaults(func=commands.cmd_watch)
 
 
 def build_parser() -> argparse.ArgumentParser:

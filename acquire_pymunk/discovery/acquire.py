@@ -166,7 +166,9 @@ class AcquireMacrosAgent(MacroQAgent):
     def start(self, obs: np.ndarray) -> int:
         """Cluster the first observation and choose the first action."""
         obs = self._checked(obs)
-        self._set_cluster(self.kmeans.observe(self._vector(obs)))
+        vector = self._vector(obs)
+        km = self.kmeans  # an evaluation only looks the cluster up
+        self._set_cluster(km.observe(vector) if self.learning else km.query(vector))
         self._state.ints[K.I_NCLUSTERS] = self.kmeans.n
         return super().start(obs)
 
@@ -193,6 +195,10 @@ class AcquireMacrosAgent(MacroQAgent):
             or obs.ndim != 1
         ):
             obs = self._guard(obs)
+        if not self.learning:  # an evaluation: no clustering update, no discovery
+            action = self._step(reward, obs, K.MODE_CLUSTER | K.MODE_ACT | K.MODE_FROZEN)
+            self._set_cluster(int(self._state.ints[K.I_CLUSTER]))
+            return action
         km = self.kmeans
         if km.n == km.capacity:
             km.grow()
@@ -225,7 +231,7 @@ class AcquireMacrosAgent(MacroQAgent):
 
     def _loop_record(self) -> tuple:
         every = self.discovery.auto.prune_every if self.filter.prunes else 0
-        limits = np.array([1, every, self.kmeans.capacity], dtype=np.int64)
+        limits = np.array([1, every, self.kmeans.capacity, not self.learning], dtype=np.int64)
         t = self.trajectories
         return self.peaks.history, t.buffer, t.length, limits
 

@@ -125,7 +125,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         with _stopped_by(signal.SIGTERM, signal.SIGHUP):
             results = run_experiment(
                 config, out, executor, force=args.force,
-                command_line=["acquire-pymunk", *args.argv],
+                command_line=["acquire-pymunk", *args.argv], save_agents=args.save_agents,
             )  # fmt: skip
     except KeyboardInterrupt as stop:
         kept = len(list((out / "runs").glob("*.npz"))) if (out / "runs").is_dir() else 0
@@ -153,4 +153,43 @@ def cmd_plot(args: argparse.Namespace) -> int:
         print(f"note: {args.dir} is being written by another run (pid {writer}); the report "
               "shows the runs finished so far", file=sys.stderr)  # fmt: skip
     print(f"wrote {write_report(Path(args.dir), log_scale=args.log)}")
+    return 0
+
+
+def cmd_evaluate(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.evaluate import EVALUATION_FILE, evaluate_folder
+    from acquire_pymunk.experiments.executors import LocalExecutor
+    from acquire_pymunk.experiments.report import write_report
+
+    executor = LocalExecutor(args.workers)
+    try:
+        rows = evaluate_folder(args.dir, args.steps, args.epsilon, executor)
+    finally:
+        executor.close()
+    report = write_report(args.dir)
+    print(f"{len(rows)} evaluations in {Path(args.dir) / EVALUATION_FILE}; table in {report}")
+    return 0
+
+
+def cmd_watch(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.folder import AGENTS_DIR, agent_path, open_folder
+    from acquire_pymunk.saving import load_agent
+    from acquire_pymunk.scenario import load_scenario
+    from acquire_pymunk.watch import save_watch, watch
+
+    source = Path(args.source)
+    backend = "pymunk"
+    if source.is_dir():
+        folder = open_folder(source)
+        saved = sorted(p.stem for p in (folder.path / AGENTS_DIR).glob("*.npz"))
+        if args.run not in saved:
+            raise ConfigError("--run", args.run, f"must be one of the saved agents {saved}")
+        path, scenario = agent_path(source, args.run), folder.scenario
+        backend = folder.config.backend.value
+    else:
+        path, scenario = source, load_scenario(args.scenario)
+    agent = load_agent(path)
+    w = watch(agent, scenario, args.steps, args.seed, args.epsilon, backend)
+    out = save_watch(scenario, w, args.out, args.run or path.stem)
+    print(f"{out} written: {args.steps} steps, ate {int(w.reward.sum())}")
     return 0

@@ -49,6 +49,7 @@ from acquire_pymunk.experiments.writer import (
 from acquire_pymunk.scenario import Scenario, load_scenario, scenario_to_toml
 
 __all__ = [
+    "AGENTS_DIR",
     "CONFIG_FILE",
     "CORRUPT_DIR",
     "LOCK_FILE",
@@ -56,11 +57,13 @@ __all__ = [
     "SCENARIO_FILE",
     "Folder",
     "RunScan",
+    "agent_path",
     "check_out_dir",
     "open_folder",
     "prepare_folder",
     "read_runs",
     "scan_runs",
+    "set_aside_damaged_agents",
     "writer_lock",
     "writer_of",
 ]
@@ -261,6 +264,58 @@ def scan_runs(runs_dir: Path, config: ExperimentConfig, scenario: Scenario) -> R
     return RunScan(good, damaged, foreign)
 
 
+AGENTS_DIR = "agents"
+"""``DIR/agents/<agent>-<k>.npz``: each run's trained agent (``run --save-agents``)."""
+
+
+def agent_path(out_dir: str | Path, name: str) -> Path:
+    """Where run ``name``'s trained agent is kept."""
+    return Path(out_dir) / AGENTS_DIR / f"{name}.npz"
+
+
+def set_aside_damaged_agents(folder: Folder) -> set[str]:
+    """The runs whose agent file is good; damaged agent files move to ``agents/corrupt/``
+    (their runs are redone), and one of another experiment is refused.
+
+    Raises:
+        ConfigError: naming an agent file that belongs to another experiment.
+    """
+    from acquire_pymunk.experiments.runner import run_seed
+    from acquire_pymunk.saving import agent_header
+
+    good, config = set(), folder.config
+    for path in sorted((folder.path / AGENTS_DIR).glob("*.npz")):
+        try:
+            meta = agent_header(path).get("meta", {})
+        except ConfigError as err:
+            _move_aside(path, folder.path / AGENTS_DIR / CORRUPT_DIR, str(err))
+            continue
+        agent, _, k = path.stem.rpartition("-")
+        why = _expected(config, agent, int(k)) if k.isdigit() else "is not named <agent>-<k>"
+        if why is None and meta.get("run") != path.stem:
+            why = f"holds the agent of run {meta.get('run')!r}"
+        if why is None and (meta.get("seed"), meta.get("steps")) != (
+            run_seed(config.seed, int(k)), config.steps,
+        ):  # fmt: skip
+            why = f"was trained with seed {meta.get('seed')} for {meta.get('steps')} steps"
+        if why is not None:
+            raise ConfigError("", str(path), f"{path}: does not belong to this experiment: "
+                              f"{why}; move it away")  # fmt: skip
+        good.add(path.stem)
+    return good
+
+
+def _move_aside(path: Path, corrupt: Path, reason: str, what: str = "agent file") -> None:
+    corrupt.mkdir(parents=True, exist_ok=True)
+    target = corrupt / path.name
+    n = 1
+    while target.exists() or target.is_symlink():
+        target = corrupt / f"{path.stem}.{n}{path.suffix}"
+        n += 1
+    path.rename(target)
+    log.warning("damaged %s %s (%s) moved to %s; the run is redone", what, path, reason, target)
+
+
 def _refuse_foreign(scan: RunScan) -> None:
     if scan.foreign:
         path, why = scan.foreign[0]
@@ -291,18 +346,6 @@ def set_aside_damaged(folder: Folder) -> dict[str, RunResult]:
     """
     scan = scan_runs(folder.runs_dir, folder.config, folder.scenario)
     _refuse_foreign(scan)
-    if scan.damaged:
-        corrupt = folder.runs_dir / CORRUPT_DIR
-        corrupt.mkdir(exist_ok=True)
-        for err in scan.damaged:
-            target = corrupt / err.path.name
-            n = 1
-            while target.exists() or target.is_symlink():
-                target = corrupt / f"{err.path.stem}.{n}{err.path.suffix}"
-                n += 1
-            err.path.rename(target)
-            log.warning(
-                "damaged run file %s (%s) moved to %s; the run is redone", err.path, err.reason,
-                target,
-            )  # fmt: skip
+    for err in scan.damaged:
+        _move_aside(err.path, folder.runs_dir / CORRUPT_DIR, err.reason, "run file")
     return scan.runs

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from acquire_pymunk.experiments.config import ExperimentConfig
+from acquire_pymunk.experiments.evaluate import evaluation_lines, read_evaluation
 from acquire_pymunk.experiments.folder import Folder, open_folder
 from acquire_pymunk.experiments.provenance import read_provenance
 from acquire_pymunk.experiments.registry import AgentRole
@@ -227,6 +228,9 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
         ]
     for agent, partition in partitions.items():
         lines += _split_lines(agent, partition, by_agent[agent], seeds)
+    evaluation = read_evaluation(out)
+    if evaluation:
+        lines += evaluation_lines(evaluation, _next(seeds))
     lines += [
         "## Figure 2",
         "",

@@ -30,7 +30,7 @@ import io
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -76,6 +76,9 @@ class RunResult:
     macro_subgoal_xy: np.ndarray
     macro_dropped: np.ndarray
     macro_histograms: np.ndarray
+    agent_file: bytes | None = field(default=None, repr=False, compare=False)
+    """The trained agent as a file's bytes (``saving``), when the run was asked to keep it
+    (written to ``DIR/agents/``, never into the run file)."""
 
     @property
     def name(self) -> str:

@@ -30,11 +30,13 @@ from acquire_pymunk.experiments.executors import (
     check_scheduler_address,
 )
 from acquire_pymunk.experiments.folder import (
+    agent_path,
     open_folder,
     prepare_folder,
     read_runs,
     record_finished,
     set_aside_damaged,
+    set_aside_damaged_agents,
     writer_lock,
 )
 from acquire_pymunk.experiments.registry import AgentClass, AgentKind, agent_class
@@ -42,6 +44,7 @@ from acquire_pymunk.experiments.results import (
     RunResult,
     run_name,
     save_run,
+    write_bytes_atomic,
     write_tables,
 )
 from acquire_pymunk.learning.run import run_agent
@@ -74,6 +77,8 @@ class Task(NamedTuple):
     agent_class: AgentClass | None = None
     """The agent's class itself, so that a worker needs no registry (a class registered in the
     caller's script is unknown to a Dask worker); default: looked up by name."""
+    save_agent: bool = False
+    """Return the trained agent too (``RunResult.agent_file``)."""
 
 
 def run_seed(root: int, k: int) -> int:
@@ -100,7 +105,7 @@ def execute_run(task: Task) -> RunResult:
 
 
 def _execute(task: Task) -> RunResult:
-    config, scenario, kind, k, cls = task
+    config, scenario, kind, k, cls, keep = task
     cls = cls or agent_class(kind.agent)
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
@@ -121,6 +126,12 @@ def _execute(task: Task) -> RunResult:
             summaries.append(smap.macro_summary(i))
     n = len(macros)
     hist_shape = (smap.ny, smap.nx)
+    agent_file = None
+    if keep:
+        from acquire_pymunk.saving import agent_bytes
+
+        meta = {"run": run_name(kind.name, k), "seed": seed, "steps": config.steps}
+        agent_file = agent_bytes(agent, meta)
     return RunResult(
         agent=kind.name,
         run=k,
@@ -139,6 +150,7 @@ def _execute(task: Task) -> RunResult:
         macro_histograms=np.array([s.histogram for s in summaries], dtype=np.int32).reshape(
             n, *hist_shape
         ),
+        agent_file=agent_file,
     )
 
 
@@ -176,6 +188,7 @@ def run_experiment(
     *,
     force: bool = False,
     command_line: Sequence[str] | None = None,
+    save_agents: bool = False,
 ) -> list[RunResult]:
     """Run every ``(agent, k)`` of ``config`` not yet in ``out_dir``; return all results.
 
@@ -183,23 +196,28 @@ def run_experiment(
     ``out_dir`` holding the same experiment with other agents is extended (its config lists both
     sets of agents, and its finished runs are kept).
 
+    With ``save_agents`` every run also keeps its trained agent (``DIR/agents/<run>.npz``,
+    written before its run file), and a finished run without one is run again.
+
     Raises:
         ConfigError: if ``out_dir`` holds a different experiment or world and ``force`` is false.
     """
     with writer_lock(out_dir):
-        return _run_locked(config, out_dir, executor, force, command_line)
+        return _run_locked(config, out_dir, executor, force, command_line, save_agents)
 
 
-def _run_locked(config, out_dir, executor, force, command_line) -> list[RunResult]:
+def _run_locked(config, out_dir, executor, force, command_line, save_agents) -> list[RunResult]:
     folder = prepare_folder(config, out_dir, force=force, command_line=command_line)
     out, runs_dir = folder.path, folder.runs_dir
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
         stale.unlink()
     done = set(set_aside_damaged(folder))
+    if save_agents:  # a run is finished only with its agent
+        done &= set_aside_damaged_agents(folder)
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
     classes = {k.name: agent_class(k.agent) for k in config.agents}
     tasks = [
-        Task(config, folder.scenario, a, k, classes[a.name])
+        Task(config, folder.scenario, a, k, classes[a.name], save_agents)
         for k in range(config.runs)
         for a in config.agents
     ]
@@ -214,6 +232,10 @@ def _run_locked(config, out_dir, executor, force, command_line) -> list[RunResul
     finished: list[str] = []
     try:
         for result in executor.map_unordered(execute_run, todo):
+            if result.agent_file is not None:
+                path = agent_path(out, result.name)
+                path.parent.mkdir(exist_ok=True)
+                write_bytes_atomic(path, result.agent_file, fsync=True)
             save_run(result, runs_dir)
             finished.append(result.name)
             log.info(

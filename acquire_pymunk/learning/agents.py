@@ -24,13 +24,7 @@ from acquire_pymunk.learning.interface import Agent, admissible_bounds, checked_
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.boundary import act_flat, flat_records, step_flat
 from acquire_pymunk.learning.kernels.loop import run_macro_q_flat
-from acquire_pymunk.learning.options import (
-    DoorwayInitiation,
-    DoorwaySubgoal,
-    MacroBank,
-    MacroRecord,
-    Subgoal,
-)
+from acquire_pymunk.learning.options import MacroBank, MacroRecord, Subgoal, doorway_subgoals
 from acquire_pymunk.learning.rng import RandomStream
 from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, main_features
 from acquire_pymunk.learning.values import ActionValues
@@ -45,27 +39,6 @@ __all__ = [
     "checked_observation",
     "doorway_subgoals",
 ]
-
-
-def doorway_subgoals(
-    scenario: Scenario,
-    names: tuple[str, ...],
-    radius: float,
-    initiation: DoorwayInitiation = "room",
-) -> list[Subgoal]:
-    """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
-    in the room or (``outside``) from the other rooms."""
-    return [
-        DoorwaySubgoal(
-            room=r,
-            radius=radius,
-            room_index=names.index("room"),
-            door_distance_index=names.index("door_distance"),
-            name=f"doorway-{room.name}",
-            initiation=initiation,
-        )
-        for r, room in enumerate(scenario.rooms)
-    ]
 
 
 _BAD = R.BAD_OBSERVATION
@@ -145,6 +118,7 @@ class MacroQAgent:
         self._forced: deque[int] = deque()
         self._flat: tuple | None = None
         self._no_acquire: tuple | None = None
+        self._frozen = 0
         self._work = self._new_workspace(capacity)
         for g in subgoals:
             self.add_macro(g)
@@ -182,6 +156,12 @@ class MacroQAgent:
     # ---- scalar state (views of the state arrays the compiled step shares) ---------------------
     t = _Slot(R.I_T, "Steps learnt from.")
     running_macro = _Slot(R.I_RUNNING, "Index of the running macro, or -1.")
+
+    @property
+    def pending_action(self) -> int | None:
+        """The action the agent chose last (the one a resumed run takes first), or ``None``
+        before ``start``."""
+        return int(self._state.ints[R.I_ACTION]) if self._started else None
 
     @property
     def macros_reached(self) -> np.ndarray:
@@ -251,7 +231,25 @@ class MacroQAgent:
             or obs.ndim != 1
         ):
             obs = self._guard(obs)
-        return self._step(reward, obs, R.MODE_ACT)
+        return self._step(reward, obs, R.MODE_ACT | self._frozen)
+
+    @property
+    def learning(self) -> bool:
+        """Whether steps learn (``False``: an evaluation; the values, macros and clusters stay
+        as they are, and macros still run and end)."""
+        return not self._frozen
+
+    @learning.setter
+    def learning(self, on: bool) -> None:
+        self._frozen = 0 if on else R.MODE_FROZEN
+
+    def set_epsilon(self, epsilon: float) -> None:
+        """Explore with probability ``epsilon`` from now on (an evaluation's; ``config`` keeps
+        the one it learnt with)."""
+        from acquire_pymunk._checks import check_number
+
+        check_number("epsilon", epsilon, 0.0, 1.0)
+        self._settings.floats[R.G_EPSILON] = epsilon
 
     def force_choices(self, columns: Iterable[int]) -> None:
         """Script the next ε-greedy choices: each of ``columns`` (a primitive, or
@@ -351,7 +349,8 @@ class MacroQAgent:
         """The loop's acQuire record (``kernels.loop.Acquire``): placeholders here."""
         if self._no_acquire is None:
             z = np.zeros(1, dtype=np.int64)
-            self._no_acquire = (np.zeros(3), z, z.copy(), np.zeros(3, dtype=np.int64))
+            self._no_acquire = (np.zeros(3), z, z.copy(), np.zeros(4, dtype=np.int64))
+        self._no_acquire[3][3] = not self.learning
         return self._no_acquire
 
     def loop_refill(self) -> None:

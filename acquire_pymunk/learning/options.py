@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Literal, NamedTuple, Protocol, get_args, runtime_checkable
+from typing import TYPE_CHECKING, Literal, NamedTuple, Protocol, get_args, runtime_checkable
 
 import numpy as np
 
@@ -21,7 +21,18 @@ from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.macros import macro_status, subgoal_status
 from acquire_pymunk.learning.kernels.values import bank_values
 
-__all__ = ["BandSubgoal", "DoorwaySubgoal", "MacroBank", "MacroRecord", "Subgoal", "SubgoalCode"]
+if TYPE_CHECKING:
+    from acquire_pymunk.scenario import Scenario
+
+__all__ = [
+    "BandSubgoal",
+    "DoorwaySubgoal",
+    "MacroBank",
+    "MacroRecord",
+    "Subgoal",
+    "SubgoalCode",
+    "doorway_subgoals",
+]
 
 
 Initiation = R.Initiation
@@ -355,3 +366,24 @@ class MacroBank:
         m = len(self.subgoals)
         idx = np.ascontiguousarray(idx, dtype=np.int64)
         return bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
+
+
+def doorway_subgoals(
+    scenario: Scenario,
+    names: tuple[str, ...],
+    radius: float,
+    initiation: DoorwayInitiation = "room",
+) -> list[Subgoal]:
+    """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
+    in the room or (``outside``) from the other rooms."""
+    return [
+        DoorwaySubgoal(
+            room=r,
+            radius=radius,
+            room_index=names.index("room"),
+            door_distance_index=names.index("door_distance"),
+            name=f"doorway-{room.name}",
+            initiation=initiation,
+        )
+        for r, room in enumerate(scenario.rooms)
+    ]

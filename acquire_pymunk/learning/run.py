@@ -72,6 +72,7 @@ def run_agent(
     observers: Sequence[StepObserver] = (),
     progress: Callable[[int], None] | None = None,
     progress_every: int = 10_000,
+    resume: bool = False,
 ) -> RunRecord:
     """Run ``agent`` in ``env`` for ``steps`` steps of the continuing task (no episodes).
 
@@ -86,6 +87,9 @@ def run_agent(
         observers: called after every step (e.g. a :class:`~acquire_pymunk.discovery.SubgoalMap`).
         progress: called with the number of steps done every ``progress_every`` steps and at the end.
         progress_every: steps between calls of ``progress``.
+        resume: continue where ``env`` and ``agent`` are (a run that stopped, or a saved agent
+            and env loaded again: ``saving``), without resetting or seeding either; ``seed`` is
+            not used.
     """
     if isinstance(steps, bool) or not isinstance(steps, int) or steps < 1:
         raise ConfigError("steps", steps, "must be an integer >= 1")
@@ -95,14 +99,10 @@ def run_agent(
         or progress_every < 1
     ):
         raise ConfigError("progress_every", progress_every, "must be an integer >= 1")
-    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
-    env_seed, agent_seed = root.spawn(2)
-    agent.seed(agent_seed)
     rewards = np.zeros(steps, dtype=np.uint8)
     running = np.full(steps, -1, dtype=np.int16)
     positions = np.zeros((steps, 2)) if record_positions else None
-    obs, _ = env.reset(seed=int(env_seed.generate_state(1)[0]))
-    action = agent.start(obs)
+    action = _resume(env, agent) if resume else _start(env, agent, seed)
     every = progress_every if progress is not None else steps
     run = _Run(env, agent, rewards, running, positions, list(observers))
     loop = run.compiled_loop()
@@ -116,6 +116,25 @@ def run_agent(
             progress(end)
     dropped = list(getattr(agent, "dropped", []))
     return RunRecord(rewards, running, list(agent.macros), positions, dropped)
+
+
+def _start(env, agent, seed) -> int:
+    """Seed the agent, reset the env (streams spawned from ``SeedSequence(seed)``), first action."""
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    env_seed, agent_seed = root.spawn(2)
+    agent.seed(agent_seed)
+    obs, _ = env.reset(seed=int(env_seed.generate_state(1)[0]))
+    return agent.start(obs)
+
+
+def _resume(env, agent) -> int:
+    """The action the agent chose last (a stateless controller chooses it again)."""
+    action = getattr(agent, "pending_action", None)
+    if action is not None:
+        return int(action)
+    if not isinstance(env.unwrapped, ForagingEnv):
+        raise ConfigError("resume", type(agent).__name__, "needs an agent's pending_action")
+    return agent.start(env.unwrapped.task.obs)
 
 
 class _Run:

@@ -34,6 +34,7 @@ from acquire_pymunk.learning.kernels.records import (
     I_T,
     MODE_ACT,
     MODE_CLUSTER,
+    MODE_FROZEN,
 )
 from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.kernels.step import agent_step
@@ -75,7 +76,8 @@ class Acquire(NamedTuple):
     length: np.ndarray
     """The current trajectory's buffer and ``[length]``."""
     limits: np.ndarray
-    """``[whether the agent is acQuire, steps between prunings (0: never), cluster capacity]``."""
+    """``[whether the agent is acQuire, steps between prunings (0: never), cluster capacity,
+    whether it learns nothing (evaluation)]``."""
 
 
 @kernel(inline="always")
@@ -141,13 +143,15 @@ def run_macro_q(t, end, action, world, rec, acq, settings, state, stream, values
     ``(next step, next action, EXIT_*, the reward of a step left to Python)``."""
     si = state.ints
     acquire = acq.limits[0] != 0
-    mode = MODE_ACT | (MODE_CLUSTER if acquire else 0)
+    frozen = acq.limits[3] != 0
+    mode = MODE_ACT | (MODE_CLUSTER if acquire else 0) | (MODE_FROZEN if frozen else 0)
+    discovers = acquire and not frozen
     n_p = settings.ints[records.C_NP]
     while t < end:
         if _refill_needed(world, rec, stream):
             return t, action, EXIT_REFILL, 0.0
         reward = _world_step(t, action, world, rec, si[I_RUNNING])
-        if acquire and _needs_python(reward, acq, rec, si):
+        if discovers and _needs_python(reward, acq, rec, si):
             return t, action, EXIT_AGENT, reward
         previous = si[I_CLUSTER]
         nxt = agent_step(world.obs, reward, mode, settings, state, stream, values, coding,
@@ -155,7 +159,7 @@ def run_macro_q(t, end, action, world, rec, acq, settings, state, stream, values
         if nxt < 0:  # refused (nothing changed): Python's step says why
             return t, action, EXIT_AGENT, reward
         action = nxt
-        if acquire:  # save (s_t, a_t, r_t): the cluster of s_t joins the trajectory
+        if discovers:  # save (s_t, a_t, r_t): the cluster of s_t joins the trajectory
             append_cluster(acq.trajectory, acq.length, previous)
             push_reward(acq.history, reward)
         _record_position(t, world, rec)

@@ -81,8 +81,9 @@ RECENT_WEIGHT = 0.1
 
 BAD_OBSERVATION = -2
 """What ``agent_step`` and ``agent_act`` return for an observation they refuse (nothing changed)."""
-MODE_ACT, MODE_CLUSTER = 1, 2
-"""``agent_step``: choose the next action; cluster the observation (acQuire)."""
+MODE_ACT, MODE_CLUSTER, MODE_FROZEN = 1, 2, 16
+"""``agent_step``: choose the next action; cluster the observation (acQuire); learn nothing
+(evaluation: values, macros and clusters stay as they are; macros still run and end)."""
 ACT_FEATURES, ACT_VALUES = 4, 8
 """``agent_act``: code the observation into the current features first; recompute the values
 before choosing."""

@@ -64,6 +64,7 @@ from acquire_pymunk.learning.kernels.records import (
     I_T,
     MODE_ACT,
     MODE_CLUSTER,
+    MODE_FROZEN,
     MS_AVAILABLE,
     MS_GREEDY_WINS,
     MV_INTRA,
@@ -163,13 +164,15 @@ def _learn_primitive(values, phi, a, reward, gamma, step, best_next, ncol):
 
 @kernel(inline="always")
 def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_coding, work,
-                      subgoals, n_m, running):  # fmt: skip
+                      subgoals, n_m, running, learn):  # fmt: skip
     """Step 4: every macro's own values (or only the running one's, on-policy) learn from
     ``(s, a, s')``, then ``C_REPLAY`` stored transitions are replayed; ``qm2`` becomes the
-    macros' own values in ``s'``."""
+    macros' own values in ``s'`` (all that is done without ``learn``)."""
     ki, kf = settings.ints, settings.floats
     code_observation(obs, macro_coding, work.phi2_m)
     bank_values(values.bank_w, work.phi2_m, n_m, work.qm2)
+    if not learn:
+        return
     if ki[C_OFF_POLICY]:
         first, last = 0, n_m
     else:
@@ -185,9 +188,10 @@ def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_codi
 
 
 @kernel(inline="always")
-def _end_running(reward, settings, si, sf, values, work, stats, best_next, running):
+def _end_running(reward, settings, si, sf, values, work, stats, best_next, running, learn):
     """Step 5: the running macro gains the reward in its return; if it ends (``macro_ends``),
-    its SMDP update (eq. 1) unless its values learn intra-option only, and its record."""
+    its SMDP update (eq. 1) unless its values learn intra-option only (or without ``learn``),
+    and its record."""
     ki, kf = settings.ints, settings.floats
     gamma = kf[G_GAMMA]
     m = running
@@ -197,7 +201,7 @@ def _end_running(reward, settings, si, sf, values, work, stats, best_next, runni
     col = ki[C_NP] + m
     if macro_ends(m, done, si[I_AGE], ki[C_TIMEOUT], ki[C_INTERRUPT], work.q2[col], best_next,
                   kf[G_MARGIN], stats):  # fmt: skip
-        if ki[C_MACRO_VALUES] != MV_INTRA:
+        if learn and ki[C_MACRO_VALUES] != MV_INTRA:
             w, touched, column_init, _ = values
             smdp_update(w, touched, column_init, work.macro_phi, col, si[I_NCOL], sf[F_RETURN],
                         si[I_AGE], gamma, best_next, kf[G_STEP])  # fmt: skip
@@ -227,7 +231,8 @@ def _cluster(settings, si, work, stats, clusters, j_near, d_near, best_p, n_m):
 def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro_coding, work,
                subgoals, stats, clusters):  # fmt: skip
     """One step (the module docstring's 1-7) from ``s`` to ``s' = obs`` with ``reward``; the
-    next action, or -1 without ``MODE_ACT`` (the caller then chooses, with ``agent_act``)."""
+    next action, or -1 without ``MODE_ACT`` (the caller then chooses, with ``agent_act``).
+    With ``MODE_FROZEN`` steps 2-4 and 6 and the SMDP update are skipped (nothing learns)."""
     if refuses(obs, reward, settings.floats):
         return BAD_OBSERVATION
     si, sf = state
@@ -241,24 +246,30 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
     si[I_REACHED] = 0
     si[I_START] = -1
     cluster_mode = (mode & MODE_CLUSTER) != 0
+    learn = (mode & MODE_FROZEN) == 0
     current, j_near, d_near, best_next, best_p = _observe(
         obs, cluster_mode, settings, si, values, coding, work, subgoals, clusters, n_m
     )
-    _learn_primitive(values, work.phi, a, reward, kf[G_GAMMA], kf[G_STEP], best_next, si[I_NCOL])
+    if learn:
+        _learn_primitive(values, work.phi, a, reward, kf[G_GAMMA], kf[G_STEP], best_next,
+                         si[I_NCOL])  # fmt: skip
     running = si[I_RUNNING]
-    if n_m and ki[C_MACRO_VALUES] != MV_SMDP:  # qm2 still holds Q_m(s, ·)
+    if learn and n_m and ki[C_MACRO_VALUES] != MV_SMDP:  # qm2 still holds Q_m(s, ·)
         intra_option_update(values.w, work.phi, a, reward, kf[G_GAMMA], kf[G_STEP], n_p, n_m,
                             work.status[2], work.status[1], work.qm2, work.q2,
                             best_next)  # fmt: skip
     if n_m:
         _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_coding, work,
-                          subgoals, n_m, running)  # fmt: skip
+                          subgoals, n_m, running, learn)  # fmt: skip
         if running >= 0:
-            _end_running(reward, settings, si, sf, values, work, stats, best_next, running)
+            _end_running(reward, settings, si, sf, values, work, stats, best_next, running,
+                         learn)  # fmt: skip
         copy_into(work.phi_m, work.phi2_m)
     copy_into(work.phi, work.phi2)
-    if cluster_mode:
+    if cluster_mode and learn:
         _cluster(settings, si, work, stats, clusters, j_near, d_near, best_p, n_m)
+    elif cluster_mode:  # the clusters stay put: s' is in its nearest one within the threshold
+        si[I_CLUSTER] = current
     if not (mode & MODE_ACT):
         return -1
     return choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],

@@ -1,0 +1,164 @@
+"""Evaluating an experiment's trained agents (``run --save-agents``): learning off, fresh seeds.
+
+Each saved agent runs ``steps`` steps with nothing learning (greedy, or ε-greedy with
+``epsilon``; its macros still run and end) from a seed of its own, spawned from the experiment's
+root seed apart from every training seed, and the scripted forager runs on the same seeds as the
+ceiling. The rows go to ``DIR/evaluation.csv``; :func:`evaluation_lines` is the report's section.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import asdict, dataclass, fields
+from pathlib import Path
+
+import numpy as np
+
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.folder import AGENTS_DIR, open_folder
+from acquire_pymunk.experiments.results import write_text_atomic
+
+__all__ = ["EVALUATION_FILE", "Evaluation", "evaluate_folder", "evaluation_lines"]
+
+EVALUATION_FILE = "evaluation.csv"
+SCRIPTED = "scripted (ceiling)"
+_EVAL_KEY = 7_007
+"""The spawn key of evaluation seeds: apart from the runs' (``runner.run_seed``)."""
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """One evaluated agent (a row of ``evaluation.csv``)."""
+
+    agent: str
+    run: int
+    seed: int
+    steps: int
+    epsilon: float
+    food: int
+    food_per_10k: float
+    macro_share: float
+    """Share of steps whose action a macro chose."""
+    macro_runs: int
+    macro_successes: int
+    """Macro executions started during the evaluation, and those that reached their subgoal."""
+
+
+def evaluation_seed(root: int, k: int) -> int:
+    """The evaluation seed of run ``k``."""
+    child = np.random.SeedSequence(root, spawn_key=(_EVAL_KEY,)).spawn(k + 1)[k]
+    return int(child.generate_state(1)[0])
+
+
+def _evaluate(task: tuple) -> Evaluation:
+    """One agent file (or, with ``path`` None, the scripted forager) on its evaluation seed."""
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.learning.run import run_agent
+    from acquire_pymunk.learning.scripted import ScriptedForager
+    from acquire_pymunk.saving import load_agent
+
+    path, name, run, seed, scenario, backend, steps, epsilon = task
+    env = ForagingEnv(scenario, backend=backend)
+    if path is None:
+        agent = ScriptedForager(env.observation_names)
+    else:
+        agent = load_agent(path)
+        if hasattr(agent, "learning"):
+            agent.learning = False
+            agent.set_epsilon(epsilon)
+    before = [(m.executions, m.successes) for m in agent.macros]
+    rec = run_agent(env, agent, steps, seed)
+    runs = sum(m.executions for m in agent.macros) - sum(e for e, _ in before)
+    wins = sum(m.successes for m in agent.macros) - sum(s for _, s in before)
+    food = int(rec.rewards.sum())
+    return Evaluation(
+        name, run, seed, steps, epsilon if path is not None else 0.0, food,
+        1e4 * food / steps, float((rec.running_macro >= 0).mean()), runs, wins,
+    )  # fmt: skip
+
+
+def evaluate_folder(
+    out_dir: str | Path, steps: int = 100_000, epsilon: float = 0.0, executor=None
+) -> list[Evaluation]:
+    """Evaluate every saved agent of ``out_dir``; write ``evaluation.csv``; return the rows.
+
+    Raises:
+        ConfigError: for a folder without saved agents.
+    """
+    from acquire_pymunk.experiments.executors import LocalExecutor
+
+    folder = open_folder(out_dir)
+    paths = sorted((folder.path / AGENTS_DIR).glob("*.npz"))
+    if not paths:
+        raise ConfigError(
+            "DIR", str(folder.path), "has no saved agents (run it with --save-agents)"
+        )
+    config = folder.config
+    tasks, runs = [], set()
+    for path in paths:
+        agent, _, k = path.stem.rpartition("-")
+        seed = evaluation_seed(config.seed, int(k))
+        tasks.append((path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon))
+        runs.add((int(k), seed))
+    for k, seed in sorted(runs):
+        tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0))
+    executor = executor or LocalExecutor(1)
+    rows = sorted(executor.map_unordered(_evaluate, tasks), key=lambda r: (r.agent, r.run))
+    _write_csv(folder.path / EVALUATION_FILE, rows)
+    return rows
+
+
+def _write_csv(path: Path, rows: list[Evaluation]) -> None:
+    import io
+
+    buf = io.StringIO()
+    writer = csv.DictWriter(buf, [f.name for f in fields(Evaluation)], lineterminator="\n")
+    writer.writeheader()
+    writer.writerows(asdict(r) for r in rows)
+    write_text_atomic(path, buf.getvalue())
+
+
+def read_evaluation(out_dir: str | Path) -> list[Evaluation] | None:
+    """The rows of ``DIR/evaluation.csv``, or ``None`` without one."""
+    path = Path(out_dir) / EVALUATION_FILE
+    if not path.is_file():
+        return None
+    types = {f.name: f.type for f in fields(Evaluation)}
+    conv = {"str": str, "int": int, "float": float}
+    with path.open() as f:
+        return [
+            Evaluation(**{k: conv[types[k]](v) for k, v in row.items()})
+            for row in csv.DictReader(f)
+        ]
+
+
+def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> list[str]:
+    """The report's section: food per 10k steps (95 % CI) per agent, macro use and success."""
+    from acquire_pymunk.experiments.stats import mean_ci
+
+    by: dict[str, list[Evaluation]] = {}
+    for r in rows:
+        by.setdefault(r.agent, []).append(r)
+    first = rows[0]
+    lines = [
+        "## Evaluation of the trained agents",
+        "",
+        f"{first.steps:,} steps per agent with learning off (ε = {first.epsilon:g}), each on a "
+        "fresh seed; the scripted forager on the same seeds is the ceiling.",
+        "",
+        "| agent | runs | food / 10k steps: mean [95% CI] | of the ceiling | steps under a macro "
+        "| macro success rate |",
+        "|---|---|---|---|---|---|",
+    ]
+    ceiling = np.mean([r.food_per_10k for r in by.get(SCRIPTED, [])] or [np.nan])
+    for agent, rs in by.items():
+        x = np.array([r.food_per_10k for r in rs])
+        lo, hi = mean_ci(x, seeds.spawn(1)[0])
+        runs, wins = sum(r.macro_runs for r in rs), sum(r.macro_successes for r in rs)
+        share = np.mean([r.macro_share for r in rs])
+        rate = f"{wins / runs:.1%}" if runs else "–"
+        lines.append(
+            f"| {agent} | {len(rs)} | {x.mean():.1f} [{lo:.1f}, {hi:.1f}] | "
+            f"{x.mean() / ceiling:.0%} | {share:.1%} | {rate} |"
+        )
+    return [*lines, ""]
