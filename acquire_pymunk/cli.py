@@ -279,6 +279,14 @@ def _run_parser(sub, common: dict) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument(
+        "--init-from", metavar="DIR|FILE",
+        help="carry the macros of trained agents into every run (a folder run with "
+        "--save-agents: run k of agent A takes A-k's; or one agent file)",
+    )  # fmt: skip
+    p.add_argument(
+        "--init-agent", metavar="AGENT", help="with --init-from DIR: take every run's from AGENT"
+    )
+    p.add_argument(
         "--save-agents", action="store_true",
         help="keep every run's trained agent in DIR/agents/ (for evaluate, watch, --init-from)",
     )  # fmt: skip

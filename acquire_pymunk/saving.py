@@ -1,7 +1,8 @@
 """Trained agents and environments as files: ``save_agent``/``load_agent``, ``save_env``/``load_env``.
 
 A file is a NumPy ``.npz`` (no pickle, read with ``allow_pickle=False``): the agent's arrays, and a
-JSON header (``__header__``) holding the package version, the agent's class and the graph of its
+JSON header (``__header__``) holding the file's format (:data:`AGENT_FORMAT`: a version reads
+its own format only), the package version that wrote it, the agent's class and the graph of its
 Python state, in which every object is of a class of this package (anything else is refused on
 save and on load). Arrays shared between objects stay shared; the value tables keep only the rows
 the agent has touched. A saved agent continues exactly where it stopped: a run of 2N steps, and a
@@ -331,17 +332,13 @@ def _read(path: str | Path, kind: str, arrays: bool = True) -> tuple[dict, Any]:
         raise ConfigError(what, str(path), f"is damaged ({err})") from None
     except (OSError, ValueError, KeyError, EOFError) as err:
         raise ConfigError(what, str(path), f"is not a readable {what} ({err})") from None
-    if not isinstance(header, dict) or header.get("format") != kind:
+    if not isinstance(header, dict) or not str(header.get("format", "")).startswith(kind[:-2]):
         got = header.get("format") if isinstance(header, dict) else None
-        raise ConfigError(what, str(path), f"is not an {what} of this format ({got!r})")
-    if _minor(header.get("package")) != _minor(package_version()):
+        raise ConfigError(what, str(path), f"is not an {what} ({got!r})")
+    if header["format"] != kind:
         raise ConfigError(
             what, str(path),
-            f"was written by acquire_pymunk {header.get('package')}; this is {package_version()}",
+            f"was written by acquire_pymunk {header.get('package')} in {header['format']!r}; "
+            f"this version ({package_version()}) reads {kind!r}",
         )  # fmt: skip
     return header, data
-
-
-def _minor(version: Any) -> str:
-    """``major.minor`` of a version string (files are compatible within one)."""
-    return ".".join(str(version).split(".")[:2])

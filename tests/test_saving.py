@@ -67,7 +67,7 @@ def test_a_file_that_is_not_an_agent_of_this_version_is_refused_in_one_line(tmp_
     # a file written by another version
     with zipfile.ZipFile(good) as z:
         header = json.loads(np.load(z.open("__header__.npy")).tobytes())
-    header["package"] = "0.1.0"
+    header["package"], header["format"] = "0.1.0", "acquire_pymunk agent 0"
     arrays = dict(np.load(good))
     arrays["__header__"] = np.frombuffer(json.dumps(header).encode(), dtype=np.uint8)
     np.savez(tmp_path / "old.npz", **arrays)

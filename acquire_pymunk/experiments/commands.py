@@ -56,6 +56,8 @@ def experiment_config(args: argparse.Namespace):
             ("steps", args.steps),
             ("seed", args.seed),
             ("curve_stride", args.curve_stride),
+            ("init_from", getattr(args, "init_from", None)),
+            ("init_agent", getattr(args, "init_agent", None)),
         )
         if value is not None
     }

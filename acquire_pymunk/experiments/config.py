@@ -18,7 +18,7 @@ from enum import StrEnum
 from pathlib import Path
 from typing import Any
 
-from acquire_pymunk._checks import check_integer
+from acquire_pymunk._checks import check_integer, check_text
 from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.config import DiscoveryConfig
@@ -54,6 +54,8 @@ FORMAT = 2
 """The layout of ``config.toml``: 2 holds each agent's whole configuration."""
 SCENARIO_FILE = "scenario.toml"
 """An experiment folder's own copy of its world, beside its ``config.toml``."""
+INIT_DIR = "init"
+"""An experiment folder's own copies of the agents its runs start from (``init_from``)."""
 
 
 @dataclass(frozen=True)
@@ -75,6 +77,12 @@ class ExperimentConfig:
     """Root seed; run k of every agent gets the k-th seed spawned from it."""
     curve_stride: int = 1000
     """The cumulative-reward curve is sampled every this many steps."""
+    init_from: str = ""
+    """Trained agents whose macros every run carries (``transfer.carry_macros``): an experiment
+    folder run with ``--save-agents`` (run k of agent A carries those of its ``A-k``) or one agent
+    file (every run carries its). An experiment folder keeps its own copies (``DIR/init/``)."""
+    init_agent: str = ""
+    """With a folder ``init_from``: take every run's macros from this agent's runs there."""
 
     def __post_init__(self) -> None:
         try:
@@ -97,6 +105,10 @@ class ExperimentConfig:
         if self.curve_stride > self.steps:
             raise ConfigError("curve_stride", self.curve_stride, f"exceeds steps ({self.steps})")
         load_scenario(self.scenario)  # a bad scenario fails here, before anything runs
+        check_text("init_agent", self.init_agent)
+        if self.init_agent and not self.init_from:
+            raise ConfigError("init_agent", self.init_agent, "needs init_from")
+        check_text("init_from", self.init_from)
 
     @property
     def names(self) -> tuple[str, ...]:
@@ -269,6 +281,8 @@ def config_to_toml(config: ExperimentConfig, scenario_file: str | None = None) -
             top[f.name] = getattr(config, f.name)
     if scenario_file is not None:
         top["scenario"] = scenario_file
+        if config.init_from:  # a folder's config: its own copies
+            top["init_from"] = INIT_DIR
     top["agents"] = [kind_to_mapping(k) for k in config.agents]
     return "# acquire-pymunk experiment: the fully resolved configuration\n" + toml_document(top)
 
@@ -298,6 +312,12 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
         if not beside.is_file():
             raise ConfigError("scenario", str(beside), "is missing: the folder has no world")
         data["scenario"] = str(beside)
+        if data.get("init_from", "") not in ("", INIT_DIR):
+            raise ConfigError(
+                "init_from", data["init_from"], f"an experiment's trained agents are its {INIT_DIR}/"
+            )
+        if data.get("init_from"):
+            data["init_from"] = str(path.parent / INIT_DIR)
         agents = data.pop("agents", None)
         if not isinstance(agents, list) or not agents:
             raise ConfigError("agents", agents, "list the agents as [[agents]] tables")

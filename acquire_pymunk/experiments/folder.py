@@ -25,6 +25,7 @@ from typing import Any
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.config import (
+    INIT_DIR,
     SCENARIO_FILE,
     ExperimentConfig,
     config_from_toml,
@@ -36,6 +37,7 @@ from acquire_pymunk.experiments.results import (
     RunResult,
     load_run,
     run_name,
+    write_bytes_atomic,
     write_json_atomic,
     write_text_atomic,
 )
@@ -126,6 +128,27 @@ def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None
     return None
 
 
+def _init_sources(config: ExperimentConfig, out: Path) -> dict[str, Path]:
+    """The agent file each run starts from (by run name), when ``init_from`` lies outside the
+    folder and so is copied in; empty when there is none or the folder has its copies."""
+    if not config.init_from or Path(config.init_from).resolve() == (out / INIT_DIR).resolve():
+        return {}
+    source = Path(config.init_from)
+    files = {}
+    for kind in config.agents:
+        for k in range(config.runs):
+            name = run_name(kind.name, k)
+            files[name] = (
+                agent_path(source, run_name(config.init_agent or kind.name, k))
+                if source.is_dir() else source
+            )  # fmt: skip
+    missing = [str(p) for p in files.values() if not p.is_file()]
+    if missing:
+        more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
+        raise ConfigError("--init-from", missing[0], f"is not a saved agent{more}")
+    return files
+
+
 def prepare_folder(
     config: ExperimentConfig,
     out_dir: str | Path,
@@ -144,6 +167,9 @@ def prepare_folder(
     """
     out = Path(out_dir)
     _refuse_links(out)
+    init = _init_sources(config, out)  # checked before anything is written
+    if init:
+        config = replace(config, init_from=str(out / INIT_DIR), init_agent="")
     scenario = load_scenario(config.scenario)
     text = scenario_to_toml(scenario)
     stored = config
@@ -179,6 +205,9 @@ def prepare_folder(
     if not force:
         _refuse_foreign(scan_runs(out / "runs", stored, scenario))  # before anything is written
     make_folder(out)
+    for name, source in init.items():
+        (out / INIT_DIR).mkdir(exist_ok=True)
+        write_bytes_atomic(out / INIT_DIR / f"{name}.npz", source.read_bytes())
     write_text_atomic(world_path, text)
     stored = replace(stored, scenario=str(world_path))
     write_text_atomic(cfg_path, config_to_toml(stored, scenario_file=SCENARIO_FILE))

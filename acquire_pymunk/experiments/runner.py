@@ -12,6 +12,7 @@ import logging
 import sys
 import time
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, NamedTuple
 
@@ -110,6 +111,11 @@ def _execute(task: Task) -> RunResult:
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
     agent = cls.build(env, kind)
+    if config.init_from:  # the folder's copy of the agent this run starts from
+        from acquire_pymunk.saving import load_agent
+        from acquire_pymunk.transfer import carry_macros
+
+        carry_macros(load_agent(Path(config.init_from) / f"{run_name(kind.name, k)}.npz"), agent)
     smap = SubgoalMap(env.scenario)
     observers = [smap] if cls.records_subgoals else []
     t0 = time.perf_counter()
@@ -209,6 +215,8 @@ def run_experiment(
 def _run_locked(config, out_dir, executor, force, command_line, save_agents) -> list[RunResult]:
     folder = prepare_folder(config, out_dir, force=force, command_line=command_line)
     out, runs_dir = folder.path, folder.runs_dir
+    # the runs start from the folder's own copies of the trained agents
+    config = replace(config, init_from=folder.config.init_from, init_agent="")
     for stale in runs_dir.glob(".*.tmp"):  # left by a run killed while writing
         stale.unlink()
     done = set(set_aside_damaged(folder))
