@@ -314,7 +314,9 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
         data["scenario"] = str(beside)
         if data.get("init_from", "") not in ("", INIT_DIR):
             raise ConfigError(
-                "init_from", data["init_from"], f"an experiment's trained agents are its {INIT_DIR}/"
+                "init_from",
+                data["init_from"],
+                f"an experiment's trained agents are its {INIT_DIR}/",
             )
         if data.get("init_from"):
             data["init_from"] = str(path.parent / INIT_DIR)
