@@ -306,6 +306,9 @@ def _run_parser(sub, common: dict) -> None:
     p.add_argument("--steps", type=_COUNT, default=100_000, help="steps per agent")
     p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
     p.add_argument(
+        "--learning", action="store_true", help="keep learning (what freezing an agent costs)"
+    )
+    p.add_argument(
         "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPUs)"
     )
     p.set_defaults(func=commands.cmd_evaluate)

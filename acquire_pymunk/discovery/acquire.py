@@ -46,6 +46,9 @@ from acquire_pymunk.scenario import Scenario
 
 __all__ = ["AcquireMacrosAgent"]
 
+_CONTROL_KEY = 0xC0
+"""The spawn key of the random-subgoal control's stream (beside the agent's own)."""
+
 
 def _grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarray:
     """Positions in the clustering vector of the grid's dimensions: the room, the door distance,
@@ -119,10 +122,19 @@ class AcquireMacrosAgent(MacroQAgent):
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
+        self._control = np.random.default_rng(0)
         super().__init__(
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
             macro_capacity=d.max_macros,
         )  # fmt: skip
+
+    def seed(self, seed: np.random.SeedSequence | int) -> None:
+        """Reset the agent's generator (and the random-subgoal control's, a stream of its own)."""
+        super().seed(seed)
+        ss = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        self._control = np.random.default_rng(
+            np.random.SeedSequence(ss.entropy, spawn_key=(*ss.spawn_key, _CONTROL_KEY))
+        )
 
     def _clustering_settings(self) -> dict:
         return {
@@ -261,9 +273,12 @@ class AcquireMacrosAgent(MacroQAgent):
         d = self.discovery
         created = False
         finished = self.trajectories.finished
+        found = find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
+        if d.subgoal_source == "random":  # the control: as many, of visited clusters at random
+            found = [int(self._control.integers(self.kmeans.n)) for _ in found]
         proposals = [
             propose_new_subgoal_macro(g, self.kmeans.centres, self.kmeans.counts, finished, self.t)
-            for g in find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
+            for g in found
         ]
         if d.candidate_order == "nearest":
             proposals.sort(key=self._door_distance_of)  # stable: ties keep the support order

@@ -22,6 +22,7 @@ __all__ = [
     "CandidateOrder",
     "DiscoveryConfig",
     "SubgoalKind",
+    "SubgoalSource",
 ]
 
 MAX_MACROS = 200
@@ -36,6 +37,8 @@ SubgoalKind = str
 registered)."""
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
+SubgoalSource = Literal["discovered", "random"]
+"""Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
 
 
 @dataclass(frozen=True)
@@ -84,12 +87,18 @@ class DiscoveryConfig:
     ``√cluster_threshold`` (the paper's cluster: 1)."""
     auto: AutoFilterConfig = field(default_factory=AutoFilterConfig)
     """The ``auto`` filter's parameters (read only when ``filter = "auto"``)."""
+    subgoal_source: SubgoalSource = "discovered"
+    """Where a proposal's cluster comes from: the peak trajectories' common subsequences (the
+    paper's), or, a control, ``random``: each proposal's cluster is replaced by one drawn
+    uniformly from the clusters visited so far (from a stream of its own), so that macros come
+    as many, of the same kind and at the same steps as discovered ones."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
         if self.subgoal not in subgoal_kinds():
             raise ConfigError("subgoal", self.subgoal, f"must be one of {subgoal_kinds()}")
         check_choice("candidate_order", self.candidate_order, CandidateOrder)
+        check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -165,7 +165,7 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
 
     executor = LocalExecutor(args.workers)
     try:
-        rows = evaluate_folder(args.dir, args.steps, args.epsilon, executor)
+        rows = evaluate_folder(args.dir, args.steps, args.epsilon, executor, args.learning)
     finally:
         executor.close()
     report = write_report(args.dir)

@@ -1,7 +1,7 @@
 """Evaluating an experiment's trained agents (``run --save-agents``): learning off, fresh seeds.
 
 Each saved agent runs ``steps`` steps with nothing learning (greedy, or ε-greedy with
-``epsilon``; its macros still run and end) from a seed of its own, spawned from the experiment's
+``epsilon``; its macros still run and end; or, with ``learning``, learning on as in training) from a seed of its own, spawned from the experiment's
 root seed apart from every training seed, and the scripted forager runs on the same seeds as the
 ceiling. The rows go to ``DIR/evaluation.csv``; :func:`evaluation_lines` is the report's section.
 """
@@ -18,7 +18,13 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.folder import AGENTS_DIR, open_folder
 from acquire_pymunk.experiments.results import write_text_atomic
 
-__all__ = ["EVALUATION_FILE", "Evaluation", "evaluate_folder", "evaluation_lines"]
+__all__ = [
+    "EVALUATION_FILE",
+    "Evaluation",
+    "evaluate_folder",
+    "evaluation_lines",
+    "read_evaluation",
+]
 
 EVALUATION_FILE = "evaluation.csv"
 SCRIPTED = "scripted (ceiling)"
@@ -35,6 +41,8 @@ class Evaluation:
     seed: int
     steps: int
     epsilon: float
+    learning: bool
+    """Whether the agent went on learning (``evaluate --learning``); off by default."""
     food: int
     food_per_10k: float
     macro_share: float
@@ -57,14 +65,14 @@ def _evaluate(task: tuple) -> Evaluation:
     from acquire_pymunk.learning.scripted import ScriptedForager
     from acquire_pymunk.saving import load_agent
 
-    path, name, run, seed, scenario, backend, steps, epsilon = task
+    path, name, run, seed, scenario, backend, steps, epsilon, learning = task
     env = ForagingEnv(scenario, backend=backend)
     if path is None:
         agent = ScriptedForager(env.observation_names)
     else:
         agent = load_agent(path)
         if hasattr(agent, "learning"):
-            agent.learning = False
+            agent.learning = learning
             agent.set_epsilon(epsilon)
     before = [(m.executions, m.successes) for m in agent.macros]
     rec = run_agent(env, agent, steps, seed)
@@ -72,13 +80,17 @@ def _evaluate(task: tuple) -> Evaluation:
     wins = sum(m.successes for m in agent.macros) - sum(s for _, s in before)
     food = int(rec.rewards.sum())
     return Evaluation(
-        name, run, seed, steps, epsilon if path is not None else 0.0, food,
+        name, run, seed, steps, epsilon if path is not None else 0.0, learning, food,
         1e4 * food / steps, float((rec.running_macro >= 0).mean()), runs, wins,
     )  # fmt: skip
 
 
 def evaluate_folder(
-    out_dir: str | Path, steps: int = 100_000, epsilon: float = 0.0, executor=None
+    out_dir: str | Path,
+    steps: int = 100_000,
+    epsilon: float = 0.0,
+    executor=None,
+    learning: bool = False,
 ) -> list[Evaluation]:
     """Evaluate every saved agent of ``out_dir``; write ``evaluation.csv``; return the rows.
 
@@ -98,10 +110,12 @@ def evaluate_folder(
     for path in paths:
         agent, _, k = path.stem.rpartition("-")
         seed = evaluation_seed(config.seed, int(k))
-        tasks.append((path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon))
+        tasks.append(
+            (path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon, learning)
+        )
         runs.add((int(k), seed))
     for k, seed in sorted(runs):
-        tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0))
+        tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0, False))
     executor = executor or LocalExecutor(1)
     rows = sorted(executor.map_unordered(_evaluate, tasks), key=lambda r: (r.agent, r.run))
     _write_csv(folder.path / EVALUATION_FILE, rows)
@@ -124,11 +138,11 @@ def read_evaluation(out_dir: str | Path) -> list[Evaluation] | None:
     if not path.is_file():
         return None
     types = {f.name: f.type for f in fields(Evaluation)}
-    conv = {"str": str, "int": int, "float": float}
+    conv = {"str": str, "int": int, "float": float, "bool": lambda v: v == "True"}
     with path.open() as f:
         return [
-            Evaluation(**{k: conv[types[k]](v) for k, v in row.items()})
-            for row in csv.DictReader(f)
+            Evaluation(**{k: conv[types[k]](v) for k, v in ({"learning": "False"} | row).items()})
+            for row in csv.DictReader(f)  # files from before the learning column: off
         ]
 
 
@@ -143,7 +157,8 @@ def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> l
     lines = [
         "## Evaluation of the trained agents",
         "",
-        f"{first.steps:,} steps per agent with learning off (ε = {first.epsilon:g}), each on a "
+        f"{first.steps:,} steps per agent with learning {'on' if first.learning else 'off'} "
+        f"(ε = {first.epsilon:g}), each on a "
         "fresh seed; the scripted forager on the same seeds is the ceiling.",
         "",
         "| agent | runs | food / 10k steps: mean [95% CI] | of the ceiling | steps under a macro "
@@ -151,6 +166,9 @@ def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> l
         "|---|---|---|---|---|---|",
     ]
     ceiling = np.mean([r.food_per_10k for r in by.get(SCRIPTED, [])] or [np.nan])
+    foods = {a: [r.food for r in rs] for a, rs in by.items()}
+    if any(a != SCRIPTED and f == foods.get(SCRIPTED) for a, f in foods.items()):
+        del by[SCRIPTED]  # the folder's own scripted agent already shows the ceiling
     for agent, rs in by.items():
         x = np.array([r.food_per_10k for r in rs])
         lo, hi = mean_ci(x, seeds.spawn(1)[0])
@@ -159,6 +177,6 @@ def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> l
         rate = f"{wins / runs:.1%}" if runs else "–"
         lines.append(
             f"| {agent} | {len(rs)} | {x.mean():.1f} [{lo:.1f}, {hi:.1f}] | "
-            f"{x.mean() / ceiling:.0%} | {share:.1%} | {rate} |"
+            f"{x.mean() / ceiling:.0%} | {share:.2%} | {rate} |"
         )
     return [*lines, ""]

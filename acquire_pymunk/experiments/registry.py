@@ -7,7 +7,7 @@ registered kind's name or an agent file (``agent_file``); ``acquire-pymunk agent
 prints a kind as such a file, so a variant is a file, not code.
 
 >>> sorted(AGENT_KINDS)
-['acquire', 'acquire-paper', 'acquire-unreachable', 'doorway', 'doorway-paper', 'primitive', 'scripted']
+['acquire', 'acquire-paper', 'acquire-random', 'acquire-unreachable', 'doorway', 'doorway-paper', 'primitive', 'scripted']
 >>> agent_kind("doorway").learning.macro_replay
 4
 
@@ -246,6 +246,11 @@ register_agent(AgentKind(
     "acquire-unreachable", "acquire",
     "CONTROL: acQuire-macros whose subgoals are never reached (the default otherwise)",
     discovery=DiscoveryConfig(subgoal="unreachable"), role=AgentRole.LEARNER, colour="#9d4edd",
+))  # fmt: skip
+register_agent(AgentKind(
+    "acquire-random", "acquire",
+    "CONTROL: acQuire-macros whose subgoals are random visited clusters (the default otherwise)",
+    discovery=DiscoveryConfig(subgoal_source="random"), role=AgentRole.LEARNER, colour="#e9c46a",
 ))  # fmt: skip
 register_agent(AgentKind("doorway", "doorway", "hand-coded doorway macros", colour="#2a9d8f"))
 register_agent(AgentKind("doorway-paper", "doorway",

@@ -13,7 +13,7 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.cli import main
 from acquire_pymunk.experiments import ExperimentConfig, run_experiment
-from acquire_pymunk.experiments.evaluate import SCRIPTED, evaluate_folder
+from acquire_pymunk.experiments.evaluate import SCRIPTED, evaluate_folder, read_evaluation
 
 CONFIG = ExperimentConfig(agents=("acquire", "primitive"), runs=2, steps=4_000, curve_stride=500)
 
@@ -65,6 +65,19 @@ def test_evaluation_runs_every_agent_greedily_beside_the_ceiling(trained):
     assert saved.t == 4_000
     assert main(["plot", str(trained)]) == 0
     assert "## Evaluation of the trained agents" in (trained / "report.md").read_text()
+
+
+def test_an_evaluation_may_keep_learning_and_older_tables_read_as_learning_off(trained):
+    assert main(["evaluate", str(trained), "--steps", "2000", "--learning", "--workers", "1"]) == 0
+    rows = read_evaluation(trained)
+    assert {r.learning for r in rows if r.agent != SCRIPTED} == {True}
+    assert "with learning on (ε = 0)" in (trained / "report.md").read_text()
+    path = trained / "evaluation.csv"
+    lines = path.read_text().splitlines()
+    drop = lines[0].split(",").index("learning")
+    path.write_text("\n".join(",".join(c for i, c in enumerate(line.split(",")) if i != drop)
+                              for line in lines) + "\n")  # fmt: skip
+    assert {r.learning for r in read_evaluation(trained)} == {False}
 
 
 def test_a_frozen_agent_learns_nothing(trained):
