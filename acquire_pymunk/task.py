@@ -59,6 +59,14 @@ class SensorBlock:
     """True lower bound of each entry."""
     high: tuple[float, ...]
     """True upper bound of each entry."""
+    turns: tuple[bool, ...] = ()
+    """Per entry, whether it turns with the robot: at a given place its value depends on the
+    heading (an egocentric bearing, a sonar). Empty: no entry does. Discovery may build subgoals
+    only of entries that do not (``DiscoveryConfig.progress_entries``)."""
+
+    def __post_init__(self) -> None:
+        if self.turns and len(self.turns) != len(self.names):
+            raise ConfigError(f"{self.key}.turns", self.turns, f"needs one flag per {self.names}")
 
 
 @dataclass(frozen=True)
@@ -88,6 +96,13 @@ class ObservationLayout:
         high = [v for b in self.blocks for v in b.high]
         return np.array(low), np.array(high)
 
+    @property
+    def turns(self) -> np.ndarray:
+        """Per entry, whether it turns with the robot (``SensorBlock.turns``)."""
+        return np.array(
+            [t for b in self.blocks for t in (b.turns or (False,) * len(b.names))], dtype=bool
+        )
+
     def offset(self, key: str) -> int:
         """Index of the first entry of block ``key``."""
         start = 0
@@ -106,15 +121,34 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
     slices = tuple(f"food_slice_{k}" for k in range(N_FOOD_SLICES))
     return ObservationLayout(
         (
-            SensorBlock("sonars", sn.sonar_names, (0.0,) * n_sonar, (sn.sonar_range,) * n_sonar),
-            SensorBlock("door", ("door_distance", "door_bearing"), (0.0, -pi), (diagonal, pi)),
+            SensorBlock(
+                "sonars",
+                sn.sonar_names,
+                (0.0,) * n_sonar,
+                (sn.sonar_range,) * n_sonar,
+                turns=(True,) * n_sonar,
+            ),
+            SensorBlock(
+                "door",
+                ("door_distance", "door_bearing"),
+                (0.0, -pi),
+                (diagonal, pi),
+                turns=(False, True),
+            ),
             SensorBlock(
                 "food",
                 ("food_visible", "food_distance", "food_bearing"),
                 (0.0, 0.0, -pi),
                 (1.0, sn.food_range, pi),
+                turns=(False, False, True),
             ),
-            SensorBlock("food_slices", slices, (0.0,) * N_FOOD_SLICES, (1.0,) * N_FOOD_SLICES),
+            SensorBlock(
+                "food_slices",
+                slices,
+                (0.0,) * N_FOOD_SLICES,
+                (1.0,) * N_FOOD_SLICES,
+                turns=(True,) * N_FOOD_SLICES,
+            ),
             SensorBlock(
                 "place",
                 ("room", "food_eaten_in_room"),

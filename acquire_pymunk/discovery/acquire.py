@@ -29,6 +29,7 @@ from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.discovery.filters import MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
+from acquire_pymunk.discovery.progress import Progress, progress_of
 from acquire_pymunk.discovery.subgoals import (
     SUBGOAL_BANDS,
     ClusterSubgoal,
@@ -43,6 +44,7 @@ from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
+from acquire_pymunk.task import observation_layout
 
 __all__ = ["AcquireMacrosAgent"]
 
@@ -68,8 +70,8 @@ def _band_positions(
     """Where ``door_distance`` is in the clustering vector, and ``room`` and ``door_distance``
     in the observation (band subgoals, and the ``nearest`` candidate order, are read from a
     cluster's centre, its room by ``AcquireMacrosAgent.room_of``)."""
-    if d.subgoal == "cluster" and d.candidate_order == "support":
-        return -1, -1, -1
+    if d.subgoal in ("cluster", "progress") and d.candidate_order == "support":
+        return -1, (names.index("room") if d.subgoal == "progress" else -1), -1
     vector = [names[i] for i in cidx]
     missing = [v for v in ("room", "door_distance") if v not in vector]
     if missing:
@@ -78,6 +80,22 @@ def _band_positions(
         )
         raise ConfigError(field, value, f"needs {missing} in the clustering vector {vector}")
     return vector.index("door_distance"), names.index("room"), names.index("door_distance")
+
+
+def _progress_entries(
+    scenario: Scenario, names: tuple[str, ...], cidx: np.ndarray, d: DiscoveryConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """The clustering entries' ranges (their declared bounds) and which of them a ``progress``
+    subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
+    if d.subgoal != "progress":
+        return np.ones(len(cidx)), np.zeros(len(cidx), dtype=bool)
+    layout = observation_layout(scenario)
+    if tuple(names) != layout.names:
+        raise ConfigError("subgoal", d.subgoal, f"needs the scenario's observation {layout.names}")
+    low, high = layout.bounds
+    turns = layout.turns[cidx]
+    eligible = ~turns if d.progress_entries == "heading_free" else np.ones_like(turns)
+    return np.where(high > low, high - low, 1.0)[cidx], eligible
 
 
 class AcquireMacrosAgent(MacroQAgent):
@@ -123,6 +141,8 @@ class AcquireMacrosAgent(MacroQAgent):
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
         self._control = np.random.default_rng(0)
+        self._ranges, self._eligible = _progress_entries(scenario, names, self._cidx, d)
+        self._progress: dict[int, Progress] = {}
         super().__init__(
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
             macro_capacity=d.max_macros,
@@ -274,8 +294,10 @@ class AcquireMacrosAgent(MacroQAgent):
         created = False
         finished = self.trajectories.finished
         found = find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
+        if d.subgoal == "progress":  # a candidate whose trajectories show no progress drops out
+            found = [g for g in found if self._find_progress(g, finished)]
         if d.subgoal_source == "random":  # the control: as many, of visited clusters at random
-            found = [int(self._control.integers(self.kmeans.n)) for _ in found]
+            found = [self._random_cluster(g) for g in found]
         proposals = [
             propose_new_subgoal_macro(g, self.kmeans.centres, self.kmeans.counts, finished, self.t)
             for g in found
@@ -287,6 +309,22 @@ class AcquireMacrosAgent(MacroQAgent):
                 self.create_new_macro(proposal)
                 created = True
         return created
+
+    def _find_progress(self, g: int, finished) -> Progress | None:
+        """Keep (and return) the direction of progress through cluster ``g`` (``progress``)."""
+        raw = self.kmeans.centres / self._cweight
+        found = progress_of(g, finished, raw, self._ranges, self._room_pos, self._eligible)
+        if found is not None:
+            self._progress[g] = found
+        return found
+
+    def _random_cluster(self, g: int) -> int:
+        """The random-subgoal control's stand-in for candidate ``g``: a visited cluster drawn
+        uniformly; a ``progress`` subgoal keeps ``g``'s entry and direction at its value."""
+        r = int(self._control.integers(self.kmeans.n))
+        if g in self._progress:
+            self._progress[r] = self._progress[g]
+        return r
 
     def filter_macro(self, proposal: MacroProposal) -> bool:
         """The configured filter-macro (:data:`~acquire_pymunk.discovery.filters.FILTERS`)."""
@@ -330,6 +368,14 @@ class AcquireMacrosAgent(MacroQAgent):
         _, room_index, door_index = self._band
         d = self.discovery
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
+        if kind == "progress":
+            p = self._progress[g]
+            low, high = p.band(float(proposal.centre[p.position]) / self._cweight[p.position], r)
+            entry = int(self._cidx[p.position])
+            return BandSubgoal(
+                f"progress-{self.names[entry]}-{g}", entry, low, high, room_index=room_index,
+                room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
+            )  # fmt: skip
         low, high = SUBGOAL_BANDS[kind].band(
             self._door_distance_of(proposal), r, self.config.doorway_radius
         )

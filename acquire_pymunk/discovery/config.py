@@ -21,6 +21,7 @@ __all__ = [
     "PAPER_DISCOVERY",
     "CandidateOrder",
     "DiscoveryConfig",
+    "ProgressEntries",
     "SubgoalKind",
     "SubgoalSource",
 ]
@@ -32,13 +33,16 @@ MAX_TRAJECTORIES = 1000
 _MAX_STEPS = 1_000_000_000
 
 SubgoalKind = str
-"""A subgoal kind of discovered macros (``DiscoveryConfig.subgoal``): ``cluster`` or a band in
-``subgoals.SUBGOAL_BANDS`` (``approach``, ``region``, ``doorway``, ``unreachable``, and any
-registered)."""
+"""A subgoal kind of discovered macros (``DiscoveryConfig.subgoal``): ``cluster`` (the paper's),
+``progress`` (a band on the entry the peak trajectories progress along, ``discovery.progress``),
+or a band of door distance in ``subgoals.SUBGOAL_BANDS`` (``approach``, ``region``, ``doorway``,
+``unreachable``, and any registered)."""
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 SubgoalSource = Literal["discovered", "random"]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
+ProgressEntries = Literal["heading_free", "any"]
+"""The entries a ``progress`` subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
 
 
 @dataclass(frozen=True)
@@ -92,6 +96,10 @@ class DiscoveryConfig:
     paper's), or, a control, ``random``: each proposal's cluster is replaced by one drawn
     uniformly from the clusters visited so far (from a stream of its own), so that macros come
     as many, of the same kind and at the same steps as discovered ones."""
+    progress_entries: ProgressEntries = "heading_free"
+    """The entries a ``progress`` subgoal may be built on: those that do not turn with the robot
+    (``SensorBlock.turns``: a place, not a heading, so that the band is a place to go to), or
+    ``any`` entry of the clustering vector."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -99,6 +107,7 @@ class DiscoveryConfig:
             raise ConfigError("subgoal", self.subgoal, f"must be one of {subgoal_kinds()}")
         check_choice("candidate_order", self.candidate_order, CandidateOrder)
         check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
+        check_choice("progress_entries", self.progress_entries, ProgressEntries)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -166,8 +166,8 @@ SUBGOAL_BANDS: dict[str, SubgoalBand] = {}
 
 def register_subgoal_band(kind: SubgoalBand, *, replace: bool = False) -> SubgoalBand:
     """Add ``kind`` to :data:`SUBGOAL_BANDS` (an existing name needs ``replace=True``)."""
-    if kind.name == "cluster":
-        raise ConfigError("subgoal", kind.name, "names the paper's cluster subgoal, not a band")
+    if kind.name in ("cluster", "progress"):
+        raise ConfigError("subgoal", kind.name, "names a subgoal read from a cluster, not a band")
     if kind.name in SUBGOAL_BANDS and not replace:
         raise ConfigError("subgoal", kind.name, "is registered already (pass replace=True)")
     SUBGOAL_BANDS[kind.name] = kind
@@ -176,7 +176,7 @@ def register_subgoal_band(kind: SubgoalBand, *, replace: bool = False) -> Subgoa
 
 def subgoal_kinds() -> list[str]:
     """The names ``DiscoveryConfig.subgoal`` accepts: ``cluster`` and every band kind."""
-    return ["cluster", *SUBGOAL_BANDS]
+    return ["cluster", "progress", *SUBGOAL_BANDS]
 
 
 register_subgoal_band(SubgoalBand(

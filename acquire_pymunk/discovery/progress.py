@@ -1,0 +1,99 @@
+"""Progress subgoals: a band read from the peak trajectories, on no sensor named in advance.
+
+The peak trajectories that share a cluster ``g`` pass through it on their way to reward. Along
+each, compare the places (clusters) visited just before ``g`` with those just after, within
+``g``'s room (a room is a place, not a direction): an entry of the clustering vector on which
+at least ``min_agreement`` of them move the same way is a direction of progress; an entry on
+which they disagree drops out. The subgoal is "as far along the most consistent entry as ``g``,
+less a tolerance, or farther": a band open in the direction of progress. Which entries may
+carry it is read from what the sensors declare (``SensorBlock.turns``), never from a name; if
+the data choose ``door_distance`` falling, the band is the ``approach`` band that the default
+builds by name.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["Progress", "progress_of"]
+
+
+@dataclass(frozen=True)
+class Progress:
+    """The entry (a position in the clustering vector) along which the trajectories progress."""
+
+    position: int
+    direction: int
+    """−1: the entry falls through the cluster on the way to reward; +1: it rises."""
+    agreement: float
+    """Share of trajectories moving that way on it (1: all)."""
+    step: float
+    """Median change across the cluster, as a share of the entry's range."""
+
+    def band(self, value: float, tolerance: float) -> tuple[float, float]:
+        """``(low, high)``: as far along as ``value`` less ``tolerance``, or farther."""
+        if self.direction < 0:
+            return -math.inf, value + tolerance
+        return value - tolerance, math.inf
+
+
+def _distinct(trajectory: np.ndarray) -> np.ndarray:
+    """The trajectory's clusters with runs of the same cluster collapsed (the places passed)."""
+    if len(trajectory) == 0:
+        return trajectory
+    keep = np.r_[True, trajectory[1:] != trajectory[:-1]]
+    return trajectory[keep]
+
+
+def progress_of(
+    g: int,
+    trajectories: Sequence[np.ndarray],
+    raw_centres: np.ndarray,
+    ranges: np.ndarray,
+    room_position: int,
+    eligible: np.ndarray,
+    window: int = 3,
+    min_agreement: float = 0.8,
+) -> Progress | None:
+    """The direction of progress through cluster ``g`` (see the module), or ``None`` if no entry
+    has one: fewer than two trajectories pass through ``g`` with places before and after it in
+    its room, or no entry moves the same way in ``min_agreement`` of them.
+
+    Args:
+        raw_centres: the cluster centres in the observation's units (room as its index).
+        ranges: each clustering entry's range (its sensor's declared bounds), for a common scale.
+        room_position: where the room is in the clustering vector.
+        eligible: the entries a subgoal may be built on.
+        window: places before and after ``g`` compared.
+    """
+    room = raw_centres[g, room_position]
+    deltas = []
+    for trajectory in trajectories:
+        places = _distinct(np.asarray(trajectory))
+        hits = np.flatnonzero(places == g)
+        if len(hits) == 0:
+            continue
+        i = int(hits[0])
+        before = [
+            c for c in places[max(0, i - window) : i] if raw_centres[c, room_position] == room
+        ]
+        after = [c for c in places[i + 1 : i + 1 + window] if raw_centres[c, room_position] == room]
+        if before and after:
+            deltas.append(raw_centres[after].mean(axis=0) - raw_centres[before].mean(axis=0))
+    if len(deltas) < 2:
+        return None
+    steps = np.array(deltas) / ranges
+    signs = np.sign(steps)
+    agreement = np.abs(signs.sum(axis=0)) / len(steps)
+    score = agreement * np.abs(np.median(steps, axis=0))
+    score[~eligible | (agreement < min_agreement)] = -1.0
+    score[room_position] = -1.0
+    best = int(np.argmax(score))
+    if score[best] <= 0.0:
+        return None
+    direction = int(np.sign(np.median(steps[:, best])))
+    return Progress(best, direction, float(agreement[best]), float(np.median(steps[:, best])))

@@ -1,0 +1,94 @@
+"""Progress subgoals (``subgoal = "progress"``) on constructed trajectories whose answer is known."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk import ConfigError
+from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
+from acquire_pymunk.discovery.progress import progress_of
+from acquire_pymunk.learning.options import BandSubgoal
+from acquire_pymunk.task import SensorBlock, observation_layout
+
+# a clustering vector of three entries and the room: entry 0 falls along every trajectory,
+# entry 1 rises in some and falls in others, entry 2 rises everywhere but turns with the robot
+RANGES = np.array([10.0, 10.0, 10.0, 1.0])
+ROOM = 3
+
+
+def world(rng, n=10):
+    """Cluster 0 at the middle of every entry; trajectory k passes ``b_k``, 0, ``a_k``: entry 0
+    is higher before and lower after, entry 2 the reverse, entry 1 either way at random."""
+    c = np.full((1 + 2 * n, 4), 5.0)
+    c[:, ROOM] = 0.0
+    step = rng.uniform(1.0, 2.0, size=(n, 2))
+    c[1::2, 0], c[2::2, 0] = 5.0 + step[:, 0], 5.0 - step[:, 1]
+    c[1::2, 2], c[2::2, 2] = 5.0 - step[:, 0], 5.0 + step[:, 1]
+    c[1:, 1] = 5.0 + rng.uniform(-3.0, 3.0, size=2 * n)
+    return c
+
+
+def paths(n):
+    """Trajectory k: its own place before cluster 0, cluster 0, its own place after."""
+    return [np.repeat(np.array([1 + 2 * k, 0, 2 + 2 * k]), 3) for k in range(n)]
+
+
+def test_the_entry_all_trajectories_progress_along_is_chosen_with_its_direction():
+    c = world(np.random.default_rng(0))
+    every = np.ones(4, dtype=bool)
+    found = progress_of(0, paths(10), c, RANGES, ROOM, every)
+    assert found is not None and found.agreement == 1.0
+    assert found.position in (0, 2)  # entry 1 moves every which way: it drops out
+    still = np.array([True, True, False, True])  # entry 2 turns with the robot
+    found = progress_of(0, paths(10), c, RANGES, ROOM, still)
+    assert (found.position, found.direction) == (0, -1)
+    low, high = found.band(c[0, 0], 0.5)
+    assert low == -math.inf and high == 5.5
+    rising = progress_of(0, paths(10), c, RANGES, ROOM, np.array([False, True, True, True]))
+    assert (rising.position, rising.direction) == (2, 1)
+    assert rising.band(5.0, 0.5) == (4.5, math.inf)
+
+
+def test_no_progress_without_two_trajectories_or_places_in_the_room():
+    c = world(np.random.default_rng(1))
+    every = np.ones(4, dtype=bool)
+    assert progress_of(0, paths(1), c, RANGES, ROOM, every) is None
+    assert progress_of(len(c), paths(10), np.vstack([c, c]), RANGES, ROOM, every) is None
+    other = c.copy()
+    other[2::2, ROOM] = 1.0  # after the cluster the trajectories are in another room
+    assert progress_of(0, paths(10), other, RANGES, ROOM, every) is None
+
+
+def test_disagreeing_trajectories_give_no_subgoal():
+    c = world(np.random.default_rng(2))
+    back = [t[::-1] for t in paths(5)]
+    assert progress_of(0, paths(5) + back, c, RANGES, ROOM, np.ones(4, dtype=bool)) is None
+
+
+def test_the_sensors_declare_which_entries_turn_with_the_robot():
+    layout = observation_layout(ap.load_scenario("two_rooms"))
+    turning = {n for n, t in zip(layout.names, layout.turns, strict=True) if t}
+    assert {"door_distance", "room", "food_distance", "speed"}.isdisjoint(turning)
+    assert {"sonar_0", "door_bearing", "food_bearing", "food_slice_3"} <= turning
+    with pytest.raises(ConfigError, match="turns"):
+        SensorBlock("pair", ("a", "b"), (0.0, 0.0), (1.0, 1.0), turns=(True,))
+
+
+def test_an_agent_builds_its_progress_band_from_its_own_trajectories(tmp_path):
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    d = DiscoveryConfig(subgoal="progress", candidate_order="support")
+    agent = AcquireMacrosAgent(env.scenario, env.observation_names, 13, discovery=d)
+    ap.run_agent(env, agent, 40_000, seed=5)
+    assert agent.n_macros >= 1
+    for m in range(agent.n_macros):
+        sg = agent.bank.subgoals[m]
+        assert isinstance(sg, BandSubgoal) and sg.name.startswith("progress-door_distance-")
+        assert not env.observation_names[sg.value_index].startswith("sonar")
+    ap.save_agent(agent, tmp_path / "a.npz")
+    assert ap.load_agent(tmp_path / "a.npz")._progress == agent._progress
+    with pytest.raises(ConfigError, match="progress_entries"):
+        DiscoveryConfig(subgoal="progress", progress_entries="most")
