@@ -373,7 +373,7 @@ class AcquireMacrosAgent(MacroQAgent):
             low, high = p.band(float(proposal.centre[p.position]) / self._cweight[p.position], r)
             entry = int(self._cidx[p.position])
             return BandSubgoal(
-                f"progress-{self.names[entry]}-{g}", entry, low, high, room_index=room_index,
+                f"progress-{self.names[entry]}-{p.way}-{g}", entry, low, high, room_index=room_index,
                 room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
             )  # fmt: skip
         low, high = SUBGOAL_BANDS[kind].band(

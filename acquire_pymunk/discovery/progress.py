@@ -34,6 +34,11 @@ class Progress:
     step: float
     """Median change across the cluster, as a share of the entry's range."""
 
+    @property
+    def way(self) -> str:
+        """``down`` or ``up``: the direction in a macro's name."""
+        return "down" if self.direction < 0 else "up"
+
     def band(self, value: float, tolerance: float) -> tuple[float, float]:
         """``(low, high)``: as far along as ``value`` less ``tolerance``, or farther."""
         if self.direction < 0:

@@ -45,7 +45,7 @@ def test_the_entry_all_trajectories_progress_along_is_chosen_with_its_direction(
     assert found.position in (0, 2)  # entry 1 moves every which way: it drops out
     still = np.array([True, True, False, True])  # entry 2 turns with the robot
     found = progress_of(0, paths(10), c, RANGES, ROOM, still)
-    assert (found.position, found.direction) == (0, -1)
+    assert (found.position, found.direction, found.way) == (0, -1, "down")
     low, high = found.band(c[0, 0], 0.5)
     assert low == -math.inf and high == 5.5
     rising = progress_of(0, paths(10), c, RANGES, ROOM, np.array([False, True, True, True]))
@@ -86,7 +86,9 @@ def test_an_agent_builds_its_progress_band_from_its_own_trajectories(tmp_path):
     assert agent.n_macros >= 1
     for m in range(agent.n_macros):
         sg = agent.bank.subgoals[m]
-        assert isinstance(sg, BandSubgoal) and sg.name.startswith("progress-door_distance-")
+        assert isinstance(sg, BandSubgoal) and sg.name.startswith(
+            ("progress-door_distance-down-", "progress-door_distance-up-")
+        )
         assert not env.observation_names[sg.value_index].startswith("sonar")
     ap.save_agent(agent, tmp_path / "a.npz")
     assert ap.load_agent(tmp_path / "a.npz")._progress == agent._progress
