@@ -29,7 +29,7 @@ from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.discovery.filters import MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
-from acquire_pymunk.discovery.progress import Progress, progress_of
+from acquire_pymunk.discovery.progress import MAX_COVER, Progress, progress_of, room_cover
 from acquire_pymunk.discovery.subgoals import (
     SUBGOAL_BANDS,
     ClusterSubgoal,
@@ -311,11 +311,19 @@ class AcquireMacrosAgent(MacroQAgent):
         return created
 
     def _find_progress(self, g: int, finished) -> Progress | None:
-        """Keep (and return) the direction of progress through cluster ``g`` (``progress``)."""
-        raw = self.kmeans.centres / self._cweight
+        """Keep (and return) the direction of progress through cluster ``g`` (``progress``), if
+        its band is a place the robot is seldom in (``progress.room_cover``)."""
+        d, km = self.discovery, self.kmeans
+        raw = km.centres / self._cweight
         found = progress_of(g, finished, raw, self._ranges, self._room_pos, self._eligible)
-        if found is not None:
-            self._progress[g] = found
+        if found is None:
+            return None
+        r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
+        cover = room_cover(found, g, raw, km.counts, self._room_pos, r)
+        other = room_cover(found.reversed(), g, raw, km.counts, self._room_pos, r)
+        if cover > min(MAX_COVER, other):  # not the rarer side of its cluster: no bottleneck
+            return None
+        self._progress[g] = found
         return found
 
     def _random_cluster(self, g: int) -> int:

@@ -5,7 +5,9 @@ each, compare the places (clusters) visited just before ``g`` with those just af
 ``g``'s room (a room is a place, not a direction): an entry of the clustering vector on which
 at least ``min_agreement`` of them move the same way is a direction of progress; an entry on
 which they disagree drops out. The subgoal is "as far along the most consistent entry as ``g``,
-less a tolerance, or farther": a band open in the direction of progress. Which entries may
+less a tolerance, or farther": a band open in the direction of progress, kept only if it is a
+place the robot is seldom in: the rarer side of its cluster among its room's visits, and at
+most ``MAX_COVER`` of them (``room_cover``; a bottleneck, not a room). Which entries may
 carry it is read from what the sensors declare (``SensorBlock.turns``), never from a name; if
 the data choose ``door_distance`` falling, the band is the ``approach`` band that the default
 builds by name.
@@ -19,7 +21,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["Progress", "progress_of"]
+__all__ = ["MAX_COVER", "Progress", "progress_of", "room_cover"]
+
+MAX_COVER = 0.5
+"""A band that holds in more than this share of its room's visits is no subgoal: the robot is
+mostly there already (``room_cover``)."""
 
 
 @dataclass(frozen=True)
@@ -33,6 +39,10 @@ class Progress:
     """Share of trajectories moving that way on it (1: all)."""
     step: float
     """Median change across the cluster, as a share of the entry's range."""
+
+    def reversed(self) -> Progress:
+        """The same entry, the other way."""
+        return Progress(self.position, -self.direction, self.agreement, -self.step)
 
     @property
     def way(self) -> str:
@@ -102,3 +112,24 @@ def progress_of(
         return None
     direction = int(np.sign(np.median(steps[:, best])))
     return Progress(best, direction, float(agreement[best]), float(np.median(steps[:, best])))
+
+
+def room_cover(
+    progress: Progress,
+    g: int,
+    raw_centres: np.ndarray,
+    counts: np.ndarray,
+    room_position: int,
+    tolerance: float,
+) -> float:
+    """The share of the visits to ``g``'s room whose cluster lies in ``g``'s band: a subgoal is a
+    place the robot is seldom in (a bottleneck), so a band that most visits already satisfy is
+    none (``MAX_COVER``)."""
+    n = len(counts)
+    centres, counts = raw_centres[:n], np.asarray(counts, dtype=float)
+    room = centres[:, room_position] == centres[g, room_position]
+    low, high = progress.band(float(centres[g, progress.position]), tolerance)
+    value = centres[:, progress.position]
+    inside = room & (value >= low) & (value <= high)
+    total = counts[room].sum()
+    return float(counts[inside].sum() / total) if total > 0 else 1.0

@@ -10,7 +10,7 @@ import pytest
 import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
-from acquire_pymunk.discovery.progress import progress_of
+from acquire_pymunk.discovery.progress import Progress, progress_of, room_cover
 from acquire_pymunk.learning.options import BandSubgoal
 from acquire_pymunk.task import SensorBlock, observation_layout
 
@@ -94,3 +94,16 @@ def test_an_agent_builds_its_progress_band_from_its_own_trajectories(tmp_path):
     assert ap.load_agent(tmp_path / "a.npz")._progress == agent._progress
     with pytest.raises(ConfigError, match="progress_entries"):
         DiscoveryConfig(subgoal="progress", progress_entries="most")
+
+
+def test_a_band_most_of_the_room_already_satisfies_is_no_bottleneck():
+    # one room, entry 0 from 0 to 9, most visits at low values; by hand: 120 of 155 visits
+    c = np.zeros((10, 4))
+    c[:, 0] = np.arange(10.0)
+    counts = np.array([50, 40, 30, 5, 5, 5, 5, 5, 5, 5])
+    down = Progress(0, -1, 1.0, -0.1)
+    assert room_cover(down, 2, c, counts, ROOM, 0.5) == pytest.approx(120 / 155)
+    assert room_cover(down.reversed(), 2, c, counts, ROOM, 0.5) == pytest.approx(65 / 155)
+    other = c.copy()
+    other[5:, ROOM] = 1.0  # visits in another room do not count
+    assert room_cover(down.reversed(), 2, other, counts, ROOM, 0.5) == pytest.approx(40 / 130)
