@@ -293,6 +293,12 @@ def _run_parser(sub, common: dict) -> None:
     p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
     p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
     p.set_defaults(func=commands.cmd_run)
+
+
+def _folder_parsers(sub, common: dict) -> None:
+    """``plot``, ``evaluate`` and ``watch``: commands on a finished experiment folder."""
+    from acquire_pymunk.experiments import commands
+
     p = sub.add_parser(
         "plot", help="Figure 2, report.md and the CSV tables of an experiment folder", **common
     )
@@ -350,6 +356,7 @@ def build_parser() -> argparse.ArgumentParser:
     _world_parsers(sub, common)
     _agents_parsers(sub, common)
     _run_parser(sub, common)
+    _folder_parsers(sub, common)
     return parser
 
 

@@ -29,7 +29,13 @@ from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.discovery.filters import MacroFilter, filter_named
 from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
-from acquire_pymunk.discovery.progress import MAX_COVER, Progress, progress_of, room_cover
+from acquire_pymunk.discovery.progress import (
+    MAX_COVER,
+    Progress,
+    progress_entries,
+    progress_of,
+    room_cover,
+)
 from acquire_pymunk.discovery.subgoals import (
     SUBGOAL_BANDS,
     ClusterSubgoal,
@@ -44,7 +50,6 @@ from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
-from acquire_pymunk.task import observation_layout
 
 __all__ = ["AcquireMacrosAgent"]
 
@@ -80,22 +85,6 @@ def _band_positions(
         )
         raise ConfigError(field, value, f"needs {missing} in the clustering vector {vector}")
     return vector.index("door_distance"), names.index("room"), names.index("door_distance")
-
-
-def _progress_entries(
-    scenario: Scenario, names: tuple[str, ...], cidx: np.ndarray, d: DiscoveryConfig
-) -> tuple[np.ndarray, np.ndarray]:
-    """The clustering entries' ranges (their declared bounds) and which of them a ``progress``
-    subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
-    if d.subgoal != "progress":
-        return np.ones(len(cidx)), np.zeros(len(cidx), dtype=bool)
-    layout = observation_layout(scenario)
-    if tuple(names) != layout.names:
-        raise ConfigError("subgoal", d.subgoal, f"needs the scenario's observation {layout.names}")
-    low, high = layout.bounds
-    turns = layout.turns[cidx]
-    eligible = ~turns if d.progress_entries == "heading_free" else np.ones_like(turns)
-    return np.where(high > low, high - low, 1.0)[cidx], eligible
 
 
 class AcquireMacrosAgent(MacroQAgent):
@@ -141,7 +130,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
         self._control = np.random.default_rng(0)
-        self._ranges, self._eligible = _progress_entries(scenario, names, self._cidx, d)
+        self._ranges, self._eligible = progress_entries(scenario, names, self._cidx, d)
         self._progress: dict[int, Progress] = {}
         super().__init__(
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,

@@ -18,10 +18,18 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-__all__ = ["MAX_COVER", "Progress", "progress_of", "room_cover"]
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.scenario import Scenario
+from acquire_pymunk.task import observation_layout
+
+if TYPE_CHECKING:
+    from acquire_pymunk.discovery.config import DiscoveryConfig
+
+__all__ = ["MAX_COVER", "Progress", "progress_entries", "progress_of", "room_cover"]
 
 MAX_COVER = 0.5
 """A band that holds in more than this share of its room's visits is no subgoal: the robot is
@@ -133,3 +141,19 @@ def room_cover(
     inside = room & (value >= low) & (value <= high)
     total = counts[room].sum()
     return float(counts[inside].sum() / total) if total > 0 else 1.0
+
+
+def progress_entries(
+    scenario: Scenario, names: tuple[str, ...], cidx: np.ndarray, d: DiscoveryConfig
+) -> tuple[np.ndarray, np.ndarray]:
+    """The clustering entries' ranges (their declared bounds) and which of them a ``progress``
+    subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
+    if d.subgoal != "progress":
+        return np.ones(len(cidx)), np.zeros(len(cidx), dtype=bool)
+    layout = observation_layout(scenario)
+    if tuple(names) != layout.names:
+        raise ConfigError("subgoal", d.subgoal, f"needs the scenario's observation {layout.names}")
+    low, high = layout.bounds
+    turns = layout.turns[cidx]
+    eligible = ~turns if d.progress_entries == "heading_free" else np.ones_like(turns)
+    return np.where(high > low, high - low, 1.0)[cidx], eligible
