@@ -304,7 +304,9 @@ class AcquireMacrosAgent(MacroQAgent):
         its band is a place the robot is seldom in (``progress.room_cover``)."""
         d, km = self.discovery, self.kmeans
         raw = km.centres / self._cweight
-        found = progress_of(g, finished, raw, self._ranges, self._room_pos, self._eligible)
+        found = progress_of(
+            g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward
+        )
         if found is None:
             return None
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))

@@ -22,6 +22,7 @@ __all__ = [
     "CandidateOrder",
     "DiscoveryConfig",
     "ProgressEntries",
+    "ProgressToward",
     "SubgoalKind",
     "SubgoalSource",
 ]
@@ -43,6 +44,8 @@ SubgoalSource = Literal["discovered", "random"]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
 ProgressEntries = Literal["heading_free", "any"]
 """The entries a ``progress`` subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
+ProgressToward = Literal["next", "exit"]
+"""What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
 
 
 @dataclass(frozen=True)
@@ -100,6 +103,10 @@ class DiscoveryConfig:
     """The entries a ``progress`` subgoal may be built on: those that do not turn with the robot
     (``SensorBlock.turns``: a place, not a heading, so that the band is a place to go to), or
     ``any`` entry of the clustering vector."""
+    progress_toward: ProgressToward = "next"
+    """What a ``progress`` direction points to: the places a trajectory visits just after the
+    cluster (``next``), or the last place in the cluster's room before the trajectory leaves it
+    (``exit``; a trajectory that ends in the room says nothing)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -108,6 +115,7 @@ class DiscoveryConfig:
         check_choice("candidate_order", self.candidate_order, CandidateOrder)
         check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
         check_choice("progress_entries", self.progress_entries, ProgressEntries)
+        check_choice("progress_toward", self.progress_toward, ProgressToward)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -79,6 +79,7 @@ def progress_of(
     ranges: np.ndarray,
     room_position: int,
     eligible: np.ndarray,
+    toward: str = "next",
     window: int = 3,
     min_agreement: float = 0.8,
 ) -> Progress | None:
@@ -104,7 +105,13 @@ def progress_of(
         before = [
             c for c in places[max(0, i - window) : i] if raw_centres[c, room_position] == room
         ]
-        after = [c for c in places[i + 1 : i + 1 + window] if raw_centres[c, room_position] == room]
+        if toward == "exit":  # the last place in the room before the trajectory leaves it
+            left = np.flatnonzero(raw_centres[places[i:], room_position] != room)
+            after = [int(places[i + left[0] - 1])] if len(left) else []
+        else:
+            after = [
+                c for c in places[i + 1 : i + 1 + window] if raw_centres[c, room_position] == room
+            ]
         if before and after:
             deltas.append(raw_centres[after].mean(axis=0) - raw_centres[before].mean(axis=0))
     if len(deltas) < 2:

@@ -107,3 +107,21 @@ def test_a_band_most_of_the_room_already_satisfies_is_no_bottleneck():
     other = c.copy()
     other[5:, ROOM] = 1.0  # visits in another room do not count
     assert room_cover(down.reversed(), 2, other, counts, ROOM, 0.5) == pytest.approx(40 / 130)
+
+
+def test_toward_the_exit_the_direction_points_to_where_trajectories_leave_the_room():
+    # entry 0 is the distance to the room's exit: trajectories come from d = 2, pass cluster 1
+    # (d = 3), wander away (cluster 2, d = 6), come back to the exit (cluster 3, d = 0.5), leave
+    c = np.zeros((5, 4))
+    c[:, 0] = [2.0, 3.0, 6.0, 0.5, 1.0]
+    c[4, ROOM] = 1.0  # cluster 4 is in the next room
+    trips = [np.repeat(np.array([0, 1, 2, 3, 4]), 2) for _ in range(5)]
+    every = np.array([True, False, False, True])
+    nxt = progress_of(1, trips, c, RANGES, ROOM, every)
+    assert (nxt.position, nxt.direction) == (0, 1)  # 2 before, 6 and 0.5 after: rising
+    assert progress_of(2, trips, c, RANGES, ROOM, every).direction == -1  # 2.5 before, 0.5 after
+    out = progress_of(1, trips, c, RANGES, ROOM, every, toward="exit")
+    assert (out.position, out.direction) == (0, -1)
+    stay = [t[:-2] for t in trips]  # trajectories that end in the room say nothing of its exit
+    assert progress_of(1, stay, c, RANGES, ROOM, every, toward="exit") is None
+    assert progress_of(1, stay, c, RANGES, ROOM, every) is not None
