@@ -234,3 +234,9 @@ def test_n_room_generator_rejects_bad_arguments():
         n_room_scenario(1)
     with pytest.raises(ScenarioError, match="'row' or 'grid'"):
         n_room_scenario(3, layout="ring")  # type: ignore[arg-type]
+
+
+def test_a_folder_named_like_a_bundled_world_does_not_hide_it(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "four_rooms").mkdir()  # e.g. an experiment folder run with --out four_rooms
+    assert load_scenario("four_rooms").name == "four_rooms"

@@ -134,7 +134,7 @@ def load_scenario(name_or_path: str | Path | Scenario) -> Scenario:
         return name_or_path
     text = str(name_or_path)
     path = Path(text)
-    if not (path.suffix == ".toml" or path.exists() or "/" in text):
+    if not (path.suffix == ".toml" or path.is_file() or "/" in text):
         path = bundled_scenario_dir() / f"{text}.toml"
         if not path.exists():
             raise ScenarioError(
