@@ -98,10 +98,10 @@ def test_a_frozen_agent_learns_nothing(trained):
 def test_watching_a_saved_agent_draws_it(trained, tmp_path, suffix, capsys):
     out = tmp_path / f"watch{suffix}"
     assert main(["watch", str(trained), "--run", "acquire-1", "-o", str(out),
-                 "--steps", "300"]) == 0  # fmt: skip
+                 "--steps", "80"]) == 0  # fmt: skip
     with Image.open(out) as im:
         assert im.size[0] > 200
         if suffix == ".gif":
-            assert im.n_frames > 50
+            assert im.n_frames == 81  # the start, then a frame a step (up to 200)
     assert main(["watch", str(trained), "--run", "acquire-9", "-o", str(out)]) != 0
     assert "must be one of the saved agents" in capsys.readouterr().err
