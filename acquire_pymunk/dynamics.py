@@ -34,6 +34,7 @@ __all__ = [
     "RobotState",
     "next_speeds",
     "propose_position",
+    "settle",
     "step",
     "wrap_heading",
 ]
@@ -175,6 +176,16 @@ def next_speeds(
     return capped_speeds(v, omega, a, alpha, keep, params.max_speed, params.max_angular_speed)
 
 
+def settle(
+    x: float, y: float, nx: float, ny: float, v: float, omega: float, hit: bool
+) -> tuple[float, float, float, float]:
+    """The end of a step, the revert-position rule: back at ``(x, y)`` at rest on a collision,
+    else at ``(nx, ny)`` with the next speeds ``v, omega``; ``(x, y, v, θ̇)``."""
+    if hit:
+        return x, y, 0.0, 0.0
+    return nx, ny, v, omega
+
+
 def step(
     state: RobotState,
     action: int,
@@ -196,7 +207,6 @@ def step(
     x, y, theta, v, omega = state
     nx, ny = propose_position(x, y, theta, v)
     theta = wrap_heading(theta + omega)
-    if overlaps(nx, ny):
-        return RobotState(x, y, theta, 0.0, 0.0), True
-    v, omega = next_speeds(v, omega, a, alpha, params)
-    return RobotState(nx, ny, theta, v, omega), False
+    hit = overlaps(nx, ny)
+    x, y, v, omega = settle(x, y, nx, ny, *next_speeds(v, omega, a, alpha, params), hit)
+    return RobotState(x, y, theta, v, omega), hit

@@ -103,6 +103,7 @@ INFO_ALPHA = 5
 
 _wrap = kernel(dynamics.wrap_heading)
 _speeds = kernel(dynamics.capped_speeds)
+_settle = kernel(dynamics.settle)
 
 
 @kernel(inline="always")
@@ -120,15 +121,11 @@ def chipmunk_step(s, ptr, info, a, alpha, keep, max_speed, cap, radius):
     s[2] = theta
     hit = _point_query(ptr[P_POINT_QUERY], space, nx, ny, radius, ptr[P_GROUP],
                        ptr[P_CATEGORIES_MASK], info[0])  # fmt: skip
-    if hit != 0:  # the revert rule
+    if hit != 0:  # the revert rule, on Chipmunk's side; the state's is settle's
         _void_pdd(ptr[P_SET_POSITION], body, x, y)
-        s[3] = 0.0
-        s[4] = 0.0
-        return True
-    s[0] = nx
-    s[1] = ny
-    s[3], s[4] = _speeds(v, omega, a, alpha, keep, max_speed, cap)
-    return False
+    nv, nw = _speeds(v, omega, a, alpha, keep, max_speed, cap)
+    s[0], s[1], s[3], s[4] = _settle(x, y, nx, ny, nv, nw, hit != 0)
+    return hit != 0
 
 
 @kernel(inline="always")

@@ -19,6 +19,7 @@ __all__ = ["analytic_step", "cast_rays", "default_enabled"]
 _propose = kernel(dynamics.propose_position)
 _wrap = kernel(dynamics.wrap_heading)
 _speeds = kernel(dynamics.capped_speeds)
+_settle = kernel(dynamics.settle)
 
 
 @kernel
@@ -27,19 +28,18 @@ def analytic_step(s, a, alpha, keep, max_speed, cap, radius, bx, by, dx, dy, len
     x, y, theta, v, omega = s[0], s[1], s[2], s[3], s[4]
     nx, ny = _propose(x, y, theta, v)
     s[2] = _wrap(theta + omega)
+    hit = False
     for k in range(bx.shape[0]):
         t = (dx[k] * (nx - bx[k]) + dy[k] * (ny - by[k])) / len2[k]
         t = min(max(t, 0.0), 1.0)
         ex = nx - (bx[k] + dx[k] * t)
         ey = ny - (by[k] + dy[k] * t)
         if math.sqrt(ex * ex + ey * ey) < radius:
-            s[3] = 0.0
-            s[4] = 0.0
-            return True
-    s[0] = nx
-    s[1] = ny
-    s[3], s[4] = _speeds(v, omega, a, alpha, keep, max_speed, cap)
-    return False
+            hit = True
+            break
+    nv, nw = _speeds(v, omega, a, alpha, keep, max_speed, cap)
+    s[0], s[1], s[3], s[4] = _settle(x, y, nx, ny, nv, nw, hit)
+    return hit
 
 
 @kernel

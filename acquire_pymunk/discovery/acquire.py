@@ -44,7 +44,7 @@ from acquire_pymunk.discovery.subgoals import (
     propose_new_subgoal_macro,
 )
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.agents import _F64, MacroQAgent
+from acquire_pymunk.learning.agents import MacroQAgent
 from acquire_pymunk.learning.config import LearningConfig
 from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
@@ -129,7 +129,6 @@ class AcquireMacrosAgent(MacroQAgent):
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
-        self._control = np.random.default_rng(0)
         self._ranges, self._eligible = progress_entries(scenario, names, self._cidx, d)
         self._progress: dict[int, Progress] = {}
         super().__init__(
@@ -209,13 +208,7 @@ class AcquireMacrosAgent(MacroQAgent):
         Peaks depend on the rewards alone, so whether discovery (or pruning) runs this step is
         known beforehand; only then does the choice wait for Python.
         """
-        if (
-            not self._started
-            or type(obs) is not np.ndarray
-            or obs.dtype is not _F64
-            or obs.ndim != 1
-        ):
-            obs = self._guard(obs)
+        obs = self._checked(obs)
         if not self.learning:  # an evaluation: no clustering update, no discovery
             action = self._step(reward, obs, K.MODE_CLUSTER | K.MODE_ACT | K.MODE_FROZEN)
             self._set_cluster(int(self._state.ints[K.I_CLUSTER]))

@@ -106,14 +106,17 @@ def evaluate_folder(
             "DIR", str(folder.path), "has no saved agents (run it with --save-agents)"
         )
     config = folder.config
+    scripted = {kind.name for kind in config.agents if kind.agent == "scripted"}
     tasks, runs = [], set()
     for path in paths:
         agent, _, k = path.stem.rpartition("-")
         seed = evaluation_seed(config.seed, int(k))
-        tasks.append(
-            (path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon, learning)
-        )
         runs.add((int(k), seed))
+        if agent not in scripted:  # a scripted agent learns nothing: it is the ceiling below
+            tasks.append(
+                (path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon,
+                 learning)
+            )  # fmt: skip
     for k, seed in sorted(runs):
         tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0, False))
     executor = executor or LocalExecutor(1)
@@ -166,9 +169,6 @@ def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> l
         "|---|---|---|---|---|---|",
     ]
     ceiling = np.mean([r.food_per_10k for r in by.get(SCRIPTED, [])] or [np.nan])
-    foods = {a: [r.food for r in rs] for a, rs in by.items()}
-    if any(a != SCRIPTED and f == foods.get(SCRIPTED) for a, f in foods.items()):
-        del by[SCRIPTED]  # the folder's own scripted agent already shows the ceiling
     for agent, rs in by.items():
         x = np.array([r.food_per_10k for r in rs])
         lo, hi = mean_ci(x, seeds.spawn(1)[0])

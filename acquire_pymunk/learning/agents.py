@@ -114,9 +114,9 @@ class MacroQAgent:
         )  # fmt: skip
         self._started = False
         self._state = R.new_state(n_primitives)
-        self._rng = RandomStream(seed)
         self._forced: deque[int] = deque()
         self._flat: tuple | None = None
+        self.seed(seed)  # a subclass's own streams too
         self._no_acquire: tuple | None = None
         self._frozen = 0
         self._work = self._new_workspace(capacity)
@@ -224,14 +224,14 @@ class MacroQAgent:
         Raises:
             ConfigError: before ``start``, or for an observation ``start`` would refuse.
         """
-        if (
-            not self._started
-            or type(obs) is not np.ndarray
-            or obs.dtype is not _F64
-            or obs.ndim != 1
-        ):
-            obs = self._guard(obs)
-        return self._step(reward, obs, R.MODE_ACT | self._frozen)
+        return self._step(reward, self._checked(obs), R.MODE_ACT | self._frozen)
+
+    def _checked(self, obs: np.ndarray) -> np.ndarray:
+        """``obs`` when a started agent may read it as it is (a 1-d float64 array), else what
+        ``_guard`` makes of it (or refuses)."""
+        if self._started and type(obs) is np.ndarray and obs.dtype is _F64 and obs.ndim == 1:
+            return obs
+        return self._guard(obs)
 
     @property
     def learning(self) -> bool:

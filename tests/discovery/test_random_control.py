@@ -39,3 +39,16 @@ def test_the_random_control_is_seeded():
 def test_an_unknown_subgoal_source_is_refused():
     with pytest.raises(ConfigError, match="subgoal_source"):
         DiscoveryConfig(subgoal_source="oracle")
+
+
+def test_the_control_stream_follows_the_constructor_seed():
+    env = ForagingEnv("two_rooms", backend="analytic")
+
+    def draw(seed):
+        kind = agent_kind("acquire-random")
+        agent = type(kind.build(env))(
+            env.scenario, env.observation_names, 13, discovery=kind.discovery, seed=seed
+        )
+        return int(agent._control.integers(2**62))
+
+    assert draw(1) == draw(1) != draw(2)
