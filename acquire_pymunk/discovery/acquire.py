@@ -208,7 +208,7 @@ class AcquireMacrosAgent(MacroQAgent):
         Peaks depend on the rewards alone, so whether discovery (or pruning) runs this step is
         known beforehand; only then does the choice wait for Python.
         """
-        obs = self._checked(obs)
+        obs = self._readable(obs)
         if not self.learning:  # an evaluation: no clustering update, no discovery
             action = self._step(reward, obs, K.MODE_CLUSTER | K.MODE_ACT | K.MODE_FROZEN)
             self._set_cluster(int(self._state.ints[K.I_CLUSTER]))

@@ -224,9 +224,9 @@ class MacroQAgent:
         Raises:
             ConfigError: before ``start``, or for an observation ``start`` would refuse.
         """
-        return self._step(reward, self._checked(obs), R.MODE_ACT | self._frozen)
+        return self._step(reward, self._readable(obs), R.MODE_ACT | self._frozen)
 
-    def _checked(self, obs: np.ndarray) -> np.ndarray:
+    def _readable(self, obs: np.ndarray) -> np.ndarray:
         """``obs`` when a started agent may read it as it is (a 1-d float64 array), else what
         ``_guard`` makes of it (or refuses)."""
         if self._started and type(obs) is np.ndarray and obs.dtype is _F64 and obs.ndim == 1:
