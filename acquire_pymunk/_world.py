@@ -30,6 +30,7 @@ __all__ = [
     "BACKEND_CHIPMUNK",
     "BACKEND_PYTHON",
     "N_FOOD_SLICES",
+    "N_SIDES",
     "World",
     "after_move_flat",
     "env_step_flat",
@@ -49,12 +50,14 @@ the simulator's Python methods (the compiled step then is not used)."""
 RESPAWN_CENTRE, RESPAWN_UNIFORM = range(2)
 # World.ints
 W_BACKEND, W_ROOM, W_FOOD_ROOM, W_LIT, W_COLLIDED, W_ATE, W_RESPAWN = range(7)
-W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION = range(7, 12)
-N_WORLD_INT = 12
+W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION, W_I_SIDES = range(7, 13)
+N_WORLD_INT = 13
 # World.floats
 V_KEEP, V_MAX_SPEED, V_CAP, V_RADIUS, V_SONAR_RANGE, V_FOOD_RANGE = range(6)
-V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y = range(6, 10)
-N_WORLD_FLOAT = 10
+V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y, V_DIAGONAL = range(6, 11)
+N_WORLD_FLOAT = 11
+N_SIDES = 4
+"""East, north, west, south (``scenario.DOOR_SIDES``)."""
 
 
 class World(NamedTuple):
@@ -62,10 +65,11 @@ class World(NamedTuple):
 
     ints: np.ndarray
     """``W_*``: the backend, the robot's room, the food's room, the lit food slice (or -1),
-    whether the last step collided and ate, the respawn rule, the sensor blocks' offsets."""
+    whether the last step collided and ate, the respawn rule, the sensor blocks' offsets (-1 for
+    a block the robot does not have)."""
     floats: np.ndarray
     """``V_*``: 1 − μ, the speed caps, the robot's radius, the sonar and food ranges, the eat
-    radius squared, the respawn margin, the food's position."""
+    radius squared, the respawn margin, the food's position, the world's diagonal."""
     state: np.ndarray
     """The simulator's ``[x, y, θ, v, θ̇]``."""
     actions: np.ndarray
@@ -81,7 +85,8 @@ class World(NamedTuple):
     rooms: np.ndarray
     """``(rooms, 6)``: ``Scenario.room_boxes``."""
     doors: np.ndarray
-    """``(doors of every room, 2)``: each room's door centres, room after room ..."""
+    """``(doors of every room, 3)``: each room's door centres and the side of the room each is in
+    (``N_SIDES``), room after room ..."""
     room_doors: np.ndarray
     """... room ``r``'s in rows ``room_doors[r]:room_doors[r + 1]``."""
     obs: np.ndarray
@@ -243,6 +248,31 @@ def sense(world):
     obs[i + 1] = 1.0 if wi[W_FOOD_ROOM] != room else 0.0
     i = wi[W_I_MOTION]
     obs[i], obs[i + 1] = v, omega
+    if wi[W_I_SIDES] >= 0:
+        _sense_sides(world, wi[W_I_SIDES], x, y, theta)
+
+
+@kernel(inline="always")
+def _sense_sides(world, i, x, y, theta):
+    """Per side of the robot's room, the nearest doorway on it: distance and bearing (the
+    world's diagonal and 0 for a side without one)."""
+    obs, room = world.obs, world.ints[W_ROOM]
+    for k in range(N_SIDES):
+        best, bx, by = math.inf, 0.0, 0.0
+        for j in range(world.room_doors[room], world.room_doors[room + 1]):
+            if world.doors[j, 2] != k:
+                continue
+            cx, cy = world.doors[j, 0], world.doors[j, 1]
+            d = hypot(cx - x, cy - y)
+            if d < best:
+                best, bx, by = d, cx, cy
+        if best == math.inf:
+            obs[i + 2 * k], obs[i + 2 * k + 1] = world.floats[V_DIAGONAL], 0.0
+        else:
+            obs[i + 2 * k] = best
+            obs[i + 2 * k + 1] = (
+                wrap_bearing(math.atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
+            )
 
 
 @kernel(inline="always")

@@ -20,6 +20,7 @@ from typing import NoReturn
 
 from acquire_pymunk.errors import ConfigError, RunError
 from acquire_pymunk.scenario import (
+    SensorSpec,
     bundled_scenarios,
     load_scenario,
     n_room_scenario,
@@ -60,6 +61,7 @@ def _cmd_scenario_new(args: argparse.Namespace) -> int:
         room_size=args.room_size,
         door_width=args.door_width,
         name=args.name or Path(args.output).stem,
+        sensors=SensorSpec(door_sides=args.door_sides),
     )
     path = Path(args.output)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -193,6 +195,11 @@ def _scenario_parsers(sub, common: dict) -> None:
     p.add_argument("--room-size", type=_positive_number, default=10.0, help="room side in feet")
     p.add_argument("--door-width", type=_positive_number, default=3.0, help="door width in feet")
     p.add_argument("--name", help="scenario name (default: the file's stem)")
+    p.add_argument(
+        "--door-sides",
+        action="store_true",
+        help="the robot senses each side's doorway (tells a room's doors apart)",
+    )
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)
 

@@ -18,6 +18,9 @@ The observation is a float64 vector whose entries are named by :func:`observatio
 ``food_eaten_in_room``  1 when the food is in another room than the robot, else 0
 ``speed``               v
 ``angular_velocity``    θ̇
+``door_<side>_*``       with ``sensors.door_sides``, per side of the current room (``east``,
+                        ``north``, ``west``, ``south``): ``_distance`` and ``_bearing`` of its
+                        nearest doorway; the world's diagonal and 0 on a side without one
 =====================  ==========================================================================
 """
 
@@ -34,7 +37,7 @@ from acquire_pymunk.backends import Simulator, start_state
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.scenario import RespawnRule, Scenario
+from acquire_pymunk.scenario import DOOR_SIDES, RespawnRule, Scenario
 
 __all__ = [
     "N_FOOD_SLICES",
@@ -119,6 +122,15 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
     diagonal = scenario.diagonal
     n_sonar, pi = len(sn.sonar_bearings_deg), math.pi
     slices = tuple(f"food_slice_{k}" for k in range(N_FOOD_SLICES))
+    sides = () if not sn.door_sides else (
+        SensorBlock(
+            "door_sides",
+            tuple(f"door_{side}_{q}" for side in DOOR_SIDES for q in ("distance", "bearing")),
+            (0.0, -pi) * len(DOOR_SIDES),
+            (diagonal, pi) * len(DOOR_SIDES),
+            turns=(False, True) * len(DOOR_SIDES),
+        ),
+    )  # fmt: skip
     return ObservationLayout(
         (
             SensorBlock(
@@ -161,6 +173,7 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
                 (0.0, -dyn.max_angular_speed),
                 (dyn.max_speed, dyn.max_angular_speed),
             ),
+            *sides,  # last, so that a robot with them reads every other entry where it was
         )
     )
 
@@ -221,6 +234,7 @@ class ForagingTask:
                           (W.W_I_SLICE, "food_slices"), (W.W_I_PLACE, "place"),
                           (W.W_I_MOTION, "motion")):  # fmt: skip
             ints[slot] = layout.offset(key)
+        ints[W.W_I_SIDES] = layout.offset("door_sides") if self.scenario.sensors.door_sides else -1
         floats = c["floats"].copy()
         fx, fy = self.scenario.food.start
         floats[W.V_FOOD_X], floats[W.V_FOOD_Y] = fx, fy
@@ -381,14 +395,19 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
     floats[W.V_SONAR_RANGE], floats[W.V_FOOD_RANGE] = sn.sonar_range, sn.food_range
     floats[W.V_EAT2] = s.food.eat_radius * s.food.eat_radius
     floats[W.V_MARGIN] = 2.0 * s.robot.radius
-    centres = [s.door_openings[d].center for doors in s.room_doors for d in doors]
+    floats[W.V_DIAGONAL] = s.diagonal
+    centres = [
+        (*s.door_openings[d].center, side)
+        for doors, sides in zip(s.room_doors, s.room_door_sides, strict=True)
+        for d, side in zip(doors, sides, strict=True)
+    ]
     return {
         "floats": floats,
         "actions": np.array(dyn.action_table, dtype=np.float64),
         "walls": s.wall_set.packed,
         "sonar": np.array([sn.sonar_bearings, sn.sonar_bearings], dtype=np.float64),
         "rooms": np.ascontiguousarray(s.room_boxes),
-        "doors": np.array(centres, dtype=np.float64).reshape(-1, 2),
+        "doors": np.array(centres, dtype=np.float64).reshape(-1, 3),
         "room_doors": np.cumsum([0, *(len(d) for d in s.room_doors)]).astype(np.int64),
         "sonar_range": sn.sonar_range,
     }

@@ -186,3 +186,53 @@ def test_observation_stays_within_its_bounds_on_long_rollouts(backend, scenario_
     for a in rng.choice(13, size=3000, p=probs):
         obs, *_ = env.step(a)
         assert np.all(obs >= low) and np.all(obs <= high)
+
+
+def _grid_with_sides(sides=True):
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    return n_room_scenario(9, layout="grid").replace(sensors=SensorSpec(door_sides=sides))
+
+
+def test_side_sensors_tell_the_doors_of_a_room_apart(backend):
+    # the middle room of the 3 x 3 grid spans [10, 20]^2, a door centred in each wall
+    s = _grid_with_sides()
+    _, o, _ = place(backend, 12.0, 15.0, 0.0, food=(25.0, 25.0), scenario=s)
+    assert o["room"] == 4
+    assert o["door_east_distance"] == pytest.approx(8.0)
+    assert o["door_east_bearing"] == pytest.approx(0.0, abs=1e-12)
+    assert o["door_west_distance"] == pytest.approx(2.0)
+    assert o["door_west_bearing"] == pytest.approx(PI)
+    assert o["door_north_distance"] == pytest.approx(math.hypot(3.0, 5.0))
+    assert o["door_north_bearing"] == pytest.approx(math.atan2(5.0, 3.0))
+    assert o["door_south_bearing"] == pytest.approx(math.atan2(-5.0, 3.0))
+    assert o["door_distance"] == pytest.approx(2.0)  # the nearest, as without side sensors
+
+
+def test_a_side_without_a_door_reads_the_diagonal(backend):
+    s = _grid_with_sides()
+    _, o, _ = place(backend, 5.0, 5.0, PI / 2, food=(25.0, 25.0), scenario=s)
+    assert o["room"] == 0  # the corner room: doors east and north only
+    for side in ("west", "south"):
+        assert o[f"door_{side}_distance"] == s.diagonal
+        assert o[f"door_{side}_bearing"] == 0.0
+    assert o["door_north_bearing"] == pytest.approx(0.0, abs=1e-12)
+    assert o["door_east_bearing"] == pytest.approx(-PI / 2)
+
+
+def test_side_sensors_come_last_and_change_no_other_entry(backend):
+    plain, sides = (ForagingEnv(_grid_with_sides(f), backend=backend) for f in (False, True))
+    n = len(plain.observation_names)
+    assert sides.observation_names[:n] == plain.observation_names
+    assert sides.observation_names[n:] == tuple(
+        f"door_{s}_{q}" for s in ("east", "north", "west", "south") for q in ("distance", "bearing")
+    )
+    a, _ = plain.reset(seed=3)
+    b, _ = sides.reset(seed=3)
+    rng = np.random.default_rng(3)
+    low, high = sides.observation_space.low, sides.observation_space.high
+    for action in rng.choice(13, size=2000, p=np.array([1] * 4 + [3] * 3 + [1] * 6) / 19):
+        a, ra, *_ = plain.step(action)
+        b, rb, *_ = sides.step(action)
+        np.testing.assert_array_equal(a, b[:n])
+        assert ra == rb and np.all(b >= low) and np.all(b <= high)

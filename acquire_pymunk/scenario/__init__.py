@@ -21,6 +21,7 @@ from acquire_pymunk.scenario.io import (
 )
 from acquire_pymunk.scenario.model import Scenario
 from acquire_pymunk.scenario.parts import (
+    DOOR_SIDES,
     MAX_COORDINATE,
     MAX_LENGTH,
     MAX_ROOMS,
@@ -37,6 +38,7 @@ from acquire_pymunk.scenario.parts import (
 )
 
 __all__ = [
+    "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
     "MAX_ROOMS",

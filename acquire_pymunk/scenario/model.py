@@ -26,6 +26,7 @@ from acquire_pymunk.geometry import (
     wall_lines,
 )
 from acquire_pymunk.scenario.parts import (
+    DOOR_SIDES,
     Door,
     DoorOpening,
     FoodSpec,
@@ -92,6 +93,23 @@ class Scenario:
             tuple(d for d, o in enumerate(self.door_openings) if r in o.rooms)
             for r in range(len(self.rooms))
         )
+
+    @cached_property
+    def room_door_sides(self) -> tuple[tuple[int, ...], ...]:
+        """For each room, the side of the room each of its doors (:attr:`room_doors`) is in: an
+        index into :data:`DOOR_SIDES`."""
+        sides = []
+        for r, doors in enumerate(self.room_doors):
+            cx, cy = self.rooms[r].centre
+            row = []
+            for d in doors:
+                o = self.door_openings[d]
+                if o.orientation == "horizontal":
+                    row.append(DOOR_SIDES.index("north" if o.coordinate > cy else "south"))
+                else:
+                    row.append(DOOR_SIDES.index("east" if o.coordinate > cx else "west"))
+            sides.append(tuple(row))
+        return tuple(sides)
 
     @cached_property
     def walls(self) -> tuple[Segment, ...]:

@@ -15,6 +15,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.geometry import Interval, Orientation
 
 __all__ = [
+    "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
     "MAX_ROOMS",
@@ -52,6 +53,9 @@ MAX_LENGTH = 2 * MAX_COORDINATE
 
 MAX_ROOMS = 256
 """Rooms in one world (wall derivation compares every pair)."""
+
+DOOR_SIDES = ("east", "north", "west", "south")
+"""The sides of a room, in the order the side sensors report them (``SensorSpec.door_sides``)."""
 
 MAX_SONARS = 64
 """Sonars on the robot (each is a ray cast per step and a learning feature)."""
@@ -223,8 +227,14 @@ class SensorSpec:
     """Sonar readings are capped at this distance, feet."""
     food_range: float = 10.0
     """The food is visible within this distance of the robot's centre, feet."""
+    door_sides: bool = False
+    """Whether the robot also senses each side of its room (east, north, west, south): the
+    distance and bearing of the nearest doorway on that side (``task``'s table). The paper's
+    robot does not: it senses only the nearest doorway, which cannot tell a room's doors apart."""
 
     def __post_init__(self) -> None:
+        if not isinstance(self.door_sides, bool):
+            raise ConfigError("door_sides", self.door_sides, "must be true or false")
         b = self.sonar_bearings_deg
         if not isinstance(b, tuple | list) or not b:
             raise ConfigError("sonar_bearings_deg", b, "must be a non-empty list of degrees")
