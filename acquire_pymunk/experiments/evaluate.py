@@ -61,14 +61,14 @@ def evaluation_seed(root: int, k: int) -> int:
 def _evaluate(task: tuple) -> Evaluation:
     """One agent file (or, with ``path`` None, the scripted forager) on its evaluation seed."""
     from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.experiments.registry import agent_kind
     from acquire_pymunk.learning.run import run_agent
-    from acquire_pymunk.learning.scripted import ScriptedForager
     from acquire_pymunk.saving import load_agent
 
     path, name, run, seed, scenario, backend, steps, epsilon, learning = task
     env = ForagingEnv(scenario, backend=backend)
     if path is None:
-        agent = ScriptedForager(env.observation_names)
+        agent = agent_kind("scripted").build(env)
     else:
         agent = load_agent(path)
         if hasattr(agent, "learning"):

@@ -219,14 +219,17 @@ def build_doorway(env: ForagingEnv, kind: AgentKind) -> Any:
 
 
 def build_scripted(env: ForagingEnv, kind: AgentKind) -> Any:
-    """The ``ScriptedForager`` (it steers by the sonar ahead, if the robot has one)."""
+    """The ``ScriptedForager`` (it steers by the sonar ahead, if the robot has one, and tours
+    the rooms if it senses their sides)."""
     from acquire_pymunk.learning.agents import admissible_bounds
-    from acquire_pymunk.learning.scripted import ScriptedForager
+    from acquire_pymunk.learning.scripted import ScriptedForager, room_tour
     from acquire_pymunk.learning.tiles import SonarRoles
 
-    ahead = SonarRoles.of(env.scenario.sensors).ahead
-    bounds = admissible_bounds(env.scenario, env.observation_names)
-    return ScriptedForager(env.observation_names, ahead_sonar=ahead, bounds=bounds)
+    s = env.scenario
+    ahead = SonarRoles.of(s.sensors).ahead
+    bounds = admissible_bounds(s, env.observation_names)
+    tour = room_tour(s) if s.sensors.door_sides else None
+    return ScriptedForager(env.observation_names, ahead_sonar=ahead, bounds=bounds, tour=tour)
 
 
 register_agent_class(AgentClass("acquire", build_acquire, discovers=True,

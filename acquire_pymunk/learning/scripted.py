@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -12,8 +14,13 @@ from acquire_pymunk.learning.agents import checked_observation
 from acquire_pymunk.learning.kernels.loop import run_scripted_flat
 from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.options import MacroRecord
+from acquire_pymunk.learning.tiles import FORWARD_ARC_DEG
+from acquire_pymunk.scenario import Scenario
 
-__all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager"]
+SIDE_ENTRY = "door_east_distance"
+"""The first entry of the side sensors (``task``'s table)."""
+
+__all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager", "room_tour"]
 
 TURN_GAIN = 0.5
 """The controller's desired angular velocity per radian of bearing error (1/step)."""
@@ -21,13 +28,74 @@ CRUISE_SPEED = 0.45
 """The controller's speed when its target is straight ahead (ft/step)."""
 
 
+def room_tour(scenario: Scenario, start: int | None = None) -> np.ndarray:
+    """A closed walk through every room of ``scenario`` and the side each step leaves by.
+
+    From ``start`` (default the robot's start room) it goes to the nearest room not yet visited
+    (fewest doorways on the way; the lowest index on a tie), and from the last back to the start:
+    ``(2, L)`` int64, the rooms in the order walked and the side (``scenario.DOOR_SIDES``) of the
+    doorway that leads on to the next. In the 3 × 3 grid it walks 12 rooms (the shortest closed
+    walk has 10: the grid has no cycle through all nine).
+
+    >>> from acquire_pymunk import load_scenario
+    >>> room_tour(load_scenario("three_rooms")).tolist()
+    [[0, 1, 2, 1], [0, 0, 2, 2]]
+    """
+    n = scenario.n_rooms
+    if start is None:
+        start = scenario.room_at(*scenario.robot.start)
+    exits: dict[tuple[int, int], int] = {}
+    for r, (doors, sides) in enumerate(
+        zip(scenario.room_doors, scenario.room_door_sides, strict=True)
+    ):
+        for d, side in zip(doors, sides, strict=True):
+            a, b = scenario.door_openings[d].rooms
+            exits.setdefault((r, b if a == r else a), side)
+    walk, seen = [start], {start}
+    while True:
+        path = _nearest(walk[-1], exits, n, lambda r: r not in seen) if len(seen) < n else None
+        if path is None:  # everything reachable is seen: back to the start
+            path = _nearest(walk[-1], exits, n, lambda r: r == start) if walk[-1] != start else []
+            walk.extend(path)
+            break
+        walk.extend(path)
+        seen.update(path)
+    rooms = walk[:-1] if len(walk) > 1 else walk
+    sides = [exits[(a, b)] for a, b in itertools.pairwise(walk)] or [0]
+    return np.array([rooms, sides], dtype=np.int64)
+
+
+def _nearest(room: int, exits: dict, n: int, wanted: Callable[[int], bool]) -> list[int] | None:
+    """The rooms after ``room`` on a shortest way (breadth first, lowest index first) to the
+    nearest room that is ``wanted``; None if none can be reached."""
+    back, frontier = {room: room}, [room]
+    while frontier:
+        nxt = []
+        for r in frontier:
+            for b in sorted(b for a, b in exits if a == r):
+                if b in back:
+                    continue
+                back[b] = r
+                if wanted(b):
+                    path = [b]
+                    while back[path[-1]] != room:
+                        path.append(back[path[-1]])
+                    return path[::-1]
+                nxt.append(b)
+        frontier = nxt
+    return None
+
+
 @dataclass
 class ScriptedForager:
-    """Steer to the food when it is in the robot's room, else to the nearest doorway; no learning.
+    """Steer to the food when it is in the robot's room, else to the next doorway of a tour of
+    the rooms (or, with no tour, to the nearest doorway); no learning.
 
     A proportional controller on the bearing (``kernels.steer.scripted_act``): it turns until the target
     is ahead, then accelerates to a cruising speed that drops when the target is off to the side
-    or a wall is close ahead.
+    or a wall is close ahead. The tour (:func:`room_tour`) needs the side sensors
+    (``SensorSpec.door_sides``), which tell a room's doorways apart; without them the forager
+    steers to the nearest doorway, which in a room of several doors is often the one it came in by.
 
     Args:
         names: the observation's entry names.
@@ -37,6 +105,9 @@ class ScriptedForager:
             robot has one; with none, the controller does not slow down for walls).
         bounds: ``(2, entries)``, the range it accepts of each entry (``agents.admissible_bounds``;
             default: any finite number).
+        tour: ``(2, L)``, the rooms of a closed walk and the side each leaves by
+            (:func:`room_tour`); default none. It is followed only if the observation has the
+            side sensors.
     """
 
     names: tuple[str, ...]
@@ -44,23 +115,47 @@ class ScriptedForager:
     cruise_speed: float = CRUISE_SPEED
     ahead_sonar: str | None = None
     bounds: np.ndarray | None = None
+    tour: np.ndarray | None = None
     macros: list[MacroRecord] = field(default_factory=list)
     running_macro: int = -1
 
     def __post_init__(self) -> None:
         n = self.names
         ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
+        sides = n.index(SIDE_ENTRY) if SIDE_ENTRY in n else -1
         self.entries = np.array(
             [n.index(k) for k in ("food_visible", "food_bearing", "door_bearing", "speed",
                                   "angular_velocity", "food_eaten_in_room")]
-            + [n.index(ahead) if ahead is not None else -1],
+            + [n.index(ahead) if ahead is not None else -1, n.index("room"), sides,
+               *self._flank(n)],
             dtype=np.int64,
         )  # fmt: skip
+        if self.tour is None:
+            self.tour = np.zeros((2, 0), dtype=np.int64)
+        self.tour = np.array(self.tour, dtype=np.int64).reshape(2, -1)
+        self.position = np.zeros(3, dtype=np.int64)
+        """The controller's memory (``kernels.steer.P_*``): where the robot is on the tour, and
+        an escape from a wall under way."""
         """The entries the controller reads (``kernels.steer.S_*``)."""
         self.params = np.array([self.turn_gain, self.cruise_speed], dtype=np.float64)
         if self.bounds is None:
             big = np.finfo(np.float64).max
             self.bounds = np.array([[-big] * len(n), [big] * len(n)])
+
+    @staticmethod
+    def _flank(names: tuple[str, ...]) -> tuple[int, int]:
+        """The forward sonars nearest 30° left and right of the heading (-1 for none): which
+        side a wall it ran into is on."""
+        out = []
+        for sign in (1.0, -1.0):
+            best, where = math.inf, -1
+            for i, n in enumerate(names):
+                if n.startswith("sonar_"):
+                    b = float(n[len("sonar_") :]) * sign
+                    if 0.0 < b <= FORWARD_ARC_DEG and abs(b - 30.0) < best:
+                        best, where = abs(b - 30.0), i
+            out.append(where)
+        return out[0], out[1]
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:
         """Nothing to seed: the controller is deterministic."""
@@ -84,8 +179,8 @@ class ScriptedForager:
         return self._chunk
 
     def _chunk(self, t: int, end: int, action: int, world: tuple, recorder: tuple) -> tuple:
-        return run_scripted_flat(t, end, action, self.entries, self.params, self.bounds, *world,
-                                 *recorder)  # fmt: skip
+        return run_scripted_flat(t, end, action, self.entries, self.params, self.bounds,
+                                 self.tour, self.position, *world, *recorder)  # fmt: skip
 
     def loop_refill(self) -> None:
         """Nothing to refill: the controller draws no random numbers."""
@@ -95,4 +190,5 @@ class ScriptedForager:
 
     def _act(self, obs: np.ndarray) -> int:
         obs = checked_observation(obs, self.bounds, self.names)
-        return int(scripted_act(obs, self.entries, self.params, self.bounds))
+        return int(scripted_act(obs, self.entries, self.params, self.bounds, self.tour,
+                                self.position))  # fmt: skip

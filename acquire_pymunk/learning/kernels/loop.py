@@ -169,14 +169,14 @@ def run_macro_q(t, end, action, world, rec, acq, settings, state, stream, values
 
 
 @kernel
-def run_scripted(t, end, action, world, rec, entries, params, bounds):
+def run_scripted(t, end, action, world, rec, entries, params, bounds, tour, pos):
     """Steps ``t`` to ``end`` of the scripted forager (``steer.scripted_act``; it has no macros
     and no clusters, so no subgoal map)."""
     while t < end:
         if rec.flags[R_TASK_DRAWS] != 0 and world.rs[1] - world.rs[0] < MARGIN:
             return t, action, EXIT_REFILL, 0.0
         reward = _world_step(t, action, world, rec, -1)
-        nxt = scripted_act(world.obs, entries, params, bounds)
+        nxt = scripted_act(world.obs, entries, params, bounds, tour, pos)
         if nxt < 0:
             return t, action, EXIT_AGENT, reward
         action = nxt
@@ -192,11 +192,11 @@ run_macro_q_flat = flat_entry(__file__, __name__, "run_macro_q_flat", "t, end, a
 
 
 @kernel
-def _run_scripted_entry(t, end, action, entries, params, bounds, world, rec):
-    return run_scripted(t, end, action, world, rec, entries, params, bounds)
+def _run_scripted_entry(t, end, action, entries, params, bounds, tour, pos, world, rec):
+    return run_scripted(t, end, action, world, rec, entries, params, bounds, tour, pos)
 
 
 run_scripted_flat = flat_entry(__file__, __name__, "run_scripted_flat",
-                               "t, end, action, entries, params, bounds", _run_scripted_entry,
-                               World, Recorder)  # fmt: skip
+                               "t, end, action, entries, params, bounds, tour, pos",
+                               _run_scripted_entry, World, Recorder)  # fmt: skip
 """``run_scripted`` with the records' arrays one by one."""

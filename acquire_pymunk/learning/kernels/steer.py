@@ -8,7 +8,7 @@ import numpy as np
 
 from acquire_pymunk._compiled import kernel
 
-__all__ = ["steer"]
+__all__ = ["scripted_act", "steer", "tour_bearing"]
 
 FRICTION_KEEP = 0.9
 """1 − μ: the controller's one-step forecast of the speeds (the paper's friction)."""
@@ -49,16 +49,42 @@ def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
 
 
 # ScriptedForager's observation entries (``idx``), in this order
-S_FOOD_VISIBLE, S_FOOD_BEARING, S_DOOR_BEARING, S_SPEED, S_ANGULAR, S_EATEN_IN_ROOM, S_AHEAD = (
-    range(7)
-)
-N_SCRIPTED = 7
+(S_FOOD_VISIBLE, S_FOOD_BEARING, S_DOOR_BEARING, S_SPEED, S_ANGULAR, S_EATEN_IN_ROOM, S_AHEAD,
+ S_ROOM, S_SIDES, S_LEFT, S_RIGHT) = range(11)  # fmt: skip
+N_SCRIPTED = 11
+# ScriptedForager's memory (``pos``): where it is on its tour; the steps of an escape left, and
+# the way it turns
+P_TOUR, P_ESCAPE, P_TURN = range(3)
+ESCAPE_TURN, ESCAPE_DRIVE = 6, 6
+"""Steps of an escape from a wall it ran into: turning away, then driving straight."""
 
 
 @kernel
-def scripted_act(obs, idx, params, bounds):
+def tour_bearing(obs, idx, tour, pos):
+    """The bearing of the doorway by which the room ``tour`` leaves the robot's room, or NaN for
+    no tour (``tour`` empty, or no side sensors: ``idx[S_SIDES]`` < 0) or a room not on it.
+
+    ``tour`` is ``(2, L)``: a closed walk of rooms, and the side (``_world.N_SIDES``) by which the
+    walk leaves each; ``pos[P_TOUR]``, where the robot is on it. A robot found in another room than
+    ``tour[0, pos[0]]`` (it went through a door) moves on to that room's next place on the walk."""
+    n = tour.shape[1]
+    if n == 0 or idx[S_SIDES] < 0:
+        return math.nan
+    room, p = int(obs[idx[S_ROOM]]), pos[P_TOUR]
+    q = 0
+    while q < n and tour[0, (p + q) % n] != room:
+        q += 1
+    if q == n:
+        return math.nan
+    pos[P_TOUR] = p = (p + q) % n
+    return obs[idx[S_SIDES] + 2 * tour[1, p] + 1]
+
+
+@kernel
+def scripted_act(obs, idx, params, bounds, tour, pos):
     """The scripted forager's action: steer to the food when it is in the robot's room, else to
-    the nearest doorway. ``idx`` holds the entries it reads (``S_*``; ``S_AHEAD`` < 0: no sonar
+    the doorway its tour of the rooms leaves by (``tour_bearing``), or with no tour to the
+    nearest doorway. ``idx`` holds the entries it reads (``S_*``; ``S_AHEAD`` < 0: no sonar
     ahead), ``params`` the turn gain and the cruise speed, ``bounds`` ``(2, entries)`` the range
     it accepts; -2 for an observation outside them (or of another length), read no further."""
     if obs.shape[0] != bounds.shape[1]:
@@ -66,9 +92,32 @@ def scripted_act(obs, idx, params, bounds):
     for k in range(obs.shape[0]):
         if not (bounds[0, k] <= obs[k] <= bounds[1, k]):
             return -2
+    v, omega = obs[idx[S_SPEED]], obs[idx[S_ANGULAR]]
     if obs[idx[S_FOOD_VISIBLE]] > 0.5 and obs[idx[S_EATEN_IN_ROOM]] < 0.5:
         bearing = obs[idx[S_FOOD_BEARING]]
-    else:  # the food is in another room (maybe visible through the wall): the doorway first
-        bearing = obs[idx[S_DOOR_BEARING]]
+    else:  # the food is in another room (maybe visible through the wall): a doorway first
+        bearing = tour_bearing(obs, idx, tour, pos)
+        if math.isnan(bearing):  # no tour: the nearest doorway (the paper's world needs no more)
+            bearing = obs[idx[S_DOOR_BEARING]]
+        else:
+            bearing = _escape(obs, idx, pos, bearing, v, omega)
     ahead = obs[idx[S_AHEAD]] if idx[S_AHEAD] >= 0 else -1.0
-    return steer(bearing, obs[idx[S_ANGULAR]], obs[idx[S_SPEED]], ahead, params[0], params[1])
+    return steer(bearing, omega, v, ahead, params[0], params[1])
+
+
+@kernel(inline="always")
+def _escape(obs, idx, pos, bearing, v, omega):
+    """The bearing to steer by, out of a deadlock: on the tour, a straight line to a doorway may
+    graze its jamb, and a step that collides ends at rest where it started, so the robot would
+    push into the jamb forever. Stopped dead (``v = θ̇ = 0``: only a collision or the start
+    leaves it so), it turns away from the nearer of its forward sonars, then drives straight
+    (``ESCAPE_TURN``, ``ESCAPE_DRIVE`` steps), then steers to its target again."""
+    if v == 0.0 and omega == 0.0 and pos[P_ESCAPE] == 0:
+        left = obs[idx[S_LEFT]] if idx[S_LEFT] >= 0 else math.inf
+        right = obs[idx[S_RIGHT]] if idx[S_RIGHT] >= 0 else math.inf
+        pos[P_ESCAPE] = ESCAPE_TURN + ESCAPE_DRIVE
+        pos[P_TURN] = -1 if left < right else 1
+    if pos[P_ESCAPE] == 0:
+        return bearing
+    pos[P_ESCAPE] -= 1
+    return 1.5 * pos[P_TURN] if pos[P_ESCAPE] >= ESCAPE_DRIVE else 0.0
