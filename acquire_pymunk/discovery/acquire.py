@@ -27,7 +27,11 @@ import numpy as np
 
 from acquire_pymunk.discovery.config import DiscoveryConfig
 from acquire_pymunk.discovery.filters import MacroFilter, filter_named
-from acquire_pymunk.discovery.kmeans import AdaptiveKMeans, clustering_vector_indices
+from acquire_pymunk.discovery.kmeans import (
+    AdaptiveKMeans,
+    clustering_variables,
+    clustering_vector_indices,
+)
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.progress import (
     MAX_COVER,
@@ -115,7 +119,8 @@ class AcquireMacrosAgent(MacroQAgent):
         d = self.discovery = discovery or DiscoveryConfig()
         self.filter: MacroFilter = filter_named(d.filter)
         names = tuple(names)
-        self._cidx, self._cweight = clustering_vector_indices(names, None, d.room_weight)
+        variables = clustering_variables(names, d.clustering)
+        self._cidx, self._cweight = clustering_vector_indices(names, variables, d.room_weight)
         vector = tuple(names[i] for i in self._cidx)
         grid_dims = _grid_dimensions(vector, SonarRoles.of(scenario.sensors))
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)

@@ -46,6 +46,8 @@ ProgressEntries = Literal["heading_free", "any"]
 """The entries a ``progress`` subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
+Clustering = Literal["paper", "sides"]
+"""The clustering vector (``DiscoveryConfig.clustering``)."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +105,11 @@ class DiscoveryConfig:
     """The entries a ``progress`` subgoal may be built on: those that do not turn with the robot
     (``SensorBlock.turns``: a place, not a heading, so that the band is a place to go to), or
     ``any`` entry of the clustering vector."""
+    clustering: Clustering = "paper"
+    """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
+    and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
+    that places near different doors of one room fall in different clusters and a ``progress``
+    subgoal may be built on any of those distances."""
     progress_toward: ProgressToward = "next"
     """What a ``progress`` direction points to: the places a trajectory visits just after the
     cluster (``next``), or the last place in the cluster's room before the trajectory leaves it
@@ -116,6 +123,7 @@ class DiscoveryConfig:
         check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
         check_choice("progress_entries", self.progress_entries, ProgressEntries)
         check_choice("progress_toward", self.progress_toward, ProgressToward)
+        check_choice("clustering", self.clustering, Clustering)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -22,13 +22,31 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import clusters as K
+from acquire_pymunk.scenario import DOOR_SIDES
 
-__all__ = ["AdaptiveKMeans", "clustering_vector_indices"]
+__all__ = ["AdaptiveKMeans", "clustering_variables", "clustering_vector_indices"]
 
 DEFAULT_CLUSTERING = (
     "sonar_0", "sonar_30", "sonar_-30", "sonar_-135", "sonar_135", "door_distance", "door_bearing",
     "room",
 )  # fmt: skip
+
+
+SIDE_DISTANCES = tuple(f"door_{side}_distance" for side in DOOR_SIDES)
+"""The side sensors' distances (``SensorSpec.door_sides``), which ``sides`` clustering adds."""
+
+
+def clustering_variables(names: tuple[str, ...], kind: str = "paper") -> tuple[str, ...]:
+    """The clustering vector's entries (``DiscoveryConfig.clustering``): the sonars, door distance
+    and bearing and the room, and for ``sides`` the side sensors' distances after them."""
+    variables = tuple(n for n in names if n.startswith("sonar_")) + DEFAULT_CLUSTERING[5:]
+    if kind == "sides":
+        if not set(SIDE_DISTANCES) <= set(names):
+            raise ConfigError(
+                "clustering", kind, "needs a robot with side sensors (sensors.door_sides = true)"
+            )
+        variables += SIDE_DISTANCES
+    return variables
 
 
 def clustering_vector_indices(
@@ -37,10 +55,10 @@ def clustering_vector_indices(
     """Positions and weights of the clustering vector's entries in the observation.
 
     The default vector is the 5 sonars, door distance and bearing, and ``room_weight · room`` so that
-    no cluster spans two rooms.
+    no cluster spans two rooms (:func:`clustering_variables`).
     """
     if variables is None:
-        variables = tuple(n for n in names if n.startswith("sonar_")) + DEFAULT_CLUSTERING[5:]
+        variables = clustering_variables(names)
     missing = [v for v in variables if v not in names]
     if missing:
         raise ConfigError("clustering", missing, f"not observation entries {names}")

@@ -105,8 +105,14 @@ class MacroQAgent:
             self.coder.size, n_primitives, self.coder.n_active, cfg.initial_value,
             capacity=n_primitives + capacity,
         )  # fmt: skip
+        spec = self.macro_coder.spec
+        by_entry = (
+            tuple(tuple(self.names.index(v) for v in t.variables) for t in spec.tilings)
+            if spec.by_entry
+            else None
+        )
         self.bank = MacroBank(
-            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity
+            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity, by_entry
         )
         self._settings = R.build_settings(
             cfg, n_primitives, self.coder.n_active, self.macro_coder.n_active,
@@ -391,8 +397,9 @@ class DoorwayMacroAgent(MacroQAgent):
     ) -> None:
         config = config or LearningConfig()
         subgoals = doorway_subgoals(
-            scenario, tuple(names), config.doorway_radius, config.doorway_initiation
-        )
+            scenario, tuple(names), config.doorway_radius, config.doorway_initiation,
+            config.doorway_macros,
+        )  # fmt: skip
         super().__init__(
             scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
         )

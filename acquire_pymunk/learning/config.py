@@ -12,7 +12,7 @@ from typing import Any
 
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
 from acquire_pymunk.learning.kernels.records import MacroValues
-from acquire_pymunk.learning.options import DoorwayInitiation
+from acquire_pymunk.learning.options import DoorwayInitiation, DoorwayMacros
 from acquire_pymunk.learning.tiles import MacroFeatures, MainFeatures
 
 __all__ = ["MAX_MACRO_REPLAY", "MAX_MACRO_TIMEOUT", "PAPER_LEARNING", "LearningConfig"]
@@ -55,6 +55,10 @@ class LearningConfig:
     doorway_radius: float = 1.5
     """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
     (half the paper's 3 ft opening)."""
+    doorway_macros: DoorwayMacros = "room"
+    """The hand-coded doorway macros: one per room, to its nearest doorway (``room``, the earlier
+    macro work's), or one per doorway of each room, by its side (``sides``; a robot with side
+    sensors, ``SensorSpec.door_sides``)."""
     doorway_initiation: DoorwayInitiation = "room"
     """Where a hand-coded doorway macro of room r may start: inside r (the earlier macro work's
     "go to the doorway"), or outside r (``outside``: "enter room r", ending at its doorway)."""
@@ -100,6 +104,7 @@ class LearningConfig:
         for name in ("macro_off_policy", "interruption"):
             check_flag(name, getattr(self, name))
         check_choice("doorway_initiation", self.doorway_initiation, DoorwayInitiation)
+        check_choice("doorway_macros", self.doorway_macros, DoorwayMacros)
         check_choice("macro_values", self.macro_values, MacroValues)
         check_choice("main_features", self.main_features, MainFeatures)
         check_choice("macro_features", self.macro_features, MacroFeatures)

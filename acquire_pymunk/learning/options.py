@@ -16,10 +16,12 @@ from typing import TYPE_CHECKING, Literal, NamedTuple, Protocol, get_args, runti
 
 import numpy as np
 
+from acquire_pymunk._checks import check_choice
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.macros import macro_status, subgoal_status
 from acquire_pymunk.learning.kernels.values import bank_values
+from acquire_pymunk.scenario import DOOR_SIDES
 
 if TYPE_CHECKING:
     from acquire_pymunk.scenario import Scenario
@@ -37,6 +39,8 @@ __all__ = [
 
 Initiation = R.Initiation
 """Where a band macro may start (``BandSubgoal.initiation``)."""
+DoorwayMacros = Literal["room", "sides"]
+"""Which hand-coded doorway macros there are (``LearningConfig.doorway_macros``)."""
 DoorwayInitiation = Literal["room", "outside"]
 """Where a hand-coded doorway macro may start (``DoorwaySubgoal.initiation``)."""
 INITIATIONS: tuple[str, ...] = get_args(Initiation)
@@ -170,12 +174,14 @@ def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np
     sg_i = np.zeros((R.N_SG_INT, n), dtype=np.int64)
     sg_f = np.zeros((R.N_SG_FLOAT, n))
     for m, c in enumerate(codes):
-        _write(sg_i, sg_f, m, c)
+        _write(sg_i, sg_f, m, c, (0, 1))
     return sg_i, sg_f
 
 
-def _write(sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode) -> None:
-    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation)
+def _write(
+    sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode, tilings: tuple[int, int]
+) -> None:
+    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation, *tilings)
     sg_f[:, m] = (c.low, c.high)
 
 
@@ -263,14 +269,25 @@ class MacroBank:
     Args:
         size: number of features of the macros' tile coding.
         n_primitives: number of primitive actions.
-        n_active: active features per state of that coding.
+        n_active: active features per state of that coding (one per tiling).
         capacity: macros to reserve memory for.
+        by_entry: per tiling, the observation entries it reads, for a coding whose macros each
+            read only the tiling over their subgoal's entry (``tiles.FeatureSpec.by_entry``);
+            default: every macro reads every tiling.
     """
 
-    def __init__(self, size: int, n_primitives: int, n_active: int, capacity: int = 0) -> None:
+    def __init__(
+        self,
+        size: int,
+        n_primitives: int,
+        n_active: int,
+        capacity: int = 0,
+        by_entry: tuple[tuple[int, ...], ...] | None = None,
+    ) -> None:
         self.size = size
         self.n_primitives = n_primitives
         self.n_active = n_active
+        self.by_entry = by_entry
         # reserved up front: growing copies every macro's table (np.zeros maps pages lazily)
         self._w = np.zeros((capacity, size, n_primitives))
         self._used = 0  # slots below this may hold a removed macro's weights; above, still zero
@@ -319,7 +336,7 @@ class MacroBank:
             cols = 2 * n
             self.subgoal_codes = tuple(_zeros_like_grown(t, cols) for t in self.subgoal_codes)
             self.stats = R.MacroStats(*(_zeros_like_grown(t, cols) for t in self.stats))
-        _write(*self.subgoal_codes, n, c)
+        _write(*self.subgoal_codes, n, c, self.tilings(c))
         self.stats.ints[:, n] = 0
         self.stats.floats[R.MS_RECENT, n] = 1.0  # the benefit of the doubt
         if n < self._used:  # zeroing a fresh slot would make all its pages resident
@@ -330,6 +347,16 @@ class MacroBank:
         record._bank, record._slot = self, n
         self.records.append(record)
         return n
+
+    def tilings(self, code: SubgoalCode) -> tuple[int, int]:
+        """The tilings ``first..last-1`` the own values of a macro with subgoal ``code`` read:
+        with ``by_entry``, the one tiling over a band's entry; else (and for a subgoal whose entry
+        is in no tiling, or in several) every one."""
+        if self.by_entry is not None and code.kind == R.KIND_BAND:
+            over = [t for t, entries in enumerate(self.by_entry) if code.value_index in entries]
+            if len(over) == 1:
+                return over[0], over[0] + 1
+        return 0, self.n_active
 
     def remove(self, index: int) -> MacroRecord:
         """Drop a macro; return its record, detached (holding its counts)."""
@@ -365,7 +392,7 @@ class MacroBank:
         """``(macros, primitives)`` values in the state with active features ``idx``."""
         m = len(self.subgoals)
         idx = np.ascontiguousarray(idx, dtype=np.int64)
-        return bank_values(self._w, idx, m, np.empty((m, self.n_primitives)))
+        return bank_values(self._w, idx, self.subgoal_codes[0], m, np.empty((m, self.n_primitives)))
 
 
 def doorway_subgoals(
@@ -373,17 +400,27 @@ def doorway_subgoals(
     names: tuple[str, ...],
     radius: float,
     initiation: DoorwayInitiation = "room",
+    macros: DoorwayMacros = "room",
 ) -> list[Subgoal]:
     """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
-    in the room or (``outside``) from the other rooms."""
-    return [
-        DoorwaySubgoal(
-            room=r,
-            radius=radius,
-            room_index=names.index("room"),
-            door_distance_index=names.index("door_distance"),
-            name=f"doorway-{room.name}",
-            initiation=initiation,
+    in the room or (``outside``) from the other rooms; with ``macros = "sides"``, one per
+    doorway of each room, "reach the doorway on this side" (side sensors needed)."""
+    check_choice("doorway_macros", macros, DoorwayMacros)
+    if macros == "room":
+        return [
+            DoorwaySubgoal(room=r, radius=radius, room_index=names.index("room"),
+                           door_distance_index=names.index("door_distance"),
+                           name=f"doorway-{room.name}", initiation=initiation)
+            for r, room in enumerate(scenario.rooms)
+        ]  # fmt: skip
+    if "door_east_distance" not in names:
+        raise ConfigError(
+            "doorway_macros", macros, "needs a robot with side sensors (sensors.door_sides = true)"
         )
+    return [
+        DoorwaySubgoal(room=r, radius=radius, room_index=names.index("room"),
+                       door_distance_index=names.index(f"door_{DOOR_SIDES[side]}_distance"),
+                       name=f"doorway-{room.name}-{DOOR_SIDES[side]}", initiation=initiation)
         for r, room in enumerate(scenario.rooms)
-    ]
+        for side in sorted(set(scenario.room_door_sides[r]))
+    ]  # fmt: skip

@@ -29,7 +29,7 @@ import numpy as np
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records
 from acquire_pymunk.learning.kernels.tiles import tile_indices
-from acquire_pymunk.scenario import SensorSpec
+from acquire_pymunk.scenario import DOOR_SIDES, SensorSpec
 
 __all__ = [
     "FORWARD_ARC_DEG",
@@ -94,6 +94,9 @@ class FeatureSpec:
     """``(low, high)`` per continuous variable; values outside are clipped."""
     discrete: Mapping[str, int] = field(default_factory=dict)
     """Number of values per discrete (integer-valued) variable: one tile each, no offset."""
+    by_entry: bool = False
+    """For a macros' coding: each macro's own values read only the tiling over its subgoal's
+    entry (``MacroBank.tilings``), not the sum of every tiling."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "tilings", tuple(self.tilings))
@@ -326,11 +329,14 @@ def main_features(
     return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
 
 
-MacroFeatures = Literal["split", "joint"]
+MacroFeatures = Literal["split", "joint", "sides"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
-"""Their names: ``split`` (a door tiling and a sonar tiling, summed) and ``joint`` (one tiling
-over the door's distance and bearing, speed, turn rate and the sonar ahead)."""
+"""Their names: ``split`` (a door tiling and a sonar tiling, summed), ``joint`` (one tiling
+over the door's distance and bearing, speed, turn rate and the sonar ahead) and ``sides`` (the
+``joint`` tiling, and the same tiling of each side's doorway, for robots with
+``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
+tiling)."""
 
 
 def macro_features(
@@ -353,15 +359,33 @@ def macro_features(
     """
     if kind not in MACRO_FEATURES:
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
+    if kind == "sides" and not sensors.door_sides:
+        raise ConfigError(
+            "macro_features", kind, "needs a robot with side sensors (sensors.door_sides = true)"
+        )
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
+    ahead = () if roles.ahead is None else (roles.ahead,)
     if kind == "joint":
-        ahead = () if roles.ahead is None else (roles.ahead,)
         tilings = (
             TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),
         )
+    elif kind == "sides":  # the "joint" tiling of the nearest doorway and of each side's
+        joint = TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000)
+        tilings = (joint, *(
+            TilingSpec(
+                f"door_{side}",
+                ("room", f"door_{side}_distance", f"door_{side}_bearing", *door_vars[3:], *ahead),
+                joint.resolutions,
+                20_000,
+            )
+            for side in DOOR_SIDES
+        ))  # fmt: skip
+        ranges |= {f"door_{side}_distance": (0.0, 10.0) for side in DOOR_SIDES}
+        ranges |= {f"door_{side}_bearing": (-math.pi, math.pi) for side in DOOR_SIDES}
+        return FeatureSpec(tilings, ranges, {"room": n_rooms}, by_entry=True)
     else:
         tilings = (
             TilingSpec("door", door_vars, door_res, memory=20_000),

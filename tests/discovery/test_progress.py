@@ -125,3 +125,31 @@ def test_toward_the_exit_the_direction_points_to_where_trajectories_leave_the_ro
     stay = [t[:-2] for t in trips]  # trajectories that end in the room say nothing of its exit
     assert progress_of(1, stay, c, RANGES, ROOM, every, toward="exit") is None
     assert progress_of(1, stay, c, RANGES, ROOM, every) is not None
+
+
+def test_side_clustering_adds_each_sides_door_distance_and_needs_the_sensors():
+    from acquire_pymunk.discovery.kmeans import clustering_variables
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    plain = ap.ForagingEnv(n_room_scenario(4, layout="grid")).observation_names
+    assert clustering_variables(plain) == (
+        "sonar_0", "sonar_30", "sonar_-30", "sonar_-135", "sonar_135", "door_distance",
+        "door_bearing", "room",
+    )  # fmt: skip
+    with pytest.raises(ConfigError, match="door_sides"):
+        clustering_variables(plain, "sides")
+    with pytest.raises(ConfigError, match="clustering"):
+        DiscoveryConfig(clustering="all")
+    s = n_room_scenario(4, layout="grid").replace(sensors=SensorSpec(door_sides=True))
+    env = ap.ForagingEnv(s, backend="analytic")
+    names = env.observation_names
+    assert clustering_variables(names, "sides")[-4:] == (
+        "door_east_distance", "door_north_distance", "door_west_distance", "door_south_distance",
+    )  # fmt: skip
+    d = DiscoveryConfig(subgoal="progress", progress_toward="exit", clustering="sides")
+    agent = AcquireMacrosAgent(s, names, 13, discovery=d)
+    assert agent.kmeans.centres.shape[1] == 12
+    ap.run_agent(env, agent, 20_000, seed=1)
+    for m in range(agent.n_macros):  # bands on heading-free entries only, side doors allowed
+        entry = names[agent.bank.subgoals[m].value_index]
+        assert entry in ("door_distance", *clustering_variables(names, "sides")[-4:])

@@ -77,10 +77,33 @@ def test_bank_values_and_learning_by_the_stated_rule():
         reached = rng.random(5) < 0.3
         a = int(rng.integers(13))
         nxt = bank.values(idx2)
-        values.bank_learn(bank._w, idx, a, reached, nxt, 0.1, 0.99, 0, 5)
-        target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))
+        values.bank_learn(bank._w, idx, bank.subgoal_codes[0], a, reached, nxt, 0.2, 0.99, 0, 5)
+        target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))  # α/n: 0.2 over 2 tilings
         w[:, idx, a] += (0.1 * (target - w[:, idx, a].sum(axis=1)))[:, None]
         np.testing.assert_array_equal(bank.w, w)
+
+
+def test_a_macro_of_a_by_entry_coding_reads_and_learns_only_its_entrys_tiling():
+    rng = np.random.default_rng(3)
+    # three tilings: over entries (0, 9), (1, 9) and (2, 9); macros on entries 1, 9 and 5
+    bank = MacroBank(600, 4, 3, capacity=3, by_entry=((0, 9), (1, 9), (2, 9)))
+    for entry in (1, 9, 5):
+        bank.add(BandSubgoal("g", entry, 0.0, 1.0))
+    assert [bank.tilings(g.code()) for g in bank.subgoals] == [(1, 2), (0, 3), (0, 3)]
+    bank._w[:] = rng.standard_normal(bank._w.shape)
+    idx, idx2 = np.array([7, 211, 402]), np.array([9, 250, 590])
+    w = bank.w.copy()
+    q = bank.values(idx)
+    np.testing.assert_array_equal(q[0], w[0, 211])
+    np.testing.assert_array_equal(q[1:], w[1:, idx, :].sum(axis=1))
+    nxt = bank.values(idx2)
+    reached = np.array([False, True, False])
+    values.bank_learn(bank._w, idx, bank.subgoal_codes[0], 2, reached, nxt, 0.3, 0.9, 0, 3)
+    target = np.where(reached, 1.0, 0.9 * nxt.max(axis=1))
+    w[0, 211, 2] += 0.3 * (target[0] - w[0, 211, 2])  # one tiling: the whole step
+    for m in (1, 2):
+        w[m, idx, 2] += 0.1 * (target[m] - w[m, idx, 2].sum())
+    np.testing.assert_allclose(bank.w, w, rtol=0, atol=1e-15)
 
 
 @pytest.mark.parametrize("dim", [3, 7, 8, 9, 16, 20])

@@ -223,3 +223,34 @@ def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
         macro_features(two.sensors, 2, kind="door")
     with pytest.raises(ConfigError, match="macro_features"):
         LearningConfig(macro_features="both")
+
+
+def test_side_macro_features_are_the_joint_tiling_of_each_sides_doorway():
+    from acquire_pymunk.learning.tiles import TileCoder, macro_features
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    plain = n_room_scenario(9, layout="grid")
+    with pytest.raises(ConfigError, match="door_sides"):
+        macro_features(plain.sensors, 9, kind="sides")
+    s = plain.replace(sensors=SensorSpec(door_sides=True))
+    sides = macro_features(s.sensors, 9, kind="sides")
+    joint = macro_features(s.sensors, 9, kind="joint").tilings[0]
+    assert [t.name for t in sides.tilings] == [
+        "door", "door_east", "door_north", "door_west", "door_south",
+    ]  # fmt: skip
+    assert sides.tilings[0] == joint and sides.by_entry and not plain_joint_by_entry(plain)
+    for t, side in zip(sides.tilings[1:], ("east", "north", "west", "south"), strict=True):
+        assert t.variables == tuple(
+            v.replace("door_", f"door_{side}_") if v.startswith("door_") else v
+            for v in joint.variables
+        )
+        assert t.resolutions == joint.resolutions
+    env = ForagingEnv(s)
+    obs, _ = env.reset(seed=0)
+    assert TileCoder(env.observation_names, sides).indices(obs).shape == (5,)
+
+
+def plain_joint_by_entry(scenario):
+    from acquire_pymunk.learning.tiles import macro_features
+
+    return any(macro_features(scenario.sensors, 9, kind=k).by_entry for k in ("joint", "split"))

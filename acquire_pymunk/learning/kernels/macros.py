@@ -180,7 +180,7 @@ def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, rep
 
 
 @kernel(inline="always")
-def replay(bank_w, k, sg_i, sg_f, n_m, first, last, step, gamma, si, raw, rs, replay_idx,
+def replay(bank_w, k, sg_i, sg_f, n_m, first, last, alpha, gamma, si, raw, rs, replay_idx,
            replay_obs, replay_meta, replay_status, replay_q):  # fmt: skip
     """Experience replay of the macros' own values (Lin 1992): ``k`` transitions drawn uniformly
     from the ring each get ``bank_learn``'s update of macros ``first..last-1`` again, with their
@@ -189,6 +189,6 @@ def replay(bank_w, k, sg_i, sg_f, n_m, first, last, step, gamma, si, raw, rs, re
     for _ in range(k):
         r = draws.integers(raw, rs, n)
         macro_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f, n_m, replay_status)
-        bank_values(bank_w, replay_idx[r, 1], n_m, replay_q)
-        bank_learn(bank_w, replay_idx[r, 0], replay_meta[r, 0], replay_status[1], replay_q, step,
-                   gamma, first, last)  # fmt: skip
+        bank_values(bank_w, replay_idx[r, 1], sg_i, n_m, replay_q)
+        bank_learn(bank_w, replay_idx[r, 0], sg_i, replay_meta[r, 0], replay_status[1], replay_q,
+                   alpha, gamma, first, last)  # fmt: skip

@@ -51,7 +51,7 @@ INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE = range(3)
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
 N_CONFIG_INT = 7
-G_STEP, G_MACRO_STEP, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
+G_STEP, G_MACRO_ALPHA, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
 G_THRESHOLD, G_INV_CELL = 6, 7
 N_CONFIG_FLOAT = 8
 # State: what changes step by step, and the last call's events
@@ -67,7 +67,9 @@ F_RETURN = 0
 N_STATE_FLOAT = 1
 # Subgoals: one column per macro
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = range(6)
-N_SG_INT = 6
+SG_TILE_FIRST, SG_TILE_LAST = 6, 7
+"""The tilings of the macros' coding that the macro's own values read: ``first..last-1``."""
+N_SG_INT = 8
 SG_LOW, SG_HIGH = 0, 1
 N_SG_FLOAT = 2
 # MacroStats: one column per macro
@@ -183,7 +185,8 @@ class Subgoals(NamedTuple):
     """Every macro's subgoal as ``subgoal_status`` tests it (``MacroBank.subgoal_codes``)."""
 
     ints: np.ndarray
-    """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_INITIATION``."""
+    """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_INITIATION``, ``SG_TILE_FIRST``,
+    ``SG_TILE_LAST``."""
     floats: np.ndarray
     """``(N_SG_FLOAT, macros)``: the band's low and high."""
 
@@ -264,7 +267,7 @@ def build_settings(
     ints[C_REPLAY] = config.macro_replay
     ints[C_COUNT_WINS] = count_wins
     floats[G_STEP] = config.alpha / n_active
-    floats[G_MACRO_STEP] = config.macro_alpha / n_macro_active
+    floats[G_MACRO_ALPHA] = config.macro_alpha  # split per macro over the tilings it reads
     floats[G_GAMMA] = config.gamma
     floats[G_MACRO_GAMMA] = config.macro_gamma
     floats[G_EPSILON] = config.epsilon

@@ -47,8 +47,8 @@ from acquire_pymunk.learning.kernels.records import (
     F_RETURN,
     G_GAMMA,
     G_INV_CELL,
+    G_MACRO_ALPHA,
     G_MACRO_GAMMA,
-    G_MACRO_STEP,
     G_MARGIN,
     G_STEP,
     G_THRESHOLD,
@@ -170,20 +170,20 @@ def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_codi
     macros' own values in ``s'`` (all that is done without ``learn``)."""
     ki, kf = settings.ints, settings.floats
     code_observation(obs, macro_coding, work.phi2_m)
-    bank_values(values.bank_w, work.phi2_m, n_m, work.qm2)
+    bank_values(values.bank_w, work.phi2_m, subgoals.ints, n_m, work.qm2)
     if not learn:
         return
     if ki[C_OFF_POLICY]:
         first, last = 0, n_m
     else:
         first, last = (running, running + 1) if running >= 0 else (0, 0)
-    bank_learn(values.bank_w, work.phi_m, a, work.status[1], work.qm2, kf[G_MACRO_STEP],
-               kf[G_MACRO_GAMMA], first, last)  # fmt: skip
+    bank_learn(values.bank_w, work.phi_m, subgoals.ints, a, work.status[1], work.qm2,
+               kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], first, last)  # fmt: skip
     if ki[C_REPLAY] > 0:
         replay_store(work.phi_m, work.phi2_m, a, obs, current, si, work.replay_idx,
                      work.replay_obs, work.replay_meta)  # fmt: skip
         replay(values.bank_w, ki[C_REPLAY], subgoals.ints, subgoals.floats, n_m, first, last,
-               kf[G_MACRO_STEP], kf[G_MACRO_GAMMA], si, raw, rs, work.replay_idx,
+               kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], si, raw, rs, work.replay_idx,
                work.replay_obs, work.replay_meta, work.replay_status, work.replay_q)  # fmt: skip
 
 
@@ -302,7 +302,7 @@ def agent_act(obs, mode, settings, state, stream, values, coding, macro_coding, 
         touch_rows(w, touched, column_init, work.phi, ncol)
         row_sums(w, work.phi, ncol, work.q2)
         if n_m:
-            bank_values(bank_w, work.phi_m, n_m, work.qm2)
+            bank_values(bank_w, work.phi_m, subgoals.ints, n_m, work.qm2)
             macro_status(obs, si[I_CLUSTER], subgoals.ints, subgoals.floats, n_m, work.status)
     return choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
                          n_p, n_m, si[I_RUNNING])  # fmt: skip

@@ -8,6 +8,7 @@ sum is sequential from 0.0 below 8 terms and pairwise over 8 lanes from 8 on (``
 from __future__ import annotations
 
 from acquire_pymunk._compiled import kernel
+from acquire_pymunk.learning.kernels.records import SG_TILE_FIRST, SG_TILE_LAST
 
 __all__ = [
     "add_to_column",
@@ -89,14 +90,17 @@ def touch_rows(w, touched, column_init, rows, ncol):
 
 
 @kernel
-def bank_values(w, idx, m, out):
-    """``w[:m, idx, :].sum(axis=1)``: the own values of macros ``0..m-1``, ``(m, primitives)``."""
+def bank_values(w, idx, sg_i, m, out):
+    """``w[:m, idx, :].sum(axis=1)``: the own values of macros ``0..m-1``, ``(m, primitives)``;
+    macro ``b`` sums only the features of the tilings it reads (``sg_i``'s rows
+    ``SG_TILE_FIRST``, ``SG_TILE_LAST``: every tiling, unless the coding says otherwise)."""
     n_a = w.shape[2]
-    first = idx[0]
     for b in range(m):
+        t0, t1 = sg_i[SG_TILE_FIRST, b], sg_i[SG_TILE_LAST, b]
+        first = idx[t0]
         for a in range(n_a):
             out[b, a] = w[b, first, a]
-        for k in range(1, idx.shape[0]):
+        for k in range(t0 + 1, t1):
             r = idx[k]
             for a in range(n_a):
                 out[b, a] += w[b, r, a]
@@ -104,13 +108,16 @@ def bank_values(w, idx, m, out):
 
 
 @kernel
-def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
+def bank_learn(w, idx, sg_i, action, reached, values_next, alpha, gamma, first, last):
     """One-step Q-learning of macros ``first..last-1``'s own values on ``(s, a, s')``:
     ``Q_m(s, a) += α_m/n [ρ_m + γ_m (1 − ρ_m) max_b Q_m(s', b) − Q_m(s, a)]``, with the
-    pseudo-reward ``ρ_m = 1`` where ``m``'s subgoal holds in ``s'`` (then terminal). Each current
-    value is the sum of the active weights in order from 0."""
+    pseudo-reward ``ρ_m = 1`` where ``m``'s subgoal holds in ``s'`` (then terminal), over the
+    ``n`` tilings macro ``m`` reads (``bank_values``). Each current value is the sum of the
+    active weights in order from the first."""
     n_a = values_next.shape[1]
     for b in range(first, last):
+        t0, t1 = sg_i[SG_TILE_FIRST, b], sg_i[SG_TILE_LAST, b]
+        step = alpha / (t1 - t0)
         if reached[b]:
             target = 1.0
         else:
@@ -120,8 +127,8 @@ def bank_learn(w, idx, action, reached, values_next, step, gamma, first, last):
                     best = values_next[b, a]
             target = gamma * best
         current = 0.0
-        for k in range(idx.shape[0]):
+        for k in range(t0, t1):
             current += w[b, idx[k], action]
         delta = step * (target - current)
-        for k in range(idx.shape[0]):
+        for k in range(t0, t1):
             w[b, idx[k], action] += delta
