@@ -34,11 +34,10 @@ from acquire_pymunk.discovery.kmeans import (
 )
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.progress import (
-    MAX_COVER,
     Progress,
+    choose_progress,
+    progress_candidates,
     progress_entries,
-    progress_of,
-    room_cover,
 )
 from acquire_pymunk.discovery.subgoals import (
     SUBGOAL_BANDS,
@@ -302,18 +301,14 @@ class AcquireMacrosAgent(MacroQAgent):
         its band is a place the robot is seldom in (``progress.room_cover``)."""
         d, km = self.discovery, self.kmeans
         raw = km.centres / self._cweight
-        found = progress_of(
+        found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward
         )
-        if found is None:
-            return None
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
-        cover = room_cover(found, g, raw, km.counts, self._room_pos, r)
-        other = room_cover(found.reversed(), g, raw, km.counts, self._room_pos, r)
-        if cover > min(MAX_COVER, other):  # not the rarer side of its cluster: no bottleneck
-            return None
-        self._progress[g] = found
-        return found
+        best = choose_progress(found, g, raw, km.counts, self._room_pos, r, d.progress_choice)
+        if best is not None:
+            self._progress[g] = best
+        return best
 
     def _random_cluster(self, g: int) -> int:
         """The random-subgoal control's stand-in for candidate ``g``: a visited cluster drawn

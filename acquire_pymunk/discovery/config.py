@@ -46,6 +46,8 @@ ProgressEntries = Literal["heading_free", "any"]
 """The entries a ``progress`` subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
+ProgressChoice = Literal["consistent", "specific"]
+"""Which entry a ``progress`` subgoal is built on (``DiscoveryConfig.progress_choice``)."""
 Clustering = Literal["paper", "sides"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
 
@@ -105,6 +107,12 @@ class DiscoveryConfig:
     """The entries a ``progress`` subgoal may be built on: those that do not turn with the robot
     (``SensorBlock.turns``: a place, not a heading, so that the band is a place to go to), or
     ``any`` entry of the clustering vector."""
+    progress_choice: ProgressChoice = "consistent"
+    """Among the entries the trajectories progress along, the one a ``progress`` band is built
+    on: the most consistent (``consistent``), or the most specific bottleneck (``specific``: of
+    the bands that pass the bottleneck rule, the one that holds in the smallest share of the
+    room's visits; a band of the nearest door's distance holds near every doorway of the room,
+    a band of one side's door distance near one)."""
     clustering: Clustering = "paper"
     """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
     and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
@@ -124,6 +132,7 @@ class DiscoveryConfig:
         check_choice("progress_entries", self.progress_entries, ProgressEntries)
         check_choice("progress_toward", self.progress_toward, ProgressToward)
         check_choice("clustering", self.clustering, Clustering)
+        check_choice("progress_choice", self.progress_choice, ProgressChoice)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -29,7 +29,15 @@ from acquire_pymunk.task import observation_layout
 if TYPE_CHECKING:
     from acquire_pymunk.discovery.config import DiscoveryConfig
 
-__all__ = ["MAX_COVER", "Progress", "progress_entries", "progress_of", "room_cover"]
+__all__ = [
+    "MAX_COVER",
+    "Progress",
+    "choose_progress",
+    "progress_candidates",
+    "progress_entries",
+    "progress_of",
+    "room_cover",
+]
 
 MAX_COVER = 0.5
 """A band that holds in more than this share of its room's visits is no subgoal: the robot is
@@ -85,7 +93,27 @@ def progress_of(
 ) -> Progress | None:
     """The direction of progress through cluster ``g`` (see the module), or ``None`` if no entry
     has one: fewer than two trajectories pass through ``g`` with places before and after it in
-    its room, or no entry moves the same way in ``min_agreement`` of them.
+    its room, or no entry moves the same way in ``min_agreement`` of them. The most consistent
+    of :func:`progress_candidates`."""
+    found = progress_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
+                                toward, window, min_agreement)  # fmt: skip
+    return found[0] if found else None
+
+
+def progress_candidates(
+    g: int,
+    trajectories: Sequence[np.ndarray],
+    raw_centres: np.ndarray,
+    ranges: np.ndarray,
+    room_position: int,
+    eligible: np.ndarray,
+    toward: str = "next",
+    window: int = 3,
+    min_agreement: float = 0.8,
+) -> list[Progress]:
+    """Every entry along which the trajectories through ``g`` progress, the most consistent
+    first (agreement times the median change as a share of the entry's range; ties in the
+    clustering vector's order).
 
     Args:
         raw_centres: the cluster centres in the observation's units (room as its index).
@@ -115,18 +143,20 @@ def progress_of(
         if before and after:
             deltas.append(raw_centres[after].mean(axis=0) - raw_centres[before].mean(axis=0))
     if len(deltas) < 2:
-        return None
+        return []
     steps = np.array(deltas) / ranges
     signs = np.sign(steps)
     agreement = np.abs(signs.sum(axis=0)) / len(steps)
-    score = agreement * np.abs(np.median(steps, axis=0))
+    median = np.median(steps, axis=0)
+    score = agreement * np.abs(median)
     score[~eligible | (agreement < min_agreement)] = -1.0
     score[room_position] = -1.0
-    best = int(np.argmax(score))
-    if score[best] <= 0.0:
-        return None
-    direction = int(np.sign(np.median(steps[:, best])))
-    return Progress(best, direction, float(agreement[best]), float(np.median(steps[:, best])))
+    order = np.argsort(-score, kind="stable")
+    return [
+        Progress(int(e), int(np.sign(median[e])), float(agreement[e]), float(median[e]))
+        for e in order
+        if score[e] > 0.0
+    ]
 
 
 def room_cover(
@@ -148,6 +178,29 @@ def room_cover(
     inside = room & (value >= low) & (value <= high)
     total = counts[room].sum()
     return float(counts[inside].sum() / total) if total > 0 else 1.0
+
+
+def choose_progress(
+    candidates: Sequence[Progress],
+    g: int,
+    raw_centres: np.ndarray,
+    counts: np.ndarray,
+    room_position: int,
+    tolerance: float,
+    choice: str = "consistent",
+) -> Progress | None:
+    """The band a ``progress`` subgoal is built on, of ``candidates`` (most consistent first):
+    a bottleneck, the rarer side of its cluster among its room's visits and at most
+    ``MAX_COVER`` of them (:func:`room_cover`), else none. ``consistent`` looks only at the
+    first candidate; ``specific`` keeps the bottleneck of smallest cover (ties: the more
+    consistent), the one place the trajectories share that the robot is least often in."""
+    best, best_cover = None, math.inf
+    for p in candidates[:1] if choice == "consistent" else candidates:
+        cover = room_cover(p, g, raw_centres, counts, room_position, tolerance)
+        other = room_cover(p.reversed(), g, raw_centres, counts, room_position, tolerance)
+        if cover <= min(MAX_COVER, other) and cover < best_cover:
+            best, best_cover = p, cover
+    return best
 
 
 def progress_entries(

@@ -153,3 +153,28 @@ def test_side_clustering_adds_each_sides_door_distance_and_needs_the_sensors():
     for m in range(agent.n_macros):  # bands on heading-free entries only, side doors allowed
         entry = names[agent.bank.subgoals[m].value_index]
         assert entry in ("door_distance", *clustering_variables(names, "sides")[-4:])
+
+
+def test_the_most_specific_bottleneck_is_the_side_doorway_not_the_nearest():
+    # a room with doorways west and east: entry 0 is the nearest doorway's distance, entry 1
+    # the east doorway's. The trajectories pass cluster 1 and leave by the east doorway
+    # (cluster 2); the robot is most often near the west doorway (cluster 3)
+    from acquire_pymunk.discovery.progress import choose_progress, progress_candidates
+
+    c = np.zeros((5, 4))
+    c[:, 0] = [6.0, 4.0, 0.5, 0.8, 1.0]  # nearest doorway: falls on the way out, and it is
+    c[:, 1] = [6.0, 4.0, 0.5, 9.5, 1.0]  # low near the west doorway too; east: only there
+    c[4, ROOM] = 1.0  # cluster 4 is in the next room
+    trips = [np.repeat(np.array([0, 1, 2, 4]), 2) for _ in range(5)]
+    counts = np.array([20, 10, 5, 60, 5])
+    eligible = np.array([True, True, False, True])
+    found = progress_candidates(1, trips, c, RANGES, ROOM, eligible, toward="exit")
+    assert [(p.position, p.direction) for p in found] == [(0, -1), (1, -1)]  # a tie: in order
+    # by hand, the band "entry <= 4.5": entry 0 holds for clusters 1, 2, 3 (75 of 95 visits in
+    # the room), entry 1 for clusters 1 and 2 (15 of 95)
+    assert room_cover(found[0], 1, c, counts, ROOM, 0.5) == pytest.approx(75 / 95)
+    assert room_cover(found[1], 1, c, counts, ROOM, 0.5) == pytest.approx(15 / 95)
+    assert choose_progress(found, 1, c, counts, ROOM, 0.5, "consistent") is None  # no bottleneck
+    assert choose_progress(found, 1, c, counts, ROOM, 0.5, "specific") == found[1]
+    with pytest.raises(ConfigError, match="progress_choice"):
+        DiscoveryConfig(progress_choice="best")
