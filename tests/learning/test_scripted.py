@@ -77,3 +77,15 @@ def test_the_tour_runs_the_same_compiled_and_in_python(backend, monkeypatch):
     np.testing.assert_array_equal(a.rewards, b.rewards)
     np.testing.assert_array_equal(ga.position, gb.position)
     assert a.total_reward > 20  # it went round: the grid's food is in one of eight other rooms
+
+
+def test_a_touring_forager_at_rest_a_little_off_its_target_drives_instead_of_waiting():
+    """At rest with the target 0.045 rad off, no angular acceleration brings θ̇ within 0.02 of
+    the 0.0225 wanted, and the best is none: the published controller waits (and would for
+    ever); the tour's drives toward the target."""
+    from acquire_pymunk.learning.kernels.steer import steer
+
+    assert steer(0.045, 0.0, 0.0, 10.0, 0.5, 0.45, False) == 0
+    assert steer(0.045, 0.0, 0.0, 10.0, 0.5, 0.45, True) in (4, 5, 6)
+    assert steer(0.3, 0.0, 0.0, 10.0, 0.5, 0.45, True) == steer(0.3, 0.0, 0.0, 10.0, 0.5, 0.45,
+                                                                False)  # fmt: skip

@@ -18,12 +18,17 @@ ANGULAR_ACTIONS = np.array([0, 7, 8, 9, 10, 11, 12])
 
 
 @kernel
-def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
+def steer(bearing, omega, v, ahead, turn_gain, cruise_speed, drive_when_idle):
     """A proportional controller that steers to a target at egocentric ``bearing``
     (radians, positive to the left), given the turn rate ``omega`` and speed ``v``: it turns
     until the target is ahead, then accelerates to ``cruise_speed``, less when the target
     is off to the side, at most 0.1 ft/step when the wall ``ahead`` is nearer than 1.2 ft
-    (``ahead`` < 0: no sonar ahead). Returns the primitive action (the paper's order)."""
+    (``ahead`` < 0: no sonar ahead). Returns the primitive action (the paper's order).
+
+    Where no angular acceleration brings θ̇ within 0.02 of the one wanted, it turns; if the best
+    is none at all (a target 0.04–0.05 rad off, at rest), it would wait for ever: with
+    ``drive_when_idle`` it drives instead (the tour's controller; the nearest-doorway forager
+    keeps the rule it was published with)."""
     if abs(bearing) > 2.5 and omega != 0.0:  # behind: keep turning the way we already turn
         bearing = math.copysign(abs(bearing), omega)
     want_omega = min(max(turn_gain * bearing, -0.35), 0.35)
@@ -38,7 +43,7 @@ def steer(bearing, omega, v, ahead, turn_gain, cruise_speed):
     want_v = cruise_speed * math.pow(max(0.0, math.cos(bearing)), 4.0)
     if 0.0 <= ahead < 1.2:
         want_v = min(want_v, 0.1)
-    if best > 0.02 or abs(bearing) > 0.6:
+    if abs(bearing) > 0.6 or (best > 0.02 and not (drive_when_idle and k == 0)):
         return ANGULAR_ACTIONS[k]
     dv = want_v - FRICTION_KEEP * v
     if dv > 0.025:
@@ -102,7 +107,8 @@ def scripted_act(obs, idx, params, bounds, tour, pos):
         else:
             bearing = _escape(obs, idx, pos, bearing, v, omega)
     ahead = obs[idx[S_AHEAD]] if idx[S_AHEAD] >= 0 else -1.0
-    return steer(bearing, omega, v, ahead, params[0], params[1])
+    touring = tour.shape[1] > 0 and idx[S_SIDES] >= 0
+    return steer(bearing, omega, v, ahead, params[0], params[1], touring)
 
 
 @kernel(inline="always")
