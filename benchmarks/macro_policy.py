@@ -1,14 +1,16 @@
-"""How good are the learnt macro policies? The doorway macros' greedy policies from random starts.
+"""How good are the learnt macro policies? Each macro's greedy policy from random starts.
 
-    python benchmarks/macro_policy.py [--steps 300000] [--seeds 3] [--starts 200]
-        [--set macro_gamma=0.95 ...] [--workers 2]
+    python benchmarks/macro_policy.py [--scenario two_rooms] [--agent doorway] [--steps 300000]
+        [--seeds 3] [--starts 200] [--set macro_gamma=0.95 ...] [--workers 2]
 
-Trains the hand-coded doorway agent (``DoorwayMacroAgent``, the default configuration with the
-``--set`` changes) for ``--steps`` steps, then freezes it and runs each room's macro by its own
-greedy policy from ``--starts`` random poses in that room (at rest, any heading; the food in
-another room), until the doorway is reached or the macro timeout passes. The scripted forager's
-door-seeking runs from the same starts as a yardstick. Prints, per seed and room, the share of
-starts that reached the doorway and the mean steps of those that did.
+Trains an agent (a kind or an agent file, default the hand-coded ``doorway``; ``--set`` changes
+its ``LearningConfig``) for ``--steps`` steps on ``--scenario``, then freezes it and runs each
+macro whose subgoal lies in a room by its own greedy policy from ``--starts`` random poses in
+that room (at rest, any heading; the food in another room), until its subgoal holds or the
+macro timeout passes. The scripted forager's door-seeking runs from the same starts, toward the
+same subgoal, as a yardstick. Prints, per seed and macro, the share of starts that reached the
+subgoal, the mean steps of those that did, and the share that ended pressed against a wall (a
+step into a wall ends at rest where it began, so a greedy policy that takes it again stays).
 """
 
 from __future__ import annotations
@@ -21,54 +23,75 @@ from concurrent.futures import ProcessPoolExecutor
 import numpy as np
 
 import acquire_pymunk as ap
+from acquire_pymunk.experiments.agent_file import resolve_agent
 
 
-def evaluate(steps: int, seed: int, starts: int, changes: dict) -> list[str]:
-    env = ap.ForagingEnv("two_rooms", backend="analytic")
-    names, rooms = env.observation_names, env.scenario.rooms
-    config = ap.LearningConfig(**changes)
-    agent = ap.DoorwayMacroAgent(env.scenario, names, int(env.action_space.n), config)
+def _starts(env, room, rng, n: int) -> list[dict]:
+    s, margin = env.scenario, env.scenario.robot.radius + 0.2
+    poses = []
+    while len(poses) < n:
+        x = rng.uniform(room.min[0] + margin, room.max[0] - margin)
+        y = rng.uniform(room.min[1] + margin, room.max[1] - margin)
+        if s.clearance(x, y) > margin:
+            poses.append({"x": x, "y": y, "theta": rng.uniform(0.0, 2 * math.pi)})
+    return poses
+
+
+def _run(env, agent, scripted, m, pose, food, timeout, who) -> tuple[int | None, bool]:
+    """Steps to macro ``m``'s subgoal from ``pose`` (None: not within the timeout), and whether
+    it ended against a wall."""
+    obs, _ = env.reset(seed=0, options={"state": pose, "food": food})
+    for k in range(timeout + 1):
+        if agent.bank.reached(obs)[m]:
+            return k, False
+        if k == timeout:
+            break
+        if who == "macro":
+            action = int(np.argmax(agent.bank.values(agent.macro_coder.indices(obs))[m]))
+        else:
+            action = scripted.step(0.0, obs)
+        obs, *_ = env.step(action)
+    x, y = env.sim.position
+    return None, env.scenario.clearance(x, y) < env.scenario.robot.radius + 0.05
+
+
+def evaluate(scenario: str, agent_spec: str, steps: int, seed: int, starts: int,
+             changes: dict) -> list[str]:  # fmt: skip
+    import dataclasses
+
+    env = ap.ForagingEnv(scenario, backend="analytic")
+    kind = resolve_agent(agent_spec)
+    kind = dataclasses.replace(kind, learning=dataclasses.replace(kind.learning, **changes))
+    agent = kind.build(env)
     record = ap.run_agent(env, agent, steps, seed)
-    scripted = ap.ScriptedForager(names)
-    room_i, door_i = names.index("room"), names.index("door_distance")
+    agent.learning = False
+    scripted = ap.ScriptedForager(env.observation_names)
     rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(99,)))
-    margin = env.scenario.robot.radius + 0.2
+    rooms, timeout = env.scenario.rooms, kind.learning.macro_timeout
     lines = [f"seed {seed}: {record.total_reward:,.0f} food in {steps:,} steps"]
-    for m, room in enumerate(rooms):
-        other = rooms[(m + 1) % len(rooms)]
-        food = [(other.min[0] + other.max[0]) / 2, (other.min[1] + other.max[1]) / 2]
-        result = {"macro": [], "scripted": []}
-        for _ in range(starts):
-            pose = {
-                "x": rng.uniform(room.min[0] + margin, room.max[0] - margin),
-                "y": rng.uniform(room.min[1] + margin, room.max[1] - margin),
-                "theta": rng.uniform(0.0, 2 * math.pi),
-            }
-            for who, taken in result.items():
-                obs, _ = env.reset(seed=0, options={"state": pose, "food": food})
-                for k in range(config.macro_timeout + 1):
-                    if obs[room_i] == m and obs[door_i] <= config.doorway_radius:
-                        taken.append(k)
-                        break
-                    if k == config.macro_timeout:
-                        break
-                    if who == "macro":
-                        values = agent.bank.values(agent.macro_coder.indices(obs))[m]
-                        action = int(np.argmax(values))
-                    else:
-                        action = scripted.step(0.0, obs)
-                    obs, *_ = env.step(action)
-        for who, taken in result.items():
+    for m, (goal, rec) in enumerate(zip(agent.bank.subgoals, agent.macros, strict=True)):
+        r = getattr(goal, "room", -1)
+        if r < 0:
+            continue
+        other = rooms[(r + 1) % len(rooms)]
+        food = list(other.centre)
+        poses = _starts(env, rooms[r], rng, starts)
+        for who in ("macro", "scripted"):
+            ends = [_run(env, agent, scripted, m, p, food, timeout, who) for p in poses]
+            taken = [k for k, _ in ends if k is not None]
+            stuck = sum(wall for _, wall in ends)
             mean = f"{np.mean(taken):.1f}" if taken else "–"
             lines.append(
-                f"  room {room.name}, {who:8s}: reached {len(taken) / starts:.0%} of starts, "
-                f"mean steps {mean}"
+                f"  {rec.name:28s} {who:8s}: reached {len(taken) / starts:4.0%} of starts, "
+                f"mean steps {mean:>5s}, against a wall {stuck / starts:4.0%}"
             )
     return lines
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scenario", default="two_rooms")
+    parser.add_argument("--agent", default="doorway", help="an agent kind or agent file")
     parser.add_argument("--steps", type=int, default=300_000)
     parser.add_argument("--seeds", type=int, default=3)
     parser.add_argument("--starts", type=int, default=200)
@@ -85,7 +108,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.LearningConfig(**changes)  # a bad change fails here, with its name
     with ProcessPoolExecutor(args.workers) as pool:
         jobs = [
-            pool.submit(evaluate, args.steps, s, args.starts, changes) for s in range(args.seeds)
+            pool.submit(evaluate, args.scenario, args.agent, args.steps, s, args.starts, changes)
+            for s in range(args.seeds)
         ]
         for job in jobs:
             print("\n".join(job.result()))
