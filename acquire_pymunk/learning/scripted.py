@@ -133,7 +133,7 @@ class ScriptedForager:
         if self.tour is None:
             self.tour = np.zeros((2, 0), dtype=np.int64)
         self.tour = np.array(self.tour, dtype=np.int64).reshape(2, -1)
-        self.position = np.zeros(3, dtype=np.int64)
+        self.memory = np.zeros(3, dtype=np.int64)
         """The controller's memory (``kernels.steer.P_*``): where the robot is on the tour, and
         an escape from a wall under way."""
         """The entries the controller reads (``kernels.steer.S_*``)."""
@@ -158,7 +158,9 @@ class ScriptedForager:
         return out[0], out[1]
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:
-        """Nothing to seed: the controller is deterministic."""
+        """Nothing to seed (the controller is deterministic); a new run forgets the last one's
+        place on the tour and any escape under way."""
+        self.memory[:] = 0
 
     def start(self, obs: np.ndarray) -> int:
         """First action."""
@@ -180,7 +182,7 @@ class ScriptedForager:
 
     def _chunk(self, t: int, end: int, action: int, world: tuple, recorder: tuple) -> tuple:
         return run_scripted_flat(t, end, action, self.entries, self.params, self.bounds,
-                                 self.tour, self.position, *world, *recorder)  # fmt: skip
+                                 self.tour, self.memory, *world, *recorder)  # fmt: skip
 
     def loop_refill(self) -> None:
         """Nothing to refill: the controller draws no random numbers."""
@@ -191,4 +193,4 @@ class ScriptedForager:
     def _act(self, obs: np.ndarray) -> int:
         obs = checked_observation(obs, self.bounds, self.names)
         return int(scripted_act(obs, self.entries, self.params, self.bounds, self.tour,
-                                self.position))  # fmt: skip
+                                self.memory))  # fmt: skip

@@ -75,7 +75,7 @@ def test_the_tour_runs_the_same_compiled_and_in_python(backend, monkeypatch):
     (a, ga), (b, gb) = out
     np.testing.assert_array_equal(a.positions, b.positions)
     np.testing.assert_array_equal(a.rewards, b.rewards)
-    np.testing.assert_array_equal(ga.position, gb.position)
+    np.testing.assert_array_equal(ga.memory, gb.memory)
     assert a.total_reward > 20  # it went round: the grid's food is in one of eight other rooms
 
 
@@ -89,3 +89,13 @@ def test_a_touring_forager_at_rest_a_little_off_its_target_drives_instead_of_wai
     assert steer(0.045, 0.0, 0.0, 10.0, 0.5, 0.45, True) in (4, 5, 6)
     assert steer(0.3, 0.0, 0.0, 10.0, 0.5, 0.45, True) == steer(0.3, 0.0, 0.0, 10.0, 0.5, 0.45,
                                                                 False)  # fmt: skip
+
+
+def test_a_new_run_forgets_the_last_ones_tour_and_runs_the_same():
+    s = _sides(n_room_scenario(4, layout="grid"))
+    env = ap.ForagingEnv(s, backend="analytic")
+    agent = AGENT_KINDS["scripted"].build(env)
+    a = ap.run_agent(env, agent, 3_000, 4, record_positions=True)
+    assert agent.memory.any()  # somewhere on its tour
+    b = ap.run_agent(env, agent, 3_000, 4, record_positions=True)
+    np.testing.assert_array_equal(a.positions, b.positions)
