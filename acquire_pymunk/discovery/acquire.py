@@ -331,6 +331,7 @@ class AcquireMacrosAgent(MacroQAgent):
             support=proposal.support,
             visit_share=proposal.visit_share,
             room=self.room_of(proposal),
+            band=self.band_of(proposal),
         )
         return m
 
@@ -338,6 +339,13 @@ class AcquireMacrosAgent(MacroQAgent):
         """The room of a proposal's cluster, read from its centre."""
         pos = self._room_pos
         return round(float(proposal.centre[pos]) / self._cweight[pos])
+
+    def band_of(self, proposal: MacroProposal) -> list[int]:
+        """The proposal's room, and for a ``progress`` subgoal the clustering entry its band is
+        on and the direction (the ``band`` filter's key)."""
+        p = self._progress.get(proposal.cluster)
+        room = self.room_of(proposal)
+        return [room] if p is None else [room, p.position, p.direction]
 
     def _door_distance_of(self, proposal: MacroProposal) -> float:
         """The door distance of a proposal's cluster centre, in feet."""

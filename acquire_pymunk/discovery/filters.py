@@ -44,6 +44,7 @@ __all__ = [
     "MAX_COUNT",
     "AutoFilter",
     "AutoFilterConfig",
+    "BandFilter",
     "MacroFilter",
     "PaperFilter",
     "RoomFilter",
@@ -112,6 +113,21 @@ class RoomFilter(PaperFilter):
         return all(rec.extra.get("room") != room for rec in agent.macros)
 
 
+class BandFilter(PaperFilter):
+    """``band``: the paper's test, and at most one macro per room and band: a ``progress``
+    subgoal's entry and direction (a room with doorways on two sides may keep a macro for each),
+    any other subgoal one per room as with ``room``."""
+
+    name = "band"
+    description = "the paper's, and at most one macro per room and band (entry and direction)"
+
+    def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
+        if not super().accept(agent, proposal):
+            return False
+        band = agent.band_of(proposal)
+        return all(rec.extra.get("band") != band for rec in agent.macros)
+
+
 class AutoFilter(PaperFilter):
     """``auto``: the paper's test, then support above chance; later, prune failing macros."""
 
@@ -176,6 +192,7 @@ def filter_named(name: str) -> MacroFilter:
 register_filter(PaperFilter())
 register_filter(AutoFilter())
 register_filter(RoomFilter())
+register_filter(BandFilter())
 
 
 MAX_COUNT = 1_000_000_000

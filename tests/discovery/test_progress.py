@@ -178,3 +178,30 @@ def test_the_most_specific_bottleneck_is_the_side_doorway_not_the_nearest():
     assert choose_progress(found, 1, c, counts, ROOM, 0.5, "specific") == found[1]
     with pytest.raises(ConfigError, match="progress_choice"):
         DiscoveryConfig(progress_choice="best")
+
+
+@pytest.mark.parametrize(
+    "name,kept", [("band", [True, True, False]), ("room", [True, False, False])]
+)
+def test_the_band_filter_keeps_a_macro_per_room_and_band(name, kept):
+    from acquire_pymunk.discovery.subgoals import MacroProposal
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    s = n_room_scenario(4, layout="grid").replace(sensors=SensorSpec(door_sides=True))
+    names = ap.ForagingEnv(s).observation_names
+    d = DiscoveryConfig(subgoal="progress", clustering="sides", filter=name,
+                        candidate_order="support")  # fmt: skip
+    agent = AcquireMacrosAgent(s, names, 13, discovery=d)
+    east, north = 8, 9  # door_east_distance, door_north_distance in the clustering vector
+    out = []
+    for k, (entry, way) in enumerate([(east, -1), (north, -1), (east, -1)]):
+        vector = np.zeros(12)
+        vector[0] = 10.0 * k  # three clusters of room A, far apart
+        g = agent.kmeans.observe(vector)
+        agent._progress[g] = Progress(entry, way, 1.0, -0.1)
+        proposal = MacroProposal(g, agent.kmeans.centres[g].copy(), 1.0, 0.01, 0)
+        out.append(agent.filter_macro(proposal))
+        if out[-1]:
+            agent.create_new_macro(proposal)
+    assert out == kept
+    assert [m.extra["band"] for m in agent.macros][:1] == [[0, east, -1]]
