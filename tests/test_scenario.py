@@ -159,6 +159,7 @@ BAD_CASES = [
     ("negative-radius", [("robot.radius", -0.5)], "robot.radius", "positive"),
     ("zero-door-width", [("doors.0.width", 0.0)], "doors[0].width", "positive"),
     ("zero-sonar-range", [("sensors.sonar_range", 0.0)], "sensors.sonar_range", "positive"),
+    ("door-sides-not-bool", [("sensors.door_sides", "yes")], "sensors.door_sides", "true or false"),
     ("overlapping-rooms", [("rooms.1.min", [9.0, 0.0])], "rooms[1]", "overlaps room 'A'"),
     ("door-off-wall", [("doors.0.center", [9.0, 5.0])], "doors[0].center", "not on the wall"),
     ("door-past-wall-end", [("doors.0.center", [10.0, 12.0])], "doors[0].center", "not on"),
