@@ -7,8 +7,10 @@ food's respawn), :func:`sense` (every observation entry but the sonars) and, aro
 from compiled code) and casts the sonars after. A simulator that cannot run compiled (the NumPy
 reference, Pymunk's wrapper path) moves and casts in Python, between the same two rules.
 
-The arithmetic is the Python task's, operation for operation: :func:`hypot` is CPython's
-``math.hypot`` (lossless squaring, one correction; numba's would call the C library's) and
+The arithmetic is the Python task's, operation for operation: :func:`hypot` is CPython 3.12's
+``math.hypot`` (lossless squaring, one correction; numba's would call the C library's; Python
+3.11's ``math.hypot`` follows an older rule that can differ in the last bit, so the task's
+distances are the same on every interpreter, and 3.12's on 3.11 too) and
 :func:`remainder` is ``math.remainder``, so that results stay bit-identical (a test compares them).
 """
 
@@ -112,8 +114,8 @@ def _two_product(x, y):
 
 @kernel
 def hypot(x, y):
-    """``math.hypot(x, y)``, bit for bit: CPython's scaled, losslessly squared sum with one
-    differential correction."""
+    """``math.hypot(x, y)`` of CPython 3.12 and later, bit for bit: the scaled, losslessly
+    squared sum with one differential correction (3.11's can differ in the last bit)."""
     ax, ay = abs(x), abs(y)
     big = max(ax, ay)
     if math.isinf(ax) or math.isinf(ay):

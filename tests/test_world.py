@@ -1,10 +1,11 @@
-"""The compiled world step (``_world``): CPython's arithmetic bit for bit, the same task whoever moves
+"""The compiled world step (``_world``): CPython's arithmetic bit for bit (hypot: 3.12's), the same task whoever moves
 the robot, and the food's draws as NumPy's ``Generator`` makes them."""
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -22,10 +23,58 @@ from acquire_pymunk.task import ForagingTask
 finite = st.floats(allow_nan=False, allow_infinity=False)
 
 
+def _hypot_312(x: float, y: float) -> float:
+    """CPython 3.12's ``math.hypot`` of two finite numbers, in Python (``dl_mul``'s fma as
+    Dekker's exact product; 3.10 and 3.11 use an older rule that can differ in the last bit)."""
+
+    def two_product(a, b):
+        z, c = a * b, 134217729.0
+        t = c * a
+        ah = t - (t - a)
+        al = a - ah
+        t = c * b
+        bh = t - (t - b)
+        bl = b - bh
+        return z, ah * bh - z + ah * bl + al * bh + al * bl
+
+    big = max(abs(x), abs(y))
+    if big == 0.0:
+        return big
+    _, e = math.frexp(big)
+    if e < -1023:
+        tiny = 2.2250738585072014e-308
+        return tiny * _hypot_312(x / tiny, y / tiny)
+    scale = math.ldexp(1.0, -e)
+    csum, frac1, frac2 = 1.0, 0.0, 0.0
+    for v in (abs(x), abs(y)):
+        hi, lo = two_product(v * scale, v * scale)
+        s = csum + hi
+        frac2 += (csum - s) + hi
+        csum = s
+        frac1 += lo
+    h = math.sqrt(csum - 1.0 + (frac1 + frac2))
+    hi, lo = two_product(-h, h)
+    s = csum + hi
+    frac2 += (csum - s) + hi
+    csum = s
+    frac1 += lo
+    h += (csum - 1.0 + (frac1 + frac2)) / (2.0 * h)
+    return h / scale
+
+
 @given(finite, finite)
 @settings(max_examples=2000, deadline=None)
-def test_hypot_is_cpythons(x, y):
-    assert _world.hypot(x, y) == math.hypot(x, y)
+def test_hypot_is_cpython_312s(x, y):
+    """The compiled hypot is CPython 3.12's (and later's) ``math.hypot``, on every Python: the
+    task's distances do not depend on the interpreter."""
+    expected = math.hypot(x, y) if sys.version_info >= (3, 12) else _hypot_312(x, y)
+    assert _world.hypot(x, y) == expected
+
+
+def test_python_311s_hypot_differs_in_the_last_bit_where_it_rounds_otherwise():
+    assert _world.hypot(0.18, 0.075) == _hypot_312(0.18, 0.075) == 0.19499999999999998
+    if sys.version_info < (3, 12):
+        assert math.hypot(0.18, 0.075) == 0.195
 
 
 def test_hypot_is_cpythons_where_the_task_uses_it():
