@@ -222,12 +222,7 @@ def sense(world):
     s = world.state
     x, y, theta, v, omega = s[0], s[1], s[2], s[3], s[4]
     room = wi[W_ROOM]
-    best, bx, by = math.inf, 0.0, 0.0  # the nearest doorway of the robot's room
-    for j in range(world.room_doors[room], world.room_doors[room + 1]):
-        cx, cy = world.doors[j, 0], world.doors[j, 1]
-        d = hypot(cx - x, cy - y)
-        if d < best:
-            best, bx, by = d, cx, cy
+    best, bx, by = _nearest_door(world, room, -1, x, y)  # the nearest doorway of the room
     i = wi[W_I_DOOR]
     obs[i] = best
     obs[i + 1] = wrap_bearing(math.atan2(by - y, bx - x) - theta) if best > 0.0 else 0.0
@@ -255,19 +250,27 @@ def sense(world):
 
 
 @kernel(inline="always")
+def _nearest_door(world, room, side, x, y):
+    """The nearest doorway of ``room`` on ``side`` (-1: on any): its distance (inf for none) and
+    centre."""
+    best, bx, by = math.inf, 0.0, 0.0
+    for j in range(world.room_doors[room], world.room_doors[room + 1]):
+        if side >= 0 and world.doors[j, 2] != side:
+            continue
+        cx, cy = world.doors[j, 0], world.doors[j, 1]
+        d = hypot(cx - x, cy - y)
+        if d < best:
+            best, bx, by = d, cx, cy
+    return best, bx, by
+
+
+@kernel(inline="always")
 def _sense_sides(world, i, x, y, theta):
     """Per side of the robot's room, the nearest doorway on it: distance and bearing (the
     world's diagonal and 0 for a side without one)."""
     obs, room = world.obs, world.ints[W_ROOM]
     for k in range(N_SIDES):
-        best, bx, by = math.inf, 0.0, 0.0
-        for j in range(world.room_doors[room], world.room_doors[room + 1]):
-            if world.doors[j, 2] != k:
-                continue
-            cx, cy = world.doors[j, 0], world.doors[j, 1]
-            d = hypot(cx - x, cy - y)
-            if d < best:
-                best, bx, by = d, cx, cy
+        best, bx, by = _nearest_door(world, room, k, x, y)
         if best == math.inf:
             obs[i + 2 * k], obs[i + 2 * k + 1] = world.floats[V_DIAGONAL], 0.0
         else:

@@ -37,7 +37,7 @@ from acquire_pymunk.backends import Simulator, start_state
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.scenario import DOOR_SIDES, RespawnRule, Scenario
+from acquire_pymunk.scenario import DOOR_SIDES, SIDE_NAMES, RespawnRule, Scenario
 
 __all__ = [
     "N_FOOD_SLICES",
@@ -125,7 +125,7 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
     sides = () if not sn.door_sides else (
         SensorBlock(
             "door_sides",
-            tuple(f"door_{side}_{q}" for side in DOOR_SIDES for q in ("distance", "bearing")),
+            SIDE_NAMES,
             (0.0, -pi) * len(DOOR_SIDES),
             (diagonal, pi) * len(DOOR_SIDES),
             turns=(False, True) * len(DOOR_SIDES),

@@ -22,7 +22,7 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import clusters as K
-from acquire_pymunk.scenario import DOOR_SIDES
+from acquire_pymunk.scenario import SIDE_NAMES, needs_side_sensors
 
 __all__ = ["AdaptiveKMeans", "clustering_variables", "clustering_vector_indices"]
 
@@ -32,7 +32,7 @@ DEFAULT_CLUSTERING = (
 )  # fmt: skip
 
 
-SIDE_DISTANCES = tuple(f"door_{side}_distance" for side in DOOR_SIDES)
+SIDE_DISTANCES = SIDE_NAMES[::2]
 """The side sensors' distances (``SensorSpec.door_sides``), which ``sides`` clustering adds."""
 
 
@@ -42,9 +42,7 @@ def clustering_variables(names: tuple[str, ...], kind: str = "paper") -> tuple[s
     variables = tuple(n for n in names if n.startswith("sonar_")) + DEFAULT_CLUSTERING[5:]
     if kind == "sides":
         if not set(SIDE_DISTANCES) <= set(names):
-            raise ConfigError(
-                "clustering", kind, "needs a robot with side sensors (sensors.door_sides = true)"
-            )
+            raise needs_side_sensors("clustering", kind)
         variables += SIDE_DISTANCES
     return variables
 

@@ -21,7 +21,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.macros import macro_status, subgoal_status
 from acquire_pymunk.learning.kernels.values import bank_values
-from acquire_pymunk.scenario import DOOR_SIDES
+from acquire_pymunk.scenario import DOOR_SIDES, SIDE_NAMES, needs_side_sensors
 
 if TYPE_CHECKING:
     from acquire_pymunk.scenario import Scenario
@@ -406,21 +406,16 @@ def doorway_subgoals(
     in the room or (``outside``) from the other rooms; with ``macros = "sides"``, one per
     doorway of each room, "reach the doorway on this side" (side sensors needed)."""
     check_choice("doorway_macros", macros, DoorwayMacros)
-    if macros == "room":
-        return [
-            DoorwaySubgoal(room=r, radius=radius, room_index=names.index("room"),
-                           door_distance_index=names.index("door_distance"),
-                           name=f"doorway-{room.name}", initiation=initiation)
-            for r, room in enumerate(scenario.rooms)
-        ]  # fmt: skip
-    if "door_east_distance" not in names:
-        raise ConfigError(
-            "doorway_macros", macros, "needs a robot with side sensors (sensors.door_sides = true)"
-        )
+    if macros == "sides" and SIDE_NAMES[0] not in names:
+        raise needs_side_sensors("doorway_macros", macros)
+    targets = [  # (room, the distance entry, the macro's name)
+        (r, "door_distance", f"doorway-{room.name}") if macros == "room" else
+        (r, SIDE_NAMES[2 * side], f"doorway-{room.name}-{DOOR_SIDES[side]}")
+        for r, room in enumerate(scenario.rooms)
+        for side in (sorted(set(scenario.room_door_sides[r])) if macros == "sides" else [0])
+    ]  # fmt: skip
     return [
         DoorwaySubgoal(room=r, radius=radius, room_index=names.index("room"),
-                       door_distance_index=names.index(f"door_{DOOR_SIDES[side]}_distance"),
-                       name=f"doorway-{room.name}-{DOOR_SIDES[side]}", initiation=initiation)
-        for r, room in enumerate(scenario.rooms)
-        for side in sorted(set(scenario.room_door_sides[r]))
+                       door_distance_index=names.index(entry), name=name, initiation=initiation)
+        for r, entry, name in targets
     ]  # fmt: skip

@@ -15,10 +15,7 @@ from acquire_pymunk.learning.kernels.loop import run_scripted_flat
 from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.options import MacroRecord
 from acquire_pymunk.learning.tiles import FORWARD_ARC_DEG
-from acquire_pymunk.scenario import Scenario
-
-SIDE_ENTRY = "door_east_distance"
-"""The first entry of the side sensors (``task``'s table)."""
+from acquire_pymunk.scenario import SIDE_NAMES, Scenario
 
 __all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager", "room_tour"]
 
@@ -41,7 +38,6 @@ def room_tour(scenario: Scenario, start: int | None = None) -> np.ndarray:
     >>> room_tour(load_scenario("three_rooms")).tolist()
     [[0, 1, 2, 1], [0, 0, 2, 2]]
     """
-    n = scenario.n_rooms
     if start is None:
         start = scenario.room_at(*scenario.robot.start)
     exits: dict[tuple[int, int], int] = {}
@@ -53,9 +49,9 @@ def room_tour(scenario: Scenario, start: int | None = None) -> np.ndarray:
             exits.setdefault((r, b if a == r else a), side)
     walk, seen = [start], {start}
     while True:
-        path = _nearest(walk[-1], exits, n, lambda r: r not in seen) if len(seen) < n else None
+        path = _nearest(walk[-1], exits, lambda r: r not in seen)
         if path is None:  # everything reachable is seen: back to the start
-            path = _nearest(walk[-1], exits, n, lambda r: r == start) if walk[-1] != start else []
+            path = _nearest(walk[-1], exits, lambda r: r == start) if walk[-1] != start else []
             walk.extend(path)
             break
         walk.extend(path)
@@ -65,7 +61,7 @@ def room_tour(scenario: Scenario, start: int | None = None) -> np.ndarray:
     return np.array([rooms, sides], dtype=np.int64)
 
 
-def _nearest(room: int, exits: dict, n: int, wanted: Callable[[int], bool]) -> list[int] | None:
+def _nearest(room: int, exits: dict, wanted: Callable[[int], bool]) -> list[int] | None:
     """The rooms after ``room`` on a shortest way (breadth first, lowest index first) to the
     nearest room that is ``wanted``; None if none can be reached."""
     back, frontier = {room: room}, [room]
@@ -122,7 +118,7 @@ class ScriptedForager:
     def __post_init__(self) -> None:
         n = self.names
         ahead = self.ahead_sonar or ("sonar_0" if "sonar_0" in n else None)
-        sides = n.index(SIDE_ENTRY) if SIDE_ENTRY in n else -1
+        sides = n.index(SIDE_NAMES[0]) if SIDE_NAMES[0] in n else -1
         self.entries = np.array(
             [n.index(k) for k in ("food_visible", "food_bearing", "door_bearing", "speed",
                                   "angular_velocity", "food_eaten_in_room")]
@@ -130,13 +126,13 @@ class ScriptedForager:
                *self._flank(n)],
             dtype=np.int64,
         )  # fmt: skip
+        """The entries the controller reads (``kernels.steer.S_*``)."""
         if self.tour is None:
             self.tour = np.zeros((2, 0), dtype=np.int64)
         self.tour = np.array(self.tour, dtype=np.int64).reshape(2, -1)
         self.memory = np.zeros(3, dtype=np.int64)
         """The controller's memory (``kernels.steer.P_*``): where the robot is on the tour, and
         an escape from a wall under way."""
-        """The entries the controller reads (``kernels.steer.S_*``)."""
         self.params = np.array([self.turn_gain, self.cruise_speed], dtype=np.float64)
         if self.bounds is None:
             big = np.finfo(np.float64).max

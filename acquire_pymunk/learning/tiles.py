@@ -29,7 +29,7 @@ import numpy as np
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records
 from acquire_pymunk.learning.kernels.tiles import tile_indices
-from acquire_pymunk.scenario import DOOR_SIDES, SensorSpec
+from acquire_pymunk.scenario import DOOR_SIDES, SIDE_NAMES, SensorSpec, needs_side_sensors
 
 __all__ = [
     "FORWARD_ARC_DEG",
@@ -360,9 +360,7 @@ def macro_features(
     if kind not in MACRO_FEATURES:
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
     if kind == "sides" and not sensors.door_sides:
-        raise ConfigError(
-            "macro_features", kind, "needs a robot with side sensors (sensors.door_sides = true)"
-        )
+        raise needs_side_sensors("macro_features", kind)
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
@@ -377,14 +375,14 @@ def macro_features(
         tilings = (joint, *(
             TilingSpec(
                 f"door_{side}",
-                ("room", f"door_{side}_distance", f"door_{side}_bearing", *door_vars[3:], *ahead),
+                ("room", *SIDE_NAMES[2 * k : 2 * k + 2], *door_vars[3:], *ahead),
                 joint.resolutions,
                 20_000,
             )
-            for side in DOOR_SIDES
+            for k, side in enumerate(DOOR_SIDES)
         ))  # fmt: skip
-        ranges |= {f"door_{side}_distance": (0.0, 10.0) for side in DOOR_SIDES}
-        ranges |= {f"door_{side}_bearing": (-math.pi, math.pi) for side in DOOR_SIDES}
+        ranges |= {n: (0.0, 10.0) for n in SIDE_NAMES[::2]}
+        ranges |= {n: (-math.pi, math.pi) for n in SIDE_NAMES[1::2]}
         return FeatureSpec(tilings, ranges, {"room": n_rooms}, by_entry=True)
     else:
         tilings = (

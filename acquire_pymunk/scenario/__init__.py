@@ -26,6 +26,7 @@ from acquire_pymunk.scenario.parts import (
     MAX_LENGTH,
     MAX_ROOMS,
     MAX_SONARS,
+    SIDE_NAMES,
     Door,
     DoorOpening,
     FoodSpec,
@@ -35,6 +36,7 @@ from acquire_pymunk.scenario.parts import (
     RobotSpec,
     Room,
     SensorSpec,
+    needs_side_sensors,
 )
 
 __all__ = [
@@ -43,6 +45,7 @@ __all__ = [
     "MAX_LENGTH",
     "MAX_ROOMS",
     "MAX_SONARS",
+    "SIDE_NAMES",
     "Door",
     "DoorOpening",
     "FoodSpec",
@@ -57,6 +60,7 @@ __all__ = [
     "bundled_scenarios",
     "load_scenario",
     "n_room_scenario",
+    "needs_side_sensors",
     "scenario_from_dict",
     "scenario_to_toml",
 ]

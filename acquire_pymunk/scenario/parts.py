@@ -20,6 +20,7 @@ __all__ = [
     "MAX_LENGTH",
     "MAX_ROOMS",
     "MAX_SONARS",
+    "SIDE_NAMES",
     "Door",
     "DoorOpening",
     "FoodSpec",
@@ -29,6 +30,7 @@ __all__ = [
     "RobotSpec",
     "Room",
     "SensorSpec",
+    "needs_side_sensors",
 ]
 
 Point = tuple[float, float]
@@ -56,6 +58,14 @@ MAX_ROOMS = 256
 
 DOOR_SIDES = ("east", "north", "west", "south")
 """The sides of a room, in the order the side sensors report them (``SensorSpec.door_sides``)."""
+SIDE_NAMES = tuple(f"door_{side}_{q}" for side in DOOR_SIDES for q in ("distance", "bearing"))
+"""The side sensors' observation entries: per side, distance then bearing."""
+
+
+def needs_side_sensors(field: str, value: object) -> ConfigError:
+    """The error for an option that needs the side sensors on a robot without them."""
+    return ConfigError(field, value, "needs a robot with side sensors (sensors.door_sides = true)")
+
 
 MAX_SONARS = 64
 """Sonars on the robot (each is a ray cast per step and a learning feature)."""

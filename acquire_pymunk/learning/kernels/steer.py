@@ -71,7 +71,7 @@ def tour_bearing(obs, idx, tour, pos):
 
     ``tour`` is ``(2, L)``: a closed walk of rooms, and the side (``_world.N_SIDES``) by which the
     walk leaves each; ``pos[P_TOUR]``, where the robot is on it. A robot found in another room than
-    ``tour[0, pos[0]]`` (it went through a door) moves on to that room's next place on the walk."""
+    ``tour[0, pos[P_TOUR]]`` (it went through a door) moves on to that room's next place on the walk."""
     n = tour.shape[1]
     if n == 0 or idx[S_SIDES] < 0:
         return math.nan
