@@ -53,6 +53,7 @@ from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
 from acquire_pymunk.scenario import Scenario
+from acquire_pymunk.task import observation_bounds
 
 __all__ = ["AcquireMacrosAgent"]
 
@@ -135,6 +136,7 @@ class AcquireMacrosAgent(MacroQAgent):
         self._banned: set[int] = set()
         self._ranges, self._eligible = progress_entries(scenario, names, self._cidx, d)
         self._progress: dict[int, Progress] = {}
+        self._highs = observation_bounds(scenario)[1]  # a ``sensed`` band's "sees nothing"
         super().__init__(
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
             macro_capacity=d.max_macros,
@@ -302,10 +304,14 @@ class AcquireMacrosAgent(MacroQAgent):
         d, km = self.discovery, self.kmeans
         raw = km.centres / self._cweight
         found = progress_candidates(
-            g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward
-        )
+            g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
+            converge=d.progress_spread == "converge",
+        )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
-        best = choose_progress(found, g, raw, km.counts, self._room_pos, r, d.progress_choice)
+        sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None
+        best = choose_progress(
+            found, g, raw, km.counts, self._room_pos, r, d.progress_choice, sensed
+        )
         if best is not None:
             self._progress[g] = best
         return best
@@ -344,7 +350,7 @@ class AcquireMacrosAgent(MacroQAgent):
         """The proposal's room, and for a ``progress`` subgoal the clustering entry its band is
         on and the direction (the ``band`` filter's key)."""
         p = self._progress.get(proposal.cluster)
-        room = self.room_of(proposal)
+        room = self.room_of(proposal) if self.discovery.subgoal_rooms == "own" else -1
         return [room] if p is None else [room, p.position, p.direction]
 
     def _door_distance_of(self, proposal: MacroProposal) -> float:
@@ -371,10 +377,11 @@ class AcquireMacrosAgent(MacroQAgent):
         if kind == "progress":
             p = self._progress[g]
             low, high = p.band(float(proposal.centre[p.position]) / self._cweight[p.position], r)
-            entry = int(self._cidx[p.position])
+            entry, own = int(self._cidx[p.position]), d.subgoal_rooms == "own"
             return BandSubgoal(
-                f"progress-{self.names[entry]}-{p.way}-{g}", entry, low, high, room_index=room_index,
-                room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
+                f"progress-{self.names[entry]}-{p.way}-{g}", entry, low, high,
+                room_index=room_index if own else -1, room=self.room_of(proposal) if own else -1,
+                initiation=d.subgoal_initiation, cluster=g, sensed=float(self._highs[entry]),
             )  # fmt: skip
         low, high = SUBGOAL_BANDS[kind].band(
             self._door_distance_of(proposal), r, self.config.doorway_radius
@@ -382,6 +389,7 @@ class AcquireMacrosAgent(MacroQAgent):
         return BandSubgoal(
             f"{kind}-{g}", door_index, low, high, room_index=room_index,
             room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
+            sensed=float(self._highs[door_index]),
         )  # fmt: skip
 
     def _prune(self) -> bool:

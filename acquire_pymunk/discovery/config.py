@@ -50,6 +50,10 @@ ProgressChoice = Literal["consistent", "specific"]
 """Which entry a ``progress`` subgoal is built on (``DiscoveryConfig.progress_choice``)."""
 Clustering = Literal["paper", "sides"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
+ProgressSpread = Literal["any", "converge"]
+"""Which entries of agreeing direction a ``progress`` band may be on (``progress_spread``)."""
+SubgoalRooms = Literal["own", "any"]
+"""Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
 
 
 @dataclass(frozen=True)
@@ -122,6 +126,17 @@ class DiscoveryConfig:
     """What a ``progress`` direction points to: the places a trajectory visits just after the
     cluster (``next``), or the last place in the cluster's room before the trajectory leaves it
     (``exit``; a trajectory that ends in the room says nothing)."""
+    progress_spread: ProgressSpread = "any"
+    """Of the entries the trajectories progress along, those a ``progress`` band may be built
+    on: any (``any``), or only those on which the trajectories meet (``converge``: their values
+    after the cluster spread less across trajectories than before it; the distance to the
+    doorway they leave by falls to one value, the distance from the one they came in by rises
+    to wherever each leaves)."""
+    subgoal_rooms: SubgoalRooms = "own"
+    """Where a ``progress`` band holds: in its cluster's room (``own``), or in every room
+    (``any``: one macro, and one policy, for the like place of every room, such as "near the
+    doorway on this side"; its initiation is ``anywhere`` or ``sensed``, and the ``band``
+    filter keeps one macro per entry and direction)."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -134,6 +149,17 @@ class DiscoveryConfig:
         check_choice("clustering", self.clustering, Clustering)
         check_choice("progress_choice", self.progress_choice, ProgressChoice)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
+        check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
+        check_choice("progress_spread", self.progress_spread, ProgressSpread)
+        if self.subgoal_rooms == "any" and self.subgoal != "progress":
+            raise ConfigError(
+                "subgoal_rooms", "any", f"needs subgoal = 'progress', not {self.subgoal!r}"
+            )
+        if self.subgoal_rooms == "any" and self.subgoal_initiation in ("room", "outside"):
+            raise ConfigError(
+                "subgoal_initiation", self.subgoal_initiation,
+                "needs a room: with subgoal_rooms = 'any', use 'anywhere' or 'sensed'",
+            )  # fmt: skip
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)
         check_integer("k", self.k, 1, MAX_TRAJECTORIES)

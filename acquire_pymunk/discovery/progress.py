@@ -110,6 +110,7 @@ def progress_candidates(
     toward: str = "next",
     window: int = 3,
     min_agreement: float = 0.8,
+    converge: bool = False,
 ) -> list[Progress]:
     """Every entry along which the trajectories through ``g`` progress, the most consistent
     first (agreement times the median change as a share of the entry's range; ties in the
@@ -121,9 +122,13 @@ def progress_candidates(
         room_position: where the room is in the clustering vector.
         eligible: the entries a subgoal may be built on.
         window: places before and after ``g`` compared.
+        converge: keep only the entries on which the trajectories meet: their values after
+            ``g`` spread less (standard deviation across trajectories) than before it. On the
+            way to a doorway its distance falls to one value whatever the start; away from a
+            doorway it rises to wherever each trajectory leaves (``progress_spread``).
     """
     room = raw_centres[g, room_position]
-    deltas = []
+    deltas, befores, afters = [], [], []
     for trajectory in trajectories:
         places = _distinct(np.asarray(trajectory))
         hits = np.flatnonzero(places == g)
@@ -141,7 +146,9 @@ def progress_candidates(
                 c for c in places[i + 1 : i + 1 + window] if raw_centres[c, room_position] == room
             ]
         if before and after:
-            deltas.append(raw_centres[after].mean(axis=0) - raw_centres[before].mean(axis=0))
+            befores.append(raw_centres[before].mean(axis=0))
+            afters.append(raw_centres[after].mean(axis=0))
+            deltas.append(afters[-1] - befores[-1])
     if len(deltas) < 2:
         return []
     steps = np.array(deltas) / ranges
@@ -150,6 +157,8 @@ def progress_candidates(
     median = np.median(steps, axis=0)
     score = agreement * np.abs(median)
     score[~eligible | (agreement < min_agreement)] = -1.0
+    if converge:
+        score[np.std(afters, axis=0) >= np.std(befores, axis=0)] = -1.0
     score[room_position] = -1.0
     order = np.argsort(-score, kind="stable")
     return [
@@ -166,15 +175,21 @@ def room_cover(
     counts: np.ndarray,
     room_position: int,
     tolerance: float,
+    sensed: float | None = None,
 ) -> float:
     """The share of the visits to ``g``'s room whose cluster lies in ``g``'s band: a subgoal is a
     place the robot is seldom in (a bottleneck), so a band that most visits already satisfy is
-    none (``MAX_COVER``)."""
+    none (``MAX_COVER``). For a band of every room (``DiscoveryConfig.subgoal_rooms = "any"``),
+    ``sensed`` is its entry's "sees nothing" reading, and the share is of the visits to every
+    room where the entry reads below it (where the band's macro may start)."""
     n = len(counts)
     centres, counts = raw_centres[:n], np.asarray(counts, dtype=float)
-    room = centres[:, room_position] == centres[g, room_position]
-    low, high = progress.band(float(centres[g, progress.position]), tolerance)
     value = centres[:, progress.position]
+    if sensed is None:
+        room = centres[:, room_position] == centres[g, room_position]
+    else:
+        room = value < sensed
+    low, high = progress.band(float(centres[g, progress.position]), tolerance)
     inside = room & (value >= low) & (value <= high)
     total = counts[room].sum()
     return float(counts[inside].sum() / total) if total > 0 else 1.0
@@ -188,16 +203,19 @@ def choose_progress(
     room_position: int,
     tolerance: float,
     choice: str = "consistent",
+    sensed: np.ndarray | None = None,
 ) -> Progress | None:
     """The band a ``progress`` subgoal is built on, of ``candidates`` (most consistent first):
     a bottleneck, the rarer side of its cluster among its room's visits and at most
     ``MAX_COVER`` of them (:func:`room_cover`), else none. ``consistent`` looks only at the
     first candidate; ``specific`` keeps the bottleneck of smallest cover (ties: the more
-    consistent), the one place the trajectories share that the robot is least often in."""
+    consistent), the one place the trajectories share that the robot is least often in.
+    ``sensed`` (per clustering entry), for bands of every room: see :func:`room_cover`."""
     best, best_cover = None, math.inf
     for p in candidates[:1] if choice == "consistent" else candidates:
-        cover = room_cover(p, g, raw_centres, counts, room_position, tolerance)
-        other = room_cover(p.reversed(), g, raw_centres, counts, room_position, tolerance)
+        at = None if sensed is None else float(sensed[p.position])
+        cover = room_cover(p, g, raw_centres, counts, room_position, tolerance, at)
+        other = room_cover(p.reversed(), g, raw_centres, counts, room_position, tolerance, at)
         if cover <= min(MAX_COVER, other) and cover < best_cover:
             best, best_cover = p, cover
     return best

@@ -39,7 +39,7 @@ __all__ = [
 
 Initiation = R.Initiation
 """Where a band macro may start (``BandSubgoal.initiation``)."""
-DoorwayMacros = Literal["room", "sides"]
+DoorwayMacros = Literal["room", "sides", "sides_shared"]
 """Which hand-coded doorway macros there are (``LearningConfig.doorway_macros``)."""
 DoorwayInitiation = Literal["room", "outside"]
 """Where a hand-coded doorway macro may start (``DoorwaySubgoal.initiation``)."""
@@ -62,10 +62,14 @@ class SubgoalCode(NamedTuple):
     """Position in the observation of the entry the band bounds."""
     initiation: int = 0
     """Where the macro may start: ``records.INIT_ANYWHERE`` (wherever its subgoal does not
-    hold), ``INIT_ROOM`` (only inside ``room``) or ``INIT_OUTSIDE`` (only outside it)."""
+    hold), ``INIT_ROOM`` (only inside ``room``), ``INIT_OUTSIDE`` (only outside it) or
+    ``INIT_SENSED`` (only where ``obs[value_index] < sensed``)."""
     low: float = 0.0
     high: float = 0.0
     """The band: ``low ≤ obs[value_index] ≤ high`` (empty when ``low > high``: never reached)."""
+    sensed: float = math.inf
+    """For ``INIT_SENSED``: the reading of the entry's sensor where it sees nothing (its
+    declared upper bound)."""
 
 
 @runtime_checkable
@@ -119,13 +123,17 @@ class BandSubgoal(_Compiled):
     room: int = -1
     initiation: Initiation = "anywhere"
     """Where the macro may start: wherever the band does not hold, only inside ``room`` or
-    only outside it (these two need a room)."""
+    only outside it (these two need a room), or (``sensed``) only where the entry reads below
+    :attr:`sensed`."""
     cluster: int = -1
     """The cluster the subgoal was derived from (-1: none), kept for the records."""
+    sensed: float = math.inf
+    """With ``initiation = "sensed"``: the entry's reading where its sensor sees nothing (its
+    declared upper bound; e.g. the side sensors' reading for a side without a doorway)."""
 
     def __post_init__(self) -> None:
         R.switch_code("initiation", self.initiation, Initiation)
-        if self.initiation != "anywhere" and self.room_index < 0:
+        if self.initiation in ("room", "outside") and self.room_index < 0:
             raise ConfigError("initiation", self.initiation, "needs a room (room_index >= 0)")
 
     def code(self) -> SubgoalCode:
@@ -133,7 +141,7 @@ class BandSubgoal(_Compiled):
         return SubgoalCode(
             R.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
             R.switch_code("initiation", self.initiation, Initiation), float(self.low),
-            float(self.high),
+            float(self.high), float(self.sensed),
         )  # fmt: skip
 
 
@@ -182,13 +190,13 @@ def _write(
     sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode, tilings: tuple[int, int]
 ) -> None:
     sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation, *tilings)
-    sg_f[:, m] = (c.low, c.high)
+    sg_f[:, m] = (c.low, c.high, c.sensed)
 
 
 def _check_code(c: SubgoalCode) -> None:
     if c.kind not in (R.KIND_CLUSTER, R.KIND_BAND):
         raise ConfigError("subgoal kind", c.kind, f"must be one of {list(get_args(R.SubgoalKind))}")
-    if c.initiation not in (R.INIT_ANYWHERE, R.INIT_ROOM, R.INIT_OUTSIDE):
+    if c.initiation not in (R.INIT_ANYWHERE, R.INIT_ROOM, R.INIT_OUTSIDE, R.INIT_SENSED):
         raise ConfigError("subgoal initiation", c.initiation, f"must be one of {list(INITIATIONS)}")
 
 
@@ -404,10 +412,14 @@ def doorway_subgoals(
 ) -> list[Subgoal]:
     """One "reach the doorway of this room" subgoal per room (the hand-coded macros), started
     in the room or (``outside``) from the other rooms; with ``macros = "sides"``, one per
-    doorway of each room, "reach the doorway on this side" (side sensors needed)."""
+    doorway of each room, "reach the doorway on this side" (side sensors needed); with
+    ``sides_shared``, one per side for every room, "reach the doorway on this side of the room
+    I am in", which may start where the room has one (``initiation`` does not apply)."""
     check_choice("doorway_macros", macros, DoorwayMacros)
-    if macros == "sides" and SIDE_NAMES[0] not in names:
+    if macros != "room" and SIDE_NAMES[0] not in names:
         raise needs_side_sensors("doorway_macros", macros)
+    if macros == "sides_shared":
+        return _shared_side_subgoals(scenario, names, radius)
     targets = [  # (room, the distance entry, the macro's name)
         (r, "door_distance", f"doorway-{room.name}") if macros == "room" else
         (r, SIDE_NAMES[2 * side], f"doorway-{room.name}-{DOOR_SIDES[side]}")
@@ -418,4 +430,17 @@ def doorway_subgoals(
         DoorwaySubgoal(room=r, radius=radius, room_index=names.index("room"),
                        door_distance_index=names.index(entry), name=name, initiation=initiation)
         for r, entry, name in targets
+    ]  # fmt: skip
+
+
+def _shared_side_subgoals(
+    scenario: Scenario, names: tuple[str, ...], radius: float
+) -> list[Subgoal]:
+    """Per side that some room has a doorway on: ``side distance ≤ radius`` in any room, started
+    where the side's sensor sees a doorway (below its declared bound, the world's diagonal)."""
+    sides = sorted({k for doors in scenario.room_door_sides for k in doors})
+    return [
+        BandSubgoal(f"doorway-{DOOR_SIDES[k]}", names.index(SIDE_NAMES[2 * k]), -math.inf,
+                    float(radius), initiation="sensed", sensed=scenario.diagonal)
+        for k in sides
     ]  # fmt: skip

@@ -329,14 +329,34 @@ def main_features(
     return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
 
 
-MacroFeatures = Literal["split", "joint", "sides"]
+MacroFeatures = Literal["split", "joint", "sides", "sides_shared"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
 """Their names: ``split`` (a door tiling and a sonar tiling, summed), ``joint`` (one tiling
-over the door's distance and bearing, speed, turn rate and the sonar ahead) and ``sides`` (the
+over the door's distance and bearing, speed, turn rate and the sonar ahead), ``sides`` (the
 ``joint`` tiling, and the same tiling of each side's doorway, for robots with
 ``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
-tiling)."""
+tiling) and ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
+every room, such as "the doorway on this side", learns one policy from all of them)."""
+
+
+def _side_features(
+    door_vars: tuple[str, ...], ahead: tuple[str, ...], ranges: dict, n_rooms: int
+) -> FeatureSpec:
+    """The ``joint`` tiling of the nearest doorway and the same tiling of each side's, over
+    ``door_vars`` (with or without the room), each macro reading only the one over its entry."""
+    res = {"room": 1, "door_distance": 5, "door_bearing": 8, "speed": 2, "angular_velocity": 3}
+    resolutions = (*(res[v] for v in door_vars), *(3,) * len(ahead))
+    joint = TilingSpec("door", (*door_vars, *ahead), resolutions, 20_000)
+    own = door_vars[: door_vars.index("door_distance")]  # ("room",) or ()
+    tilings = (joint, *(
+        TilingSpec(f"door_{side}", (*own, *SIDE_NAMES[2 * k : 2 * k + 2], *door_vars[-2:], *ahead),
+                   resolutions, 20_000)
+        for k, side in enumerate(DOOR_SIDES)
+    ))  # fmt: skip
+    ranges = ranges | {n: (0.0, 10.0) for n in SIDE_NAMES[::2]}
+    ranges |= {n: (-math.pi, math.pi) for n in SIDE_NAMES[1::2]}
+    return FeatureSpec(tilings, ranges, {"room": n_rooms}, by_entry=True)
 
 
 def macro_features(
@@ -359,7 +379,7 @@ def macro_features(
     """
     if kind not in MACRO_FEATURES:
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
-    if kind == "sides" and not sensors.door_sides:
+    if kind in ("sides", "sides_shared") and not sensors.door_sides:
         raise needs_side_sensors("macro_features", kind)
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
@@ -370,20 +390,9 @@ def macro_features(
         tilings = (
             TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),
         )
-    elif kind == "sides":  # the "joint" tiling of the nearest doorway and of each side's
-        joint = TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000)
-        tilings = (joint, *(
-            TilingSpec(
-                f"door_{side}",
-                ("room", *SIDE_NAMES[2 * k : 2 * k + 2], *door_vars[3:], *ahead),
-                joint.resolutions,
-                20_000,
-            )
-            for k, side in enumerate(DOOR_SIDES)
-        ))  # fmt: skip
-        ranges |= {n: (0.0, 10.0) for n in SIDE_NAMES[::2]}
-        ranges |= {n: (-math.pi, math.pi) for n in SIDE_NAMES[1::2]}
-        return FeatureSpec(tilings, ranges, {"room": n_rooms}, by_entry=True)
+    elif kind in ("sides", "sides_shared"):
+        return _side_features(door_vars[1 if kind == "sides_shared" else 0 :], ahead, ranges,
+                              n_rooms)  # fmt: skip
     else:
         tilings = (
             TilingSpec("door", door_vars, door_res, memory=20_000),

@@ -107,6 +107,33 @@ def test_a_band_most_of_the_room_already_satisfies_is_no_bottleneck():
     other = c.copy()
     other[5:, ROOM] = 1.0  # visits in another room do not count
     assert room_cover(down.reversed(), 2, other, counts, ROOM, 0.5) == pytest.approx(40 / 130)
+    # a band of every room counts the visits of every room where its entry sees something:
+    # cluster 9 reads 9.0, the entry's "nothing there", so its 5 visits drop out (by hand:
+    # "entry <= 2.5" holds for clusters 0-2, 120 of 150 visits; "entry >= 1.5" for 2-8, 60)
+    assert room_cover(down, 2, other, counts, ROOM, 0.5, sensed=9.0) == pytest.approx(120 / 150)
+    up = down.reversed()
+    assert room_cover(up, 2, other, counts, ROOM, 0.5, sensed=9.0) == pytest.approx(60 / 150)
+
+
+def test_converge_keeps_the_entries_on_which_the_trajectories_meet():
+    # trajectory k comes in by the east doorway (entry 1, its distance, is 1 + k/10 before
+    # cluster 0) and leaves by the west one (entry 0: from 6 + k before to 0.5 after) or the
+    # north one: entry 0 falls to one value in all of them, entry 1 rises to many
+    from acquire_pymunk.discovery.progress import progress_candidates
+
+    n = 6
+    c = np.zeros((1 + 2 * n, 4))
+    c[0, :2] = [4.0, 4.0]
+    for k in range(n):
+        c[1 + 2 * k, :2] = [6.0 + k / 2, 1.0 + k / 10]  # before: spread out on 0, close on 1
+        c[2 + 2 * k, :2] = [0.5, 6.0 + k]  # after: one value on 0, spread out on 1
+    every = np.array([True, True, False, True])
+    both = progress_candidates(0, paths(n), c, RANGES, ROOM, every)
+    assert sorted((p.position, p.direction) for p in both) == [(0, -1), (1, 1)]
+    met = progress_candidates(0, paths(n), c, RANGES, ROOM, every, converge=True)
+    assert [(p.position, p.direction) for p in met] == [(0, -1)]
+    with pytest.raises(ConfigError, match="progress_spread"):
+        DiscoveryConfig(progress_spread="narrow")
 
 
 def test_toward_the_exit_the_direction_points_to_where_trajectories_leave_the_room():
@@ -205,3 +232,45 @@ def test_the_band_filter_keeps_a_macro_per_room_and_band(name, kept):
             agent.create_new_macro(proposal)
     assert out == kept
     assert [m.extra["band"] for m in agent.macros][:1] == [[0, east, -1]]
+
+
+def test_bands_of_any_room_hold_everywhere_start_where_sensed_and_are_kept_per_entry():
+    from acquire_pymunk.discovery.subgoals import MacroProposal
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    s = n_room_scenario(4, layout="grid").replace(sensors=SensorSpec(door_sides=True))
+    names = ap.ForagingEnv(s).observation_names
+    with pytest.raises(ConfigError, match="subgoal_rooms"):
+        DiscoveryConfig(subgoal="approach", subgoal_rooms="any")
+    with pytest.raises(ConfigError, match="subgoal_initiation"):
+        DiscoveryConfig(subgoal="progress", subgoal_rooms="any", subgoal_initiation="room")
+    with pytest.raises(ConfigError, match="subgoal_rooms"):
+        DiscoveryConfig(subgoal="progress", subgoal_rooms="all")
+    d = DiscoveryConfig(subgoal="progress", clustering="sides", filter="band",
+                        candidate_order="support", subgoal_rooms="any",
+                        subgoal_initiation="sensed")  # fmt: skip
+    agent = AcquireMacrosAgent(s, names, 13, discovery=d)
+    east = 8  # door_east_distance in the clustering vector
+    out = []
+    for k, room in enumerate([0, 2, 0]):  # an east band in room A, in room C, then A again
+        vector = np.zeros(12)
+        vector[0], vector[east] = 10.0 * k, 4.0
+        vector[agent._room_pos] = room * d.room_weight
+        g = agent.kmeans.observe(vector)
+        agent._progress[g] = Progress(east, -1, 1.0, -0.1)
+        proposal = MacroProposal(g, agent.kmeans.centres[g].copy(), 1.0, 0.01, 0)
+        out.append(agent.filter_macro(proposal))
+        if out[-1]:
+            agent.create_new_macro(proposal)
+    assert out == [True, False, False]  # one macro per entry and direction, whatever the room
+    sg = agent.bank.subgoals[0]
+    assert sg.room_index == -1 and sg.initiation == "sensed" and sg.sensed == s.diagonal
+    assert names[sg.value_index] == "door_east_distance"
+    obs = np.zeros(len(names))
+    obs[names.index("room")] = 3.0  # any room
+    obs[sg.value_index] = 4.0
+    assert sg.reached(obs)
+    obs[sg.value_index] = 7.0
+    assert sg.available(obs) and not sg.reached(obs)
+    obs[sg.value_index] = s.diagonal  # no doorway on that side
+    assert not sg.available(obs)

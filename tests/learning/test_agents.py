@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
 import acquire_pymunk as ap
 from acquire_pymunk import ConfigError, ForagingEnv, LearningConfig, run_agent
 from acquire_pymunk.learning import Agent, DoorwaySubgoal, doorway_subgoals
+from acquire_pymunk.learning.kernels import records as R
 
 
 class RandomAgent:
@@ -75,6 +78,51 @@ def test_an_enter_the_room_doorway_macro_starts_only_in_the_other_rooms():
     assert [sg.initiation for sg in agent.bank.subgoals] == ["outside", "outside"]
     with pytest.raises(ConfigError, match="doorway_initiation"):
         LearningConfig(doorway_initiation="anywhere")
+
+
+def test_shared_side_macros_reach_that_sides_doorway_of_any_room_and_start_where_it_has_one():
+    from acquire_pymunk.learning.options import BandSubgoal
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    s = n_room_scenario(9, layout="grid").replace(sensors=SensorSpec(door_sides=True))
+    env = ForagingEnv(s, backend="analytic")
+    goals = doorway_subgoals(s, env.observation_names, 1.5, macros="sides_shared")
+    assert [g.name for g in goals] == [f"doorway-{k}" for k in ("east", "north", "west", "south")]
+    east = goals[0]
+    assert isinstance(east, BandSubgoal) and east.initiation == "sensed" and east.room_index < 0
+    corner, _ = env.reset(options={"state": {"x": 5.0, "y": 5.0}})  # room A: east and north
+    a_east, _ = env.reset(options={"state": {"x": 9.0, "y": 5.0}})
+    e_east, _ = env.reset(options={"state": {"x": 19.0, "y": 15.0}})  # the middle room's
+    c_room, _ = env.reset(options={"state": {"x": 25.0, "y": 5.0}})  # room C: no east doorway
+    assert east.available(corner) and not east.reached(corner)
+    assert east.reached(a_east) and east.reached(e_east) and not east.available(a_east)
+    assert not east.available(c_room) and not east.reached(c_room)
+    west = goals[2]
+    assert not west.available(corner) and west.available(c_room)
+    with pytest.raises(ConfigError, match="door_sides"):
+        doorway_subgoals(n_room_scenario(9, layout="grid"),
+                         ForagingEnv(n_room_scenario(9, layout="grid")).observation_names, 1.5,
+                         macros="sides_shared")  # fmt: skip
+    agent = ap.DoorwayMacroAgent(
+        s, env.observation_names, 13,
+        LearningConfig(doorway_macros="sides_shared", macro_features="sides_shared"),
+    )  # fmt: skip
+    assert agent.n_macros == 4
+    # each reads its side's tiling only (1 of 5), which has no room: one policy for every room
+    first, last = agent.bank.subgoal_codes[0][[R.SG_TILE_FIRST, R.SG_TILE_LAST], 0]
+    assert (first, last) == (1, 2)
+    assert "room" not in agent.macro_coder.spec.tilings[1].variables
+
+
+def test_a_sensed_band_starts_only_below_its_sensors_nothing_there_reading():
+    from acquire_pymunk.learning.options import BandSubgoal
+
+    g = BandSubgoal("b", 0, -math.inf, 1.0, initiation="sensed", sensed=10.0)
+    assert g.available(np.array([5.0])) and not g.reached(np.array([5.0]))
+    assert not g.available(np.array([10.0])) and not g.available(np.array([0.5]))
+    assert g.reached(np.array([0.5]))
+    with pytest.raises(ConfigError, match="initiation"):
+        BandSubgoal("b", 0, -math.inf, 1.0, initiation="room")  # a room initiation needs a room
 
 
 def test_run_records_rewards_and_macros(backend):

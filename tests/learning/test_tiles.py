@@ -250,6 +250,22 @@ def test_side_macro_features_are_the_joint_tiling_of_each_sides_doorway():
     assert TileCoder(env.observation_names, sides).indices(obs).shape == (5,)
 
 
+def test_shared_side_macro_features_are_the_side_tilings_without_the_room():
+    from acquire_pymunk.learning.tiles import macro_features
+    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+
+    plain = n_room_scenario(9, layout="grid")
+    with pytest.raises(ConfigError, match="door_sides"):
+        macro_features(plain.sensors, 9, kind="sides_shared")
+    s = plain.replace(sensors=SensorSpec(door_sides=True))
+    sides = macro_features(s.sensors, 9, kind="sides")
+    shared = macro_features(s.sensors, 9, kind="sides_shared")
+    assert shared.by_entry and [t.name for t in shared.tilings] == [t.name for t in sides.tilings]
+    for a, b in zip(sides.tilings, shared.tilings, strict=True):
+        assert a.variables[0] == "room" and b.variables == a.variables[1:]
+        assert b.resolutions == a.resolutions[1:] and b.memory == a.memory
+
+
 def plain_joint_by_entry(scenario):
     from acquire_pymunk.learning.tiles import macro_features
 

@@ -19,6 +19,7 @@ from acquire_pymunk.learning.kernels.records import (
     I_START,
     INIT_OUTSIDE,
     INIT_ROOM,
+    INIT_SENSED,
     KIND_BAND,
     KIND_CLUSTER,
     MS_EXECUTIONS,
@@ -32,6 +33,7 @@ from acquire_pymunk.learning.kernels.records import (
     SG_LOW,
     SG_ROOM,
     SG_ROOM_INDEX,
+    SG_SENSED,
     SG_VALUE_INDEX,
 )
 from acquire_pymunk.learning.kernels.values import (
@@ -66,8 +68,10 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
       given (≥ 0), ``obs[room index] == room`` (the hand-coded doorways, the heading-free
       regions of discovered subgoals, the controls whose band is empty).
 
-    A macro may start wherever its subgoal does not hold (``INIT_ANYWHERE``), and a band macro
-    with a room only inside it (``INIT_ROOM``) or only outside it (``INIT_OUTSIDE``).
+    A macro may start wherever its subgoal does not hold (``INIT_ANYWHERE``), a band macro
+    with a room only inside it (``INIT_ROOM``) or only outside it (``INIT_OUTSIDE``), and a band
+    macro (in any room) only where its entry reads below ``SG_SENSED`` (``INIT_SENSED``: a
+    sensor at its declared upper bound sees nothing, e.g. no doorway on that side).
     """
     kind = sg_i[SG_KIND, m]
     if kind == KIND_CLUSTER:
@@ -85,6 +89,8 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
         return in_room and not inside, reached
     if initiation == INIT_OUTSIDE:
         return not in_room, reached
+    if initiation == INIT_SENSED:
+        return not reached and x < sg_f[SG_SENSED, m], reached
     return not reached, reached
 
 

@@ -43,10 +43,11 @@ MV_SMDP, MV_INTRA, MV_BOTH = range(3)
 SubgoalKind = Literal["cluster", "band"]
 """What the compiled test of a subgoal reads (``SubgoalCode.kind``)."""
 KIND_CLUSTER, KIND_BAND = range(2)
-Initiation = Literal["anywhere", "room", "outside"]
+Initiation = Literal["anywhere", "room", "outside", "sensed"]
 """Where a band macro may start: wherever its subgoal does not hold, only inside its room, only
-outside it."""
-INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE = range(3)
+outside it, only where its entry reads below ``SG_SENSED`` (its sensor sees something there:
+e.g. a doorway on that side of the room)."""
+INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE, INIT_SENSED = range(4)
 
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
@@ -70,8 +71,8 @@ SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = ran
 SG_TILE_FIRST, SG_TILE_LAST = 6, 7
 """The tilings of the macros' coding that the macro's own values read: ``first..last-1``."""
 N_SG_INT = 8
-SG_LOW, SG_HIGH = 0, 1
-N_SG_FLOAT = 2
+SG_LOW, SG_HIGH, SG_SENSED = 0, 1, 2
+N_SG_FLOAT = 3
 # MacroStats: one column per macro
 MS_EXECUTIONS, MS_SUCCESSES, MS_AVAILABLE, MS_GREEDY_WINS = range(4)
 N_MS_INT = 4
@@ -188,7 +189,8 @@ class Subgoals(NamedTuple):
     """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_INITIATION``, ``SG_TILE_FIRST``,
     ``SG_TILE_LAST``."""
     floats: np.ndarray
-    """``(N_SG_FLOAT, macros)``: the band's low and high."""
+    """``(N_SG_FLOAT, macros)``: the band's low and high, and the reading below which a
+    ``sensed`` band macro may start."""
 
 
 class MacroStats(NamedTuple):
