@@ -11,6 +11,9 @@ macro timeout passes. The scripted forager's door-seeking runs from the same sta
 same subgoal, as a yardstick. Prints, per seed and macro, the share of starts that reached the
 subgoal, the mean steps of those that did, and the share that ended pressed against a wall (a
 step into a wall ends at rest where it began, so a greedy policy that takes it again stays).
+A macro whose subgoal holds in every room (``doorway_macros = "sides_shared"``, bands of
+``subgoal_rooms = "any"``) runs from ``--starts`` poses spread over the rooms, those where it
+may start (no scripted yardstick: the forager steers to the nearest doorway).
 """
 
 from __future__ import annotations
@@ -71,21 +74,46 @@ def evaluate(scenario: str, agent_spec: str, steps: int, seed: int, starts: int,
     lines = [f"seed {seed}: {record.total_reward:,.0f} food in {steps:,} steps"]
     for m, (goal, rec) in enumerate(zip(agent.bank.subgoals, agent.macros, strict=True)):
         r = getattr(goal, "room", -1)
-        if r < 0:
+        if r < 0:  # a subgoal of every room: from starts spread over the rooms it may start in
+            trials = _every_room(env, agent, m, rng, starts)
+            if not trials:
+                continue
+            lines.append(_line(rec.name, "macro", [
+                _run(env, agent, scripted, m, p, food, timeout, "macro") for p, food in trials
+            ]))  # fmt: skip
             continue
-        other = rooms[(r + 1) % len(rooms)]
-        food = list(other.centre)
+        food = list(rooms[(r + 1) % len(rooms)].centre)
         poses = _starts(env, rooms[r], rng, starts)
         for who in ("macro", "scripted"):
             ends = [_run(env, agent, scripted, m, p, food, timeout, who) for p in poses]
-            taken = [k for k, _ in ends if k is not None]
-            stuck = sum(wall for _, wall in ends)
-            mean = f"{np.mean(taken):.1f}" if taken else "–"
-            lines.append(
-                f"  {rec.name:28s} {who:8s}: reached {len(taken) / starts:4.0%} of starts, "
-                f"mean steps {mean:>5s}, against a wall {stuck / starts:4.0%}"
-            )
+            lines.append(_line(rec.name, who, ends))
     return lines
+
+
+def _every_room(env, agent, m, rng, starts: int) -> list[tuple[dict, list]]:
+    """``starts`` poses spread over the rooms, those where macro ``m`` may start, each with the
+    food in the next room."""
+    rooms, trials = env.scenario.rooms, []
+    for r, room in enumerate(rooms):
+        food = list(rooms[(r + 1) % len(rooms)].centre)
+        for pose in _starts(env, room, rng, max(1, starts // len(rooms))):
+            obs, _ = env.reset(seed=0, options={"state": pose, "food": food})
+            if agent.bank.available(obs)[m]:
+                trials.append((pose, food))
+    return trials
+
+
+def _line(name: str, who: str, ends: list[tuple[int | None, bool]]) -> str:
+    """One macro's reach: the share of starts that reached its subgoal, their mean steps, and
+    the share that ended against a wall."""
+    n = len(ends)
+    taken = [k for k, _ in ends if k is not None]
+    stuck = sum(wall for _, wall in ends)
+    mean = f"{np.mean(taken):.1f}" if taken else "–"
+    return (
+        f"  {name:28s} {who:8s}: reached {len(taken) / n:4.0%} of {n} starts, "
+        f"mean steps {mean:>5s}, against a wall {stuck / n:4.0%}"
+    )
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -23,6 +23,8 @@ the steps that discover or prune macros (known beforehand: peaks depend on the r
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from acquire_pymunk.discovery.config import DiscoveryConfig
@@ -305,7 +307,7 @@ class AcquireMacrosAgent(MacroQAgent):
         raw = km.centres / self._cweight
         found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
-            converge=d.progress_spread == "converge",
+            converge=d.progress_spread == "converge", meet=d.progress_band == "meet",
         )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None
@@ -320,8 +322,8 @@ class AcquireMacrosAgent(MacroQAgent):
         """The random-subgoal control's stand-in for candidate ``g``: a visited cluster drawn
         uniformly; a ``progress`` subgoal keeps ``g``'s entry and direction at its value."""
         r = int(self._control.integers(self.kmeans.n))
-        if g in self._progress:
-            self._progress[r] = self._progress[g]
+        if g in self._progress:  # its band's edge at its own value
+            self._progress[r] = dataclasses.replace(self._progress[g], at=None)
         return r
 
     def filter_macro(self, proposal: MacroProposal) -> bool:
@@ -376,7 +378,12 @@ class AcquireMacrosAgent(MacroQAgent):
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         if kind == "progress":
             p = self._progress[g]
-            low, high = p.band(float(proposal.centre[p.position]) / self._cweight[p.position], r)
+            edge = (
+                p.at
+                if p.at is not None
+                else proposal.centre[p.position] / self._cweight[p.position]
+            )
+            low, high = p.band(float(edge), r)
             entry, own = int(self._cidx[p.position]), d.subgoal_rooms == "own"
             return BandSubgoal(
                 f"progress-{self.names[entry]}-{p.way}-{g}", entry, low, high,

@@ -52,6 +52,8 @@ Clustering = Literal["paper", "sides"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
 ProgressSpread = Literal["any", "converge"]
 """Which entries of agreeing direction a ``progress`` band may be on (``progress_spread``)."""
+ProgressBand = Literal["cluster", "meet"]
+"""Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
 """Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
 
@@ -132,6 +134,11 @@ class DiscoveryConfig:
     after the cluster spread less across trajectories than before it; the distance to the
     doorway they leave by falls to one value, the distance from the one they came in by rises
     to wherever each leaves)."""
+    progress_band: ProgressBand = "cluster"
+    """Where a ``progress`` band's edge is: at the cluster's value of its entry (``cluster``: "as
+    far along as here, or farther"), or at the median value of the places the trajectories move
+    on to (``meet``; with ``progress_toward = "exit"``, the places they leave the room from: "as
+    far along as where they leave"). The random control keeps its own cluster's value."""
     subgoal_rooms: SubgoalRooms = "own"
     """Where a ``progress`` band holds: in its cluster's room (``own``), or in every room
     (``any``: one macro, and one policy, for the like place of every room, such as "near the
@@ -151,6 +158,7 @@ class DiscoveryConfig:
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
         check_choice("progress_spread", self.progress_spread, ProgressSpread)
+        check_choice("progress_band", self.progress_band, ProgressBand)
         if self.subgoal_rooms == "any" and self.subgoal != "progress":
             raise ConfigError(
                 "subgoal_rooms", "any", f"needs subgoal = 'progress', not {self.subgoal!r}"

@@ -55,10 +55,14 @@ class Progress:
     """Share of trajectories moving that way on it (1: all)."""
     step: float
     """Median change across the cluster, as a share of the entry's range."""
+    at: float | None = None
+    """Where the band's edge is, in the entry's units: ``None``, at the cluster's own value; with
+    ``progress_band = "meet"``, at the median of the places the trajectories move on to (toward
+    the exit: where they leave the room)."""
 
     def reversed(self) -> Progress:
         """The same entry, the other way."""
-        return Progress(self.position, -self.direction, self.agreement, -self.step)
+        return Progress(self.position, -self.direction, self.agreement, -self.step, self.at)
 
     @property
     def way(self) -> str:
@@ -111,6 +115,7 @@ def progress_candidates(
     window: int = 3,
     min_agreement: float = 0.8,
     converge: bool = False,
+    meet: bool = False,
 ) -> list[Progress]:
     """Every entry along which the trajectories through ``g`` progress, the most consistent
     first (agreement times the median change as a share of the entry's range; ties in the
@@ -126,6 +131,7 @@ def progress_candidates(
             ``g`` spread less (standard deviation across trajectories) than before it. On the
             way to a doorway its distance falls to one value whatever the start; away from a
             doorway it rises to wherever each trajectory leaves (``progress_spread``).
+        meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
     """
     room = raw_centres[g, room_position]
     deltas, befores, afters = [], [], []
@@ -161,11 +167,13 @@ def progress_candidates(
         score[np.std(afters, axis=0) >= np.std(befores, axis=0)] = -1.0
     score[room_position] = -1.0
     order = np.argsort(-score, kind="stable")
+    at = np.median(afters, axis=0)
     return [
-        Progress(int(e), int(np.sign(median[e])), float(agreement[e]), float(median[e]))
+        Progress(int(e), int(np.sign(median[e])), float(agreement[e]), float(median[e]),
+                 float(at[e]) if meet else None)
         for e in order
         if score[e] > 0.0
-    ]
+    ]  # fmt: skip
 
 
 def room_cover(
@@ -189,7 +197,8 @@ def room_cover(
         room = centres[:, room_position] == centres[g, room_position]
     else:
         room = value < sensed
-    low, high = progress.band(float(centres[g, progress.position]), tolerance)
+    edge = progress.at if progress.at is not None else float(centres[g, progress.position])
+    low, high = progress.band(edge, tolerance)
     inside = room & (value >= low) & (value <= high)
     total = counts[room].sum()
     return float(counts[inside].sum() / total) if total > 0 else 1.0

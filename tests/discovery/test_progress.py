@@ -134,6 +134,38 @@ def test_converge_keeps_the_entries_on_which_the_trajectories_meet():
     assert [(p.position, p.direction) for p in met] == [(0, -1)]
     with pytest.raises(ConfigError, match="progress_spread"):
         DiscoveryConfig(progress_spread="narrow")
+    # "meet": the band's edge where the trajectories go, not at the cluster (4.0)
+    (at,) = progress_candidates(0, paths(n), c, RANGES, ROOM, every, converge=True, meet=True)
+    assert at.at == 0.5 and at.reversed().at == 0.5 and met[0].at is None
+    counts = np.ones(len(c))
+    # by hand: "entry 0 <= 0.5 + 0.25" holds for the six after-places (of 13), "<= 4.25" for 7
+    assert room_cover(at, 0, c, counts, ROOM, 0.25) == pytest.approx(6 / 13)
+    assert room_cover(met[0], 0, c, counts, ROOM, 0.25) == pytest.approx(7 / 13)
+    with pytest.raises(ConfigError, match="progress_band"):
+        DiscoveryConfig(progress_band="exit")
+
+
+def test_a_meet_band_is_built_at_the_trajectories_place_and_the_control_at_its_own():
+    from acquire_pymunk.discovery.subgoals import MacroProposal
+
+    env = ap.ForagingEnv("two_rooms", backend="analytic")
+    names = env.observation_names
+    d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_band="meet")
+    agent = AcquireMacrosAgent(env.scenario, names, 13, discovery=d)
+    vector = np.zeros(agent.kmeans.centres.shape[1])
+    door = 5  # door_distance in the paper's clustering vector
+    vector[door] = 4.0
+    g = agent.kmeans.observe(vector)
+    agent._progress[g] = Progress(door, -1, 1.0, -0.1, at=1.0)
+    sg = agent._subgoal_of(MacroProposal(g, agent.kmeans.centres[g].copy(), 1.0, 0.01, 0))
+    r = d.subgoal_radius_scale * math.sqrt(d.cluster_threshold)
+    assert names[sg.value_index] == "door_distance" and sg.high == pytest.approx(1.0 + r)
+    vector[0] = 20.0  # a second cluster, far away, as the control's draw
+    h = agent.kmeans.observe(vector)
+    agent._control = np.random.default_rng(0)
+    while (drawn := agent._random_cluster(g)) != h:
+        pass
+    assert agent._progress[drawn].at is None  # the control's band is at its own cluster's value
 
 
 def test_toward_the_exit_the_direction_points_to_where_trajectories_leave_the_room():
