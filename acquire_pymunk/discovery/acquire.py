@@ -33,6 +33,7 @@ from acquire_pymunk.discovery.kmeans import (
     AdaptiveKMeans,
     clustering_variables,
     clustering_vector_indices,
+    grid_dimensions,
 )
 from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.progress import (
@@ -61,18 +62,6 @@ __all__ = ["AcquireMacrosAgent"]
 
 _CONTROL_KEY = 0xC0
 """The spawn key of the random-subgoal control's stream (beside the agent's own)."""
-
-
-def _grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarray:
-    """Positions in the clustering vector of the grid's dimensions: the room, the door distance,
-    the sonar ahead and the first rear sonar (those that exist; else the first four entries).
-
-    The grid only indexes the cluster centres for the nearest-centre search, which is exact
-    whatever the dimensions; they set its speed, not its answers."""
-    rear = [n for n in roles.names if n not in roles.forward]
-    wanted = ["room", "door_distance", *([roles.ahead] if roles.ahead else []), *rear[:1]]
-    dims = [variables.index(v) for v in wanted if v in variables]
-    return np.array(dims or range(min(4, len(variables))), dtype=np.int64)
 
 
 def _band_positions(
@@ -124,7 +113,7 @@ class AcquireMacrosAgent(MacroQAgent):
         variables = clustering_variables(names, d.clustering)
         self._cidx, self._cweight = clustering_vector_indices(names, variables, d.room_weight)
         vector = tuple(names[i] for i in self._cidx)
-        grid_dims = _grid_dimensions(vector, SonarRoles.of(scenario.sensors))
+        grid_dims = grid_dimensions(vector, SonarRoles.of(scenario.sensors))
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)
         self.peaks = PeakDetector(d.peak_threshold)
         self.trajectories = TrajectoryBuffer(d.k)

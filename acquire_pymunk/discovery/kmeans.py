@@ -22,9 +22,15 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import clusters as K
+from acquire_pymunk.learning.tiles import SonarRoles
 from acquire_pymunk.scenario import SIDE_NAMES, needs_side_sensors
 
-__all__ = ["AdaptiveKMeans", "clustering_variables", "clustering_vector_indices"]
+__all__ = [
+    "AdaptiveKMeans",
+    "clustering_variables",
+    "clustering_vector_indices",
+    "grid_dimensions",
+]
 
 DEFAULT_CLUSTERING = (
     "sonar_0", "sonar_30", "sonar_-30", "sonar_-135", "sonar_135", "door_distance", "door_bearing",
@@ -167,3 +173,15 @@ class AdaptiveKMeans:
         """Rebuild the grid from the centres (after they were changed from outside)."""
         dims, inv_cell, head, links, q = self.grid
         K.grid_rebuild(self._centres, self.n, dims, inv_cell, head, links, q)
+
+
+def grid_dimensions(variables: tuple[str, ...], roles: SonarRoles) -> np.ndarray:
+    """Positions in the clustering vector of the grid's dimensions: the room, the door distance,
+    the sonar ahead and the first rear sonar (those that exist; else the first four entries).
+
+    The grid only indexes the cluster centres for the nearest-centre search, which is exact
+    whatever the dimensions; they set its speed, not its answers."""
+    rear = [n for n in roles.names if n not in roles.forward]
+    wanted = ["room", "door_distance", *([roles.ahead] if roles.ahead else []), *rear[:1]]
+    dims = [variables.index(v) for v in wanted if v in variables]
+    return np.array(dims or range(min(4, len(variables))), dtype=np.int64)
