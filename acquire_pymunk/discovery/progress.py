@@ -4,8 +4,9 @@ The peak trajectories that share a cluster ``g`` pass through it on their way to
 each, compare the places (clusters) visited just before ``g`` with those just after, within
 ``g``'s room (a room is a place, not a direction): an entry of the clustering vector on which
 at least ``min_agreement`` of them move the same way is a direction of progress; an entry on
-which they disagree drops out. The subgoal is "as far along the most consistent entry as ``g``,
-less a tolerance, or farther": a band open in the direction of progress, kept only if it is a
+which they disagree drops out. The subgoal is "as far along the most consistent entry as ``g``
+(with ``progress_band = "meet"``: as the places the trajectories go to), less a tolerance, or
+farther": a band open in the direction of progress, kept only if it is a
 place the robot is seldom in: the rarer side of its cluster among its room's visits, and at
 most ``MAX_COVER`` of them (``room_cover``; a bottleneck, not a room). Which entries may
 carry it is read from what the sensors declare (``SensorBlock.turns``), never from a name; if
