@@ -168,10 +168,10 @@ def progress_candidates(
         score[np.std(afters, axis=0) >= np.std(befores, axis=0)] = -1.0
     score[room_position] = -1.0
     order = np.argsort(-score, kind="stable")
-    at = np.median(afters, axis=0)
+    at = np.median(afters, axis=0) if meet else None
     return [
         Progress(int(e), int(np.sign(median[e])), float(agreement[e]), float(median[e]),
-                 float(at[e]) if meet else None)
+                 None if at is None else float(at[e]))
         for e in order
         if score[e] > 0.0
     ]  # fmt: skip
@@ -195,13 +195,13 @@ def room_cover(
     centres, counts = raw_centres[:n], np.asarray(counts, dtype=float)
     value = centres[:, progress.position]
     if sensed is None:
-        room = centres[:, room_position] == centres[g, room_position]
+        counted = centres[:, room_position] == centres[g, room_position]
     else:
-        room = value < sensed
+        counted = value < sensed
     edge = progress.at if progress.at is not None else float(centres[g, progress.position])
     low, high = progress.band(edge, tolerance)
-    inside = room & (value >= low) & (value <= high)
-    total = counts[room].sum()
+    inside = counted & (value >= low) & (value <= high)
+    total = counts[counted].sum()
     return float(counts[inside].sum() / total) if total > 0 else 1.0
 
 

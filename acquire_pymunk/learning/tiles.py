@@ -341,12 +341,15 @@ every room, such as "the doorway on this side", learns one policy from all of th
 
 
 def _side_features(
-    door_vars: tuple[str, ...], ahead: tuple[str, ...], ranges: dict, n_rooms: int
+    door_vars: tuple[str, ...],
+    door_res: tuple[int, ...],
+    ahead: tuple[str, ...],
+    ranges: dict,
+    n_rooms: int,
 ) -> FeatureSpec:
     """The ``joint`` tiling of the nearest doorway and the same tiling of each side's, over
     ``door_vars`` (with or without the room), each macro reading only the one over its entry."""
-    res = {"room": 1, "door_distance": 5, "door_bearing": 8, "speed": 2, "angular_velocity": 3}
-    resolutions = (*(res[v] for v in door_vars), *(3,) * len(ahead))
+    resolutions = (*door_res, *(3,) * len(ahead))
     joint = TilingSpec("door", (*door_vars, *ahead), resolutions, 20_000)
     own = door_vars[: door_vars.index("door_distance")]  # ("room",) or ()
     tilings = (joint, *(
@@ -391,8 +394,8 @@ def macro_features(
             TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),
         )
     elif kind in ("sides", "sides_shared"):
-        return _side_features(door_vars[1 if kind == "sides_shared" else 0 :], ahead, ranges,
-                              n_rooms)  # fmt: skip
+        skip = 1 if kind == "sides_shared" else 0  # the room, first
+        return _side_features(door_vars[skip:], door_res[skip:], ahead, ranges, n_rooms)
     else:
         tilings = (
             TilingSpec("door", door_vars, door_res, memory=20_000),
