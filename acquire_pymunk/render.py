@@ -75,6 +75,11 @@ def draw_world(
             [w.x0, w.x1], [w.y0, w.y1], color=wall_colour, lw=2.5, solid_capstyle="butt",
             path_effects=effects, zorder=zorder,
         )  # fmt: skip
+    for o in scenario.obstacles:
+        ax.fill(
+            [o.min[0], o.max[0], o.max[0], o.min[0]], [o.min[1], o.min[1], o.max[1], o.max[1]],
+            color=wall_colour, alpha=0.35, lw=0, zorder=zorder,
+        )  # fmt: skip
     for op in scenario.door_openings:
         lo, hi = op.span
         if op.orientation == "vertical":

@@ -100,7 +100,7 @@ def random_free_state(scenario: Scenario, rng: np.random.Generator) -> RobotStat
         room = scenario.rooms[int(rng.integers(len(scenario.rooms)))]
         x = rng.uniform(room.min[0] + r, room.max[0] - r)
         y = rng.uniform(room.min[1] + r, room.max[1] - r)
-        if scenario.clearance(x, y) >= r:
+        if scenario.clearance(x, y) >= r and scenario.inside(x, y):
             return RobotState(float(x), float(y), float(rng.uniform(0.0, TWO_PI)), 0.0, 0.0)
     raise RuntimeError(f"no free pose found in scenario {scenario.name!r}")  # pragma: no cover
 

@@ -35,7 +35,7 @@ def _starts(env, room, rng, n: int) -> list[dict]:
     while len(poses) < n:
         x = rng.uniform(room.min[0] + margin, room.max[0] - margin)
         y = rng.uniform(room.min[1] + margin, room.max[1] - margin)
-        if s.clearance(x, y) > margin:
+        if s.clearance(x, y) > margin and s.inside(x, y):
             poses.append({"x": x, "y": y, "theta": rng.uniform(0.0, 2 * math.pi)})
     return poses
 

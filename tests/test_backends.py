@@ -106,6 +106,17 @@ def test_sonar_by_hand_in_two_rooms(backend):
     np.testing.assert_allclose(sim.cast_rays(np.array([0.0]), 7.0), [7.0])  # capped at the range
 
 
+def test_sonar_and_collision_at_an_obstacle(backend):
+    sim = make_simulator("zigzag", backend)
+    sim.reset(RobotState(4.0, 5.0, 0.0, 0.0, 0.0))  # west of A's partition (x in [6.5, 7])
+    rays = sim.cast_rays(np.radians([0.0, 90.0, 180.0]), 30.0)
+    np.testing.assert_allclose(rays, [2.5, 5.0, 4.0], atol=1e-12)  # the partition's face
+    sim.reset(RobotState(6.0, 5.0, 0.0, 0.5, 0.0))  # touching it, driving into it
+    assert sim.step(0) and sim.state.x == 6.0 and sim.state.v == 0.0  # reverted
+    sim.reset(RobotState(6.75, 1.0, 0.0, 0.5, 0.0))  # in the gap under it: free to pass
+    assert not sim.step(0) and sim.state.x > 6.75
+
+
 def test_free_motion_matches_closed_forms(backend):
     big = n_room_scenario(2, room_size=1000.0, robot=RobotSpec(start=(500.0, 500.0), heading=0.3))
     sim = make_simulator(big, backend)

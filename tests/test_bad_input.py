@@ -108,6 +108,14 @@ BAD_WORLDS = {
         "±20000",
     ),
     "huge-robot": (_sub(r"^radius = 0\.5", "radius = 1e200"), "±20000"),
+    "obstacle-astride-two-rooms": (
+        TWO_ROOMS + "\n[[obstacles]]\nmin = [8.0, 0.5]\nmax = [12.0, 1.0]\n",
+        "obstacles[0] = {'min': [8.0, 0.5], 'max': [12.0, 1.0]}: must lie inside one room",
+    ),
+    "obstacles-cut-the-food-off": (  # a partition across room B, wall to wall
+        TWO_ROOMS + "\n[[obstacles]]\nmin = [12.0, 0.0]\nmax = [12.5, 10.0]\n",
+        "no path from robot.start to within eating distance of the centre of room 'B'",
+    ),
     "not-toml": ("rooms = [[[", "not valid TOML"),
     "not-utf8": (None, "not UTF-8 text"),
 }

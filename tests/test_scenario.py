@@ -21,6 +21,10 @@ from acquire_pymunk.scenario import (
 TWO_ROOMS = tomllib.loads((bundled_scenario_dir() / "two_rooms.toml").read_text())
 
 
+def _block(x0: float, y0: float, x1: float, y1: float, **more: float) -> dict:
+    return {"min": [float(x0), float(y0)], "max": [float(x1), float(y1)], **more}
+
+
 def test_bundled_scenarios_are_present():
     assert {"two_rooms", "three_rooms", "four_rooms"} <= set(bundled_scenarios())
 
@@ -56,6 +60,23 @@ def test_four_rooms_is_a_grid_with_four_doors():
 @pytest.mark.parametrize("name,n,layout", [("three_rooms", 3, "row"), ("four_rooms", 4, "grid")])
 def test_bundled_files_match_the_generator(name, n, layout):
     assert load_scenario(name) == n_room_scenario(n, layout, name=name)
+
+
+def test_zigzag_has_obstacles_whose_edges_are_walls():
+    s = load_scenario("zigzag")
+    assert s.n_doors == 1 and s.doors[0].width == 10.0  # the halves are one hall
+    assert [(o.min, o.max) for o in s.obstacles] == [((6.5, 2.0), (7.0, 10.0)),
+                                                     ((13.0, 0.0), (13.5, 8.0))]  # fmt: skip
+    assert set(s.walls[-8:]) == {e for o in s.obstacles for e in o.edges()}
+    assert len(s.walls) == 12  # the hall's four sides, then each partition's four edges
+    assert not s.inside(6.75, 5.0) and s.inside(6.75, 1.0)  # in A's partition; in its gap
+    assert s.room_at(6.75, 5.0) == 0  # rooms are still rectangles; obstacles sit in them
+    assert s.clearance(6.0, 5.0) == pytest.approx(0.5)
+    assert "2 obstacles" in s.summary() and "obstacle 1 [13, 13.5] x [0, 8]" in s.summary()
+
+
+def test_a_world_without_obstacles_writes_the_file_it_always_wrote(two_rooms):
+    assert "obstacles" not in scenario_to_toml(two_rooms)
 
 
 def test_round_trip_through_toml(tmp_path, scenario_name):
@@ -189,7 +210,27 @@ BAD_CASES = [
     ("one-room", [("rooms.1", _DELETE), ("doors", [])], "rooms", "at least two rooms"),
     ("same-room-twice", [("doors.0.rooms", ["A", "A"])], "doors[0].rooms", "different rooms"),
     ("duplicate-room-name", [("rooms.1.name", "A")], "rooms[1].name", "unique"),
-]
+    ("unknown-obstacle-key", [("obstacles", [_block(2, 2, 3, 3, height=1.0)])],
+     "obstacles[0].height", "unknown key"),
+    ("obstacle-inside-out", [("obstacles", [_block(3, 3, 2, 4)])], "obstacles[0].max",
+     "sizes are positive"),
+    ("obstacle-astride-rooms", [("obstacles", [_block(8, 1, 12, 2)])], "obstacles[0]",
+     "inside one room"),
+    ("obstacle-at-doorway", [("obstacles", [_block(8.5, 4, 9.5, 6)])], "obstacles[0]",
+     "0.5 ft from the opening of doors[0]"),
+    ("obstacle-on-room-centre", [("obstacles", [_block(14, 4, 16, 6)])], "obstacles[0]",
+     "centre of room 'B'"),
+    ("obstacle-with-random-food", [("obstacles", [_block(2, 2, 3, 3)]),
+     ("food.respawn", "random_point")], "food.respawn", "cannot be used with obstacles"),
+    ("food-in-obstacle", [("obstacles", [_block(2, 6, 4, 8)]), ("food.start", [3.0, 7.0])],
+     "food.start", "inside an obstacle"),
+    ("start-in-obstacle", [("obstacles", [_block(2, 6, 4, 8)]), ("robot.start", [3.0, 7.0])],
+     "robot.start", "inside an obstacle"),
+    ("obstacles-wall-off-the-food",  # a closed ring around room B's centre
+     [("obstacles", [_block(13, 3, 17, 3.5), _block(13, 6.5, 17, 7), _block(13, 3.5, 13.5, 6.5),
+                     _block(16.5, 3.5, 17, 6.5)])],
+     "obstacles", "no path from robot.start to within eating distance of the centre of room 'B'"),
+]  # fmt: skip
 
 
 @pytest.mark.parametrize(

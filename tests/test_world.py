@@ -117,6 +117,8 @@ def test_one_compiled_step_is_the_task_over_a_python_simulator(backend, scenario
     """The compiled step (physics, food, sonars, sensors in one call) gives the observations
     the Python simulator gives between the same compiled rules, eating included."""
     s = ap.load_scenario(scenario_name)
+    if s.obstacles and respawn is RespawnRule.RANDOM_POINT:
+        pytest.skip("random_point food is refused beside obstacles")
     s = s.replace(food=dataclasses.replace(s.food, respawn=respawn))
     fast = ForagingTask(ap.make_simulator(s, backend))
     slow = ForagingTask(_python_sim(s, backend))

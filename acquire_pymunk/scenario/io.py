@@ -11,7 +11,7 @@ from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError, ScenarioError
 from acquire_pymunk.scenario.model import Scenario, _as_scenario_error
-from acquire_pymunk.scenario.parts import Door, FoodSpec, RobotSpec, Room, SensorSpec
+from acquire_pymunk.scenario.parts import Door, FoodSpec, Obstacle, RobotSpec, Room, SensorSpec
 
 __all__ = [
     "bundled_scenario_dir",
@@ -21,10 +21,13 @@ __all__ = [
     "scenario_to_toml",
 ]
 
-_TOP_KEYS = {"name", "description", "rooms", "doors", "robot", "dynamics", "food", "sensors"}
+_TOP_KEYS = {
+    "name", "description", "rooms", "doors", "obstacles", "robot", "dynamics", "food", "sensors"
+}  # fmt: skip
 _TABLE_KEYS: dict[str, set[str]] = {
     "rooms": {"name", "min", "max"},
     "doors": {"rooms", "center", "width"},
+    "obstacles": {"min", "max"},
     "robot": {f.name for f in fields(RobotSpec)},
     "dynamics": {f.name for f in fields(DynamicsParams)},
     "food": {f.name for f in fields(FoodSpec)},
@@ -75,9 +78,11 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None) -> Scena
         description = data.get("description", "")
         if not isinstance(description, str):
             raise ConfigError("description", description, "must be a string")
-        rooms, doors = [], []
-        for key, kind, out in (("rooms", Room, rooms), ("doors", Door, doors)):
-            items = data.get(key, [] if key == "doors" else None)
+        rooms, doors, obstacles = [], [], []
+        for key, kind, out in (
+            ("rooms", Room, rooms), ("doors", Door, doors), ("obstacles", Obstacle, obstacles)
+        ):  # fmt: skip
+            items = data.get(key, None if key == "rooms" else [])
             if not isinstance(items, list) or (key == "rooms" and not items):
                 raise ConfigError(key, items, f"must be an array of tables ([[{key}]] entries)")
             for i, item in enumerate(items):
@@ -100,6 +105,7 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None) -> Scena
             name=name,
             rooms=tuple(rooms),
             doors=tuple(doors),
+            obstacles=tuple(obstacles),
             description=description,
             source=where,
             **parts,
@@ -158,6 +164,8 @@ def scenario_to_toml(s: Scenario) -> str:
         data["description"] = s.description
     data["rooms"] = [{"name": r.name, "min": r.min, "max": r.max} for r in s.rooms]
     data["doors"] = [{"rooms": d.rooms, "center": d.center, "width": d.width} for d in s.doors]
+    if s.obstacles:  # a world without them writes the same file as before they existed
+        data["obstacles"] = [{"min": o.min, "max": o.max} for o in s.obstacles]
     for key in ("robot", "dynamics", "food", "sensors"):
         part = getattr(s, key)
         data[key] = {f.name: getattr(part, f.name) for f in fields(part)}

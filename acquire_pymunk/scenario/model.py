@@ -1,6 +1,7 @@
-"""The scenario: a whole world of rooms, doors, robot, dynamics, food and sensors.
+"""The scenario: a whole world of rooms, doors, obstacles, robot, dynamics, food and sensors.
 
-Derived geometry (walls, door openings, bounds) is computed from the rooms and doors on demand.
+Derived geometry (walls, door openings, bounds) is computed from the rooms, doors and obstacles
+on demand.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ from acquire_pymunk.scenario.parts import (
     Door,
     DoorOpening,
     FoodSpec,
+    Obstacle,
     RobotSpec,
     Room,
     SensorSpec,
@@ -42,9 +44,10 @@ __all__ = ["Scenario"]
 
 @dataclass(frozen=True)
 class Scenario:
-    """A whole world: rooms, doors, robot, dynamics, food and sensors.
+    """A whole world: rooms, doors, obstacles, robot, dynamics, food and sensors.
 
-    Derived geometry (walls, door openings, bounds) is computed from the rooms and doors on demand.
+    Derived geometry (walls, door openings, bounds) is computed from the rooms, doors and
+    obstacles on demand.
     Construction validates the whole world and raises :class:`ScenarioError` naming the field.
     """
 
@@ -55,6 +58,8 @@ class Scenario:
     dynamics: DynamicsParams = field(default_factory=DynamicsParams)
     food: FoodSpec = field(default_factory=FoodSpec)
     sensors: SensorSpec = field(default_factory=SensorSpec)
+    obstacles: tuple[Obstacle, ...] = ()
+    """Solid blocks inside rooms; their edges are walls (none in the paper's world)."""
     description: str = ""
     source: str | None = field(default=None, compare=False)
     """The file the scenario was read from, if any (for messages only)."""
@@ -113,10 +118,12 @@ class Scenario:
 
     @cached_property
     def walls(self) -> tuple[Segment, ...]:
-        """The wall segments: room boundaries merged where shared, door openings cut out."""
+        """The wall segments: room boundaries merged where shared, door openings cut out, then
+        each obstacle's four edges."""
         edges = [e for room in self.rooms for e in room.edges()]
         openings = [(o.orientation, o.coordinate, o.span) for o in self.door_openings]
-        return wall_lines(edges, openings)
+        blocks = tuple(e for o in self.obstacles for e in o.edges())
+        return wall_lines(edges, openings) + blocks
 
     @cached_property
     def room_boxes(self) -> np.ndarray:
@@ -156,8 +163,9 @@ class Scenario:
         return None if room < 0 else int(room)
 
     def inside(self, x: float, y: float) -> bool:
-        """Whether a point lies in the world (in some room, doorways included)."""
-        return self.room_at(x, y) is not None
+        """Whether a point lies in the world: in some room (doorways included), not inside an
+        obstacle."""
+        return self.room_at(x, y) is not None and not any(o.holds(x, y) for o in self.obstacles)
 
     def clearance(self, x: float, y: float) -> float:
         """Distance from a point to the nearest wall, feet."""

@@ -1,4 +1,5 @@
-"""The parts of a scenario: rooms, doors, robot, food and sensors, each validated at construction.
+"""The parts of a scenario: rooms, doors, obstacles, robot, food and sensors, each validated at
+construction.
 
 The package's limits on worlds (``MAX_*``) live here; the README's "Bad input" lists them.
 """
@@ -12,7 +13,7 @@ from typing import Literal
 
 from acquire_pymunk.dynamics import TWO_PI
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.geometry import Interval, Orientation
+from acquire_pymunk.geometry import Interval, Orientation, Segment
 
 __all__ = [
     "DOOR_SIDES",
@@ -25,6 +26,7 @@ __all__ = [
     "DoorOpening",
     "FoodSpec",
     "Layout",
+    "Obstacle",
     "Point",
     "RespawnRule",
     "RobotSpec",
@@ -167,6 +169,37 @@ class Door:
         object.__setattr__(self, "rooms", (rooms[0], rooms[1]))
         object.__setattr__(self, "center", _point("center", self.center))
         object.__setattr__(self, "width", _number("width", self.width, positive=True))
+
+
+@dataclass(frozen=True)
+class Obstacle:
+    """A solid axis-aligned block inside a room (a pillar, a screen, a partition); ``min``/``max``
+    are opposite corners, in feet. Its four edges are walls like any other."""
+
+    min: Point
+    max: Point
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "min", _point("min", self.min))
+        object.__setattr__(self, "max", _point("max", self.max))
+        if self.max[0] <= self.min[0] or self.max[1] <= self.min[1]:
+            raise ConfigError(
+                "max", self.max, f"must exceed min {self.min} in both x and y (sizes are positive)"
+            )
+
+    def holds(self, x: float, y: float) -> bool:
+        """Whether the point lies strictly inside the block (its edges are the walls)."""
+        return self.min[0] < x < self.max[0] and self.min[1] < y < self.max[1]
+
+    def edges(self) -> tuple[Segment, ...]:
+        """The block's four edges: bottom, top, left, right."""
+        (x0, y0), (x1, y1) = self.min, self.max
+        return (
+            Segment(x0, y0, x1, y0),
+            Segment(x0, y1, x1, y1),
+            Segment(x0, y0, x0, y1),
+            Segment(x1, y0, x1, y1),
+        )
 
 
 @dataclass(frozen=True)

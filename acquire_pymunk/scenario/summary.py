@@ -18,7 +18,9 @@ def scenario_summary(s: Scenario) -> str:
         f"scenario {s.name}" + (f" ({s.source})" if s.source else ""),
         *([f"  {s.description}"] if s.description else []),
         f"  world      [{x0:g}, {x1:g}] x [{y0:g}, {y1:g}] ft, "
-        f"{s.n_rooms} rooms, {s.n_doors} doors, {len(s.walls)} wall segments",
+        f"{s.n_rooms} rooms, {s.n_doors} doors, "
+        + (f"{len(s.obstacles)} obstacles, " if s.obstacles else "")
+        + f"{len(s.walls)} wall segments",
     ]
     for i, r in enumerate(s.rooms):
         lines.append(
@@ -30,6 +32,8 @@ def scenario_summary(s: Scenario) -> str:
             f"  door {i} {d.rooms[0]}-{d.rooms[1]} centre ({d.center[0]:g}, {d.center[1]:g}) "
             f"width {d.width:g}"
         )
+    for i, o in enumerate(s.obstacles):
+        lines.append(f"  obstacle {i} [{o.min[0]:g}, {o.max[0]:g}] x [{o.min[1]:g}, {o.max[1]:g}]")
     rb, dy, fd, sn = s.robot, s.dynamics, s.food, s.sensors
     lines += [
         f"  robot      radius {rb.radius:g}, start ({rb.start[0]:g}, {rb.start[1]:g}), "

@@ -2,7 +2,11 @@
 
 from __future__ import annotations
 
+import math
 from typing import TYPE_CHECKING
+
+import numpy as np
+from scipy import ndimage
 
 from acquire_pymunk._checks import check_text
 from acquire_pymunk.dynamics import DynamicsParams
@@ -10,7 +14,10 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.geometry import LINE_TOLERANCE
 from acquire_pymunk.scenario.parts import (
     MAX_ROOMS,
+    DoorOpening,
     FoodSpec,
+    Obstacle,
+    Point,
     RespawnRule,
     RobotSpec,
     Room,
@@ -20,7 +27,11 @@ from acquire_pymunk.scenario.parts import (
 if TYPE_CHECKING:
     from acquire_pymunk.scenario.model import Scenario
 
-__all__ = ["validate"]
+__all__ = ["MAX_CHECK_CELLS", "validate"]
+
+MAX_CHECK_CELLS = 4_000_000
+"""Cells of the grid on which a world with obstacles is checked for a path to every food place
+(of a quarter robot radius; a larger world with obstacles is refused, not left unchecked)."""
 
 
 def validate(s: Scenario) -> None:
@@ -29,7 +40,10 @@ def validate(s: Scenario) -> None:
     _check_rooms(s)
     _check_doors(s)
     _check_connected(s)
+    _check_obstacles(s)
     _check_robot_and_food(s)
+    if s.obstacles:
+        _check_reachable(s)
 
 
 def _check_parts(s: Scenario) -> None:
@@ -45,6 +59,10 @@ def _check_parts(s: Scenario) -> None:
             raise ConfigError(fname, getattr(s, fname), f"must be a {kind.__name__}")
     object.__setattr__(s, "rooms", tuple(s.rooms))
     object.__setattr__(s, "doors", tuple(s.doors))
+    object.__setattr__(s, "obstacles", tuple(s.obstacles))
+    for i, block in enumerate(s.obstacles):
+        if not isinstance(block, Obstacle):
+            raise ConfigError(f"obstacles[{i}]", block, "must be an Obstacle")
 
 
 def _check_rooms(s: Scenario) -> None:
@@ -126,7 +144,9 @@ def _check_robot_and_food(s: Scenario) -> None:
         )
     sx, sy = s.robot.start
     if not s.inside(sx, sy):
-        raise ConfigError("robot.start", list(s.robot.start), "lies outside every room")
+        raise ConfigError(
+            "robot.start", list(s.robot.start), "lies outside every room or inside an obstacle"
+        )
     gap = s.clearance(sx, sy)
     if gap < s.robot.radius:
         raise ConfigError(
@@ -136,7 +156,118 @@ def _check_robot_and_food(s: Scenario) -> None:
         )
     fx, fy = s.food.start
     if not s.inside(fx, fy):
-        raise ConfigError("food.start", list(s.food.start), "lies outside the world")
+        raise ConfigError(
+            "food.start",
+            list(s.food.start),
+            "lies outside the world (every room) or inside an obstacle",
+        )
+
+
+def _check_obstacles(s: Scenario) -> None:
+    """Each block inside one room, clear of the doorways, off the places food appears."""
+    if s.obstacles and s.food.respawn is RespawnRule.RANDOM_POINT:
+        raise ConfigError(
+            "food.respawn", s.food.respawn.value,
+            "cannot be used with obstacles (the food could fall inside one); use 'room_centre'",
+        )  # fmt: skip
+    diameter = 2.0 * s.robot.radius
+    for i, block in enumerate(s.obstacles):
+        where, value = f"obstacles[{i}]", {"min": list(block.min), "max": list(block.max)}
+        if not any(_holds_box(room, block) for room in s.rooms):
+            raise ConfigError(where, value, "must lie inside one room (edges may touch its walls)")
+        for j, op in enumerate(s.door_openings):
+            gap = _box_gap(block, _opening_box(op))
+            if gap < diameter:
+                raise ConfigError(
+                    where, value,
+                    f"comes {gap:.3g} ft from the opening of doors[{j}]; an obstacle keeps a "
+                    f"robot diameter ({diameter:g} ft) from every doorway",
+                )  # fmt: skip
+        for room in s.rooms:
+            if block.holds(*room.centre):
+                raise ConfigError(
+                    where, value, f"covers the centre of room {room.name!r}, where food appears"
+                )  # fmt: skip
+
+
+def _check_reachable(s: Scenario) -> None:
+    """A path for the robot from its start to within eating distance of every food place."""
+    gx, gy, reached, h = _reached_cells(s)
+    places = [("food.start", s.food.start)]
+    if s.food.respawn is RespawnRule.ROOM_CENTRE:
+        places += [(f"the centre of room {room.name!r}", room.centre) for room in s.rooms]
+    for name, (fx, fy) in places:
+        if not (reached & (np.hypot(gx - fx, gy - fy) < s.food.eat_radius)).any():
+            raise ConfigError(
+                "obstacles", len(s.obstacles),
+                f"leave the robot no path from robot.start to within eating distance of "
+                f"{name} (checked on a {h:g} ft grid)",
+            )  # fmt: skip
+
+
+def _reached_cells(s: Scenario) -> tuple[np.ndarray, np.ndarray, np.ndarray, float]:
+    """Cell centres ``x, y`` of a grid of a quarter robot radius, which of them the robot can
+    reach from its start, and the cell size.
+
+    A cell is free when its centre is at least a radius plus half a cell from every wall, so two
+    neighbouring free cells are joined by a free straight line: a path found is one the robot
+    can drive (a passage narrower than about a diameter plus two cells counts as closed)."""
+    r, h = s.robot.radius, s.robot.radius / 4.0
+    x0, y0, x1, y1 = s.bounds
+    nx, ny = math.ceil((x1 - x0) / h), math.ceil((y1 - y0) / h)
+    if nx * ny > MAX_CHECK_CELLS:
+        raise ConfigError(
+            "obstacles", len(s.obstacles),
+            f"a world with obstacles is checked for a path to every food place on a "
+            f"{h:g} ft grid, at most {MAX_CHECK_CELLS:,} cells; this one needs {nx * ny:,}",
+        )  # fmt: skip
+    gx, gy = np.meshgrid(x0 + h * (np.arange(nx) + 0.5), y0 + h * (np.arange(ny) + 0.5),
+                         indexing="ij")  # fmt: skip
+    near = np.empty(gx.size)
+    flat_x, flat_y = gx.ravel(), gy.ravel()
+    for lo in range(0, gx.size, 50_000):  # chunks of (cells, walls) distances
+        cut = slice(lo, lo + 50_000)
+        near[cut] = s.wall_set.distances(flat_x[cut, None], flat_y[cut, None]).min(axis=1)
+    free = near.reshape(gx.shape) >= r + h / 2.0
+    inside = np.zeros(gx.shape, dtype=bool)
+    for room in s.rooms:
+        inside |= _in_box(gx, gy, room.min, room.max, closed=True)
+    for block in s.obstacles:
+        inside &= ~_in_box(gx, gy, block.min, block.max, closed=False)
+    free &= inside
+    labels, _ = ndimage.label(free)
+    sx, sy = s.robot.start
+    seeds = np.unique(labels[free & (np.hypot(gx - sx, gy - sy) <= 2.0 * h)])
+    return gx, gy, np.isin(labels, seeds[seeds > 0]), h
+
+
+def _in_box(gx: np.ndarray, gy: np.ndarray, lo: Point, hi: Point, closed: bool) -> np.ndarray:
+    if closed:
+        return (gx >= lo[0]) & (gx <= hi[0]) & (gy >= lo[1]) & (gy <= hi[1])
+    return (gx > lo[0]) & (gx < hi[0]) & (gy > lo[1]) & (gy < hi[1])
+
+
+def _holds_box(room: Room, block: Obstacle) -> bool:
+    return all(
+        room.min[k] - LINE_TOLERANCE <= block.min[k]
+        and block.max[k] <= room.max[k] + LINE_TOLERANCE
+        for k in (0, 1)
+    )
+
+
+def _opening_box(op: DoorOpening) -> tuple[tuple[float, float], tuple[float, float]]:
+    lo, hi = op.span
+    if op.orientation == "vertical":
+        return (op.coordinate, lo), (op.coordinate, hi)
+    return (lo, op.coordinate), (hi, op.coordinate)
+
+
+def _box_gap(block: Obstacle, box: tuple[tuple[float, float], tuple[float, float]]) -> float:
+    """Euclidean distance between two axis-aligned boxes (0 where they touch or overlap)."""
+    (ax0, ay0), (ax1, ay1) = box
+    dx = max(block.min[0] - ax1, ax0 - block.max[0], 0.0)
+    dy = max(block.min[1] - ay1, ay0 - block.max[1], 0.0)
+    return math.hypot(dx, dy)
 
 
 def _check_connected(s: Scenario) -> None:
