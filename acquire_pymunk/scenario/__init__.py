@@ -1,7 +1,7 @@
 """Scenarios: world geometry, robot, dynamics, food and sensors, loaded from TOML and validated.
 
-A scenario lists rooms (axis-aligned rectangles) and doors (openings in a wall two rooms share); walls
-are derived from them, never listed. Every object validates itself at construction, and
+A scenario lists rooms (axis-aligned rectangles), doors (openings in a wall two rooms share) and
+obstacles (solid blocks inside rooms); walls are derived from them, never listed. Every object validates itself at construction, and
 :func:`load_scenario` attributes any error to its file and field, so nothing starts from a bad file.
 
 >>> s = load_scenario("two_rooms")
@@ -31,6 +31,7 @@ from acquire_pymunk.scenario.parts import (
     DoorOpening,
     FoodSpec,
     Layout,
+    Obstacle,
     Point,
     RespawnRule,
     RobotSpec,
@@ -50,6 +51,7 @@ __all__ = [
     "DoorOpening",
     "FoodSpec",
     "Layout",
+    "Obstacle",
     "Point",
     "RespawnRule",
     "RobotSpec",
