@@ -107,14 +107,14 @@ def test_sonar_by_hand_in_two_rooms(backend):
 
 
 def test_sonar_and_collision_at_an_obstacle(backend):
-    sim = make_simulator("zigzag", backend)
-    sim.reset(RobotState(4.0, 5.0, 0.0, 0.0, 0.0))  # west of A's partition (x in [6.5, 7])
+    sim = make_simulator("gaps", backend)
+    sim.reset(RobotState(6.0, 3.0, 0.0, 0.0, 0.0))  # west of A's barrier (x in [8, 8.5])
     rays = sim.cast_rays(np.radians([0.0, 90.0, 180.0]), 30.0)
-    np.testing.assert_allclose(rays, [2.5, 5.0, 4.0], atol=1e-12)  # the partition's face
-    sim.reset(RobotState(6.0, 5.0, 0.0, 0.5, 0.0))  # touching it, driving into it
-    assert sim.step(0) and sim.state.x == 6.0 and sim.state.v == 0.0  # reverted
-    sim.reset(RobotState(6.75, 1.0, 0.0, 0.5, 0.0))  # in the gap under it: free to pass
-    assert not sim.step(0) and sim.state.x > 6.75
+    np.testing.assert_allclose(rays, [2.0, 7.0, 6.0], atol=1e-12)  # the barrier's face
+    sim.reset(RobotState(7.5, 3.0, 0.0, 0.5, 0.0))  # touching it, driving into it
+    assert sim.step(0) and sim.state.x == 7.5 and sim.state.v == 0.0  # reverted
+    sim.reset(RobotState(7.5, 7.5, 0.0, 0.5, 0.0))  # before its gap: free to pass
+    assert not sim.step(0) and sim.state.x > 7.5
 
 
 def test_free_motion_matches_closed_forms(backend):

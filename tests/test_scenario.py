@@ -62,17 +62,19 @@ def test_bundled_files_match_the_generator(name, n, layout):
     assert load_scenario(name) == n_room_scenario(n, layout, name=name)
 
 
-def test_zigzag_has_obstacles_whose_edges_are_walls():
-    s = load_scenario("zigzag")
+def test_gaps_has_obstacles_whose_edges_are_walls():
+    s = load_scenario("gaps")
     assert s.n_doors == 1 and s.doors[0].width == 10.0  # the halves are one hall
-    assert [(o.min, o.max) for o in s.obstacles] == [((6.5, 2.0), (7.0, 10.0)),
-                                                     ((13.0, 0.0), (13.5, 8.0))]  # fmt: skip
-    assert set(s.walls[-8:]) == {e for o in s.obstacles for e in o.edges()}
-    assert len(s.walls) == 12  # the hall's four sides, then each partition's four edges
-    assert not s.inside(6.75, 5.0) and s.inside(6.75, 1.0)  # in A's partition; in its gap
-    assert s.room_at(6.75, 5.0) == 0  # rooms are still rectangles; obstacles sit in them
-    assert s.clearance(6.0, 5.0) == pytest.approx(0.5)
-    assert "2 obstacles" in s.summary() and "obstacle 1 [13, 13.5] x [0, 8]" in s.summary()
+    assert [(o.min, o.max) for o in s.obstacles] == [
+        ((8.0, 0.0), (8.5, 6.0)), ((8.0, 9.0), (8.5, 10.0)),
+        ((11.5, 0.0), (12.0, 1.0)), ((11.5, 4.0), (12.0, 10.0)),
+    ]  # fmt: skip
+    assert set(s.walls[-16:]) == {e for o in s.obstacles for e in o.edges()}
+    assert len(s.walls) == 20  # the hall's four sides, then each block's four edges
+    assert not s.inside(8.25, 3.0) and s.inside(8.25, 7.5)  # in A's barrier; in its gap
+    assert s.room_at(8.25, 3.0) == 0  # rooms are still rectangles; obstacles sit in them
+    assert s.clearance(7.5, 3.0) == pytest.approx(0.5)
+    assert "4 obstacles" in s.summary() and "obstacle 3 [11.5, 12] x [4, 10]" in s.summary()
 
 
 def test_a_world_without_obstacles_writes_the_file_it_always_wrote(two_rooms):
