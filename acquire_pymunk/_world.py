@@ -52,8 +52,9 @@ the simulator's Python methods (the compiled step then is not used)."""
 RESPAWN_CENTRE, RESPAWN_UNIFORM = range(2)
 # World.ints
 W_BACKEND, W_ROOM, W_FOOD_ROOM, W_LIT, W_COLLIDED, W_ATE, W_RESPAWN = range(7)
-W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION, W_I_SIDES = range(7, 13)
-N_WORLD_INT = 13
+W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION, W_I_SIDES, W_I_COMPASS = range(7, 14)
+W_N_SONAR = 14
+N_WORLD_INT = 15
 # World.floats
 V_KEEP, V_MAX_SPEED, V_CAP, V_RADIUS, V_SONAR_RANGE, V_FOOD_RANGE = range(6)
 V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y, V_DIAGONAL = range(6, 11)
@@ -68,7 +69,7 @@ class World(NamedTuple):
     ints: np.ndarray
     """``W_*``: the backend, the robot's room, the food's room, the lit food slice (or -1),
     whether the last step collided and ate, the respawn rule, the sensor blocks' offsets (-1 for
-    a block the robot does not have)."""
+    a block the robot does not have), the number of sonars."""
     floats: np.ndarray
     """``V_*``: 1 − μ, the speed caps, the robot's radius, the sonar and food ranges, the eat
     radius squared, the respawn margin, the food's position, the world's diagonal."""
@@ -83,7 +84,8 @@ class World(NamedTuple):
     info: np.ndarray
     """``(2, 6)``: Chipmunk's query out-structs."""
     sonar: np.ndarray
-    """``(2, sonars)``: the sonars' bearings, and their world-frame angles this step."""
+    """``(2, rays)``: the sonars' bearings, and their world-frame angles this step; then the
+    compass's four world-frame angles in both rows (``W_N_SONAR`` sonars first)."""
     rooms: np.ndarray
     """``(rooms, 6)``: ``Scenario.room_boxes``."""
     doors: np.ndarray
@@ -247,6 +249,8 @@ def sense(world):
     obs[i], obs[i + 1] = v, omega
     if wi[W_I_SIDES] >= 0:
         _sense_sides(world, wi[W_I_SIDES], x, y, theta)
+    if wi[W_I_COMPASS] >= 0:
+        obs[wi[W_I_COMPASS] + N_SIDES] = theta  # the ranges are ray casts (``_cast``)
 
 
 @kernel(inline="always")
@@ -295,17 +299,26 @@ def _move(world, action):
 
 @kernel(inline="always")
 def _cast(world):
-    """The sonars of a compiled backend, into the observation's first entries."""
-    sonar, s = world.sonar, world.state
-    n = sonar.shape[1]
+    """The sonars of a compiled backend into the observation's first entries, and the
+    compass's ranges (if the robot has one) into its block."""
+    sonar, s, n = world.sonar, world.state, world.ints[W_N_SONAR]
     for k in range(n):
         sonar[1, k] = sonar[0, k] + s[2]
-    out = world.obs[:n]
+    _rays(world, sonar[1, :n], world.obs[:n])
+    i = world.ints[W_I_COMPASS]
+    if i >= 0:
+        _rays(world, sonar[1, n:], world.obs[i : i + N_SIDES])
+
+
+@kernel(inline="always")
+def _rays(world, angles, out):
+    """Ray casts from the robot along world-frame ``angles`` into ``out``."""
+    s = world.state
     if world.ints[W_BACKEND] == BACKEND_CHIPMUNK:
-        chipmunk_rays(s, world.pointers, world.info, sonar[1], world.floats[V_SONAR_RANGE], out)
+        chipmunk_rays(s, world.pointers, world.info, angles, world.floats[V_SONAR_RANGE], out)
     else:
         w = world.walls
-        cast_rays(s[0], s[1], sonar[1], world.floats[V_SONAR_RANGE], w[5], w[6], w[7], w[8], out)
+        cast_rays(s[0], s[1], angles, world.floats[V_SONAR_RANGE], w[5], w[6], w[7], w[8], out)
 
 
 @kernel(inline="always")

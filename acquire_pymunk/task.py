@@ -21,6 +21,9 @@ The observation is a float64 vector whose entries are named by :func:`observatio
 ``door_<side>_*``       with ``sensors.door_sides``, per side of the current room (``east``,
                         ``north``, ``west``, ``south``): ``_distance`` and ``_bearing`` of its
                         nearest doorway; the world's diagonal and 0 on a side without one
+``range_<side>``        with ``sensors.compass``, the distance to the nearest wall due ``east``,
+                        ``north``, ``west`` and ``south`` (world frame), capped at ``sonar_range``
+``heading``             with ``sensors.compass``, θ, radians in [0, 2π)
 =====================  ==========================================================================
 """
 
@@ -37,7 +40,7 @@ from acquire_pymunk.backends import Simulator, start_state
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.scenario import DOOR_SIDES, SIDE_NAMES, RespawnRule, Scenario
+from acquire_pymunk.scenario import COMPASS_NAMES, DOOR_SIDES, SIDE_NAMES, RespawnRule, Scenario
 
 __all__ = [
     "N_FOOD_SLICES",
@@ -131,6 +134,15 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
             turns=(False, True) * len(DOOR_SIDES),
         ),
     )  # fmt: skip
+    compass = () if not sn.compass else (
+        SensorBlock(
+            "compass",
+            COMPASS_NAMES,
+            (0.0,) * len(COMPASS_NAMES),
+            (sn.sonar_range,) * (len(COMPASS_NAMES) - 1) + (2.0 * pi,),
+            turns=(False,) * (len(COMPASS_NAMES) - 1) + (True,),
+        ),
+    )  # fmt: skip
     return ObservationLayout(
         (
             SensorBlock(
@@ -173,7 +185,8 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
                 (0.0, -dyn.max_angular_speed),
                 (dyn.max_speed, dyn.max_angular_speed),
             ),
-            *sides,  # last, so that a robot with them reads every other entry where it was
+            *sides,  # after the paper's, so a robot with them reads every other entry where it was
+            *compass,
         )
     )
 
@@ -234,7 +247,10 @@ class ForagingTask:
                           (W.W_I_SLICE, "food_slices"), (W.W_I_PLACE, "place"),
                           (W.W_I_MOTION, "motion")):  # fmt: skip
             ints[slot] = layout.offset(key)
-        ints[W.W_I_SIDES] = layout.offset("door_sides") if self.scenario.sensors.door_sides else -1
+        sn = self.scenario.sensors
+        ints[W.W_I_SIDES] = layout.offset("door_sides") if sn.door_sides else -1
+        ints[W.W_I_COMPASS] = layout.offset("compass") if sn.compass else -1
+        ints[W.W_N_SONAR] = len(sn.sonar_bearings)
         floats = c["floats"].copy()
         fx, fy = self.scenario.food.start
         floats[W.V_FOOD_X], floats[W.V_FOOD_Y] = fx, fy
@@ -361,11 +377,12 @@ class ForagingTask:
     # ---- sensors -----------------------------------------------------------------------------
     def observe(self) -> np.ndarray:
         """Compute the observation into the task's buffer and return it."""
-        w = self.world
-        np.add(w.sonar[0], self.sim.state_array[2], out=w.sonar[1])
-        self.sim.cast_rays(
-            w.sonar[1], self._constants["sonar_range"], out=self.obs[: w.sonar.shape[1]]
-        )
+        w, n, reach = self.world, int(self.world.ints[W.W_N_SONAR]), self._constants["sonar_range"]
+        np.add(w.sonar[0, :n], self.sim.state_array[2], out=w.sonar[1, :n])
+        self.sim.cast_rays(w.sonar[1, :n], reach, out=self.obs[:n])
+        i = int(w.ints[W.W_I_COMPASS])
+        if i >= 0:
+            self.sim.cast_rays(w.sonar[1, n:], reach, out=self.obs[i : i + len(DOOR_SIDES)])
         W.sense_flat(*w)
         return self.obs
 
@@ -396,6 +413,8 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
     floats[W.V_EAT2] = s.food.eat_radius * s.food.eat_radius
     floats[W.V_MARGIN] = 2.0 * s.robot.radius
     floats[W.V_DIAGONAL] = s.diagonal
+    # the compass's world-frame rays after the sonars, one per side (east, north, west, south)
+    rays = (*sn.sonar_bearings, *(k * math.pi / 2 for k in range(len(DOOR_SIDES)) if sn.compass))
     centres = [
         (*s.door_openings[d].center, side)
         for doors, sides in zip(s.room_doors, s.room_door_sides, strict=True)
@@ -405,7 +424,7 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
         "floats": floats,
         "actions": np.array(dyn.action_table, dtype=np.float64),
         "walls": s.wall_set.packed,
-        "sonar": np.array([sn.sonar_bearings, sn.sonar_bearings], dtype=np.float64),
+        "sonar": np.array([rays, rays], dtype=np.float64),
         "rooms": np.ascontiguousarray(s.room_boxes),
         "doors": np.array(centres, dtype=np.float64).reshape(-1, 3),
         "room_doors": np.cumsum([0, *(len(d) for d in s.room_doors)]).astype(np.int64),

@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 
-from acquire_pymunk import ForagingEnv
+from acquire_pymunk import ForagingEnv, load_scenario
 from acquire_pymunk.task import observation_names, wrap_bearing
 
 PI = math.pi
@@ -236,3 +237,50 @@ def test_side_sensors_come_last_and_change_no_other_entry(backend):
         b, rb, *_ = sides.step(action)
         np.testing.assert_array_equal(a, b[:n])
         assert ra == rb and np.all(b >= low) and np.all(b <= high)
+
+
+def _with_compass(name="gaps", compass=True):
+    s = load_scenario(name)
+    return s.replace(sensors=dataclasses.replace(s.sensors, compass=compass))
+
+
+def test_the_compass_reads_the_walls_due_east_north_west_south(backend):
+    s = _with_compass()
+    for theta in (0.0, 1.0, 4.0):  # the ranges do not turn with the robot; the heading does
+        _, o, _ = place(backend, 6.0, 3.0, theta, scenario=s)
+        assert [o[f"range_{k}"] for k in ("east", "north", "west", "south")] == pytest.approx(
+            [2.0, 7.0, 6.0, 3.0], abs=1e-12
+        )  # A's barrier at x = 8, the hall's walls
+        assert o["heading"] == theta
+    _, o, _ = place(backend, 8.25, 7.5, PI, scenario=s)  # in A's gap, y in [6, 9]
+    assert (o["range_north"], o["range_south"]) == pytest.approx((1.5, 1.5), abs=1e-12)
+    assert o["range_east"] == pytest.approx(3.25, abs=1e-12)  # to B's barrier at x = 11.5
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_the_compass_comes_last_and_changes_no_other_entry(backend, compiled, monkeypatch):
+    if not compiled:  # the Python path: the simulator's own step and ray casts
+        monkeypatch.setattr("acquire_pymunk.task._backend_code", lambda sim: 2)
+    plain, more = (ForagingEnv(_with_compass(compass=f), backend=backend) for f in (False, True))
+    n = len(plain.observation_names)
+    assert more.observation_names[n:] == (
+        "range_east",
+        "range_north",
+        "range_west",
+        "range_south",
+        "heading",
+    )
+    a, _ = plain.reset(seed=3)
+    b, _ = more.reset(seed=3)
+    rng = np.random.default_rng(3)
+    low, high = more.observation_space.low, more.observation_space.high
+    sim = more.unwrapped.task.sim
+    assert more.unwrapped.task.compiled == compiled
+    for action in rng.choice(13, size=1500, p=np.array([1] * 4 + [3] * 3 + [1] * 6) / 19):
+        a, ra, *_ = plain.step(action)
+        b, rb, *_ = more.step(action)
+        np.testing.assert_array_equal(a, b[:n])
+        assert ra == rb and np.all(b >= low) and np.all(b <= high)
+        want = sim.cast_rays(np.array([0.0, PI / 2, PI, 3 * PI / 2]), 30.0)
+        np.testing.assert_array_equal(b[n : n + 4], want)  # the simulator's own ray casts
+        assert b[n + 4] == sim.state.theta

@@ -48,7 +48,7 @@ ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
 ProgressChoice = Literal["consistent", "specific"]
 """Which entry a ``progress`` subgoal is built on (``DiscoveryConfig.progress_choice``)."""
-Clustering = Literal["paper", "sides"]
+Clustering = Literal["paper", "sides", "compass"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
 ProgressSpread = Literal["any", "converge"]
 """Which entries of agreeing direction a ``progress`` band may be on (``progress_spread``)."""
@@ -123,7 +123,9 @@ class DiscoveryConfig:
     """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
     and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
     that places near different doors of one room fall in different clusters and a ``progress``
-    subgoal may be built on any of those distances."""
+    subgoal may be built on any of those distances; ``compass`` clusters only what does not turn
+    with the robot, the compass's four ranges (``SensorSpec.compass``), the door distance and the
+    room, so that a cluster, and a ``cluster`` subgoal, is a place."""
     progress_toward: ProgressToward = "next"
     """What a ``progress`` direction points to: the places a trajectory visits just after the
     cluster (``next``), or the last place in the cluster's room before the trajectory leaves it

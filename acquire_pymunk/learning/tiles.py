@@ -29,7 +29,13 @@ import numpy as np
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records
 from acquire_pymunk.learning.kernels.tiles import tile_indices
-from acquire_pymunk.scenario import DOOR_SIDES, SIDE_NAMES, SensorSpec, needs_side_sensors
+from acquire_pymunk.scenario import (
+    COMPASS_NAMES,
+    DOOR_SIDES,
+    SIDE_NAMES,
+    SensorSpec,
+    needs_side_sensors,
+)
 
 __all__ = [
     "FORWARD_ARC_DEG",
@@ -41,6 +47,7 @@ __all__ = [
     "SonarRoles",
     "TileCoder",
     "TilingSpec",
+    "compass_tiling",
     "macro_features",
     "main_features",
     "paper_features",
@@ -312,12 +319,23 @@ def paper_features(
     return FeatureSpec((door, sonars, *food), ranges, discrete)
 
 
-MainFeatures = Literal["paper", "doorless"]
+MainFeatures = Literal["paper", "doorless", "compass"]
 """The main tile codings (``LearningConfig.main_features``)."""
 MAIN_FEATURES: tuple[str, ...] = get_args(MainFeatures)
-"""Their names: ``paper`` (Table 2, which sees the door) and ``doorless`` (door distance and
+"""Their names: ``paper`` (Table 2, which sees the door), ``doorless`` (door distance and
 bearing left out of the main values; the macros' own values and the subgoal tests still see
-them)."""
+them) and ``compass`` (Table 2 and the :func:`compass_tiling`, for robots with
+``SensorSpec.compass``)."""
+
+
+def compass_tiling(memory: int = 20_000) -> TilingSpec:
+    """One tiling of where the robot is and which way it faces, read from the compass: the room,
+    the four ranges (4 tiles each over 10 ft), the heading (8) and the speed (2)."""
+    return TilingSpec("compass", ("room", *COMPASS_NAMES, "speed"), (1, 4, 4, 4, 4, 8, 2), memory)
+
+
+def _compass_ranges(ranges: dict) -> dict:
+    return ranges | {n: (0.0, 10.0) for n in COMPASS_NAMES[:4]} | {"heading": (0.0, 2 * math.pi)}
 
 
 def main_features(
@@ -326,18 +344,30 @@ def main_features(
     """The main tile coding called ``kind`` (:data:`MAIN_FEATURES`)."""
     if kind not in MAIN_FEATURES:
         raise ConfigError("main_features", kind, f"must be one of {list(MAIN_FEATURES)}")
-    return paper_features(sensors, n_rooms, sonar_cap, see_door=kind == "paper")
+    paper = paper_features(sensors, n_rooms, sonar_cap, see_door=kind != "doorless")
+    if kind != "compass":
+        return paper
+    if not sensors.compass:
+        raise _needs_compass("main_features", kind)
+    return FeatureSpec((*paper.tilings, compass_tiling()), _compass_ranges(dict(paper.ranges)),
+                       paper.discrete)  # fmt: skip
 
 
-MacroFeatures = Literal["split", "joint", "sides", "sides_shared"]
+def _needs_compass(field: str, value: object) -> ConfigError:
+    return ConfigError(field, value, "needs a robot with a compass (sensors.compass = true)")
+
+
+MacroFeatures = Literal["split", "joint", "sides", "sides_shared", "compass"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
 """Their names: ``split`` (a door tiling and a sonar tiling, summed), ``joint`` (one tiling
 over the door's distance and bearing, speed, turn rate and the sonar ahead), ``sides`` (the
 ``joint`` tiling, and the same tiling of each side's doorway, for robots with
 ``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
-tiling) and ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
-every room, such as "the doorway on this side", learns one policy from all of them)."""
+tiling), ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
+every room, such as "the doorway on this side", learns one policy from all of them) and
+``compass`` (the :func:`compass_tiling`, for robots with ``SensorSpec.compass``: a macro learns
+its way to a place from where it is, not from where the door is)."""
 
 
 def _side_features(
@@ -384,8 +414,12 @@ def macro_features(
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
     if kind in ("sides", "sides_shared") and not sensors.door_sides:
         raise needs_side_sensors("macro_features", kind)
+    if kind == "compass" and not sensors.compass:
+        raise _needs_compass("macro_features", kind)
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
+    if kind == "compass":
+        return FeatureSpec((compass_tiling(),), _compass_ranges(ranges), {"room": n_rooms})
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
     ahead = () if roles.ahead is None else (roles.ahead,)

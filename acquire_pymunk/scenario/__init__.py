@@ -21,6 +21,7 @@ from acquire_pymunk.scenario.io import (
 )
 from acquire_pymunk.scenario.model import Scenario
 from acquire_pymunk.scenario.parts import (
+    COMPASS_NAMES,
     DOOR_SIDES,
     MAX_COORDINATE,
     MAX_LENGTH,
@@ -41,6 +42,7 @@ from acquire_pymunk.scenario.parts import (
 )
 
 __all__ = [
+    "COMPASS_NAMES",
     "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",

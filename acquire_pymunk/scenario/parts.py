@@ -16,6 +16,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.geometry import Interval, Orientation, Segment
 
 __all__ = [
+    "COMPASS_NAMES",
     "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
@@ -62,6 +63,9 @@ DOOR_SIDES = ("east", "north", "west", "south")
 """The sides of a room, in the order the side sensors report them (``SensorSpec.door_sides``)."""
 SIDE_NAMES = tuple(f"door_{side}_{q}" for side in DOOR_SIDES for q in ("distance", "bearing"))
 """The side sensors' observation entries: per side, distance then bearing."""
+COMPASS_NAMES = (*(f"range_{side}" for side in DOOR_SIDES), "heading")
+"""The compass's observation entries (``SensorSpec.compass``): the distance to the nearest wall
+due east, north, west and south, then the heading."""
 
 
 def needs_side_sensors(field: str, value: object) -> ConfigError:
@@ -274,10 +278,16 @@ class SensorSpec:
     """Whether the robot also senses each side of its room (east, north, west, south): the
     distance and bearing of the nearest doorway on that side (``task``'s table). The paper's
     robot does not: it senses only the nearest doorway, which cannot tell a room's doors apart."""
+    compass: bool = False
+    """Whether the robot also has a compass and a compass-steadied range finder: the distance to
+    the nearest wall (obstacles included) due east, north, west and south, capped at
+    ``sonar_range``, and its heading. The ranges read the same whatever the heading, so a
+    place, not a view, is what they tell (the paper's sonars turn with the robot)."""
 
     def __post_init__(self) -> None:
-        if not isinstance(self.door_sides, bool):
-            raise ConfigError("door_sides", self.door_sides, "must be true or false")
+        for name in ("door_sides", "compass"):
+            if not isinstance(getattr(self, name), bool):
+                raise ConfigError(name, getattr(self, name), "must be true or false")
         b = self.sonar_bearings_deg
         if not isinstance(b, tuple | list) or not b:
             raise ConfigError("sonar_bearings_deg", b, "must be a non-empty list of degrees")

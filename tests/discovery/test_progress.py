@@ -306,3 +306,23 @@ def test_bands_of_any_room_hold_everywhere_start_where_sensed_and_are_kept_per_e
     assert sg.available(obs) and not sg.reached(obs)
     obs[sg.value_index] = s.diagonal  # no doorway on that side
     assert not sg.available(obs)
+
+
+def test_compass_clustering_is_of_places_and_needs_the_compass():
+    from acquire_pymunk.discovery.kmeans import clustering_variables
+    from acquire_pymunk.scenario import SensorSpec
+
+    plain = ap.load_scenario("gaps")
+    with pytest.raises(ConfigError, match=r"sensors\.compass = true"):
+        clustering_variables(ap.ForagingEnv(plain).observation_names, "compass")
+    s = plain.replace(sensors=SensorSpec(compass=True))
+    names = ap.ForagingEnv(s).observation_names
+    variables = clustering_variables(names, "compass")
+    assert variables == (
+        "range_east", "range_north", "range_west", "range_south", "door_distance", "room"
+    )  # fmt: skip
+    layout = observation_layout(s)
+    assert not layout.turns[[names.index(v) for v in variables]].any()  # none turns
+    agent = AcquireMacrosAgent(s, names, 13, discovery=DiscoveryConfig(
+        subgoal="cluster", candidate_order="support", clustering="compass"))  # fmt: skip
+    assert agent.kmeans.centres.shape[1] == 6

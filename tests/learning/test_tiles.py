@@ -270,3 +270,36 @@ def plain_joint_by_entry(scenario):
     from acquire_pymunk.learning.tiles import macro_features
 
     return any(macro_features(scenario.sensors, 9, kind=k).by_entry for k in ("joint", "split"))
+
+
+def test_compass_codings_tile_where_the_robot_is_and_which_way_it_faces():
+    from acquire_pymunk.learning.tiles import (
+        TileCoder,
+        compass_tiling,
+        macro_features,
+        main_features,
+        paper_features,
+    )
+    from acquire_pymunk.scenario import SensorSpec
+
+    plain = load_scenario("gaps")
+    for build in (lambda sn: macro_features(sn, 2, kind="compass"),
+                  lambda sn: main_features("compass", sn, 2)):  # fmt: skip
+        with pytest.raises(ConfigError, match=r"sensors\.compass = true"):
+            build(plain.sensors)
+    s = plain.replace(sensors=SensorSpec(compass=True))
+    macro = macro_features(s.sensors, 2, kind="compass")
+    assert macro.tilings == (compass_tiling(),) and not macro.by_entry
+    assert compass_tiling().variables == (
+        "room", "range_east", "range_north", "range_west", "range_south", "heading", "speed"
+    )  # fmt: skip
+    main = main_features("compass", s.sensors, 2)
+    assert main.tilings == (*paper_features(s.sensors, 2).tilings, compass_tiling())
+    env = ForagingEnv(s)
+    coder = TileCoder(env.observation_names, macro)
+    at = {}
+    for name, (x, y, theta) in {"a": (6.0, 3.0, 0.0), "a_turned": (6.0, 3.0, 3.0),
+                                "gap": (8.25, 7.5, 0.0)}.items():  # fmt: skip
+        obs, _ = env.reset(seed=0, options={"state": {"x": x, "y": y, "theta": theta}})
+        at[name] = coder.indices(obs)[0]
+    assert len(set(at.values())) == 3  # the gap is another place; a turn another heading
