@@ -322,7 +322,15 @@ def test_compass_clustering_is_of_places_and_needs_the_compass():
         "range_east", "range_north", "range_west", "range_south", "door_distance", "room"
     )  # fmt: skip
     layout = observation_layout(s)
-    assert not layout.turns[[names.index(v) for v in variables]].any()  # none turns
+    cidx = [names.index(v) for v in variables]
+    assert not layout.turns[cidx].any()  # none turns with the robot ...
+    env = ap.ForagingEnv(s)
+    seen = []
+    for theta in (0.0, 2.0, 4.0):  # ... so a place is one cluster vector whatever the heading
+        obs, _ = env.reset(seed=0, options={"state": {"x": 8.25, "y": 7.5, "theta": theta}})
+        seen.append(obs[cidx])
+    np.testing.assert_array_equal(seen[0], seen[1])
+    np.testing.assert_array_equal(seen[0], seen[2])
     agent = AcquireMacrosAgent(s, names, 13, discovery=DiscoveryConfig(
         subgoal="cluster", candidate_order="support", clustering="compass"))  # fmt: skip
     assert agent.kmeans.centres.shape[1] == 6
