@@ -48,7 +48,7 @@ __all__ = [
 ]
 
 AGENT_FORMAT = "acquire_pymunk agent 3"
-ENV_FORMAT = "acquire_pymunk env 1"
+ENV_FORMAT = "acquire_pymunk env 2"
 _HEADER = "__header__"
 _BITGENS = {c.__name__: c for c in (np.random.PCG64, np.random.PCG64DXSM, np.random.SFC64,
                                     np.random.Philox)}  # fmt: skip
