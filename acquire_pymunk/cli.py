@@ -37,7 +37,8 @@ def _cmd_scenario_list(args: argparse.Namespace) -> int:
             print(name)
         else:
             s = load_scenario(name)
-            print(f"{name:<14} {s.n_rooms} rooms, {s.n_doors} doors  {s.description}")
+            blocks = f", {len(s.obstacles)} obstacles" if s.obstacles else ""
+            print(f"{name:<14} {s.n_rooms} rooms, {s.n_doors} doors{blocks}  {s.description}")
     return 0
 
 
