@@ -62,7 +62,7 @@ def _cmd_scenario_new(args: argparse.Namespace) -> int:
         room_size=args.room_size,
         door_width=args.door_width,
         name=args.name or Path(args.output).stem,
-        sensors=SensorSpec(door_sides=args.door_sides),
+        sensors=SensorSpec(door_sides=args.door_sides, compass=args.compass),
     )
     path = Path(args.output)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -200,6 +200,11 @@ def _scenario_parsers(sub, common: dict) -> None:
         "--door-sides",
         action="store_true",
         help="the robot senses each side's doorway (tells a room's doors apart)",
+    )
+    p.add_argument(
+        "--compass",
+        action="store_true",
+        help="the robot has a compass: the ranges due east, north, west, south and its heading",
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)

@@ -35,6 +35,12 @@ def test_scenario_new_writes_a_valid_file(tmp_path, capsys):
     assert main(["scenario", "new", "--rooms", "6", "--layout", "grid", "-o", str(out)]) == 0
     s = load_scenario(out)
     assert s.name == "grid6" and s.n_rooms == 6 and s.n_doors == 7
+    assert not s.sensors.door_sides and not s.sensors.compass
+    more = tmp_path / "grid6c.toml"
+    assert (
+        main(["scenario", "new", "--rooms", "6", "--door-sides", "--compass", "-o", str(more)]) == 0
+    )
+    assert load_scenario(more).sensors.door_sides and load_scenario(more).sensors.compass
 
 
 def test_console_script_runs_as_a_module():
