@@ -40,7 +40,14 @@ from acquire_pymunk.backends import Simulator, start_state
 from acquire_pymunk.dynamics import RobotState
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.scenario import COMPASS_NAMES, DOOR_SIDES, SIDE_NAMES, RespawnRule, Scenario
+from acquire_pymunk.scenario import (
+    COMPASS_NAMES,
+    COMPASS_RANGES,
+    DOOR_SIDES,
+    SIDE_NAMES,
+    RespawnRule,
+    Scenario,
+)
 
 __all__ = [
     "N_FOOD_SLICES",
@@ -139,8 +146,8 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
             "compass",
             COMPASS_NAMES,
             (0.0,) * len(COMPASS_NAMES),
-            (sn.sonar_range,) * (len(COMPASS_NAMES) - 1) + (2.0 * pi,),
-            turns=(False,) * (len(COMPASS_NAMES) - 1) + (True,),
+            (*(sn.sonar_range,) * len(COMPASS_RANGES), 2.0 * pi),
+            turns=(*(False,) * len(COMPASS_RANGES), True),
         ),
     )  # fmt: skip
     return ObservationLayout(
@@ -382,7 +389,7 @@ class ForagingTask:
         self.sim.cast_rays(w.sonar[1, :n], reach, out=self.obs[:n])
         i = int(w.ints[W.W_I_COMPASS])
         if i >= 0:
-            self.sim.cast_rays(w.sonar[1, n:], reach, out=self.obs[i : i + len(DOOR_SIDES)])
+            self.sim.cast_rays(w.sonar[1, n:], reach, out=self.obs[i : i + len(COMPASS_RANGES)])
         W.sense_flat(*w)
         return self.obs
 
@@ -414,7 +421,10 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
     floats[W.V_MARGIN] = 2.0 * s.robot.radius
     floats[W.V_DIAGONAL] = s.diagonal
     # the compass's world-frame rays after the sonars, one per side (east, north, west, south)
-    rays = (*sn.sonar_bearings, *(k * math.pi / 2 for k in range(len(DOOR_SIDES)) if sn.compass))
+    rays = (
+        *sn.sonar_bearings,
+        *(k * math.pi / 2 for k in range(len(COMPASS_RANGES)) if sn.compass),
+    )
     centres = [
         (*s.door_openings[d].center, side)
         for doors, sides in zip(s.room_doors, s.room_door_sides, strict=True)

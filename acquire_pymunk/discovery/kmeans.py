@@ -23,7 +23,7 @@ import numpy as np
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import clusters as K
 from acquire_pymunk.learning.tiles import SonarRoles
-from acquire_pymunk.scenario import COMPASS_NAMES, SIDE_NAMES, needs_side_sensors
+from acquire_pymunk.scenario import COMPASS_RANGES, SIDE_NAMES, needs_compass, needs_side_sensors
 
 __all__ = [
     "AdaptiveKMeans",
@@ -42,10 +42,6 @@ SIDE_DISTANCES = SIDE_NAMES[::2]
 """The side sensors' distances (``SensorSpec.door_sides``), which ``sides`` clustering adds."""
 
 
-COMPASS_RANGES = COMPASS_NAMES[:4]
-"""The compass's ranges (``SensorSpec.compass``), which ``compass`` clustering is made of."""
-
-
 def clustering_variables(names: tuple[str, ...], kind: str = "paper") -> tuple[str, ...]:
     """The clustering vector's entries (``DiscoveryConfig.clustering``): the sonars, door distance
     and bearing and the room, and for ``sides`` the side sensors' distances after them; for
@@ -53,9 +49,7 @@ def clustering_variables(names: tuple[str, ...], kind: str = "paper") -> tuple[s
     distance and the room (a cluster is then a place, whatever the heading)."""
     if kind == "compass":
         if not set(COMPASS_RANGES) <= set(names):
-            raise ConfigError(
-                "clustering", kind, "needs a robot with a compass (sensors.compass = true)"
-            )
+            raise needs_compass("clustering", kind)
         return (*COMPASS_RANGES, "door_distance", "room")
     variables = tuple(n for n in names if n.startswith("sonar_")) + DEFAULT_CLUSTERING[5:]
     if kind == "sides":

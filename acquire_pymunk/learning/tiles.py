@@ -31,9 +31,11 @@ from acquire_pymunk.learning.kernels import records
 from acquire_pymunk.learning.kernels.tiles import tile_indices
 from acquire_pymunk.scenario import (
     COMPASS_NAMES,
+    COMPASS_RANGES,
     DOOR_SIDES,
     SIDE_NAMES,
     SensorSpec,
+    needs_compass,
     needs_side_sensors,
 )
 
@@ -335,7 +337,7 @@ def compass_tiling(memory: int = 20_000) -> TilingSpec:
 
 
 def _compass_ranges(ranges: dict) -> dict:
-    return ranges | {n: (0.0, 10.0) for n in COMPASS_NAMES[:4]} | {"heading": (0.0, 2 * math.pi)}
+    return ranges | {n: (0.0, 10.0) for n in COMPASS_RANGES} | {"heading": (0.0, 2 * math.pi)}
 
 
 def main_features(
@@ -348,13 +350,9 @@ def main_features(
     if kind != "compass":
         return paper
     if not sensors.compass:
-        raise _needs_compass("main_features", kind)
+        raise needs_compass("main_features", kind)
     return FeatureSpec((*paper.tilings, compass_tiling()), _compass_ranges(dict(paper.ranges)),
                        paper.discrete)  # fmt: skip
-
-
-def _needs_compass(field: str, value: object) -> ConfigError:
-    return ConfigError(field, value, "needs a robot with a compass (sensors.compass = true)")
 
 
 MacroFeatures = Literal["split", "joint", "sides", "sides_shared", "compass"]
@@ -415,7 +413,7 @@ def macro_features(
     if kind in ("sides", "sides_shared") and not sensors.door_sides:
         raise needs_side_sensors("macro_features", kind)
     if kind == "compass" and not sensors.compass:
-        raise _needs_compass("macro_features", kind)
+        raise needs_compass("macro_features", kind)
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
     if kind == "compass":

@@ -22,6 +22,7 @@ from acquire_pymunk.scenario.io import (
 from acquire_pymunk.scenario.model import Scenario
 from acquire_pymunk.scenario.parts import (
     COMPASS_NAMES,
+    COMPASS_RANGES,
     DOOR_SIDES,
     MAX_COORDINATE,
     MAX_LENGTH,
@@ -38,11 +39,13 @@ from acquire_pymunk.scenario.parts import (
     RobotSpec,
     Room,
     SensorSpec,
+    needs_compass,
     needs_side_sensors,
 )
 
 __all__ = [
     "COMPASS_NAMES",
+    "COMPASS_RANGES",
     "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
@@ -64,6 +67,7 @@ __all__ = [
     "bundled_scenarios",
     "load_scenario",
     "n_room_scenario",
+    "needs_compass",
     "needs_side_sensors",
     "scenario_from_dict",
     "scenario_to_toml",

@@ -17,6 +17,7 @@ from acquire_pymunk.geometry import Interval, Orientation, Segment
 
 __all__ = [
     "COMPASS_NAMES",
+    "COMPASS_RANGES",
     "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
@@ -33,6 +34,7 @@ __all__ = [
     "RobotSpec",
     "Room",
     "SensorSpec",
+    "needs_compass",
     "needs_side_sensors",
 ]
 
@@ -63,14 +65,21 @@ DOOR_SIDES = ("east", "north", "west", "south")
 """The sides of a room, in the order the side sensors report them (``SensorSpec.door_sides``)."""
 SIDE_NAMES = tuple(f"door_{side}_{q}" for side in DOOR_SIDES for q in ("distance", "bearing"))
 """The side sensors' observation entries: per side, distance then bearing."""
-COMPASS_NAMES = (*(f"range_{side}" for side in DOOR_SIDES), "heading")
-"""The compass's observation entries (``SensorSpec.compass``): the distance to the nearest wall
-due east, north, west and south, then the heading."""
+COMPASS_RANGES = tuple(f"range_{side}" for side in DOOR_SIDES)
+"""The compass's ranges (``SensorSpec.compass``): the distance to the nearest wall due east,
+north, west and south."""
+COMPASS_NAMES = (*COMPASS_RANGES, "heading")
+"""The compass's observation entries: its ranges, then the heading."""
 
 
 def needs_side_sensors(field: str, value: object) -> ConfigError:
     """The error for an option that needs the side sensors on a robot without them."""
     return ConfigError(field, value, "needs a robot with side sensors (sensors.door_sides = true)")
+
+
+def needs_compass(field: str, value: object) -> ConfigError:
+    """The error for an option that needs the compass on a robot without one."""
+    return ConfigError(field, value, "needs a robot with a compass (sensors.compass = true)")
 
 
 MAX_SONARS = 64
@@ -104,6 +113,16 @@ def _point(name: str, value: object) -> Point:
     )
 
 
+def _check_corners(box: Room | Obstacle) -> None:
+    """A rectangle's ``min`` and ``max`` corners: points, ``max`` beyond ``min`` in x and y."""
+    object.__setattr__(box, "min", _point("min", box.min))
+    object.__setattr__(box, "max", _point("max", box.max))
+    if box.max[0] <= box.min[0] or box.max[1] <= box.min[1]:
+        raise ConfigError(
+            "max", box.max, f"must exceed min {box.min} in both x and y (sizes are positive)"
+        )
+
+
 @dataclass(frozen=True)
 class Room:
     """An axis-aligned rectangular room; ``min``/``max`` are opposite corners, in feet."""
@@ -115,12 +134,7 @@ class Room:
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name:
             raise ConfigError("name", self.name, "must be a non-empty string")
-        object.__setattr__(self, "min", _point("min", self.min))
-        object.__setattr__(self, "max", _point("max", self.max))
-        if self.width <= 0.0 or self.height <= 0.0:
-            raise ConfigError(
-                "max", self.max, f"must exceed min {self.min} in both x and y (sizes are positive)"
-            )
+        _check_corners(self)
 
     @property
     def width(self) -> float:
@@ -184,12 +198,7 @@ class Obstacle:
     max: Point
 
     def __post_init__(self) -> None:
-        object.__setattr__(self, "min", _point("min", self.min))
-        object.__setattr__(self, "max", _point("max", self.max))
-        if self.max[0] <= self.min[0] or self.max[1] <= self.min[1]:
-            raise ConfigError(
-                "max", self.max, f"must exceed min {self.min} in both x and y (sizes are positive)"
-            )
+        _check_corners(self)
 
     def holds(self, x: float, y: float) -> bool:
         """Whether the point lies strictly inside the block (its edges are the walls)."""
