@@ -37,7 +37,7 @@ SubgoalKind = str
 """A subgoal kind of discovered macros (``DiscoveryConfig.subgoal``): ``cluster`` (the paper's),
 ``progress`` (a band on the entry the peak trajectories progress along, ``discovery.progress``),
 or a band of door distance in ``subgoals.SUBGOAL_BANDS`` (``approach``, ``region``, ``doorway``,
-``unreachable``, and any registered)."""
+``whole_room``, ``unreachable``, and any registered)."""
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 SubgoalSource = Literal["discovered", "random"]
@@ -87,8 +87,10 @@ class DiscoveryConfig:
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
     as near the door as the cluster or nearer; ``region``: as near as the cluster, ± the radius);
     ``doorway`` is a diagnostic, the hand-coded doorway macros' subgoal in the cluster's room
-    (discovery then chooses only which rooms get a macro, and when); ``unreachable`` is a control
-    whose band is empty."""
+    (discovery then chooses only which rooms get a macro, and when); ``whole_room``, a diagnostic,
+    holds anywhere in the cluster's room (a macro that takes the robot into a room; it needs
+    ``subgoal_initiation = "outside"`` or ``"anywhere"``); ``unreachable`` is a control whose
+    band is empty."""
     candidate_order: CandidateOrder = "nearest"
     """The order in which a peak's candidate subgoals meet the filter: most supported first (the
     paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
@@ -169,6 +171,12 @@ class DiscoveryConfig:
             raise ConfigError(
                 "subgoal_initiation", self.subgoal_initiation,
                 "needs a room: with subgoal_rooms = 'any', use 'anywhere' or 'sensed'",
+            )  # fmt: skip
+        if self.subgoal == "whole_room" and self.subgoal_initiation == "room":
+            raise ConfigError(
+                "subgoal_initiation", "room",
+                "never lets a macro start: its subgoal 'whole_room' holds everywhere in its room "
+                "(use 'outside' or 'anywhere')",
             )  # fmt: skip
         for name in ("cluster_threshold", "room_weight", "subgoal_radius_scale"):
             check_number(name, getattr(self, name), 0.0, low_open=True)

@@ -190,5 +190,9 @@ register_subgoal_band(SubgoalBand(
     lambda d, r, radius: (-math.inf, radius),
 ))  # fmt: skip
 register_subgoal_band(SubgoalBand(
+    "whole_room", "DIAGNOSTIC: anywhere in the cluster's room (a macro started outside it)",
+    lambda d, r, _: (-math.inf, math.inf),
+))  # fmt: skip
+register_subgoal_band(SubgoalBand(
     "unreachable", "CONTROL: an empty band, never reached", lambda d, r, _: (math.inf, -math.inf)
 ))  # fmt: skip

@@ -285,6 +285,23 @@ def test_band_subgoals_are_read_from_the_clusters_centre(kind, inside, outside):
     assert not goal.reached(_obs(env, 0, 3.0))  # the other room
 
 
+@pytest.mark.parametrize("initiation", ["outside", "anywhere"])
+def test_a_whole_room_subgoal_holds_anywhere_in_its_room_and_starts_outside_it(initiation):
+    """The ``whole_room`` diagnostic: reached at any door distance in the cluster's room, never
+    in another room, and its macro may start only outside that room."""
+    env, agent = make_agent(subgoal="whole_room", subgoal_initiation=initiation)
+    agent.create_new_macro(MacroProposal(7, _centre(agent, 1, 3.0), 1.0, 0.01, 0))
+    (goal,) = agent.bank.subgoals
+    for d in [0.0, 3.0, 9.0, 1e6]:
+        assert goal.reached(_obs(env, 1, d)) and not goal.available(_obs(env, 1, d)), d
+        assert not goal.reached(_obs(env, 0, d)) and goal.available(_obs(env, 0, d)), d
+
+
+def test_a_whole_room_subgoal_refuses_the_initiation_that_never_starts_it():
+    with pytest.raises(ConfigError, match=r"subgoal_initiation = 'room'.*never lets a macro start"):
+        DiscoveryConfig(subgoal="whole_room", subgoal_initiation="room")
+
+
 def test_a_registered_band_kind_is_a_subgoal_discovered_macros_can_have():
     from acquire_pymunk.discovery.subgoals import (
         SUBGOAL_BANDS,

@@ -163,6 +163,17 @@ def test_an_agent_file_round_trips_a_kind_and_a_variant_is_a_file(tmp_path):
 
 
 @pytest.mark.parametrize(
+    "path", sorted((ROOT / "docs" / "results" / "agents").glob("*.toml")), ids=lambda p: p.stem
+)
+def test_every_agent_file_a_results_page_runs_reads_under_its_own_name(path):
+    """The results pages' commands run these files: each must still read, as the kind its file
+    is named after (a renamed or retired option would break a published command)."""
+    kind = read_agent_file(path)
+    assert kind.name == path.stem
+    assert path.read_text().startswith(f"# acquire-pymunk agent kind '{path.stem}'")
+
+
+@pytest.mark.parametrize(
     ("text", "needle"),
     [
         ('agent = "acquire"\n[learning]\nalhpa = 0.1\n', "learning.alhpa"),
