@@ -24,6 +24,7 @@ the steps that discover or prune macros (known beforehand: peaks depend on the r
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -297,6 +298,7 @@ class AcquireMacrosAgent(MacroQAgent):
         found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
             converge=d.progress_spread == "converge", meet=d.progress_band == "meet",
+            room_entry=d.progress_room == "entered",
         )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None
@@ -365,6 +367,11 @@ class AcquireMacrosAgent(MacroQAgent):
         _, room_index, door_index = self._band
         d = self.discovery
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
+        if kind == "progress" and self._progress[g].position == self._room_pos:
+            return BandSubgoal(  # the whole room, entered from outside (inside it holds already)
+                f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
+                room_index=room_index, room=self.room_of(proposal), initiation="outside", cluster=g,
+            )  # fmt: skip
         if kind == "progress":
             p = self._progress[g]
             edge = (

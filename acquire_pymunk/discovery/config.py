@@ -22,6 +22,7 @@ __all__ = [
     "CandidateOrder",
     "DiscoveryConfig",
     "ProgressEntries",
+    "ProgressRoom",
     "ProgressToward",
     "SubgoalKind",
     "SubgoalSource",
@@ -56,6 +57,8 @@ ProgressBand = Literal["cluster", "meet"]
 """Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
 """Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
+ProgressRoom = Literal["never", "entered"]
+"""Whether a ``progress`` subgoal may be a whole room (``DiscoveryConfig.progress_room``)."""
 
 
 @dataclass(frozen=True)
@@ -148,6 +151,13 @@ class DiscoveryConfig:
     (``any``: one macro, and one policy, for the like place of every room, such as "near the
     doorway on this side"; its initiation is ``anywhere`` or ``sensed``, and the ``band``
     filter keeps one macro per entry and direction)."""
+    progress_room: ProgressRoom = "never"
+    """Whether the room is an entry of progress too: with ``entered``, where at least
+    ``min_agreement`` of the trajectories through a cluster came into its room from another
+    before reaching it (``progress.room_entry_of``), the room is a direction of
+    progress, scored as a step of its whole range; if it is the one chosen, the subgoal is the
+    whole room (every other entry drops out), started only outside it. ``never`` (every earlier
+    result): a ``progress`` band is of an entry within the room."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -163,6 +173,15 @@ class DiscoveryConfig:
         check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
         check_choice("progress_spread", self.progress_spread, ProgressSpread)
         check_choice("progress_band", self.progress_band, ProgressBand)
+        check_choice("progress_room", self.progress_room, ProgressRoom)
+        if self.progress_room == "entered" and (
+            self.subgoal != "progress" or self.subgoal_rooms != "own"
+        ):
+            raise ConfigError(
+                "progress_room", "entered",
+                "needs subgoal = 'progress' with subgoal_rooms = 'own' (a room's own band), not "
+                f"subgoal = {self.subgoal!r}, subgoal_rooms = {self.subgoal_rooms!r}",
+            )  # fmt: skip
         if self.subgoal_rooms == "any" and self.subgoal != "progress":
             raise ConfigError(
                 "subgoal_rooms", "any", f"needs subgoal = 'progress', not {self.subgoal!r}"

@@ -12,6 +12,10 @@ most ``MAX_COVER`` of them (``room_cover``; a bottleneck, not a room). Which ent
 carry it is read from what the sensors declare (``SensorBlock.turns``), never from a name; if
 the data choose ``door_distance`` falling, the band is the ``approach`` band that the default
 builds by name.
+
+The room itself may be a direction of progress (``progress_room = "entered"``): where the
+trajectories came into ``g``'s room from another on their way through ``g``, the room is what
+they agree on, and the region may be the whole room (``Progress.position`` is then the room's).
 """
 
 from __future__ import annotations
@@ -38,6 +42,7 @@ __all__ = [
     "progress_entries",
     "progress_of",
     "room_cover",
+    "room_entry_of",
 ]
 
 MAX_COVER = 0.5
@@ -117,6 +122,7 @@ def progress_candidates(
     min_agreement: float = 0.8,
     converge: bool = False,
     meet: bool = False,
+    room_entry: bool = False,
 ) -> list[Progress]:
     """Every entry along which the trajectories through ``g`` progress, the most consistent
     first (agreement times the median change as a share of the entry's range; ties in the
@@ -133,7 +139,58 @@ def progress_candidates(
             way to a doorway its distance falls to one value whatever the start; away from a
             doorway it rises to wherever each trajectory leaves (``progress_spread``).
         meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
+        room_entry: the room is a candidate too (:func:`room_entry_of`), scored as a step of
+            its whole range (ties: before the other entries).
     """
+    found = _entry_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
+                              toward, window, min_agreement, converge, meet)  # fmt: skip
+    if not room_entry:
+        return found
+    entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement)
+    if entered is None:
+        return found
+    return sorted([entered, *found], key=lambda p: -p.agreement * abs(p.step))
+
+
+def room_entry_of(
+    g: int,
+    trajectories: Sequence[np.ndarray],
+    raw_centres: np.ndarray,
+    room_position: int,
+    min_agreement: float = 0.8,
+) -> Progress | None:
+    """The room as a direction of progress through ``g``: of the trajectories that pass ``g``
+    with a place before it (two at least), at least ``min_agreement`` were in another room
+    before ``g`` (they came into ``g``'s room on their way to reward); else ``None``."""
+    room = raw_centres[g, room_position]
+    passed = entered = 0
+    for trajectory in trajectories:
+        places = _distinct(np.asarray(trajectory))
+        hits = np.flatnonzero(places == g)
+        if len(hits) == 0 or hits[0] == 0:
+            continue
+        before = places[: hits[0]]
+        passed += 1
+        entered += bool(np.any(raw_centres[before, room_position] != room))
+    if passed < 2 or entered < min_agreement * passed - 1e-9:
+        return None
+    return Progress(room_position, 1, entered / passed, 1.0)
+
+
+def _entry_candidates(
+    g: int,
+    trajectories: Sequence[np.ndarray],
+    raw_centres: np.ndarray,
+    ranges: np.ndarray,
+    room_position: int,
+    eligible: np.ndarray,
+    toward: str,
+    window: int,
+    min_agreement: float,
+    converge: bool,
+    meet: bool,
+) -> list[Progress]:
+    """:func:`progress_candidates` of the entries within ``g``'s room."""
     room = raw_centres[g, room_position]
     deltas, befores, afters = [], [], []
     for trajectory in trajectories:
@@ -190,9 +247,14 @@ def room_cover(
     place the robot is seldom in (a bottleneck), so a band that most visits already satisfy is
     none (``MAX_COVER``). For a band of every room (``DiscoveryConfig.subgoal_rooms = "any"``),
     ``sensed`` is its entry's "sees nothing" reading, and the share is of the visits to every
-    room where the entry reads below it (where the band's macro may start)."""
+    room where the entry reads below it (where the band's macro may start). For the room itself
+    (:func:`room_entry_of`) it is the room's share of every visit."""
     n = len(counts)
     centres, counts = raw_centres[:n], np.asarray(counts, dtype=float)
+    if progress.position == room_position:  # the whole room: its share of every visit
+        inside = centres[:, room_position] == centres[g, room_position]
+        share = float(counts[inside].sum() / counts.sum()) if counts.sum() > 0 else 1.0
+        return share if progress.direction > 0 else 1.0 - share
     value = centres[:, progress.position]
     if sensed is None:
         counted = centres[:, room_position] == centres[g, room_position]

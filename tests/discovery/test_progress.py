@@ -334,3 +334,78 @@ def test_compass_clustering_is_of_places_and_needs_the_compass():
     agent = AcquireMacrosAgent(s, names, 13, discovery=DiscoveryConfig(
         subgoal="cluster", candidate_order="support", clustering="compass"))  # fmt: skip
     assert agent.kmeans.centres.shape[1] == 6
+
+
+def entering(n_in, n=10):
+    """``world``'s clusters with room A (0) for cluster 0 and the places after it, and each
+    trajectory's place before it in room B (1) for the first ``n_in`` trajectories."""
+    c = world(np.random.default_rng(3), n)
+    c[1 : 1 + 2 * n_in : 2, ROOM] = 1.0
+    return c
+
+
+def test_trajectories_that_came_from_another_room_agree_on_the_room():
+    from acquire_pymunk.discovery.progress import progress_candidates, room_entry_of
+
+    every = np.ones(4, dtype=bool)
+    c = entering(8)  # 8 of 10 came in from room B: the agreement asked for, 0.8
+    assert room_entry_of(0, paths(10), c, ROOM) == Progress(ROOM, 1, 0.8, 1.0)
+    assert room_entry_of(0, paths(10), entering(7), ROOM) is None
+    assert room_entry_of(0, paths(10), entering(10), ROOM, min_agreement=1.0).agreement == 1.0
+    assert room_entry_of(0, paths(1), entering(10), ROOM) is None  # two trajectories at least
+    # a trajectory that starts in cluster 0 has no place before it and says nothing
+    first = [np.repeat(np.array([0, 2 + 2 * k]), 3) for k in range(10)]
+    assert room_entry_of(0, first, entering(10), ROOM) is None
+    # the room comes first (a step of its whole range), then the in-room entries, and only when
+    # asked for; those are read from the trajectories with a place in room A before cluster 0
+    # (2 of 10 here, 1 with 9 entering: too few, so none)
+    within = progress_candidates(0, paths(10), c, RANGES, ROOM, every)
+    both = progress_candidates(0, paths(10), c, RANGES, ROOM, every, room_entry=True)
+    assert both[0] == Progress(ROOM, 1, 0.8, 1.0) and both[1:] == within
+    assert progress_candidates(0, paths(10), entering(9), RANGES, ROOM, every) == []
+
+
+def test_a_room_is_a_subgoal_only_where_the_robot_spends_at_most_half_its_visits():
+    # clusters 0-2 in room A (60 + 30 + 10 visits), 3-4 in room B (50 + 50): by hand A holds
+    # 100 of 200 visits, B 100; with 150 in B, A holds 100 of 250
+    c = np.zeros((5, 4))
+    c[3:, ROOM] = 1.0
+    room = Progress(ROOM, 1, 1.0, 1.0)
+    counts = np.array([60, 30, 10, 50, 50])
+    assert room_cover(room, 1, c, counts, ROOM, 0.5) == pytest.approx(0.5)
+    counts[3] = 100
+    assert room_cover(room, 1, c, counts, ROOM, 0.5) == pytest.approx(100 / 250)
+    assert room_cover(room.reversed(), 1, c, counts, ROOM, 0.5) == pytest.approx(150 / 250)
+    assert room_cover(room, 4, c, counts, ROOM, 0.5) == pytest.approx(150 / 250)
+
+
+def test_a_room_subgoal_holds_anywhere_in_the_room_and_starts_outside_it():
+    from acquire_pymunk.discovery.subgoals import MacroProposal
+
+    env = ap.ForagingEnv("four_rooms", backend="analytic")
+    names = env.observation_names
+    d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_room="entered")
+    agent = AcquireMacrosAgent(env.scenario, names, 13, discovery=d)
+    vector = np.zeros(agent.kmeans.centres.shape[1])
+    vector[agent._room_pos] = 2 * d.room_weight  # a cluster of room C
+    g = agent.kmeans.observe(vector)
+    agent._progress[g] = Progress(agent._room_pos, 1, 1.0, 1.0)
+    proposal = MacroProposal(g, agent.kmeans.centres[g].copy(), 1.0, 0.01, 0)
+    assert agent.filter_macro(proposal)
+    agent.create_new_macro(proposal)
+    sg = agent.bank.subgoals[0]
+    assert sg.name == f"progress-room-enter-{g}" and sg.initiation == "outside"
+    assert agent.macros[0].extra["band"] == [2, agent._room_pos, 1]
+    obs = np.zeros(len(names))
+    for room, door in [(2, 0.1), (2, 30.0)]:  # anywhere in room C: at its doorway, far from it
+        obs[names.index("room")], obs[names.index("door_distance")] = room, door
+        assert sg.reached(obs) and not sg.available(obs)
+    obs[names.index("room")] = 1  # outside it: it may start
+    assert sg.available(obs) and not sg.reached(obs)
+    with pytest.raises(ConfigError, match="progress_room"):
+        DiscoveryConfig(subgoal="approach", progress_room="entered")
+    with pytest.raises(ConfigError, match="progress_room"):
+        DiscoveryConfig(subgoal="progress", subgoal_rooms="any", subgoal_initiation="anywhere",
+                        progress_room="entered")  # fmt: skip
+    with pytest.raises(ConfigError, match="progress_room"):
+        DiscoveryConfig(subgoal="progress", progress_room="always")
