@@ -13,8 +13,9 @@ seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of 
 points, so the same command always prints the same table (another list of pairs may give CIs
 that differ in the last digit).
 
-With ``--pool`` the folders are independent experiments (e.g. two root seeds): each pair is
-formed within a folder, and the paired differences of all folders are pooled into one CI.
+With ``--pool`` the folders' root seeds are independent experiments: each pair is formed
+within a root seed (its folders merged as above, so ``B`` may come from another folder of that
+seed), and the paired differences of all root seeds are pooled into one CI.
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from acquire_pymunk.experiments import load_results
+from acquire_pymunk.experiments.folder import open_folder
 from acquire_pymunk.experiments.stats import compare
 
 
@@ -39,8 +41,8 @@ def reward_at(run, steps: int) -> float:
 def table(
     results, pairs: list[tuple[str, str]], points: list[int], seed: int, pool: bool = False
 ) -> list[str]:
-    """Markdown lines: one row per (pair, point). ``results``: ``(folder index, run)`` pairs; a
-    run is known by its run index, or with ``pool`` by its folder and run index."""
+    """Markdown lines: one row per (pair, point). ``results``: ``(root seed, run)`` pairs; a
+    run is known by its run index, or with ``pool`` by its root seed and run index."""
     by: dict[str, dict[object, object]] = {}
     for f, r in results:
         key = (f, r.run) if pool else r.run
@@ -89,7 +91,11 @@ def main(argv: list[str] | None = None) -> int:
         if not sep or not a or not b:
             ap.error(f"--pairs {p!r}: expected B:A")
         pairs.append((b, a))
-    results = [(f, r) for f, folder in enumerate(args.folders) for r in load_results(folder)]
+    results = [
+        (open_folder(folder).config.seed, r)
+        for folder in args.folders
+        for r in load_results(folder)
+    ]
     print("\n".join(table(results, pairs, args.at, args.seed, args.pool)))
     return 0
 

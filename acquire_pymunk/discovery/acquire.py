@@ -40,6 +40,7 @@ from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.progress import (
     Progress,
     choose_progress,
+    neighbour_rooms,
     progress_candidates,
     progress_entries,
 )
@@ -111,6 +112,11 @@ class AcquireMacrosAgent(MacroQAgent):
         d = self.discovery = discovery or DiscoveryConfig()
         self.filter: MacroFilter = filter_named(d.filter)
         names = tuple(names)
+        if d.progress_room_start == "neighbours" and len(scenario.rooms) > K.MAX_ROOMS_SET + 1:
+            raise ConfigError(
+                "progress_room_start", "neighbours",
+                f"holds rooms 0..{K.MAX_ROOMS_SET}; {scenario.name!r} has {len(scenario.rooms)}",
+            )  # fmt: skip
         variables = clustering_variables(names, d.clustering)
         self._cidx, self._cweight = clustering_vector_indices(names, variables, d.room_weight)
         vector = tuple(names[i] for i in self._cidx)
@@ -285,6 +291,8 @@ class AcquireMacrosAgent(MacroQAgent):
         if d.candidate_order == "nearest":
             proposals.sort(key=self._door_distance_of)  # stable: ties keep the support order
         for proposal in proposals:
+            if self._no_start(proposal):  # the control's random room, seen from no other room
+                continue
             if self.filter_macro(proposal):
                 self.create_new_macro(proposal)
                 created = True
@@ -368,10 +376,7 @@ class AcquireMacrosAgent(MacroQAgent):
         d = self.discovery
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         if kind == "progress" and self._progress[g].position == self._room_pos:
-            return BandSubgoal(  # the whole room, entered from outside (inside it holds already)
-                f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
-                room_index=room_index, room=self.room_of(proposal), initiation="outside", cluster=g,
-            )  # fmt: skip
+            return self._room_subgoal(proposal)
         if kind == "progress":
             p = self._progress[g]
             edge = (
@@ -393,6 +398,36 @@ class AcquireMacrosAgent(MacroQAgent):
             f"{kind}-{g}", door_index, low, high, room_index=room_index,
             room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
             sensed=float(self._highs[door_index]),
+        )  # fmt: skip
+
+    def _no_start(self, proposal: MacroProposal) -> bool:
+        """Whether the proposal is a macro into a room to start from its neighbours, of which
+        the finished trajectories show none (only a random control's room can be: a discovered
+        one was entered by them)."""
+        p = self._progress.get(proposal.cluster)
+        into_room = p is not None and p.position == self._room_pos
+        if self.discovery.progress_room_start != "neighbours" or not into_room:
+            return False
+        return not self._start_rooms(proposal)
+
+    def _start_rooms(self, proposal: MacroProposal) -> tuple[int, ...]:
+        """The neighbours of the proposal's room in the finished trajectories."""
+        raw = self.kmeans.centres / self._cweight
+        finished = self.trajectories.finished
+        return neighbour_rooms(self.room_of(proposal), finished, raw, self._room_pos)
+
+    def _room_subgoal(self, proposal: MacroProposal) -> BandSubgoal:
+        """The whole room, entered from outside it (inside, it holds already): from anywhere,
+        or from the rooms the finished trajectories pass between it and (``neighbour_rooms``)."""
+        room, room_index, g = self.room_of(proposal), self._band[1], proposal.cluster
+        if self.discovery.progress_room_start == "outside":
+            return BandSubgoal(
+                f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
+                room_index=room_index, room=room, initiation="outside", cluster=g,
+            )  # fmt: skip
+        return BandSubgoal(
+            f"progress-room-from-{g}", room_index, -math.inf, math.inf, room_index=room_index,
+            room=room, initiation="rooms", cluster=g, start_rooms=self._start_rooms(proposal),
         )  # fmt: skip
 
     def _prune(self) -> bool:

@@ -59,6 +59,8 @@ SubgoalRooms = Literal["own", "any"]
 """Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
 ProgressRoom = Literal["never", "entered"]
 """Whether a ``progress`` subgoal may be a whole room (``DiscoveryConfig.progress_room``)."""
+RoomStart = Literal["outside", "neighbours"]
+"""Where a macro into a room may start (``DiscoveryConfig.progress_room_start``)."""
 
 
 @dataclass(frozen=True)
@@ -158,6 +160,11 @@ class DiscoveryConfig:
     progress, scored as a step of its whole range; if it is the one chosen, the subgoal is the
     whole room (every other entry drops out), started only outside it. ``never`` (every earlier
     result): a ``progress`` band is of an entry within the room."""
+    progress_room_start: RoomStart = "outside"
+    """Where a macro into a room (``progress_room = "entered"``) may start: anywhere outside the
+    room (``outside``), or only in its neighbours as the data show them (``neighbours``: the
+    rooms the finished trajectories pass to or from it, ``progress.neighbour_rooms``), so that
+    it is one doorway long."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -174,6 +181,18 @@ class DiscoveryConfig:
         check_choice("progress_spread", self.progress_spread, ProgressSpread)
         check_choice("progress_band", self.progress_band, ProgressBand)
         check_choice("progress_room", self.progress_room, ProgressRoom)
+        check_choice("progress_room_start", self.progress_room_start, RoomStart)
+        if self.progress_room_start != "outside" and self.progress_room != "entered":
+            raise ConfigError(
+                "progress_room_start", self.progress_room_start,
+                f"needs progress_room = 'entered', not {self.progress_room!r}",
+            )  # fmt: skip
+        if self.subgoal_initiation == "rooms":
+            raise ConfigError(
+                "subgoal_initiation", "rooms",
+                "is a macro's start in a set of rooms, which discovery sets itself "
+                "(progress_room_start = 'neighbours'); use 'room', 'outside', 'anywhere' or 'sensed'",
+            )  # fmt: skip
         if self.progress_room == "entered" and (
             self.subgoal != "progress" or self.subgoal_rooms != "own"
         ):

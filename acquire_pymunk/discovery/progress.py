@@ -38,6 +38,7 @@ __all__ = [
     "MAX_COVER",
     "Progress",
     "choose_progress",
+    "neighbour_rooms",
     "progress_candidates",
     "progress_entries",
     "progress_of",
@@ -175,6 +176,22 @@ def room_entry_of(
     if passed < 2 or entered < min_agreement * passed - 1e-9:
         return None
     return Progress(room_position, 1, entered / passed, 1.0)
+
+
+def neighbour_rooms(
+    room: int, trajectories: Sequence[np.ndarray], raw_centres: np.ndarray, room_position: int
+) -> tuple[int, ...]:
+    """The rooms the trajectories pass to or from ``room`` in one step between places (its
+    neighbours as the data show them: one doorway away), in order."""
+    rooms = np.rint(raw_centres[:, room_position]).astype(np.int64)
+    found: set[int] = set()
+    for trajectory in trajectories:
+        here = rooms[_distinct(np.asarray(trajectory))]
+        moves = np.flatnonzero(here[1:] != here[:-1])
+        for a, b in zip(here[moves], here[moves + 1], strict=True):
+            if room in (a, b):
+                found.add(int(b if a == room else a))
+    return tuple(sorted(found))
 
 
 def _entry_candidates(

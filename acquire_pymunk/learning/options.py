@@ -63,13 +63,16 @@ class SubgoalCode(NamedTuple):
     initiation: int = 0
     """Where the macro may start: ``records.INIT_ANYWHERE`` (wherever its subgoal does not
     hold), ``INIT_ROOM`` (only inside ``room``), ``INIT_OUTSIDE`` (only outside it) or
-    ``INIT_SENSED`` (only where ``obs[value_index] < sensed``)."""
+    ``INIT_SENSED`` (only where ``obs[value_index] < sensed``) or ``INIT_ROOMS`` (only in the
+    rooms of ``rooms``)."""
     low: float = 0.0
     high: float = 0.0
     """The band: ``low ≤ obs[value_index] ≤ high`` (empty when ``low > high``: never reached)."""
     sensed: float = math.inf
     """For ``INIT_SENSED``: the reading of the entry's sensor where it sees nothing (its
     declared upper bound)."""
+    rooms: int = 0
+    """For ``INIT_ROOMS``: the rooms the macro may start in, bit ``r`` for room ``r``."""
 
 
 @runtime_checkable
@@ -130,18 +133,29 @@ class BandSubgoal(_Compiled):
     sensed: float = math.inf
     """With ``initiation = "sensed"``: the entry's reading where its sensor sees nothing (its
     declared upper bound; e.g. the side sensors' reading for a side without a doorway)."""
+    start_rooms: tuple[int, ...] = ()
+    """With ``initiation = "rooms"``: the rooms the macro may start in (numbers from 0 to
+    ``MAX_ROOMS_SET``; e.g. those the robot was seen to come into ``room`` from)."""
 
     def __post_init__(self) -> None:
         R.switch_code("initiation", self.initiation, Initiation)
-        if self.initiation in ("room", "outside") and self.room_index < 0:
+        if self.initiation in ("room", "outside", "rooms") and self.room_index < 0:
             raise ConfigError("initiation", self.initiation, "needs a room (room_index >= 0)")
+        if (self.initiation == "rooms") != bool(self.start_rooms):
+            raise ConfigError(
+                "start_rooms", self.start_rooms,
+                "are given with initiation = 'rooms', and only then (one room at least)",
+            )  # fmt: skip
+        bad = [r for r in self.start_rooms if not 0 <= r <= R.MAX_ROOMS_SET]
+        if bad:
+            raise ConfigError("start_rooms", bad, f"must be rooms 0..{R.MAX_ROOMS_SET}")
 
     def code(self) -> SubgoalCode:
         """The band as the compiled step tests it."""
         return SubgoalCode(
             R.KIND_BAND, self.cluster, self.room, self.room_index, self.value_index,
             R.switch_code("initiation", self.initiation, Initiation), float(self.low),
-            float(self.high), float(self.sensed),
+            float(self.high), float(self.sensed), sum(1 << int(r) for r in set(self.start_rooms)),
         )  # fmt: skip
 
 
@@ -189,14 +203,16 @@ def _tables(codes: list[SubgoalCode], capacity: int = 0) -> tuple[np.ndarray, np
 def _write(
     sg_i: np.ndarray, sg_f: np.ndarray, m: int, c: SubgoalCode, tilings: tuple[int, int]
 ) -> None:
-    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation, *tilings)
+    sg_i[:, m] = (c.kind, c.cluster, c.room, c.room_index, c.value_index, c.initiation, *tilings,
+                  c.rooms)  # fmt: skip
     sg_f[:, m] = (c.low, c.high, c.sensed)
 
 
 def _check_code(c: SubgoalCode) -> None:
     if c.kind not in (R.KIND_CLUSTER, R.KIND_BAND):
         raise ConfigError("subgoal kind", c.kind, f"must be one of {list(get_args(R.SubgoalKind))}")
-    if c.initiation not in (R.INIT_ANYWHERE, R.INIT_ROOM, R.INIT_OUTSIDE, R.INIT_SENSED):
+    if c.initiation not in (R.INIT_ANYWHERE, R.INIT_ROOM, R.INIT_OUTSIDE, R.INIT_SENSED,
+                            R.INIT_ROOMS):  # fmt: skip
         raise ConfigError("subgoal initiation", c.initiation, f"must be one of {list(INITIATIONS)}")
 
 

@@ -12,6 +12,7 @@ from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
 from acquire_pymunk.discovery.progress import Progress, progress_of, room_cover
 from acquire_pymunk.learning.options import BandSubgoal
+from acquire_pymunk.scenario import n_room_scenario
 from acquire_pymunk.task import SensorBlock, observation_layout
 
 # a clustering vector of three entries and the room: entry 0 falls along every trajectory,
@@ -188,7 +189,7 @@ def test_toward_the_exit_the_direction_points_to_where_trajectories_leave_the_ro
 
 def test_side_clustering_adds_each_sides_door_distance_and_needs_the_sensors():
     from acquire_pymunk.discovery.kmeans import clustering_variables
-    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+    from acquire_pymunk.scenario import SensorSpec
 
     plain = ap.ForagingEnv(n_room_scenario(4, layout="grid")).observation_names
     assert clustering_variables(plain) == (
@@ -244,7 +245,7 @@ def test_the_most_specific_bottleneck_is_the_side_doorway_not_the_nearest():
 )
 def test_the_band_filter_keeps_a_macro_per_room_and_band(name, kept):
     from acquire_pymunk.discovery.subgoals import MacroProposal
-    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+    from acquire_pymunk.scenario import SensorSpec
 
     s = n_room_scenario(4, layout="grid").replace(sensors=SensorSpec(door_sides=True))
     names = ap.ForagingEnv(s).observation_names
@@ -268,7 +269,7 @@ def test_the_band_filter_keeps_a_macro_per_room_and_band(name, kept):
 
 def test_bands_of_any_room_hold_everywhere_start_where_sensed_and_are_kept_per_entry():
     from acquire_pymunk.discovery.subgoals import MacroProposal
-    from acquire_pymunk.scenario import SensorSpec, n_room_scenario
+    from acquire_pymunk.scenario import SensorSpec
 
     s = n_room_scenario(4, layout="grid").replace(sensors=SensorSpec(door_sides=True))
     names = ap.ForagingEnv(s).observation_names
@@ -409,3 +410,55 @@ def test_a_room_subgoal_holds_anywhere_in_the_room_and_starts_outside_it():
                         progress_room="entered")  # fmt: skip
     with pytest.raises(ConfigError, match="progress_room"):
         DiscoveryConfig(subgoal="progress", progress_room="always")
+
+
+def test_a_rooms_neighbours_are_the_rooms_the_trajectories_pass_to_or_from_it():
+    from acquire_pymunk.discovery.progress import neighbour_rooms
+
+    # clusters 0-5 in rooms 0, 0, 1, 2, 3, 1 (room 1 reached from 0 and 2, left for 3)
+    c = np.zeros((6, 4))
+    c[:, ROOM] = [0, 0, 1, 2, 3, 1]
+    trajectories = [np.array([0, 0, 1, 2, 2]), np.array([3, 5, 4]), np.array([1, 1, 0])]
+    assert neighbour_rooms(1, trajectories, c, ROOM) == (0, 2, 3)
+    assert neighbour_rooms(0, trajectories, c, ROOM) == (1,)  # 0 -> 0 is no move between rooms
+    assert neighbour_rooms(3, trajectories, c, ROOM) == (1,)
+    assert neighbour_rooms(4, trajectories, c, ROOM) == ()  # a room no trajectory reached
+
+
+def test_a_room_macro_from_its_neighbours_starts_only_in_the_rooms_the_data_show():
+    from acquire_pymunk.discovery.subgoals import MacroProposal
+
+    env = ap.ForagingEnv("four_rooms", backend="analytic")
+    names = env.observation_names
+    d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_room="entered",
+                        progress_room_start="neighbours")  # fmt: skip
+    agent = AcquireMacrosAgent(env.scenario, names, 13, discovery=d)
+    width = agent.kmeans.centres.shape[1]
+    g = {}
+    for room in (0, 1, 2):  # one cluster in each of rooms A, B, C
+        vector = np.zeros(width)
+        vector[agent._room_pos] = room * d.room_weight
+        g[room] = agent.kmeans.observe(vector)
+    agent.trajectories.finished.append(np.array([g[1], g[1], g[2], g[2]]))  # B, then C
+    agent._progress[g[2]] = Progress(agent._room_pos, 1, 1.0, 1.0)
+    proposal = MacroProposal(g[2], agent.kmeans.centres[g[2]].copy(), 1.0, 0.01, 0)
+    assert not agent._no_start(proposal)
+    agent.create_new_macro(proposal)
+    sg = agent.bank.subgoals[0]
+    assert sg.name == f"progress-room-from-{g[2]}" and sg.start_rooms == (1,)
+    obs = np.zeros(len(names))
+    for room, start, reached in [(0, False, False), (1, True, False), (2, False, True)]:
+        obs[names.index("room")] = room
+        assert (sg.available(obs), sg.reached(obs)) == (start, reached)
+    agent._progress[g[0]] = Progress(agent._room_pos, 1, 1.0, 1.0)  # A: no trajectory was there
+    assert agent._no_start(MacroProposal(g[0], agent.kmeans.centres[g[0]].copy(), 1.0, 0.01, 0))
+    with pytest.raises(ConfigError, match="progress_room_start"):
+        DiscoveryConfig(subgoal="progress", progress_room_start="neighbours")
+    with pytest.raises(ConfigError, match="progress_room_start"):
+        DiscoveryConfig(subgoal="progress", progress_room="entered", progress_room_start="near")
+    with pytest.raises(ConfigError, match="subgoal_initiation"):
+        DiscoveryConfig(subgoal_initiation="rooms")
+    big = n_room_scenario(64, layout="grid")  # room 63 would not fit the compiled bit mask
+    with pytest.raises(ConfigError, match=r"progress_room_start.*has 64"):
+        AcquireMacrosAgent(big, ap.ForagingEnv(big, backend="analytic").observation_names, 13,
+                           discovery=d)  # fmt: skip

@@ -125,6 +125,29 @@ def test_a_sensed_band_starts_only_below_its_sensors_nothing_there_reading():
         BandSubgoal("b", 0, -math.inf, 1.0, initiation="room")  # a room initiation needs a room
 
 
+def test_a_band_with_start_rooms_starts_only_in_them():
+    from acquire_pymunk.learning.options import BandSubgoal
+
+    # entry 0 is the room: the whole of room 2, to start from rooms 1 and 3 only
+    g = BandSubgoal("into-2", 0, -math.inf, math.inf, room_index=0, room=2, initiation="rooms",
+                    start_rooms=(1, 3))  # fmt: skip
+    assert [g.available(np.array([float(r)])) for r in range(5)] == [
+        False, True, False, True, False
+    ]  # fmt: skip
+    assert g.reached(np.array([2.0])) and not g.reached(np.array([1.0]))
+    assert g.code().rooms == 0b1010
+    top = BandSubgoal("b", 0, -math.inf, math.inf, room_index=0, room=0, initiation="rooms",
+                      start_rooms=(62,))  # fmt: skip
+    assert top.available(np.array([62.0])) and not top.available(np.array([63.0]))
+    for bad in [dict(start_rooms=()), dict(start_rooms=(1, 63)), dict(start_rooms=(-1,))]:
+        with pytest.raises(ConfigError, match="start_rooms"):
+            BandSubgoal("b", 0, 0.0, 1.0, room_index=0, room=2, initiation="rooms", **bad)
+    with pytest.raises(ConfigError, match="start_rooms"):  # a set of rooms only with 'rooms'
+        BandSubgoal("b", 0, 0.0, 1.0, room_index=0, room=2, initiation="outside", start_rooms=(1,))
+    with pytest.raises(ConfigError, match="initiation"):
+        BandSubgoal("b", 0, 0.0, 1.0, initiation="rooms", start_rooms=(1,))  # needs a room
+
+
 def test_run_records_rewards_and_macros(backend):
     env = ForagingEnv(backend=backend)
     agent = ap.DoorwayMacroAgent(env.scenario, env.observation_names, 13)

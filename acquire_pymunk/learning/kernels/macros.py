@@ -19,9 +19,11 @@ from acquire_pymunk.learning.kernels.records import (
     I_START,
     INIT_OUTSIDE,
     INIT_ROOM,
+    INIT_ROOMS,
     INIT_SENSED,
     KIND_BAND,
     KIND_CLUSTER,
+    MAX_ROOMS_SET,
     MS_EXECUTIONS,
     MS_RECENT,
     MS_SUCCESSES,
@@ -33,6 +35,7 @@ from acquire_pymunk.learning.kernels.records import (
     SG_LOW,
     SG_ROOM,
     SG_ROOM_INDEX,
+    SG_ROOMS,
     SG_SENSED,
     SG_VALUE_INDEX,
 )
@@ -71,7 +74,8 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
     A macro may start wherever its subgoal does not hold (``INIT_ANYWHERE``), a band macro
     with a room only inside it (``INIT_ROOM``) or only outside it (``INIT_OUTSIDE``), and a band
     macro (in any room) only where its entry reads below ``SG_SENSED`` (``INIT_SENSED``: a
-    sensor at its declared upper bound sees nothing, e.g. no doorway on that side).
+    sensor at its declared upper bound sees nothing, e.g. no doorway on that side), or a band
+    macro with a room only in the rooms of its set (``INIT_ROOMS``: bit ``r`` of ``SG_ROOMS``).
     """
     kind = sg_i[SG_KIND, m]
     if kind == KIND_CLUSTER:
@@ -91,6 +95,10 @@ def subgoal_status(obs, current, sg_i, sg_f, m):
         return not in_room, reached
     if initiation == INIT_SENSED:
         return not reached and x < sg_f[SG_SENSED, m], reached
+    if initiation == INIT_ROOMS:
+        here = int(obs[ri])  # a shift past the int64's bits is undefined: rooms are bounded
+        start = 0 <= here <= MAX_ROOMS_SET and (sg_i[SG_ROOMS, m] >> here) & 1 == 1
+        return not reached and start, reached
     return not reached, reached
 
 

@@ -43,11 +43,13 @@ MV_SMDP, MV_INTRA, MV_BOTH = range(3)
 SubgoalKind = Literal["cluster", "band"]
 """What the compiled test of a subgoal reads (``SubgoalCode.kind``)."""
 KIND_CLUSTER, KIND_BAND = range(2)
-Initiation = Literal["anywhere", "room", "outside", "sensed"]
+Initiation = Literal["anywhere", "room", "outside", "sensed", "rooms"]
 """Where a band macro may start: wherever its subgoal does not hold, only inside its room, only
 outside it, only where its entry reads below ``SG_SENSED`` (its sensor sees something there:
-e.g. a doorway on that side of the room)."""
-INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE, INIT_SENSED = range(4)
+e.g. a doorway on that side of the room), or only in the rooms of a set (``SG_ROOMS``)."""
+INIT_ANYWHERE, INIT_ROOM, INIT_OUTSIDE, INIT_SENSED, INIT_ROOMS = range(5)
+MAX_ROOMS_SET = 62
+"""The highest room number a set of rooms (``SG_ROOMS``, a bit mask in an int64) may hold."""
 
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
@@ -70,7 +72,9 @@ N_STATE_FLOAT = 1
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = range(6)
 SG_TILE_FIRST, SG_TILE_LAST = 6, 7
 """The tilings of the macros' coding that the macro's own values read: ``first..last-1``."""
-N_SG_INT = 8
+SG_ROOMS = 8
+"""With ``INIT_ROOMS``: the rooms the macro may start in, bit ``r`` for room ``r``."""
+N_SG_INT = 9
 SG_LOW, SG_HIGH, SG_SENSED = 0, 1, 2
 N_SG_FLOAT = 3
 # MacroStats: one column per macro
@@ -187,7 +191,7 @@ class Subgoals(NamedTuple):
 
     ints: np.ndarray
     """``(N_SG_INT, macros)``: rows ``SG_KIND`` … ``SG_INITIATION``, ``SG_TILE_FIRST``,
-    ``SG_TILE_LAST``."""
+    ``SG_TILE_LAST``, ``SG_ROOMS``."""
     floats: np.ndarray
     """``(N_SG_FLOAT, macros)``: the band's low and high, and the reading below which a
     ``sensed`` band macro may start."""
