@@ -11,6 +11,7 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
 from acquire_pymunk.discovery.progress import Progress, progress_of, room_cover
+from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.options import BandSubgoal
 from acquire_pymunk.scenario import n_room_scenario
 from acquire_pymunk.task import SensorBlock, observation_layout
@@ -425,7 +426,7 @@ def test_a_rooms_neighbours_are_the_rooms_the_trajectories_pass_to_or_from_it():
     assert neighbour_rooms(4, trajectories, c, ROOM) == ()  # a room no trajectory reached
 
 
-def test_a_room_macro_from_its_neighbours_starts_only_in_the_rooms_the_data_show():
+def test_a_room_macro_from_its_neighbours_starts_only_in_the_rooms_the_data_show(tmp_path):
     from acquire_pymunk.discovery.subgoals import MacroProposal
 
     env = ap.ForagingEnv("four_rooms", backend="analytic")
@@ -450,6 +451,10 @@ def test_a_room_macro_from_its_neighbours_starts_only_in_the_rooms_the_data_show
     for room, start, reached in [(0, False, False), (1, True, False), (2, False, True)]:
         obs[names.index("room")] = room
         assert (sg.available(obs), sg.reached(obs)) == (start, reached)
+    ap.save_agent(agent, tmp_path / "a.npz")  # the set of start rooms is saved with the macro
+    loaded = ap.load_agent(tmp_path / "a.npz").bank
+    assert loaded.subgoals[0].start_rooms == (1,)
+    assert loaded.subgoal_codes[0][R.SG_ROOMS, 0] == 0b10  # bit 1: room B
     agent._progress[g[0]] = Progress(agent._room_pos, 1, 1.0, 1.0)  # A: no trajectory was there
     assert agent._no_start(MacroProposal(g[0], agent.kmeans.centres[g[0]].copy(), 1.0, 0.01, 0))
     with pytest.raises(ConfigError, match="progress_room_start"):
