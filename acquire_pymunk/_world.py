@@ -87,7 +87,7 @@ class World(NamedTuple):
     """``(2, rays)``: the sonars' bearings, and their world-frame angles this step; then the
     compass's four world-frame angles in both rows (``W_N_SONAR`` sonars first)."""
     rooms: np.ndarray
-    """``(rooms, 6)``: ``Scenario.room_boxes``."""
+    """``(rooms, 7)``: ``Scenario.room_boxes``, and 1.0 for a room food may reappear in."""
     doors: np.ndarray
     """``(doors of every room, 3)``: each room's door centres and the side of the room each is in
     (``N_SIDES``), room after room ..."""
@@ -176,12 +176,23 @@ def wrap_bearing(angle):
 
 @kernel(inline="always")
 def _respawn(world):
-    """The food reappears in a room the robot is not in, drawn uniformly among them: at its
-    centre, or at a uniform point ``margin`` from its walls."""
+    """The food reappears in a food room the robot is not in, drawn uniformly among them: at its
+    centre, or at a uniform point ``margin`` from its walls. (With food in every room this is
+    the ``k``-th room but the robot's: the draws of every earlier world.)"""
     wi, wf, rooms = world.ints, world.floats, world.rooms
     room = wi[W_ROOM]
-    k = integers(world.raw, world.rs, rooms.shape[0] - 1)
-    target = k if k < room else k + 1
+    n = 0
+    for r in range(rooms.shape[0]):
+        if rooms[r, 6] != 0.0 and r != room:
+            n += 1
+    k = integers(world.raw, world.rs, n)
+    target = -1
+    for r in range(rooms.shape[0]):
+        if rooms[r, 6] != 0.0 and r != room:
+            if k == 0:
+                target = r
+                break
+            k -= 1
     if wi[W_RESPAWN] == RESPAWN_CENTRE:
         fx, fy = rooms[target, 4], rooms[target, 5]
     else:  # Generator.uniform(low, high): low + (high - low) * random()

@@ -409,6 +409,13 @@ def _backend_code(sim: Simulator) -> int:
     return W.BACKEND_PYTHON
 
 
+def _food_rooms(s: Scenario) -> np.ndarray:
+    """1.0 for each room food may reappear in (``FoodSpec.rooms``; every room if none named)."""
+    if not s.food.rooms:
+        return np.ones(len(s.rooms))
+    return np.array([float(r.name in s.food.rooms) for r in s.rooms])
+
+
 def _constants(s: Scenario, sim: Simulator) -> dict:
     """The world record's constant arrays (shared, never written)."""
     dyn, sn = s.dynamics, s.sensors
@@ -435,7 +442,7 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
         "actions": np.array(dyn.action_table, dtype=np.float64),
         "walls": s.wall_set.packed,
         "sonar": np.array([rays, rays], dtype=np.float64),
-        "rooms": np.ascontiguousarray(s.room_boxes),
+        "rooms": np.ascontiguousarray(np.column_stack([s.room_boxes, _food_rooms(s)])),
         "doors": np.array(centres, dtype=np.float64).reshape(-1, 3),
         "room_doors": np.cumsum([0, *(len(d) for d in s.room_doors)]).astype(np.int64),
         "sonar_range": sn.sonar_range,

@@ -164,6 +164,23 @@ def test_respawn_in_four_rooms_is_seeded_and_avoids_the_robots_room():
     assert again.scenario.room_at(*again.step(0)[4]["food"]) == rooms[7]
 
 
+def test_food_reappears_only_in_the_food_rooms_the_scenario_names(backend):
+    import dataclasses
+    import tomllib
+
+    from acquire_pymunk.scenario import load_scenario, scenario_from_dict, scenario_to_toml
+
+    s = load_scenario("four_rooms")
+    s = s.replace(food=dataclasses.replace(s.food, rooms=("A", "D")))  # B and C hold none
+    assert scenario_from_dict(tomllib.loads(scenario_to_toml(s))).food.rooms == ("A", "D")
+    assert "rooms" not in scenario_to_toml(load_scenario("four_rooms")).split("[food]")[1]
+    env = ForagingEnv(s, backend=backend)
+    for seed in range(10):  # eating in A, the food goes to D, the one food room left
+        env.reset(seed=seed, options={"state": {"x": 5.0, "y": 3.5, "theta": PI / 2}})
+        _, _, _, _, info = env.step(0)
+        assert info["ate"] and env.scenario.room_at(*info["food"]) == 3
+
+
 def test_random_point_respawn_stays_inside_the_target_room(two_rooms):
     from acquire_pymunk.scenario import FoodSpec, RespawnRule
 

@@ -169,4 +169,6 @@ def scenario_to_toml(s: Scenario) -> str:
     for key in ("robot", "dynamics", "food", "sensors"):
         part = getattr(s, key)
         data[key] = {f.name: getattr(part, f.name) for f in fields(part)}
+    if not s.food.rooms:  # food in every room writes the same file as before the field existed
+        del data["food"]["rooms"]
     return toml_document(data)

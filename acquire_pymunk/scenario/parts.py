@@ -258,9 +258,18 @@ class FoodSpec:
     """The food is eaten when the robot's centre is within this distance, feet."""
     respawn: RespawnRule = RespawnRule.ROOM_CENTRE
     """Where food reappears once eaten."""
+    rooms: tuple[str, ...] = ()
+    """The rooms food reappears in, by name, two at least (empty: every room). A world whose
+    other rooms hold no food has rooms not worth entering."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "start", _point("start", self.start))
+        rooms = self.rooms
+        if not isinstance(rooms, tuple | list) or not all(isinstance(r, str) for r in rooms):
+            raise ConfigError("rooms", rooms, "must be a list of room names")
+        if len(set(rooms)) != len(rooms):
+            raise ConfigError("rooms", list(rooms), "names a room twice")
+        object.__setattr__(self, "rooms", tuple(rooms))
         object.__setattr__(
             self,
             "eat_radius",

@@ -41,7 +41,7 @@ def scenario_summary(s: Scenario) -> str:
         f"  dynamics   friction {dy.friction:g}, max speed {dy.max_speed:g}, "
         f"max turn {dy.max_angular_speed:.6g} rad/step, {dy.n_actions} actions",
         f"  food       first ({fd.start[0]:g}, {fd.start[1]:g}), eat within {fd.eat_radius:g}, "
-        f"respawn {fd.respawn.value}",
+        f"respawn {fd.respawn.value}" + (f" in rooms {', '.join(fd.rooms)}" if fd.rooms else ""),
         f"  sensors    sonars {list(sn.sonar_bearings_deg)} deg, range {sn.sonar_range:g}; "
         f"food range {sn.food_range:g}",
     ]

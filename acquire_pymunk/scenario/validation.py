@@ -161,6 +161,15 @@ def _check_robot_and_food(s: Scenario) -> None:
             list(s.food.start),
             "lies outside the world (every room) or inside an obstacle",
         )
+    names = [room.name for room in s.rooms]
+    unknown = [r for r in s.food.rooms if r not in names]
+    if unknown:
+        raise ConfigError("food.rooms", list(s.food.rooms), f"unknown room(s) {unknown}")
+    if s.food.rooms and len(s.food.rooms) < 2:
+        raise ConfigError(
+            "food.rooms", list(s.food.rooms),
+            "needs two rooms at least (food reappears in one the robot is not in)",
+        )  # fmt: skip
 
 
 def _check_obstacles(s: Scenario) -> None:
