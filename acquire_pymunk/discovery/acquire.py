@@ -306,7 +306,7 @@ class AcquireMacrosAgent(MacroQAgent):
         found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
             converge=d.progress_spread == "converge", meet=d.progress_band == "meet",
-            room_entry=d.progress_room == "entered",
+            room_entry=d.progress_room != "never", onward=d.progress_room == "onward",
         )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None

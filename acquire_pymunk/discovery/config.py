@@ -57,7 +57,7 @@ ProgressBand = Literal["cluster", "meet"]
 """Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
 """Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
-ProgressRoom = Literal["never", "entered"]
+ProgressRoom = Literal["never", "entered", "onward"]
 """Whether a ``progress`` subgoal may be a whole room (``DiscoveryConfig.progress_room``)."""
 RoomStart = Literal["outside", "neighbours"]
 """Where a macro into a room may start (``DiscoveryConfig.progress_room_start``)."""
@@ -158,10 +158,12 @@ class DiscoveryConfig:
     ``min_agreement`` of the trajectories through a cluster came into its room from another
     before reaching it (``progress.room_entry_of``), the room is a direction of
     progress, scored as a step of its whole range; if it is the one chosen, the subgoal is the
-    whole room (every other entry drops out), started only outside it. ``never`` (every earlier
-    result): a ``progress`` band is of an entry within the room."""
+    whole room (every other entry drops out), started only outside it. ``onward``: the same,
+    and at least ``min_agreement`` of those trajectories go on from the room (reward there, or
+    out to another room than the one they came from), so a dead end is no subgoal. ``never``
+    (every earlier result): a ``progress`` band is of an entry within the room."""
     progress_room_start: RoomStart = "outside"
-    """Where a macro into a room (``progress_room = "entered"``) may start: anywhere outside the
+    """Where a macro into a room (``progress_room`` not ``never``) may start: anywhere outside the
     room (``outside``), or only in its neighbours as the data show them (``neighbours``: the
     rooms the finished trajectories pass to or from it, ``progress.neighbour_rooms``), so that
     it is one doorway long."""
@@ -182,10 +184,10 @@ class DiscoveryConfig:
         check_choice("progress_band", self.progress_band, ProgressBand)
         check_choice("progress_room", self.progress_room, ProgressRoom)
         check_choice("progress_room_start", self.progress_room_start, RoomStart)
-        if self.progress_room_start != "outside" and self.progress_room != "entered":
+        if self.progress_room_start != "outside" and self.progress_room == "never":
             raise ConfigError(
                 "progress_room_start", self.progress_room_start,
-                f"needs progress_room = 'entered', not {self.progress_room!r}",
+                "needs progress_room = 'entered' or 'onward', not 'never'",
             )  # fmt: skip
         if self.subgoal_initiation == "rooms":
             raise ConfigError(
@@ -193,11 +195,11 @@ class DiscoveryConfig:
                 "is a macro's start in a set of rooms, which discovery sets itself "
                 "(progress_room_start = 'neighbours'); use 'room', 'outside', 'anywhere' or 'sensed'",
             )  # fmt: skip
-        if self.progress_room == "entered" and (
+        if self.progress_room != "never" and (
             self.subgoal != "progress" or self.subgoal_rooms != "own"
         ):
             raise ConfigError(
-                "progress_room", "entered",
+                "progress_room", self.progress_room,
                 "needs subgoal = 'progress' with subgoal_rooms = 'own' (a room's own band), not "
                 f"subgoal = {self.subgoal!r}, subgoal_rooms = {self.subgoal_rooms!r}",
             )  # fmt: skip

@@ -16,6 +16,8 @@ builds by name.
 The room itself may be a direction of progress (``progress_room = "entered"``): where the
 trajectories came into ``g``'s room from another on their way through ``g``, the room is what
 they agree on, and the region may be the whole room (``Progress.position`` is then the room's).
+With ``progress_room = "onward"`` they must also go on from it (reward there, or out by another
+doorway than the one they came in by): a passage or a goal room, not a dead end.
 """
 
 from __future__ import annotations
@@ -124,6 +126,7 @@ def progress_candidates(
     converge: bool = False,
     meet: bool = False,
     room_entry: bool = False,
+    onward: bool = False,
 ) -> list[Progress]:
     """Every entry along which the trajectories through ``g`` progress, the most consistent
     first (agreement times the median change as a share of the entry's range; ties in the
@@ -142,12 +145,13 @@ def progress_candidates(
         meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
         room_entry: the room is a candidate too (:func:`room_entry_of`), scored as a step of
             its whole range (ties: before the other entries).
+        onward: the room only if the trajectories go on from it, too (:func:`room_entry_of`).
     """
     found = _entry_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
                               toward, window, min_agreement, converge, meet)  # fmt: skip
     if not room_entry:
         return found
-    entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement)
+    entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement, onward)
     if entered is None:
         return found
     return sorted([entered, *found], key=lambda p: -p.agreement * abs(p.step))
@@ -159,23 +163,42 @@ def room_entry_of(
     raw_centres: np.ndarray,
     room_position: int,
     min_agreement: float = 0.8,
+    onward: bool = False,
 ) -> Progress | None:
     """The room as a direction of progress through ``g``: of the trajectories that pass ``g``
     with a place before it (two at least), at least ``min_agreement`` were in another room
-    before ``g`` (they came into ``g``'s room on their way to reward); else ``None``."""
+    before ``g`` (they came into ``g``'s room on their way to reward); else ``None``.
+
+    With ``onward``, at least ``min_agreement`` of those must also go on from the room: on
+    their last visit to it through ``g`` they reach the reward there, or leave for another room
+    than the one they came from. A dead end, which a trajectory can only leave the way it came,
+    is then no direction of progress however often it is entered."""
     room = raw_centres[g, room_position]
-    passed = entered = 0
+    passed = entered = ahead = 0
     for trajectory in trajectories:
         places = _distinct(np.asarray(trajectory))
         hits = np.flatnonzero(places == g)
         if len(hits) == 0 or hits[0] == 0:
             continue
-        before = places[: hits[0]]
+        rooms = raw_centres[places, room_position]
         passed += 1
-        entered += bool(np.any(raw_centres[before, room_position] != room))
+        came_in = bool(np.any(rooms[: hits[0]] != room))
+        entered += came_in
+        ahead += came_in and _goes_on(rooms, int(hits[-1]), room)
     if passed < 2 or entered < min_agreement * passed - 1e-9:
         return None
+    if onward and ahead < min_agreement * entered - 1e-9:
+        return None
     return Progress(room_position, 1, entered / passed, 1.0)
+
+
+def _goes_on(rooms: np.ndarray, at: int, room: float) -> bool:
+    """Whether the visit to ``room`` that holds place ``at`` (one the trajectory came into from
+    another room) ends the trajectory or leaves for another room than the one it came from."""
+    outside = np.flatnonzero(rooms != room)
+    came_from = rooms[outside[outside < at][-1]]
+    later = outside[outside > at]
+    return len(later) == 0 or bool(rooms[later[0]] != came_from)
 
 
 def neighbour_rooms(

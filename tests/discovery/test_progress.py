@@ -367,6 +367,56 @@ def test_trajectories_that_came_from_another_room_agree_on_the_room():
     assert progress_candidates(0, paths(10), entering(9), RANGES, ROOM, every) == []
 
 
+def row_of_rooms():
+    """Four rooms in a row, A B C D (0-3), one cluster each, its index its room's."""
+    c = np.zeros((4, 4))
+    c[:, ROOM] = [0, 1, 2, 3]
+    return c
+
+
+def test_onward_keeps_a_passage_and_a_goal_room_and_drops_a_dead_end():
+    from acquire_pymunk.discovery.progress import room_entry_of
+
+    c, t = row_of_rooms(), lambda *p: np.repeat(np.array(p), 2)
+    through_b = [t(0, 1, 2)] * 5  # A -> B -> C: B is passed on the way
+    into_d = [t(2, 3, 2)] * 5  # C -> D -> back to C: D is left the way it came
+    ends_in_d = [t(2, 3)] * 5  # the reward is in D
+    for trajectories, g in [(through_b, 1), (into_d, 3), (ends_in_d, 3)]:
+        assert room_entry_of(g, trajectories, c, ROOM) == Progress(ROOM, 1, 1.0, 1.0)
+    assert room_entry_of(1, through_b, c, ROOM, onward=True) == Progress(ROOM, 1, 1.0, 1.0)
+    assert room_entry_of(3, into_d, c, ROOM, onward=True) is None
+    assert room_entry_of(3, ends_in_d, c, ROOM, onward=True) is not None
+    # the visit that counts is the last one through g: a detour before it does not
+    assert room_entry_of(1, [t(0, 1, 0, 1, 2)] * 2, c, ROOM, onward=True) is not None
+    assert room_entry_of(1, [t(0, 1, 2, 1, 2)] * 2, c, ROOM, onward=True) is None
+    # min_agreement of those that came in must go on: 8 of 10 do, then 7 of 10 do not
+    mixed = lambda k: [t(2, 3)] * k + [t(2, 3, 2)] * (10 - k)  # noqa: E731
+    assert room_entry_of(3, mixed(8), c, ROOM, onward=True) is not None
+    assert room_entry_of(3, mixed(7), c, ROOM, onward=True) is None
+    # trajectories that start at g say nothing of either: they leave no share behind
+    assert room_entry_of(3, [t(3, 2)] * 10 + mixed(8), c, ROOM, onward=True) is not None
+
+
+def test_an_onward_agent_makes_no_subgoal_of_a_dead_end_room():
+    env = ap.ForagingEnv(n_room_scenario(4), backend="analytic")
+    g, agent = {}, {}
+    for mode in ("entered", "onward"):
+        d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_room=mode)
+        agent[mode] = a = AcquireMacrosAgent(env.scenario, env.observation_names, 13, discovery=d)
+        for room in range(4):  # one cluster in each of rooms A-D, as many visits each
+            vector = np.zeros(a.kmeans.centres.shape[1])
+            vector[a._room_pos] = room * d.room_weight
+            g[room] = a.kmeans.observe(vector)
+    into_d = [np.array([g[1], g[2], g[3], g[2]])] * 5
+    assert agent["entered"]._find_progress(g[3], into_d).position == agent["entered"]._room_pos
+    assert agent["onward"]._find_progress(g[3], into_d) is None
+    through_c = [np.array([g[1], g[2], g[3]])] * 5
+    assert agent["onward"]._find_progress(g[2], through_c).position == agent["onward"]._room_pos
+    with pytest.raises(ConfigError, match="progress_room"):
+        DiscoveryConfig(subgoal="approach", progress_room="onward")
+    DiscoveryConfig(subgoal="progress", progress_room="onward", progress_room_start="neighbours")
+
+
 def test_a_room_is_a_subgoal_only_where_the_robot_spends_at_most_half_its_visits():
     # clusters 0-2 in room A (60 + 30 + 10 visits), 3-4 in room B (50 + 50): by hand A holds
     # 100 of 200 visits, B 100; with 150 in B, A holds 100 of 250
