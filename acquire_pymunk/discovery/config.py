@@ -159,9 +159,10 @@ class DiscoveryConfig:
     before reaching it (``progress.room_entry_of``), the room is a direction of
     progress, scored as a step of its whole range; if it is the one chosen, the subgoal is the
     whole room (every other entry drops out), started only outside it. ``onward``: the same,
-    and at least ``min_agreement`` of those trajectories go on from the room (reward there, or
-    out to another room than the one they came from), so a dead end is no subgoal. ``never``
-    (every earlier result): a ``progress`` band is of an entry within the room."""
+    and a cluster whose room is a dead end holds no subgoal at all: at least ``min_agreement``
+    of the trajectories that came into the room left it for the room they came from, without
+    reward there (``progress.dead_end``). ``never`` (every earlier result): a ``progress`` band
+    is of an entry within the room."""
     progress_room_start: RoomStart = "outside"
     """Where a macro into a room (``progress_room`` not ``never``) may start: anywhere outside the
     room (``outside``), or only in its neighbours as the data show them (``neighbours``: the

@@ -16,14 +16,15 @@ builds by name.
 The room itself may be a direction of progress (``progress_room = "entered"``): where the
 trajectories came into ``g``'s room from another on their way through ``g``, the room is what
 they agree on, and the region may be the whole room (``Progress.position`` is then the room's).
-With ``progress_room = "onward"`` they must also go on from it (reward there, or out by another
-doorway than the one they came in by): a passage or a goal room, not a dead end.
+With ``progress_room = "onward"`` a room the trajectories agree they turned back from (out
+the way they came in, without reward there: a dead end) holds no subgoal at all, the room
+itself or a band within it.
 """
 
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -40,6 +41,7 @@ __all__ = [
     "MAX_COVER",
     "Progress",
     "choose_progress",
+    "dead_end",
     "neighbour_rooms",
     "progress_candidates",
     "progress_entries",
@@ -145,13 +147,15 @@ def progress_candidates(
         meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
         room_entry: the room is a candidate too (:func:`room_entry_of`), scored as a step of
             its whole range (ties: before the other entries).
-        onward: the room only if the trajectories go on from it, too (:func:`room_entry_of`).
+        onward: none at all in a room the trajectories turn back from (:func:`dead_end`).
     """
+    if onward and dead_end(g, trajectories, raw_centres, room_position, min_agreement):
+        return []
     found = _entry_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
                               toward, window, min_agreement, converge, meet)  # fmt: skip
     if not room_entry:
         return found
-    entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement, onward)
+    entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement)
     if entered is None:
         return found
     return sorted([entered, *found], key=lambda p: -p.agreement * abs(p.step))
@@ -163,42 +167,59 @@ def room_entry_of(
     raw_centres: np.ndarray,
     room_position: int,
     min_agreement: float = 0.8,
-    onward: bool = False,
 ) -> Progress | None:
     """The room as a direction of progress through ``g``: of the trajectories that pass ``g``
     with a place before it (two at least), at least ``min_agreement`` were in another room
-    before ``g`` (they came into ``g``'s room on their way to reward); else ``None``.
-
-    With ``onward``, at least ``min_agreement`` of those must also go on from the room: on
-    their last visit to it through ``g`` they reach the reward there, or leave for another room
-    than the one they came from. A dead end, which a trajectory can only leave the way it came,
-    is then no direction of progress however often it is entered."""
+    before ``g`` (they came into ``g``'s room on their way to reward); else ``None``."""
     room = raw_centres[g, room_position]
-    passed = entered = ahead = 0
-    for trajectory in trajectories:
-        places = _distinct(np.asarray(trajectory))
-        hits = np.flatnonzero(places == g)
-        if len(hits) == 0 or hits[0] == 0:
-            continue
-        rooms = raw_centres[places, room_position]
+    passed = entered = 0
+    for rooms, hits in _passes(g, trajectories, raw_centres, room_position):
         passed += 1
-        came_in = bool(np.any(rooms[: hits[0]] != room))
-        entered += came_in
-        ahead += came_in and _goes_on(rooms, int(hits[-1]), room)
+        entered += bool(np.any(rooms[: hits[0]] != room))
     if passed < 2 or entered < min_agreement * passed - 1e-9:
-        return None
-    if onward and ahead < min_agreement * entered - 1e-9:
         return None
     return Progress(room_position, 1, entered / passed, 1.0)
 
 
-def _goes_on(rooms: np.ndarray, at: int, room: float) -> bool:
+def dead_end(
+    g: int,
+    trajectories: Sequence[np.ndarray],
+    raw_centres: np.ndarray,
+    room_position: int,
+    min_agreement: float = 0.8,
+) -> bool:
+    """Whether ``g``'s room is a dead end as the trajectories show it: of those that came into
+    it before ``g`` (two at least), at least ``min_agreement`` left it, after their last visit
+    through ``g``, for the room they came from (neither reached the reward there nor went on
+    to another room). A room with one doorway and no reward is always one."""
+    room = raw_centres[g, room_position]
+    entered = back = 0
+    for rooms, hits in _passes(g, trajectories, raw_centres, room_position):
+        if np.any(rooms[: hits[0]] != room):
+            entered += 1
+            back += _turned_back(rooms, int(hits[-1]), room)
+    return entered >= 2 and back >= min_agreement * entered - 1e-9
+
+
+def _passes(
+    g: int, trajectories: Sequence[np.ndarray], raw_centres: np.ndarray, room_position: int
+) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """Per trajectory that passes ``g`` with a place before it: the rooms of the places it
+    passes, and where among them ``g`` is."""
+    for trajectory in trajectories:
+        places = _distinct(np.asarray(trajectory))
+        hits = np.flatnonzero(places == g)
+        if len(hits) and hits[0] > 0:
+            yield raw_centres[places, room_position], hits
+
+
+def _turned_back(rooms: np.ndarray, at: int, room: float) -> bool:
     """Whether the visit to ``room`` that holds place ``at`` (one the trajectory came into from
-    another room) ends the trajectory or leaves for another room than the one it came from."""
+    another room) leaves for the room it came from."""
     outside = np.flatnonzero(rooms != room)
     came_from = rooms[outside[outside < at][-1]]
     later = outside[outside > at]
-    return len(later) == 0 or bool(rooms[later[0]] != came_from)
+    return len(later) > 0 and bool(rooms[later[0]] == came_from)
 
 
 def neighbour_rooms(

@@ -374,27 +374,34 @@ def row_of_rooms():
     return c
 
 
-def test_onward_keeps_a_passage_and_a_goal_room_and_drops_a_dead_end():
-    from acquire_pymunk.discovery.progress import room_entry_of
+def test_a_dead_end_is_a_room_the_trajectories_turn_back_from():
+    from acquire_pymunk.discovery.progress import dead_end
 
     c, t = row_of_rooms(), lambda *p: np.repeat(np.array(p), 2)
-    through_b = [t(0, 1, 2)] * 5  # A -> B -> C: B is passed on the way
-    into_d = [t(2, 3, 2)] * 5  # C -> D -> back to C: D is left the way it came
-    ends_in_d = [t(2, 3)] * 5  # the reward is in D
-    for trajectories, g in [(through_b, 1), (into_d, 3), (ends_in_d, 3)]:
-        assert room_entry_of(g, trajectories, c, ROOM) == Progress(ROOM, 1, 1.0, 1.0)
-    assert room_entry_of(1, through_b, c, ROOM, onward=True) == Progress(ROOM, 1, 1.0, 1.0)
-    assert room_entry_of(3, into_d, c, ROOM, onward=True) is None
-    assert room_entry_of(3, ends_in_d, c, ROOM, onward=True) is not None
+    assert not dead_end(1, [t(0, 1, 2)] * 5, c, ROOM)  # A -> B -> C: B is passed on the way
+    assert dead_end(3, [t(2, 3, 2)] * 5, c, ROOM)  # C -> D -> back to C
+    assert not dead_end(3, [t(2, 3)] * 5, c, ROOM)  # the reward is in D
     # the visit that counts is the last one through g: a detour before it does not
-    assert room_entry_of(1, [t(0, 1, 0, 1, 2)] * 2, c, ROOM, onward=True) is not None
-    assert room_entry_of(1, [t(0, 1, 2, 1, 2)] * 2, c, ROOM, onward=True) is None
-    # min_agreement of those that came in must go on: 8 of 10 do, then 7 of 10 do not
-    mixed = lambda k: [t(2, 3)] * k + [t(2, 3, 2)] * (10 - k)  # noqa: E731
-    assert room_entry_of(3, mixed(8), c, ROOM, onward=True) is not None
-    assert room_entry_of(3, mixed(7), c, ROOM, onward=True) is None
-    # trajectories that start at g say nothing of either: they leave no share behind
-    assert room_entry_of(3, [t(3, 2)] * 10 + mixed(8), c, ROOM, onward=True) is not None
+    assert not dead_end(1, [t(0, 1, 0, 1, 2)] * 2, c, ROOM)
+    assert dead_end(1, [t(0, 1, 2, 1, 2)] * 2, c, ROOM)
+    # min_agreement of those that came in must turn back: 8 of 10 do, then 7 of 10
+    mixed = lambda k: [t(2, 3, 2)] * k + [t(2, 3)] * (10 - k)  # noqa: E731
+    assert dead_end(3, mixed(8), c, ROOM) and not dead_end(3, mixed(7), c, ROOM)
+    # trajectories that start in the room say nothing; two that came in at least
+    assert dead_end(3, [t(3, 2)] * 10 + mixed(8), c, ROOM)
+    assert not dead_end(3, [t(3, 2)] * 10 + [t(2, 3, 2)], c, ROOM)
+    # onward, a dead end's cluster has no candidate at all: neither the room nor a band in it
+    from acquire_pymunk.discovery.progress import progress_candidates
+
+    c = np.zeros((4, 4))
+    c[:, ROOM] = [2, 3, 3, 3]  # C, then three places in D along entry 0: 8, 5, 2 ft
+    c[1:, 0] = [8.0, 5.0, 2.0]
+    detours = [np.array([0, 1, 2, 3, 0])] * 5
+    every = np.ones(4, dtype=bool)
+    found = progress_candidates(2, detours, c, RANGES, ROOM, every, room_entry=True)
+    assert [p.position for p in found] == [ROOM, 0]
+    assert progress_candidates(2, detours, c, RANGES, ROOM, every, room_entry=True,
+                               onward=True) == []  # fmt: skip
 
 
 def test_an_onward_agent_makes_no_subgoal_of_a_dead_end_room():
@@ -409,7 +416,7 @@ def test_an_onward_agent_makes_no_subgoal_of_a_dead_end_room():
             g[room] = a.kmeans.observe(vector)
     into_d = [np.array([g[1], g[2], g[3], g[2]])] * 5
     assert agent["entered"]._find_progress(g[3], into_d).position == agent["entered"]._room_pos
-    assert agent["onward"]._find_progress(g[3], into_d) is None
+    assert agent["onward"]._find_progress(g[3], into_d) is None  # nor a band within D
     through_c = [np.array([g[1], g[2], g[3]])] * 5
     assert agent["onward"]._find_progress(g[2], through_c).position == agent["onward"]._room_pos
     with pytest.raises(ConfigError, match="progress_room"):
