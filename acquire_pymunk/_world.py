@@ -54,7 +54,8 @@ RESPAWN_CENTRE, RESPAWN_UNIFORM = range(2)
 W_BACKEND, W_ROOM, W_FOOD_ROOM, W_LIT, W_COLLIDED, W_ATE, W_RESPAWN = range(7)
 W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION, W_I_SIDES, W_I_COMPASS = range(7, 14)
 W_N_SONAR = 14
-N_WORLD_INT = 15
+W_CAME_FROM, W_I_MEMORY = 15, 16
+N_WORLD_INT = 17
 # World.floats
 V_KEEP, V_MAX_SPEED, V_CAP, V_RADIUS, V_SONAR_RANGE, V_FOOD_RANGE = range(6)
 V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y, V_DIAGONAL = range(6, 11)
@@ -69,7 +70,8 @@ class World(NamedTuple):
     ints: np.ndarray
     """``W_*``: the backend, the robot's room, the food's room, the lit food slice (or -1),
     whether the last step collided and ate, the respawn rule, the sensor blocks' offsets (-1 for
-    a block the robot does not have), the number of sonars."""
+    a block the robot does not have), the number of sonars, the room the robot was in before
+    its own and the memory block's offset."""
     floats: np.ndarray
     """``V_*``: 1 − μ, the speed caps, the robot's radius, the sonar and food ranges, the eat
     radius squared, the respawn margin, the food's position, the world's diagonal."""
@@ -218,6 +220,7 @@ def after_move(world, collided):
             room = room_at(rooms, x, y, wi[W_ROOM])
             if room < 0:
                 raise RuntimeError("the robot's centre left the world")
+            wi[W_CAME_FROM] = wi[W_ROOM]
             wi[W_ROOM] = room
     dx, dy = wf[V_FOOD_X] - x, wf[V_FOOD_Y] - y
     ate = dx * dx + dy * dy <= wf[V_EAT2]
@@ -262,6 +265,8 @@ def sense(world):
         _sense_sides(world, wi[W_I_SIDES], x, y, theta)
     if wi[W_I_COMPASS] >= 0:
         obs[wi[W_I_COMPASS] + N_SIDES] = theta  # the ranges are ray casts (``_cast``)
+    if wi[W_I_MEMORY] >= 0:
+        obs[wi[W_I_MEMORY]] = wi[W_CAME_FROM]
 
 
 @kernel(inline="always")

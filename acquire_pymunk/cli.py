@@ -62,7 +62,9 @@ def _cmd_scenario_new(args: argparse.Namespace) -> int:
         room_size=args.room_size,
         door_width=args.door_width,
         name=args.name or Path(args.output).stem,
-        sensors=SensorSpec(door_sides=args.door_sides, compass=args.compass),
+        sensors=SensorSpec(
+            door_sides=args.door_sides, compass=args.compass, came_from=args.came_from
+        ),
     )
     path = Path(args.output)
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -205,6 +207,11 @@ def _scenario_parsers(sub, common: dict) -> None:
         "--compass",
         action="store_true",
         help="the robot has a compass: the ranges due east, north, west, south and its heading",
+    )
+    p.add_argument(
+        "--came-from",
+        action="store_true",
+        help="the robot remembers the room it was in before this one (one step of memory)",
     )
     p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
     p.set_defaults(func=_cmd_scenario_new)

@@ -24,6 +24,8 @@ The observation is a float64 vector whose entries are named by :func:`observatio
 ``range_<side>``        with ``sensors.compass``, the distance to the nearest wall due ``east``,
                         ``north``, ``west`` and ``south`` (world frame), capped at ``sonar_range``
 ``heading``             with ``sensors.compass``, θ, radians in [0, 2π)
+``came_from``           with ``sensors.came_from``, the index of the room the robot was in before
+                        the current one (the start room until it first leaves it)
 =====================  ==========================================================================
 """
 
@@ -150,6 +152,9 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
             turns=(*(False,) * len(COMPASS_RANGES), True),
         ),
     )  # fmt: skip
+    memory = () if not sn.came_from else (
+        SensorBlock("memory", ("came_from",), (0.0,), (float(scenario.n_rooms - 1),)),
+    )  # fmt: skip
     return ObservationLayout(
         (
             SensorBlock(
@@ -194,6 +199,7 @@ def observation_layout(scenario: Scenario) -> ObservationLayout:
             ),
             *sides,  # after the paper's, so a robot with them reads every other entry where it was
             *compass,
+            *memory,
         )
     )
 
@@ -257,6 +263,7 @@ class ForagingTask:
         sn = self.scenario.sensors
         ints[W.W_I_SIDES] = layout.offset("door_sides") if sn.door_sides else -1
         ints[W.W_I_COMPASS] = layout.offset("compass") if sn.compass else -1
+        ints[W.W_I_MEMORY] = layout.offset("memory") if sn.came_from else -1
         ints[W.W_N_SONAR] = len(sn.sonar_bearings)
         floats = c["floats"].copy()
         fx, fy = self.scenario.food.start
@@ -355,7 +362,7 @@ class ForagingTask:
         wi, wf = self.world.ints, self.world.floats
         wi[W.W_COLLIDED] = wi[W.W_ATE] = 0
         x, y = self.sim.position
-        wi[W.W_ROOM] = self._room_of(x, y)
+        wi[W.W_ROOM] = wi[W.W_CAME_FROM] = self._room_of(x, y)
         wf[W.V_FOOD_X], wf[W.V_FOOD_Y] = fx, fy
         wi[W.W_FOOD_ROOM] = self._room_of(fx, fy)
         return self.observe()

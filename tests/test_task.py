@@ -8,7 +8,7 @@ import math
 import numpy as np
 import pytest
 
-from acquire_pymunk import ForagingEnv, load_scenario
+from acquire_pymunk import ConfigError, ForagingEnv, load_scenario
 from acquire_pymunk.task import observation_names, wrap_bearing
 
 PI = math.pi
@@ -301,3 +301,37 @@ def test_the_compass_comes_last_and_changes_no_other_entry(backend, compiled, mo
         want = sim.cast_rays(np.array([0.0, PI / 2, PI, 3 * PI / 2]), 30.0)
         np.testing.assert_array_equal(b[n : n + 4], want)  # the simulator's own ray casts
         assert b[n + 4] == sim.state.theta
+
+
+def _remembering(name="three_rooms", came_from=True):
+    s = load_scenario(name)
+    return s.replace(sensors=dataclasses.replace(s.sensors, came_from=came_from))
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_came_from_is_the_room_before_this_one_and_changes_no_other_entry(
+    backend, compiled, monkeypatch
+):
+    if not compiled:  # the Python path: the simulator's own step and ray casts
+        monkeypatch.setattr("acquire_pymunk.task._backend_code", lambda sim: 2)
+    plain, more = (ForagingEnv(_remembering(came_from=f), backend=backend) for f in (False, True))
+    n = len(plain.observation_names)
+    assert more.observation_names[n:] == ("came_from",)
+    assert more.unwrapped.task.compiled == compiled
+    a, _ = plain.reset(seed=4)
+    b, _ = more.reset(seed=4)
+    assert b[n] == b[plain.observation_names.index("room")]  # its start room, until it leaves
+    rng, room = np.random.default_rng(4), int(b[n])
+    came, moves = room, 0
+    for action in rng.integers(13, size=20_000):
+        a, ra, *_ = plain.step(action)
+        b, rb, *_ = more.step(action)
+        np.testing.assert_array_equal(a, b[:n])
+        assert ra == rb
+        now = int(b[plain.observation_names.index("room")])
+        if now != room:  # computed here from the rooms seen, step by step
+            came, room, moves = room, now, moves + 1
+        assert b[n] == came
+    assert moves >= 4  # the random walk went through doorways, both ways
+    with pytest.raises(ConfigError, match="came_from"):
+        _remembering(came_from="yes")

@@ -52,6 +52,7 @@ __all__ = [
     "compass_tiling",
     "macro_features",
     "main_features",
+    "memory_tiling",
     "paper_features",
 ]
 
@@ -321,19 +322,28 @@ def paper_features(
     return FeatureSpec((door, sonars, *food), ranges, discrete)
 
 
-MainFeatures = Literal["paper", "doorless", "compass"]
+MainFeatures = Literal["paper", "doorless", "compass", "memory"]
 """The main tile codings (``LearningConfig.main_features``)."""
 MAIN_FEATURES: tuple[str, ...] = get_args(MainFeatures)
 """Their names: ``paper`` (Table 2, which sees the door), ``doorless`` (door distance and
 bearing left out of the main values; the macros' own values and the subgoal tests still see
-them) and ``compass`` (Table 2 and the :func:`compass_tiling`, for robots with
-``SensorSpec.compass``)."""
+them), ``compass`` (Table 2 and the :func:`compass_tiling`, for robots with
+``SensorSpec.compass``) and ``memory`` (Table 2 and the :func:`memory_tiling`, for robots with
+``SensorSpec.came_from``)."""
 
 
 def compass_tiling(memory: int = 20_000) -> TilingSpec:
     """One tiling of where the robot is and which way it faces, read from the compass: the room,
     the four ranges (4 tiles each over 10 ft), the heading (8) and the speed (2)."""
     return TilingSpec("compass", ("room", *COMPASS_NAMES, "speed"), (1, 4, 4, 4, 4, 8, 2), memory)
+
+
+def memory_tiling(n_rooms: int) -> TilingSpec:
+    """One tiling of the room, the room the robot came from and whether the food is elsewhere
+    (every value its own tile, no collisions): a value per action for each way into each room,
+    so that a choice made room by room can go on rather than back."""
+    variables = ("room", "came_from", "food_eaten_in_room")
+    return TilingSpec("memory", variables, (1, 1, 1), memory=2 * n_rooms * n_rooms)
 
 
 def _compass_ranges(ranges: dict) -> dict:
@@ -347,6 +357,13 @@ def main_features(
     if kind not in MAIN_FEATURES:
         raise ConfigError("main_features", kind, f"must be one of {list(MAIN_FEATURES)}")
     paper = paper_features(sensors, n_rooms, sonar_cap, see_door=kind != "doorless")
+    if kind == "memory":
+        if not sensors.came_from:
+            raise ConfigError(
+                "main_features", kind, "needs a robot that remembers (sensors.came_from = true)"
+            )
+        return FeatureSpec((*paper.tilings, memory_tiling(n_rooms)), paper.ranges,
+                           {**paper.discrete, "came_from": n_rooms})  # fmt: skip
     if kind != "compass":
         return paper
     if not sensors.compass:

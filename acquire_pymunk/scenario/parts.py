@@ -301,9 +301,13 @@ class SensorSpec:
     the nearest wall (obstacles included) due east, north, west and south, capped at
     ``sonar_range``, and its heading. The ranges read the same whatever the heading, so a
     place, not a view, is what they tell (the paper's sonars turn with the robot)."""
+    came_from: bool = False
+    """Whether the robot also remembers the room it was in before this one (``came_from``, its
+    start room until it first leaves it): one step of memory, so that a choice made room by
+    room can go on through a world rather than back the way it came."""
 
     def __post_init__(self) -> None:
-        for name in ("door_sides", "compass"):
+        for name in ("door_sides", "compass", "came_from"):
             if not isinstance(getattr(self, name), bool):
                 raise ConfigError(name, getattr(self, name), "must be true or false")
         b = self.sonar_bearings_deg

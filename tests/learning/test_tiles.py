@@ -303,3 +303,34 @@ def test_compass_codings_tile_where_the_robot_is_and_which_way_it_faces():
         obs, _ = env.reset(seed=0, options={"state": {"x": x, "y": y, "theta": theta}})
         at[name] = coder.indices(obs)[0]
     assert len(set(at.values())) == 3  # the gap is another place; a turn another heading
+
+
+def test_the_memory_tiling_has_a_tile_for_each_way_into_each_room():
+    from acquire_pymunk.learning.tiles import (
+        TileCoder,
+        main_features,
+        memory_tiling,
+        paper_features,
+    )
+    from acquire_pymunk.scenario import SensorSpec
+
+    plain = load_scenario("three_rooms")
+    with pytest.raises(ConfigError, match=r"sensors\.came_from = true"):
+        main_features("memory", plain.sensors, 3)
+    s = plain.replace(sensors=SensorSpec(came_from=True))
+    main = main_features("memory", s.sensors, 3)
+    assert main.tilings == (*paper_features(s.sensors, 3).tilings, memory_tiling(3))
+    assert main.discrete["came_from"] == 3 and memory_tiling(3).memory == 18
+    env = ForagingEnv(s)
+    names = env.observation_names
+    coder = TileCoder(names, main)
+    obs, _ = env.reset(seed=0)
+    tiles = set()
+    for room in range(3):
+        for came in range(3):
+            for elsewhere in (0.0, 1.0):
+                o = obs.copy()
+                o[names.index("room")], o[names.index("came_from")] = room, came
+                o[names.index("food_eaten_in_room")] = elsewhere
+                tiles.add(int(coder.indices(o)[-1]))
+    assert len(tiles) == 18  # exact: every (room, came from, food elsewhere) its own tile
