@@ -13,6 +13,10 @@ seeds B wins. The bootstrap streams are spawned from ``--seed`` in the order of 
 points, so the same command always prints the same table (another list of pairs may give CIs
 that differ in the last digit).
 
+A folder given as ``FOLDER@SUFFIX`` has ``SUFFIX`` appended to its agents' names, so that two
+folders of the same agents run on one root seed with another setting (``run --set``) pair run
+for run: ``results/g99 results/g999@-g999 --pairs primitive-g999:primitive``.
+
 With ``--pool`` the folders' root seeds are independent experiments: each pair is formed
 within a root seed (its folders merged as above, so ``B`` may come from another folder of that
 seed), and the paired differences of all root seeds are pooled into one CI.
@@ -21,6 +25,7 @@ seed), and the paired differences of all root seeds are pooled into one CI.
 from __future__ import annotations
 
 import argparse
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -79,7 +84,7 @@ def table(
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("folders", nargs="+", type=Path)
+    ap.add_argument("folders", nargs="+", type=Path, help="FOLDER, or FOLDER@SUFFIX")
     ap.add_argument("--pairs", nargs="+", required=True, help="B:A, agent names")
     ap.add_argument("--at", nargs="+", type=int, default=[100_000, 300_000, 500_000, 1_000_000])
     ap.add_argument("--seed", type=int, default=0, help="root seed of the bootstrap")
@@ -91,11 +96,11 @@ def main(argv: list[str] | None = None) -> int:
         if not sep or not a or not b:
             ap.error(f"--pairs {p!r}: expected B:A")
         pairs.append((b, a))
-    results = [
-        (open_folder(folder).config.seed, r)
-        for folder in args.folders
-        for r in load_results(folder)
-    ]
+    results = []
+    for arg in args.folders:
+        folder, _, suffix = str(arg).partition("@")
+        seed = open_folder(folder).config.seed
+        results += [(seed, replace(r, agent=r.agent + suffix)) for r in load_results(folder)]
     print("\n".join(table(results, pairs, args.at, args.seed, args.pool)))
     return 0
 

@@ -15,6 +15,7 @@ steps). The scripted forager is a dashed reference line that does not set the sc
 from __future__ import annotations
 
 import math
+import textwrap
 from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -45,6 +46,8 @@ _LINE_STYLES = ("-", (0, (5, 2)), "-.", (0, (1, 1.5)), (0, (8, 2, 1, 2)), (0, (3
 _OTHER_RUNS_COLOUR = "#f77f00"
 """The colour of the runs without frequent-tile subgoals, for the first discovering agent (the
 others get a lighter shade of their own colour)."""
+LEGEND_WIDTH = 95
+"""Characters per line of a legend label (two columns across the 13-inch figure)."""
 _REFERENCE_STYLE = (0, (6, 3))
 
 
@@ -244,6 +247,12 @@ def _groups(
     return groups
 
 
+def _wrapped(label: str) -> str:
+    """A legend label in lines that fit one of the legend's two columns (a long agent
+    description would run off the figure)."""
+    return textwrap.fill(label, LEGEND_WIDTH)
+
+
 def _panels(runs: list[RunResult]) -> list[tuple[object, np.ndarray, np.ndarray]]:
     """Per panel (cumulative, rate): its axis slot, the steps and the runs' series."""
     steps = np.arange(1, len(runs[0].curve) + 1) * runs[0].curve_stride
@@ -268,9 +277,13 @@ def fig2_right(
             reference lines.
         kinds: every agent's kind (its role, description and colour), by name.
     """
-    groups = _groups(partitions, by_agent, kinds)
+    groups = [
+        (c, lw, _wrapped(label), runs)
+        for c, lw, label, runs in _groups(partitions, by_agent, kinds)
+    ]
     references = sum(kinds[a].role is AgentRole.REFERENCE for a in by_agent)
-    legend_rows = math.ceil((len(groups) + references) / 2)
+    lines = sum(label.count("\n") + 1 for _, _, label, _ in groups) + 2 * references
+    legend_rows = math.ceil(lines / 2)
     fig = Figure(figsize=(13.0, 4.9 + 0.2 * legend_rows), layout="constrained")
     FigureCanvasAgg(fig)
     axes = fig.subplots(1, 2)
@@ -294,7 +307,7 @@ def fig2_right(
         for slot, steps, series in _panels(runs):
             ax = axes[slot]
             values = series.mean(axis=0)
-            label = f"{spec.description}, reference: {values[-1]:,.0f} at the end"
+            label = _wrapped(f"{spec.description}, reference: {values[-1]:,.0f} at the end")
             ax.plot(
                 steps, values, color=spec.colour, lw=1.2, ls=_REFERENCE_STYLE, scaley=False,
                 label=label,
