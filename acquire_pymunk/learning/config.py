@@ -41,7 +41,9 @@ class LearningConfig:
     """Q(s, a) before learning, for primitives and for new macros' main values. The paper starts
     at 0, but then a tile-coded learner stalls (one action's first positive value generalises
     everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
-    untried action looks better than a tried one) yet below the value of a good policy (≈ 3)."""
+    untried action looks better than a tried one) yet below the value of a good policy in two_rooms
+    (≈ 3). Values scale with the food rate over 1 − γ, so in worlds where food is farther away a
+    lower one fits (0.3 in three_rooms and four_rooms, 0.1 in the 3 × 3 grid)."""
     macro_alpha: float = 0.2
     """Effective step size of the macros' own values (the paper gives none; 0.2 learnt the
     doorway macros' policies faster than 0.05)."""
