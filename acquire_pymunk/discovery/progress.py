@@ -171,11 +171,10 @@ def room_entry_of(
     """The room as a direction of progress through ``g``: of the trajectories that pass ``g``
     with a place before it (two at least), at least ``min_agreement`` were in another room
     before ``g`` (they came into ``g``'s room on their way to reward); else ``None``."""
-    room = raw_centres[g, room_position]
     passed = entered = 0
-    for rooms, hits in _passes(g, trajectories, raw_centres, room_position):
+    for _, _, came_in in _passes(g, trajectories, raw_centres, room_position):
         passed += 1
-        entered += bool(np.any(rooms[: hits[0]] != room))
+        entered += came_in
     if passed < 2 or entered < min_agreement * passed - 1e-9:
         return None
     return Progress(room_position, 1, entered / passed, 1.0)
@@ -194,8 +193,8 @@ def dead_end(
     to another room). A room with one doorway and no reward is always one."""
     room = raw_centres[g, room_position]
     entered = back = 0
-    for rooms, hits in _passes(g, trajectories, raw_centres, room_position):
-        if np.any(rooms[: hits[0]] != room):
+    for rooms, hits, came_in in _passes(g, trajectories, raw_centres, room_position):
+        if came_in:
             entered += 1
             back += _turned_back(rooms, int(hits[-1]), room)
     return entered >= 2 and back >= min_agreement * entered - 1e-9
@@ -203,14 +202,17 @@ def dead_end(
 
 def _passes(
     g: int, trajectories: Sequence[np.ndarray], raw_centres: np.ndarray, room_position: int
-) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+) -> Iterator[tuple[np.ndarray, np.ndarray, bool]]:
     """Per trajectory that passes ``g`` with a place before it: the rooms of the places it
-    passes, and where among them ``g`` is."""
+    passes, where among them ``g`` is, and whether it came into ``g``'s room from another
+    before ``g``."""
+    room = raw_centres[g, room_position]
     for trajectory in trajectories:
         places = _distinct(np.asarray(trajectory))
         hits = np.flatnonzero(places == g)
         if len(hits) and hits[0] > 0:
-            yield raw_centres[places, room_position], hits
+            rooms = raw_centres[places, room_position]
+            yield rooms, hits, bool(np.any(rooms[: hits[0]] != room))
 
 
 def _turned_back(rooms: np.ndarray, at: int, room: float) -> bool:

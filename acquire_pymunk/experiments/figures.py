@@ -253,6 +253,11 @@ def _wrapped(label: str) -> str:
     return textwrap.fill(label, LEGEND_WIDTH)
 
 
+def _reference_label(description: str, final: float) -> str:
+    """A reference line's legend label, with the food it ends at."""
+    return f"{description}, reference: {final:,.0f} at the end"
+
+
 def _panels(runs: list[RunResult]) -> list[tuple[object, np.ndarray, np.ndarray]]:
     """Per panel (cumulative, rate): its axis slot, the steps and the runs' series."""
     steps = np.arange(1, len(runs[0].curve) + 1) * runs[0].curve_stride
@@ -281,8 +286,11 @@ def fig2_right(
         (c, lw, _wrapped(label), runs)
         for c, lw, label, runs in _groups(partitions, by_agent, kinds)
     ]
-    references = sum(kinds[a].role is AgentRole.REFERENCE for a in by_agent)
-    lines = sum(label.count("\n") + 1 for _, _, label, _ in groups) + 2 * references
+    references = [a for a in by_agent if kinds[a].role is AgentRole.REFERENCE]
+    labels = [label for _, _, label, _ in groups] + [
+        _wrapped(_reference_label(kinds[a].description, 99_999)) for a in references
+    ]  # a reference's final value is not known yet: the widest it prints as
+    lines = sum(label.count("\n") + 1 for label in labels)
     legend_rows = math.ceil(lines / 2)
     fig = Figure(figsize=(13.0, 4.9 + 0.2 * legend_rows), layout="constrained")
     FigureCanvasAgg(fig)
@@ -307,7 +315,7 @@ def fig2_right(
         for slot, steps, series in _panels(runs):
             ax = axes[slot]
             values = series.mean(axis=0)
-            label = _wrapped(f"{spec.description}, reference: {values[-1]:,.0f} at the end")
+            label = _wrapped(_reference_label(spec.description, values[-1]))
             ax.plot(
                 steps, values, color=spec.colour, lw=1.2, ls=_REFERENCE_STYLE, scaley=False,
                 label=label,
