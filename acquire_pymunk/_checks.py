@@ -111,9 +111,13 @@ def config_from_mapping(cls: type, data: object, where: str = "") -> Any:
 
 
 def config_to_mapping(obj: Any) -> dict[str, Any]:
-    """Every field of a config dataclass, nested ones as mappings (for TOML)."""
+    """Every field of a config dataclass, nested ones as mappings (for TOML); a field that is
+    ``None`` is left out (TOML has no null: every such field defaults to ``None``, so reading the
+    mapping back gives it again)."""
     out: dict[str, Any] = {}
     for f in dataclasses.fields(obj):
         value = getattr(obj, f.name)
+        if value is None:
+            continue
         out[f.name] = config_to_mapping(value) if dataclasses.is_dataclass(value) else value
     return out

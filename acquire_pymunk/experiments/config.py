@@ -168,8 +168,20 @@ def preset(name: str) -> ExperimentConfig:
     return ExperimentConfig(**PRESETS[name])
 
 
+@dataclass(frozen=True)
+class _OptionalNumber:
+    """The value of a field that may be ``None`` (its default), for ``_coerce``."""
+
+    value: float | None
+
+
 def _coerce(name: str, current: object, text: str) -> object:
-    """Parse ``text`` as the type of ``current``."""
+    """Parse ``text`` as the type of ``current``; an optional number (``current`` is ``None``
+    or a float of a field whose default is ``None``) also takes ``none``."""
+    if isinstance(current, _OptionalNumber):
+        if text.lower() == "none":
+            return None
+        current = 0.0 if current.value is None else current.value
     try:
         if isinstance(current, bool):
             if text.lower() in ("true", "1", "yes"):
@@ -237,7 +249,11 @@ def _override(kind: AgentKind, part: str, changes: dict[str, str]) -> AgentKind:
         values = {k[5:]: _coerce(k, getattr(auto, k[5:]), t) for k, t in changes.items()}
         return replace(kind, discovery=replace(kind.discovery, auto=replace(auto, **values)))
     obj = getattr(kind, part)
-    values = {k: _coerce(k, getattr(obj, k), t) for k, t in changes.items()}
+    optional = {f.name for f in fields(obj) if f.default is None}
+    values = {
+        k: _coerce(k, _OptionalNumber(getattr(obj, k)) if k in optional else getattr(obj, k), t)
+        for k, t in changes.items()
+    }
     return replace(kind, **{part: replace(obj, **values)})
 
 

@@ -117,6 +117,20 @@ def test_config_round_trips_through_toml(tmp_path):
     assert _round_trip(cfg, tmp_path) == cfg
 
 
+def test_an_optional_number_is_set_round_trips_and_can_be_unset(tmp_path):
+    cfg = with_overrides(preset("quick"), ["macro_initial_value=0.25"])
+    assert cfg.agent("acquire").learning.macro_initial_value == 0.25
+    assert _round_trip(cfg, tmp_path) == cfg
+    default = preset("quick")
+    assert default.agent("acquire").learning.macro_initial_value is None
+    (tmp_path / "default").mkdir()
+    assert _round_trip(default, tmp_path / "default") == default  # None is left out of the file
+    assert "macro_initial_value" not in (tmp_path / "default" / "config.toml").read_text()
+    assert with_overrides(cfg, ["macro_initial_value=none"]) == default  # set, then unset
+    with pytest.raises(ConfigError, match="not a valid float"):
+        with_overrides(default, ["macro_initial_value=high"])
+
+
 def test_seeds_are_spawned_from_one_root():
     seeds = [run_seed(0, k) for k in range(30)]
     assert len(set(seeds)) == 30 and seeds == [run_seed(0, k) for k in range(30)]

@@ -195,6 +195,7 @@ def test_run_agent_rejects_bad_step_counts():
         ({"epsilon": -0.1}, "epsilon"),
         ({"macro_timeout": 0}, "macro_timeout"),
         ({"initial_value": float("nan")}, "initial_value"),
+        ({"macro_initial_value": "high"}, "macro_initial_value"),
         ({"macro_off_policy": "yes"}, "macro_off_policy"),
         ({"main_features": "no_door"}, "main_features"),
     ],
