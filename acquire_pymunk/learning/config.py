@@ -42,7 +42,8 @@ class LearningConfig:
     """Probability of a uniformly random choice among primitives and available macros."""
     initial_value: float = 1.0
     """Q(s, a) before learning, for primitives (and new macros' main values, unless
-    ``macro_initial_value`` says otherwise). The paper starts
+    ``macro_initial_value`` says otherwise; with ``optimism = "returns"`` only at first, and
+    as a prior after). The paper starts
     at 0, but then a tile-coded learner stalls (one action's first positive value generalises
     everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
     untried action looks better than a tried one) yet below the value of a good policy in two_rooms
