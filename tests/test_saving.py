@@ -12,18 +12,7 @@ import acquire_pymunk as ap
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.registry import AGENT_KINDS
 
-KINDS = ["primitive", "doorway", "acquire", "acquire-paper", "scripted", "primitive-returns"]
-
-
-def _kind(name: str):
-    """A registered kind, or ``primitive-returns``: the primitive learner whose new rows start
-    from its returns (its reward sum must be saved too)."""
-    if name == "primitive-returns":
-        from dataclasses import replace
-
-        base = AGENT_KINDS["primitive"]
-        return replace(base, learning=replace(base.learning, optimism="returns"))
-    return AGENT_KINDS[name]
+KINDS = ["primitive", "doorway", "acquire", "acquire-paper", "scripted"]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -32,10 +21,10 @@ def test_a_saved_run_continues_as_if_it_never_stopped(kind, backend, tmp_path):
     weights."""
     n = 30_000 if kind.startswith("acquire") else 10_000
     env = ap.ForagingEnv("two_rooms", backend=backend)
-    agent = _kind(kind).build(env)
+    agent = AGENT_KINDS[kind].build(env)
     whole = ap.run_agent(env, agent, 2 * n, 5)
     env2 = ap.ForagingEnv("two_rooms", backend=backend)
-    agent2 = _kind(kind).build(env2)
+    agent2 = AGENT_KINDS[kind].build(env2)
     first = ap.run_agent(env2, agent2, n, 5)
     ap.save_agent(agent2, tmp_path / "agent.npz")
     ap.save_env(env2, tmp_path / "env.npz")
@@ -48,7 +37,6 @@ def test_a_saved_run_continues_as_if_it_never_stopped(kind, backend, tmp_path):
     ]
     if hasattr(agent, "q"):
         np.testing.assert_array_equal(agent.q._w, agent3.q._w)
-        np.testing.assert_array_equal(agent.q.column_init, agent3.q.column_init)
         np.testing.assert_array_equal(agent.bank._w, agent3.bank._w)
     if kind == "acquire":
         np.testing.assert_array_equal(agent.kmeans.centres, agent3.kmeans.centres)

@@ -189,12 +189,8 @@ class MacroQAgent:
 
     def add_macro(self, subgoal: Subgoal) -> int:
         """Add a macro: own values all zero, main values at ``macro_initial_value`` (default:
-        the primitives'; with ``optimism = "returns"``, the value the primitives' new rows start
-        at then)."""
-        value = self.config.macro_initial_value
-        if self.config.optimism == "returns":  # where the primitives' new rows start now
-            value = float(self.q.column_init[0] * self.q.n_active)
-        self.q.add_action(value)
+        the primitives')."""
+        self.q.add_action(self.config.macro_initial_value)
         self._state.ints[R.I_NCOL] = self.q.n_actions
         self._flat = None
         return self.bank.add(subgoal, created_at=self.t)

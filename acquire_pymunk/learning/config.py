@@ -11,8 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
-from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.kernels.records import MacroValues, Optimism
+from acquire_pymunk.learning.kernels.records import MacroValues
 from acquire_pymunk.learning.options import DoorwayInitiation, DoorwayMacros
 from acquire_pymunk.learning.tiles import MacroFeatures, MainFeatures
 
@@ -25,8 +24,6 @@ MAX_MACRO_REPLAY = 16
 stream keeps enough draws buffered for one step (``rng.MARGIN``)."""
 MAX_REPLAY_MEMORY = 10_000_000
 """Most transitions the replay memory may hold."""
-MAX_OPTIMISM_PRIOR = 10**12
-"""Most steps the ``returns`` optimism's prior may count (a float adds them exactly)."""
 
 
 @dataclass(frozen=True)
@@ -42,22 +39,12 @@ class LearningConfig:
     """Probability of a uniformly random choice among primitives and available macros."""
     initial_value: float = 1.0
     """Q(s, a) before learning, for primitives (and new macros' main values, unless
-    ``macro_initial_value`` says otherwise; with ``optimism = "returns"`` only at first, and
-    as a prior after). The paper starts
+    ``macro_initial_value`` says otherwise). The paper starts
     at 0, but then a tile-coded learner stalls (one action's first positive value generalises
     everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
     untried action looks better than a tried one) yet below the value of a good policy in two_rooms
     (≈ 3). Values scale with the food rate over 1 − γ, so in worlds where food is farther away a
     lower one fits (0.3 in three_rooms and four_rooms, 0.1 in the 3 × 3 grid)."""
-    optimism: Optimism = "fixed"
-    """What a row of values starts at when the learner first uses it: ``initial_value``
-    (``fixed``), or the food rate the learner has seen so far over 1 − γ (``returns``: a new
-    state is worth what the learner's own returns say a state is worth), where the rate counts
-    ``initial_value × (1 − γ)`` as seen over ``optimism_prior`` steps before the first. The
-    best fixed value differs by world (section 15 of ``docs/results/discovery.md``); the
-    returns' is read from the world."""
-    optimism_prior: int = 10_000
-    """Steps the ``returns`` optimism counts ``initial_value`` as seen over (its weight)."""
     macro_initial_value: float | None = None
     """Q(s, m) of a new macro before learning, in every state; ``None`` (the default): the
     primitives' ``initial_value``. Apart from it, a learner whose primitives fit a world can
@@ -119,10 +106,6 @@ class LearningConfig:
         check_number("initial_value", self.initial_value)
         if self.macro_initial_value is not None:
             check_number("macro_initial_value", self.macro_initial_value)
-        check_choice("optimism", self.optimism, Optimism)
-        check_integer("optimism_prior", self.optimism_prior, 1, MAX_OPTIMISM_PRIOR)
-        if self.optimism == "returns":
-            self._check_returns()
         check_number("doorway_radius", self.doorway_radius, 0.0, low_open=True)
         check_number("interruption_margin", self.interruption_margin, 0.0)
         check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)
@@ -135,16 +118,6 @@ class LearningConfig:
         check_choice("macro_values", self.macro_values, MacroValues)
         check_choice("main_features", self.main_features, MainFeatures)
         check_choice("macro_features", self.macro_features, MacroFeatures)
-
-    def _check_returns(self) -> None:
-        if self.gamma == 1.0:
-            raise ConfigError("gamma", self.gamma, 'must be below 1 with optimism = "returns"')
-        if self.macro_initial_value is not None:
-            raise ConfigError(
-                "macro_initial_value", self.macro_initial_value,
-                'leave it unset with optimism = "returns" (new macros start where the '
-                "primitives' rows do)",
-            )  # fmt: skip
 
 
 PAPER_LEARNING: dict[str, Any] = {

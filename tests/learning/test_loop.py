@@ -55,28 +55,6 @@ def test_the_compiled_loop_is_the_python_loop(kind, backend, monkeypatch):
         assert ma.macro_counts.any()
 
 
-def test_the_returns_optimism_runs_the_same_compiled_and_in_python(monkeypatch):
-    """Rows that start from the returns so far, and macros added between compiled chunks."""
-    from dataclasses import replace
-
-    base = AGENT_KINDS["acquire"]
-    kind = replace(base, learning=replace(base.learning, optimism="returns"))
-    out = []
-    for compiled in (False, True):
-        env = ap.ForagingEnv("two_rooms")
-        agent = kind.build(env)
-        with monkeypatch.context() as m:
-            if not compiled:
-                m.setattr(run_module._Run, "compiled_loop", lambda self: None)
-            else:
-                m.setattr(run_module, "CHUNK", 5_000)
-            out.append((ap.run_agent(env, agent, 60_000, 7, record_positions=True), agent))
-    (a, ga), (b, gb) = out
-    assert ga.macros and ga.q.column_init[0] != gb.q.initial_value / gb.q.n_active
-    np.testing.assert_array_equal(a.positions, b.positions)
-    np.testing.assert_array_equal(ga.q.column_init, gb.q.column_init)
-
-
 @pytest.mark.parametrize("kind", ["primitive", "scripted"])
 def test_refills_of_both_streams_change_nothing(kind, monkeypatch):
     """The loop stops when a random stream runs low and Python refills it: with small blocks it

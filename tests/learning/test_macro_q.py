@@ -90,47 +90,6 @@ def test_a_new_macro_can_start_at_its_own_initial_value():
     np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(2, 1))), [2.0, 2.0, 0.5, 0.5])
 
 
-def test_returns_optimism_starts_new_rows_at_the_food_rate_seen_by_hand():
-    # prior: initial value 1.0 at γ = 0.9 claims 0.1 food per step, counted over 10 steps (1 food)
-    agent = make_agent(initial_value=1.0, optimism="returns", optimism_prior=10)
-    q = agent.q
-
-    def row(r):  # a row as the step left it (q.w would first initialise every row)
-        assert q.touched[r]
-        return q._w[r, : q.n_actions]
-
-    script(agent, [0, 0, 0, 0])
-    agent.start(s(0, 0))  # rows 0 (x = 0) and 3 (y = 0) start at 1.0 / 2 each
-    np.testing.assert_allclose(row(0), 0.5)
-    assert not q.touched[1]
-    agent.step(1.0, s(0, 0))  # 2 food in 11 steps: a new row would start at (2 / 11) / 0.1 / 2
-    np.testing.assert_allclose(q.column_init[:2], 2 / 11 / 0.1 / 2)
-    agent.step(0.0, s(1, 0))  # row 1 is first used now: (2 / 12) / 0.1 / 2 per weight
-    np.testing.assert_allclose(row(1), 2 / 12 / 0.1 / 2)
-    assert row(3)[1] == 0.5  # a row used before keeps what it had
-    agent.add_macro(ReachX(2))  # a new macro starts where the primitives' new rows do
-    np.testing.assert_allclose(q.column_init[:3], 2 / 12 / 0.1 / 2)
-    np.testing.assert_allclose(row(1)[2], 2 / 12 / 0.1 / 2)
-    assert not q.touched[2]
-    agent.step(0.0, s(2, 0))
-    np.testing.assert_allclose(row(2), 2 / 13 / 0.1 / 2)
-
-
-@pytest.mark.parametrize(
-    "kwargs, field",
-    [
-        ({"optimism": "high"}, "optimism"),
-        ({"optimism": "returns", "gamma": 1.0}, "gamma"),
-        ({"optimism": "returns", "macro_initial_value": 0.5}, "macro_initial_value"),
-        ({"optimism_prior": 0}, "optimism_prior"),
-    ],
-)
-def test_bad_optimism_names_the_field(kwargs, field):
-    with pytest.raises(ConfigError) as err:
-        LearningConfig(**kwargs)
-    assert err.value.field == field
-
-
 def test_a_macro_spanning_three_steps_by_hand():
     agent = make_agent([ReachX(2)])
     agent.bank.w[0, :, 0] = 0.05  # the macro prefers primitive 0 everywhere: Q_m(s, 0) = 0.1

@@ -23,7 +23,6 @@ __all__ = [
     "Initiation",
     "MacroStats",
     "MacroValues",
-    "Optimism",
     "Settings",
     "State",
     "Stream",
@@ -41,9 +40,6 @@ __all__ = [
 MacroValues = Literal["smdp", "intra_option", "both"]
 """How the macros' main values learn (``LearningConfig.macro_values``)."""
 MV_SMDP, MV_INTRA, MV_BOTH = range(3)
-Optimism = Literal["fixed", "returns"]
-"""What a row of values starts at when first used (``LearningConfig.optimism``)."""
-OPT_FIXED, OPT_RETURNS = range(2)
 SubgoalKind = Literal["cluster", "band"]
 """What the compiled test of a subgoal reads (``SubgoalCode.kind``)."""
 KIND_CLUSTER, KIND_BAND = range(2)
@@ -57,14 +53,10 @@ MAX_ROOMS_SET = 62
 
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
-C_OPTIMISM = 7
-N_CONFIG_INT = 8
+N_CONFIG_INT = 7
 G_STEP, G_MACRO_ALPHA, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
 G_THRESHOLD, G_INV_CELL = 6, 7
-G_PRIOR_REWARD, G_PRIOR_STEPS, G_INIT_SCALE = 8, 9, 10
-"""With ``OPT_RETURNS``: the reward the prior counts as seen, over how many steps, and the
-weight per food rate (1 / ((1 − γ) · active features))."""
-N_CONFIG_FLOAT = 11
+N_CONFIG_FLOAT = 8
 # State: what changes step by step, and the last call's events
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -75,9 +67,7 @@ I_REPLAY_N = 11
 N_STATE_INT = 12
 F_RETURN = 0
 """The running macro's discounted return so far."""
-F_REWARD_SUM = 1
-"""Every reward the agent has learnt from (``OPT_RETURNS`` reads it)."""
-N_STATE_FLOAT = 2
+N_STATE_FLOAT = 1
 # Subgoals: one column per macro
 SG_KIND, SG_CLUSTER, SG_ROOM, SG_ROOM_INDEX, SG_VALUE_INDEX, SG_INITIATION = range(6)
 SG_TILE_FIRST, SG_TILE_LAST = 6, 7
@@ -111,10 +101,10 @@ class Settings(NamedTuple):
 
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, interruption, how macro values
-    learn, transitions replayed per step, whether to count the macros' greedy wins, optimism."""
+    learn, transitions replayed per step, whether to count the macros' greedy wins."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, γ_m, ε, the interruption margin, the
-    cluster threshold, the cluster grid's inverse cell size, the optimism's prior; then, from ``N_CONFIG_FLOAT``, the
+    cluster threshold, the cluster grid's inverse cell size; then, from ``N_CONFIG_FLOAT``, the
     lowest value of every observation entry and then the highest (``observation_bounds``): the
     step refuses an observation of another length, or with an entry outside these or not
     finite (``BAD_OBSERVATION``), before it reads anything. (One array, not two: every array
@@ -282,7 +272,6 @@ def build_settings(
     ints[C_MACRO_VALUES] = switch_code("macro_values", config.macro_values, MacroValues)
     ints[C_REPLAY] = config.macro_replay
     ints[C_COUNT_WINS] = count_wins
-    ints[C_OPTIMISM] = switch_code("optimism", config.optimism, Optimism)
     floats[G_STEP] = config.alpha / n_active
     floats[G_MACRO_ALPHA] = config.macro_alpha  # split per macro over the tilings it reads
     floats[G_GAMMA] = config.gamma
@@ -291,10 +280,6 @@ def build_settings(
     floats[G_MARGIN] = config.interruption_margin
     floats[G_THRESHOLD] = threshold
     floats[G_INV_CELL] = inv_cell
-    if config.optimism == "returns":  # LearningConfig refuses it with gamma = 1
-        floats[G_PRIOR_STEPS] = config.optimism_prior
-        floats[G_PRIOR_REWARD] = config.initial_value * (1.0 - config.gamma) * config.optimism_prior
-        floats[G_INIT_SCALE] = 1.0 / ((1.0 - config.gamma) * n_active)
     bounds = np.asarray(bounds, dtype=np.float64)
     return Settings(ints, np.concatenate([floats, bounds[0], bounds[1]]))
 

@@ -42,19 +42,14 @@ from acquire_pymunk.learning.kernels.records import (
     C_MACRO_VALUES,
     C_NP,
     C_OFF_POLICY,
-    C_OPTIMISM,
     C_REPLAY,
     C_TIMEOUT,
     F_RETURN,
-    F_REWARD_SUM,
     G_GAMMA,
-    G_INIT_SCALE,
     G_INV_CELL,
     G_MACRO_ALPHA,
     G_MACRO_GAMMA,
     G_MARGIN,
-    G_PRIOR_REWARD,
-    G_PRIOR_STEPS,
     G_STEP,
     G_THRESHOLD,
     I_ACTION,
@@ -83,7 +78,6 @@ from acquire_pymunk.learning.kernels.values import (
     bank_values,
     column_sum,
     copy_into,
-    returns_init,
     row_sums,
     touch_rows,
 )
@@ -253,10 +247,6 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
     si[I_START] = -1
     cluster_mode = (mode & MODE_CLUSTER) != 0
     learn = (mode & MODE_FROZEN) == 0
-    if learn and ki[C_OPTIMISM]:  # the rows s' uses first start from the returns so far
-        sf[F_REWARD_SUM] += reward
-        returns_init(values.column_init, si[I_NCOL], sf[F_REWARD_SUM], np.float64(si[I_T]),
-                     kf[G_PRIOR_REWARD], kf[G_PRIOR_STEPS], kf[G_INIT_SCALE])  # fmt: skip
     current, j_near, d_near, best_next, best_p = _observe(
         obs, cluster_mode, settings, si, values, coding, work, subgoals, clusters, n_m
     )

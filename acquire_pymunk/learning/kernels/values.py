@@ -16,7 +16,6 @@ __all__ = [
     "bank_values",
     "column_sum",
     "copy_into",
-    "returns_init",
     "row_sums",
     "touch_rows",
 ]
@@ -77,16 +76,6 @@ def add_to_column(w, rows, col, delta):
     """The TD update of one action: ``w[rows, col] += delta`` (delta = α/n · TD error)."""
     for k in range(rows.shape[0]):
         w[rows[k], col] += delta
-
-
-@kernel
-def returns_init(column_init, ncol, reward_sum, t, prior_reward, prior_steps, scale):
-    """Every column's initial weight from the returns: the food rate seen in ``t`` steps, with
-    ``prior_reward`` counted as seen over ``prior_steps`` before them, over 1 − γ (``scale``
-    holds 1 / ((1 − γ) · active features))."""
-    weight = (reward_sum + prior_reward) / (t + prior_steps) * scale
-    for j in range(ncol):
-        column_init[j] = weight
 
 
 @kernel
