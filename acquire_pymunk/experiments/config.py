@@ -168,20 +168,13 @@ def preset(name: str) -> ExperimentConfig:
     return ExperimentConfig(**PRESETS[name])
 
 
-@dataclass(frozen=True)
-class _OptionalNumber:
-    """The value of a field that may be ``None`` (its default), for ``_coerce``."""
-
-    value: float | None
-
-
-def _coerce(name: str, current: object, text: str) -> object:
-    """Parse ``text`` as the type of ``current``; an optional number (``current`` is ``None``
-    or a float of a field whose default is ``None``) also takes ``none``."""
-    if isinstance(current, _OptionalNumber):
+def _coerce(name: str, current: object, text: str, optional: bool = False) -> object:
+    """Parse ``text`` as the type of ``current``; an ``optional`` number (a field whose default
+    is ``None``) also takes ``none``, and while unset parses as a float."""
+    if optional:
         if text.lower() == "none":
             return None
-        current = 0.0 if current.value is None else current.value
+        current = 0.0 if current is None else current
     try:
         if isinstance(current, bool):
             if text.lower() in ("true", "1", "yes"):
@@ -250,10 +243,7 @@ def _override(kind: AgentKind, part: str, changes: dict[str, str]) -> AgentKind:
         return replace(kind, discovery=replace(kind.discovery, auto=replace(auto, **values)))
     obj = getattr(kind, part)
     optional = {f.name for f in fields(obj) if f.default is None}
-    values = {
-        k: _coerce(k, _OptionalNumber(getattr(obj, k)) if k in optional else getattr(obj, k), t)
-        for k, t in changes.items()
-    }
+    values = {k: _coerce(k, getattr(obj, k), t, k in optional) for k, t in changes.items()}
     return replace(kind, **{part: replace(obj, **values)})
 
 
