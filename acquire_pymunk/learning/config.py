@@ -11,7 +11,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
-from acquire_pymunk.learning.kernels.records import MacroValues
+from acquire_pymunk.learning.kernels.records import Exploration, MacroValues
 from acquire_pymunk.learning.options import DoorwayInitiation, DoorwayMacros
 from acquire_pymunk.learning.tiles import MacroFeatures, MainFeatures
 
@@ -97,6 +97,11 @@ class LearningConfig:
     learns from them too). 0 (the paper's): none."""
     macro_replay_memory: int = 10_000
     """How many of the latest transitions the replay draws from (steps)."""
+    exploration: Exploration = "all"
+    """What ε's random choice draws from: every primitive and available macro (``all``, the
+    paper's ε-greedy), or the primitives only (``primitives``: a macro starts only as the greedy
+    choice, since a random macro commits the robot for up to ``macro_timeout`` steps, a random
+    primitive for one)."""
 
     def __post_init__(self) -> None:
         for name in ("alpha", "macro_alpha"):
@@ -118,6 +123,7 @@ class LearningConfig:
         check_choice("macro_values", self.macro_values, MacroValues)
         check_choice("main_features", self.main_features, MainFeatures)
         check_choice("macro_features", self.macro_features, MacroFeatures)
+        check_choice("exploration", self.exploration, Exploration)
 
 
 PAPER_LEARNING: dict[str, Any] = {

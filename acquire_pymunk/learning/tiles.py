@@ -372,11 +372,13 @@ def main_features(
                        paper.discrete)  # fmt: skip
 
 
-MacroFeatures = Literal["split", "joint", "sides", "sides_shared", "compass"]
+MacroFeatures = Literal["split", "joint", "shared", "sides", "sides_shared", "compass"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
 """Their names: ``split`` (a door tiling and a sonar tiling, summed), ``joint`` (one tiling
-over the door's distance and bearing, speed, turn rate and the sonar ahead), ``sides`` (the
+over the door's distance and bearing, speed, turn rate and the sonar ahead), ``shared`` (the
+``joint`` tiling without the room: a macro whose subgoal holds in every room, such as "near the
+nearest doorway", learns one policy from all of them), ``sides`` (the
 ``joint`` tiling, and the same tiling of each side's doorway, for robots with
 ``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
 tiling), ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
@@ -438,10 +440,12 @@ def macro_features(
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
     ahead = () if roles.ahead is None else (roles.ahead,)
-    if kind == "joint":
+    if kind in ("joint", "shared"):
+        skip = 1 if kind == "shared" else 0  # the room, first
         tilings = (
-            TilingSpec("door", (*door_vars, *ahead), (*door_res, *(3,) * len(ahead)), 20_000),
-        )
+            TilingSpec("door", (*door_vars[skip:], *ahead),
+                       (*door_res[skip:], *(3,) * len(ahead)), 20_000),
+        )  # fmt: skip
     elif kind in ("sides", "sides_shared"):
         skip = 1 if kind == "sides_shared" else 0  # the room, first
         return _side_features(door_vars[skip:], door_res[skip:], ahead, ranges, n_rooms)

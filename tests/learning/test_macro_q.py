@@ -158,14 +158,15 @@ def test_a_macro_is_not_available_where_its_subgoal_holds():
     assert chosen == {0, 1}
 
 
-def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: int) -> list[int]:
+def choices(q: np.ndarray, available: np.ndarray, epsilon: float, seed: int, n: int,
+            **cfg) -> list[int]:  # fmt: skip
     """``n`` columns chosen by the compiled choice (``kernels.choice.choose_action``) for values
     ``q`` over 2 primitives and ``len(available)`` macros."""
     from acquire_pymunk.learning.kernels import records as R
     from acquire_pymunk.learning.kernels.choice import choose_action
     from acquire_pymunk.learning.rng import RandomStream
 
-    agent = make_agent([ReachX(2)] * len(available), epsilon=epsilon)
+    agent = make_agent([ReachX(2)] * len(available), epsilon=epsilon, **cfg)
     agent.seed(np.random.SeedSequence(seed))
     agent._records()
     work, stats, state = agent._work, agent.bank.stats, agent._state
@@ -189,6 +190,21 @@ def test_epsilon_one_explores_primitives_and_macros_uniformly():
     picks = np.bincount(choices(np.zeros(3), np.array([True]), 1.0, 3, 3000), minlength=3)
     assert np.all(np.abs(picks / 3000 - 1 / 3) < 0.04)
     assert set(choices(np.zeros(3), np.array([False]), 1.0, 3, 300)) == {0, 1}  # not available
+
+
+def test_exploration_over_the_primitives_never_starts_a_macro_at_random():
+    one = np.array([True])
+    picks = np.bincount(choices(np.zeros(3), one, 1.0, 3, 3000, exploration="primitives"),
+                        minlength=3)  # fmt: skip
+    assert picks[2] == 0 and np.all(np.abs(picks[:2] / 3000 - 1 / 2) < 0.04)
+    # the greedy choice still starts it
+    assert set(choices(np.array([0.0, 0.0, 1.0]), one, 0.0, 3, 50, exploration="primitives")) == {2}
+    # the same draws as ε over every choice: where those picked a primitive, so does this
+    every = choices(np.zeros(2), np.zeros(0, dtype=bool), 0.5, 4, 400)
+    prim = choices(np.array([0.0, 0.0, -1.0]), one, 0.5, 4, 400, exploration="primitives")
+    assert prim == every
+    with pytest.raises(ConfigError, match="exploration"):
+        LearningConfig(exploration="macros")
 
 
 def test_greedy_ties_are_broken_at_random():
@@ -282,8 +298,8 @@ def test_which_updates_a_finished_macro_run_makes(mode, expected):
 
 
 def test_a_lever_that_left_the_package_is_an_unknown_parameter():
-    with pytest.raises(TypeError, match="exploration"):
-        LearningConfig(exploration="primitives")
+    with pytest.raises(TypeError, match="new_macro_value"):
+        LearningConfig(new_macro_value=0.0)
 
 
 def test_the_macros_own_discount_is_macro_gamma():

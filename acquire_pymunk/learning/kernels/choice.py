@@ -1,5 +1,6 @@
 """The choice in compiled code: the running macro's greedy action, else ε-greedy over the
-primitives and the available macros, ties broken at random."""
+primitives and the available macros (ε's random choice among the primitives alone, with
+``exploration = "primitives"``), ties broken at random."""
 
 from __future__ import annotations
 
@@ -7,6 +8,8 @@ from acquire_pymunk._compiled import kernel
 from acquire_pymunk.learning.kernels import draws
 from acquire_pymunk.learning.kernels.macros import record_start
 from acquire_pymunk.learning.kernels.records import (
+    C_EXPLORE,
+    EXPLORE_PRIMITIVES,
     F_RETURN,
     G_EPSILON,
     I_ACTION,
@@ -54,7 +57,9 @@ def _candidates(options, n_p, n_m, available):
 def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_p, n_m, running):
     """The next primitive action: the running macro's greedy one, else ε-greedy over the
     primitives and the available macros (ties at random, a scripted choice first: ``I_FORCE``).
-    A macro chosen starts now, in ``s'``: it remembers the features it started from."""
+    With ``EXPLORE_PRIMITIVES`` the random choice is among the primitives only, so a macro
+    starts only as the greedy choice: a random macro is a commitment of up to its timeout, not
+    one step. A macro chosen starts now, in ``s'``: it remembers the features it started from."""
     if running >= 0:
         action = greedy(qm2[running], n_p, raw, rs, work.ties)
     else:
@@ -64,7 +69,8 @@ def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_
             col = si[I_FORCE]
             si[I_FORCE] = -1
         elif draws.random(raw, rs) < settings.floats[G_EPSILON]:
-            col = options[draws.integers(raw, rs, n_o)]
+            n_draw = n_p if settings.ints[C_EXPLORE] == EXPLORE_PRIMITIVES else n_o
+            col = options[draws.integers(raw, rs, n_draw)]  # the primitives come first
         else:
             scratch = work.choice
             for k in range(n_o):

@@ -20,6 +20,7 @@ __all__ = [
     "STEP_RECORDS",
     "Clusters",
     "Coding",
+    "Exploration",
     "Initiation",
     "MacroStats",
     "MacroValues",
@@ -40,6 +41,9 @@ __all__ = [
 MacroValues = Literal["smdp", "intra_option", "both"]
 """How the macros' main values learn (``LearningConfig.macro_values``)."""
 MV_SMDP, MV_INTRA, MV_BOTH = range(3)
+Exploration = Literal["all", "primitives"]
+"""What ε's random choice draws from (``LearningConfig.exploration``)."""
+EXPLORE_ALL, EXPLORE_PRIMITIVES = range(2)
 SubgoalKind = Literal["cluster", "band"]
 """What the compiled test of a subgoal reads (``SubgoalCode.kind``)."""
 KIND_CLUSTER, KIND_BAND = range(2)
@@ -53,7 +57,8 @@ MAX_ROOMS_SET = 62
 
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
-N_CONFIG_INT = 7
+C_EXPLORE = 7
+N_CONFIG_INT = 8
 G_STEP, G_MACRO_ALPHA, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
 G_THRESHOLD, G_INV_CELL = 6, 7
 N_CONFIG_FLOAT = 8
@@ -101,7 +106,8 @@ class Settings(NamedTuple):
 
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, off-policy macros, interruption, how macro values
-    learn, transitions replayed per step, whether to count the macros' greedy wins."""
+    learn, transitions replayed per step, whether to count the macros' greedy wins, what ε's
+    random choice draws from."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, γ_m, ε, the interruption margin, the
     cluster threshold, the cluster grid's inverse cell size; then, from ``N_CONFIG_FLOAT``, the
@@ -272,6 +278,7 @@ def build_settings(
     ints[C_MACRO_VALUES] = switch_code("macro_values", config.macro_values, MacroValues)
     ints[C_REPLAY] = config.macro_replay
     ints[C_COUNT_WINS] = count_wins
+    ints[C_EXPLORE] = switch_code("exploration", config.exploration, Exploration)
     floats[G_STEP] = config.alpha / n_active
     floats[G_MACRO_ALPHA] = config.macro_alpha  # split per macro over the tilings it reads
     floats[G_GAMMA] = config.gamma
