@@ -36,7 +36,8 @@ class LearningConfig:
     gamma: float = 0.99
     """Discount per primitive step."""
     epsilon: float = 0.1
-    """Probability of a uniformly random choice among primitives and available macros."""
+    """Probability of a uniformly random choice among primitives and available macros (among
+    the primitives only with ``exploration = "primitives"``)."""
     initial_value: float = 1.0
     """Q(s, a) before learning, for primitives (and new macros' main values, unless
     ``macro_initial_value`` says otherwise). The paper starts

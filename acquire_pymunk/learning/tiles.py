@@ -440,14 +440,13 @@ def macro_features(
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
     ahead = () if roles.ahead is None else (roles.ahead,)
+    skip = 1 if kind.endswith("shared") else 0  # the shared kinds drop the room, first
     if kind in ("joint", "shared"):
-        skip = 1 if kind == "shared" else 0  # the room, first
         tilings = (
             TilingSpec("door", (*door_vars[skip:], *ahead),
                        (*door_res[skip:], *(3,) * len(ahead)), 20_000),
         )  # fmt: skip
     elif kind in ("sides", "sides_shared"):
-        skip = 1 if kind == "sides_shared" else 0  # the room, first
         return _side_features(door_vars[skip:], door_res[skip:], ahead, ranges, n_rooms)
     else:
         tilings = (
