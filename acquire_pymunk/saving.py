@@ -47,7 +47,7 @@ __all__ = [
     "save_env",
 ]
 
-AGENT_FORMAT = "acquire_pymunk agent 5"
+AGENT_FORMAT = "acquire_pymunk agent 4"
 ENV_FORMAT = "acquire_pymunk env 2"
 _HEADER = "__header__"
 _BITGENS = {c.__name__: c for c in (np.random.PCG64, np.random.PCG64DXSM, np.random.SFC64,

@@ -220,6 +220,10 @@ CLI_CASES = {
         ["run", "--set", "macro_replay_warm_start=true", "--out", "{tmp}/x"],
         "unknown parameter",
     ),
+    "removed-lever-macro-shaping": (
+        ["run", "--set", "macro_shaping=0.1", "--out", "{tmp}/x"],
+        "unknown parameter",
+    ),
     "set-unknown": (["run", "--set", "alhpa=0.1", "--out", "{tmp}/x"], "unknown parameter"),
     "set-bare": (["run", "--set", "--out", "{tmp}/x"], "--set"),
     "set-twice": (["run", "--set", "alpha=0.1", "alpha=0.2", "--out", "{tmp}/x"], "twice"),

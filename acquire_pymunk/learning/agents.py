@@ -137,15 +137,13 @@ class MacroQAgent:
         """The step's buffers, and the replay memory (kept across rebinds)."""
         n_a, n_m = self.coder.n_active, self.macro_coder.n_active
         memory = self.config.macro_replay_memory if self.config.macro_replay else 1
-        n_obs = len(self.names)
         return self._workspace(
             np.zeros(n_a, dtype=np.int64), np.zeros(n_m, dtype=np.int64),
-            np.zeros(n_a, dtype=np.int64), np.zeros(n_obs),
-            np.zeros((memory, 2, n_m), dtype=np.int64), np.zeros((memory, 2, n_obs)),
-            np.zeros((memory, 2), dtype=np.int64),
+            np.zeros(n_a, dtype=np.int64), np.zeros((memory, 2, n_m), dtype=np.int64),
+            np.zeros((memory, len(self.names))), np.zeros((memory, 2), dtype=np.int64),
         )  # fmt: skip
 
-    def _workspace(self, phi, phi_m, macro_phi, obs, replay_idx, replay_obs, replay_meta):
+    def _workspace(self, phi, phi_m, macro_phi, replay_idx, replay_obs, replay_meta):
         """A workspace sized for the current columns and macro slots, around the state it
         keeps from step to step (features and replay memory)."""
         cap = max(1, self.bank._w.shape[0])
@@ -156,8 +154,7 @@ class MacroQAgent:
             qm2=np.zeros((cap, self.n_primitives)), status=np.zeros((3, cap), dtype=np.bool_),
             options=np.zeros(cols, dtype=np.int64),
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
-            obs=obs, shaping=np.zeros(cap), replay_idx=replay_idx, replay_obs=replay_obs,
-            replay_meta=replay_meta,
+            replay_idx=replay_idx, replay_obs=replay_obs, replay_meta=replay_meta,
             replay_status=np.zeros((2, cap), dtype=np.bool_),
             replay_q=np.zeros((cap, self.n_primitives)),
         )  # fmt: skip
@@ -280,7 +277,7 @@ class MacroQAgent:
             return self._flat
         w = self._work  # fresh buffers around what is kept from step to step
         self._work = w = self._workspace(
-            w.phi, w.phi_m, w.macro_phi, w.obs, w.replay_idx, w.replay_obs, w.replay_meta
+            w.phi, w.phi_m, w.macro_phi, w.replay_idx, w.replay_obs, w.replay_meta
         )
         self._flat = flat_records(
             self._settings, self._state, R.Stream(self._rng.raw, self._rng.state),

@@ -98,13 +98,6 @@ class LearningConfig:
     learns from them too). 0 (the paper's): none."""
     macro_replay_memory: int = 10_000
     """How many of the latest transitions the replay draws from (steps)."""
-    macro_shaping: float = 0.0
-    """Weight of the potential-based shaping of the macros' own pseudo-reward (Ng, Harada &
-    Russell 1999): ``ρ_m + γ_m Φ_m(s') − Φ_m(s)``, with ``Φ_m(s) = −macro_shaping × (how far
-    the subgoal's entry reads outside its band, over the entry's declared range, plus 1 outside
-    the band's room)``; 0 (the paper's): none. A shaping of this form leaves each macro's
-    optimal policy as it is, and tells an untrained one from its first step which way its
-    subgoal lies; it reads only the subgoal's own band (cluster subgoals get none)."""
     exploration: Exploration = "all"
     """What ε's random choice draws from: every primitive and available macro (``all``, the
     paper's ε-greedy), or the primitives only (``primitives``: a macro starts only as the greedy
@@ -121,7 +114,6 @@ class LearningConfig:
             check_number("macro_initial_value", self.macro_initial_value)
         check_number("doorway_radius", self.doorway_radius, 0.0, low_open=True)
         check_number("interruption_margin", self.interruption_margin, 0.0)
-        check_number("macro_shaping", self.macro_shaping, 0.0)
         check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)
         check_integer("macro_replay", self.macro_replay, 0, MAX_MACRO_REPLAY)
         check_integer("macro_replay_memory", self.macro_replay_memory, 1, MAX_REPLAY_MEMORY)

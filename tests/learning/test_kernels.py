@@ -77,10 +77,8 @@ def test_bank_values_and_learning_by_the_stated_rule():
         reached = rng.random(5) < 0.3
         a = int(rng.integers(13))
         nxt = bank.values(idx2)
-        shaped = rng.standard_normal(6) * (rng.random() < 0.5)  # with a shaping term or none
-        values.bank_learn(bank._w, idx, bank.subgoal_codes[0], a, reached, nxt, shaped, 0.2,
-                          0.99, 0, 5)  # fmt: skip
-        target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1)) + shaped[:5]  # α/n: 0.2 / 2
+        values.bank_learn(bank._w, idx, bank.subgoal_codes[0], a, reached, nxt, 0.2, 0.99, 0, 5)
+        target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))  # α/n: 0.2 over 2 tilings
         w[:, idx, a] += (0.1 * (target - w[:, idx, a].sum(axis=1)))[:, None]
         np.testing.assert_array_equal(bank.w, w)
 
@@ -100,38 +98,12 @@ def test_a_macro_of_a_by_entry_coding_reads_and_learns_only_its_entrys_tiling():
     np.testing.assert_array_equal(q[1:], w[1:, idx, :].sum(axis=1))
     nxt = bank.values(idx2)
     reached = np.array([False, True, False])
-    values.bank_learn(bank._w, idx, bank.subgoal_codes[0], 2, reached, nxt, np.zeros(3), 0.3,
-                      0.9, 0, 3)  # fmt: skip
+    values.bank_learn(bank._w, idx, bank.subgoal_codes[0], 2, reached, nxt, 0.3, 0.9, 0, 3)
     target = np.where(reached, 1.0, 0.9 * nxt.max(axis=1))
     w[0, 211, 2] += 0.3 * (target[0] - w[0, 211, 2])  # one tiling: the whole step
     for m in (1, 2):
         w[m, idx, 2] += 0.1 * (target[m] - w[m, idx, 2].sum())
     np.testing.assert_allclose(bank.w, w, rtol=0, atol=1e-15)
-
-
-def test_the_shaping_potential_and_term_by_hand():
-    """``macros.potential``: minus the band's distance over the entry's admissible range, minus
-    1 outside the band's room, 0 for a cluster subgoal; ``macros.shaping``: ``w (γ Φ(s') −
-    Φ(s))``, with ``Φ(s') = 0`` where the subgoal holds."""
-    from acquire_pymunk.discovery.subgoals import ClusterSubgoal
-    from acquire_pymunk.learning.kernels import macros
-    from acquire_pymunk.learning.kernels.records import N_CONFIG_FLOAT
-
-    bank = MacroBank(10, 2, 1, capacity=3)
-    bank.add(BandSubgoal("near", 0, 1.0, 2.0))  # entry 0 in [1, 2], any room
-    bank.add(BandSubgoal("near-in-0", 0, 1.0, 2.0, room_index=1, room=0))
-    bank.add(ClusterSubgoal(3, "c", [-1]))
-    sg_i, sg_f = bank.subgoal_codes
-    floats = np.concatenate([np.zeros(N_CONFIG_FLOAT), [0.0, 0.0], [10.0, 3.0]])  # spans 10, 3
-    phi = [macros.potential(np.array([6.0, 1.0]), sg_i, sg_f, floats, m) for m in range(3)]
-    assert phi == [-0.4, -1.4, 0.0]  # 4 ft above the band, over 10; room 1 is not room 0
-    assert macros.potential(np.array([0.5, 0.0]), sg_i, sg_f, floats, 1) == -0.05
-    assert macros.potential(np.array([1.5, 0.0]), sg_i, sg_f, floats, 1) == 0.0
-    out = np.zeros(3)
-    reached = np.array([True, False, False])
-    macros.shaping(np.array([6.0, 0.0]), np.array([4.0, 1.0]), reached, sg_i, sg_f, floats,
-                   2.0, 0.9, 0, 3, out)  # fmt: skip
-    np.testing.assert_allclose(out, [2.0 * 0.4, 2.0 * (0.9 * -1.2 + 0.4), 0.0], rtol=1e-15)
 
 
 @pytest.mark.parametrize("dim", [3, 7, 8, 9, 16, 20])

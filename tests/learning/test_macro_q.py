@@ -302,57 +302,6 @@ def test_a_lever_that_left_the_package_is_an_unknown_parameter():
         LearningConfig(new_macro_value=0.0)
 
 
-def _bounded(agent: MacroQAgent, high_x: float) -> MacroQAgent:
-    """The tiny world's entries admitted in ``x ∈ [0, high_x]``, ``y ∈ [0, 1]`` (the tiny world
-    names no scenario entry, so it admits any finite number and has no range to shape by)."""
-    from acquire_pymunk.learning.kernels import records as R
-
-    R.observation_bounds(agent._settings)[:] = [[0.0, 0.0], [high_x, 1.0]]  # a view
-    return agent
-
-
-def test_shaping_of_the_macros_own_pseudo_reward_by_hand():
-    """``macro_shaping`` w: the own target gains ``w (γ_m Φ(s') − Φ(s))``, ``Φ`` minus the
-    distance to the band over the entry's range (4 here), and 0 where the subgoal holds."""
-    agent = _bounded(make_agent([ReachX(2)], macro_shaping=0.5), 4.0)
-    script(agent, [0, 0])
-    agent.start(s(0, 0))
-    agent.step(0.0, s(1, 0))
-    # Φ(s0) = −2/4, Φ(s1) = −1/4: F = 0.5 (0.9 · −0.25 + 0.5) = 0.1375; α_m/n = 0.25 per weight
-    np.testing.assert_allclose(agent.bank.w[0, :, 0], [0.034375, 0, 0, 0.034375, 0])
-    agent.step(0.0, s(2, 0))
-    # into the subgoal: 1 + 0.5 (0 + 0.25) = 1.125, from Q_m(s1, 0) = 0.034375 (feature 3)
-    step = 0.25 * (1.125 - 0.034375)
-    np.testing.assert_allclose(agent.bank.w[0, :, 0],
-                               [0.034375, step, 0, 0.034375 + step, 0])  # fmt: skip
-    unshaped = _bounded(make_agent([ReachX(2)]), 4.0)
-    script(unshaped, [0, 0])
-    unshaped.start(s(0, 0))
-    unshaped.step(0.0, s(1, 0))
-    np.testing.assert_array_equal(unshaped.bank.w, 0.0)  # no shaping: nothing to learn yet
-    with pytest.raises(ConfigError, match="macro_shaping"):
-        LearningConfig(macro_shaping=-1.0)
-
-
-def test_replay_shapes_by_the_stored_state():
-    """A replayed transition is shaped by its own ``s`` and ``s'``: with a memory of one, the
-    same transition (``s(1, 0)`` into the subgoal) again, from the values just updated."""
-    agent = _bounded(make_agent([ReachX(2)], macro_shaping=0.5, macro_replay=1,
-                                macro_replay_memory=1), 4.0)  # fmt: skip
-    script(agent, [1, 1])
-    agent.start(s(0, 1))
-    agent.step(0.0, s(1, 0))  # not stored yet as the replayed one: the memory holds one
-    agent.step(0.0, s(2, 0))
-    w = agent.bank.w[0, :, 1]
-    # the step (0, 1) → (1, 0): F = 0.5 (0.9 · −0.25 + 0.5) = 0.1375 on features 0 and 4, and
-    # replayed once: 0.034375 + 0.25 (0.1375 − 0.06875)
-    first = 0.034375 + 0.25 * (0.1375 - 0.06875)
-    np.testing.assert_allclose(w[[0, 4]], [first] * 2)
-    # then (1, 0) → (2, 0): target 1.125 from 0, then replayed from 0.5625: features 1 and 3
-    second = 0.28125 + 0.25 * (1.125 - 0.5625)
-    np.testing.assert_allclose(w[[1, 3]], [second] * 2)
-
-
 def test_the_macros_own_discount_is_macro_gamma():
     """The pseudo-reward task bootstraps with γ_m, the main values still with γ."""
     agent = make_agent([ReachX(2)], macro_gamma=0.5)

@@ -27,7 +27,6 @@ from acquire_pymunk.learning.kernels.records import (
     MS_EXECUTIONS,
     MS_RECENT,
     MS_SUCCESSES,
-    N_CONFIG_FLOAT,
     RECENT_WEIGHT,
     SG_CLUSTER,
     SG_HIGH,
@@ -53,12 +52,10 @@ __all__ = [
     "intra_option_update",
     "macro_ends",
     "macro_status",
-    "potential",
     "record_end",
     "record_start",
     "replay",
     "replay_store",
-    "shaping",
     "smdp_update",
     "subgoal_status",
 ]
@@ -111,37 +108,6 @@ def macro_status(obs, current, sg_i, sg_f, n_m, status):
     ``status[1]`` (reached)."""
     for m in range(n_m):
         status[0, m], status[1, m] = subgoal_status(obs, current, sg_i, sg_f, m)
-
-
-@kernel(inline="always")
-def potential(obs, sg_i, sg_f, floats, m):
-    """Macro ``m``'s shaping potential in ``obs`` per unit weight (``macro_shaping``): minus how
-    far its subgoal's entry reads outside the band, over the entry's declared range (``floats``
-    from ``N_CONFIG_FLOAT``, lows then highs), minus 1 outside the band's room; 0 for a cluster
-    subgoal (it names no entry). Zero wherever the subgoal holds, as a potential must be where
-    the task ends."""
-    if sg_i[SG_KIND, m] != KIND_BAND:
-        return 0.0
-    k = sg_i[SG_VALUE_INDEX, m]
-    n = (floats.shape[0] - N_CONFIG_FLOAT) // 2
-    span = floats[N_CONFIG_FLOAT + n + k] - floats[N_CONFIG_FLOAT + k]
-    x = obs[k]
-    gap = max(sg_f[SG_LOW, m] - x, x - sg_f[SG_HIGH, m], 0.0)
-    phi = -gap / span if 0.0 < span < np.inf else 0.0
-    ri = sg_i[SG_ROOM_INDEX, m]
-    if ri >= 0 and obs[ri] != sg_i[SG_ROOM, m]:
-        phi -= 1.0
-    return phi
-
-
-@kernel(inline="always")
-def shaping(obs, obs_next, reached, sg_i, sg_f, floats, weight, gamma, first, last, out):
-    """Potential-based shaping (Ng, Harada & Russell 1999) of macros ``first..last-1``'s
-    pseudo-reward on ``(s, s')`` into ``out``: ``F_m = weight (γ_m Φ_m(s') − Φ_m(s))``, with
-    ``Φ_m(s') = 0`` where ``m``'s subgoal holds (``reached``: the task ends there)."""
-    for m in range(first, last):
-        after = 0.0 if reached[m] else potential(obs_next, sg_i, sg_f, floats, m)
-        out[m] = weight * (gamma * after - potential(obs, sg_i, sg_f, floats, m))
 
 
 @kernel(inline="always")
@@ -216,33 +182,27 @@ def intra_option_update(w, phi, a, reward, gamma, step, n_p, n_m, could_start, r
 
 
 @kernel(inline="always")
-def replay_store(idx, idx_next, a, obs, obs_next, current, si, replay_idx, replay_obs,
-                 replay_meta):  # fmt: skip
+def replay_store(idx, idx_next, a, obs, current, si, replay_idx, replay_obs, replay_meta):
     """Store ``(s, a, s')`` in the macros' replay ring, over its oldest entry."""
     j = si[I_REPLAY_N] % replay_idx.shape[0]
     copy_into(replay_idx[j, 0], idx)
     copy_into(replay_idx[j, 1], idx_next)
-    copy_into(replay_obs[j, 0], obs)
-    copy_into(replay_obs[j, 1], obs_next)
+    copy_into(replay_obs[j], obs)
     replay_meta[j, 0] = a
     replay_meta[j, 1] = current
     si[I_REPLAY_N] += 1
 
 
 @kernel(inline="always")
-def replay(bank_w, k, sg_i, sg_f, n_m, first, last, alpha, gamma, floats, weight, si, raw, rs,
-           replay_idx, replay_obs, replay_meta, replay_status, replay_q, out):  # fmt: skip
+def replay(bank_w, k, sg_i, sg_f, n_m, first, last, alpha, gamma, si, raw, rs, replay_idx,
+           replay_obs, replay_meta, replay_status, replay_q):  # fmt: skip
     """Experience replay of the macros' own values (Lin 1992): ``k`` transitions drawn uniformly
     from the ring each get ``bank_learn``'s update of macros ``first..last-1`` again, with their
-    subgoal tests, shaping (``weight``, into ``out``) and values in ``s'`` as they are now (so
-    macros created later learn too)."""
+    subgoal tests and values in ``s'`` as they are now (so macros created later learn too)."""
     n = min(si[I_REPLAY_N], replay_idx.shape[0])
     for _ in range(k):
         r = draws.integers(raw, rs, n)
-        macro_status(replay_obs[r, 1], replay_meta[r, 1], sg_i, sg_f, n_m, replay_status)
+        macro_status(replay_obs[r], replay_meta[r, 1], sg_i, sg_f, n_m, replay_status)
         bank_values(bank_w, replay_idx[r, 1], sg_i, n_m, replay_q)
-        if weight != 0.0:
-            shaping(replay_obs[r, 0], replay_obs[r, 1], replay_status[1], sg_i, sg_f, floats,
-                    weight, gamma, first, last, out)  # fmt: skip
         bank_learn(bank_w, replay_idx[r, 0], sg_i, replay_meta[r, 0], replay_status[1], replay_q,
-                   out, alpha, gamma, first, last)  # fmt: skip
+                   alpha, gamma, first, last)  # fmt: skip

@@ -61,8 +61,7 @@ C_EXPLORE = 7
 N_CONFIG_INT = 8
 G_STEP, G_MACRO_ALPHA, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
 G_THRESHOLD, G_INV_CELL = 6, 7
-G_SHAPING = 8
-N_CONFIG_FLOAT = 9
+N_CONFIG_FLOAT = 8
 # State: what changes step by step, and the last call's events
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -111,8 +110,7 @@ class Settings(NamedTuple):
     random choice draws from."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, γ_m, ε, the interruption margin, the
-    cluster threshold, the cluster grid's inverse cell size, the weight of the macros' shaping;
-    then, from ``N_CONFIG_FLOAT``, the
+    cluster threshold, the cluster grid's inverse cell size; then, from ``N_CONFIG_FLOAT``, the
     lowest value of every observation entry and then the highest (``observation_bounds``): the
     step refuses an observation of another length, or with an entry outside these or not
     finite (``BAD_OBSERVATION``), before it reads anything. (One array, not two: every array
@@ -181,16 +179,12 @@ class Workspace(NamedTuple):
     ties: np.ndarray
     choice: np.ndarray
     """Buffers of the choice: the candidate columns, tied maxima, the candidates' values."""
-    obs: np.ndarray
-    """The observation ``s`` (then ``s'``), for the macros' shaping (kept from step to step)."""
-    shaping: np.ndarray
-    """Per macro, the shaping term of the transition being learnt from (``macros.shaping``)."""
     replay_idx: np.ndarray
     """The replay ring (kept from step to step): ``(memory, 2, macro features)``, the active
     macro features of ``s`` and of ``s'``..."""
     replay_obs: np.ndarray
-    """... ``(memory, 2, observation)``, ``s`` and ``s'`` themselves (the subgoal tests and
-    the shaping are made at replay, so that macros created later learn from them too) ..."""
+    """... ``(memory, observation)``, ``s'`` itself (its subgoal tests are made at replay, so
+    that macros created later learn from it too) ..."""
     replay_meta: np.ndarray
     """... and ``(memory, 2)``: the action taken, the cluster of ``s'``."""
     replay_status: np.ndarray
@@ -293,7 +287,6 @@ def build_settings(
     floats[G_MARGIN] = config.interruption_margin
     floats[G_THRESHOLD] = threshold
     floats[G_INV_CELL] = inv_cell
-    floats[G_SHAPING] = config.macro_shaping
     bounds = np.asarray(bounds, dtype=np.float64)
     return Settings(ints, np.concatenate([floats, bounds[0], bounds[1]]))
 

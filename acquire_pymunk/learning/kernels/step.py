@@ -31,7 +31,6 @@ from acquire_pymunk.learning.kernels.macros import (
     record_end,
     replay,
     replay_store,
-    shaping,
     smdp_update,
 )
 from acquire_pymunk.learning.kernels.records import (
@@ -51,7 +50,6 @@ from acquire_pymunk.learning.kernels.records import (
     G_MACRO_ALPHA,
     G_MACRO_GAMMA,
     G_MARGIN,
-    G_SHAPING,
     G_STEP,
     G_THRESHOLD,
     I_ACTION,
@@ -179,19 +177,14 @@ def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_codi
         first, last = 0, n_m
     else:
         first, last = (running, running + 1) if running >= 0 else (0, 0)
-    weight = kf[G_SHAPING]
-    if weight != 0.0:
-        shaping(work.obs, obs, work.status[1], subgoals.ints, subgoals.floats, kf, weight,
-                kf[G_MACRO_GAMMA], first, last, work.shaping)  # fmt: skip
     bank_learn(values.bank_w, work.phi_m, subgoals.ints, a, work.status[1], work.qm2,
-               work.shaping, kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], first, last)  # fmt: skip
+               kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], first, last)  # fmt: skip
     if ki[C_REPLAY] > 0:
-        replay_store(work.phi_m, work.phi2_m, a, work.obs, obs, current, si, work.replay_idx,
+        replay_store(work.phi_m, work.phi2_m, a, obs, current, si, work.replay_idx,
                      work.replay_obs, work.replay_meta)  # fmt: skip
         replay(values.bank_w, ki[C_REPLAY], subgoals.ints, subgoals.floats, n_m, first, last,
-               kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], kf, weight, si, raw, rs, work.replay_idx,
-               work.replay_obs, work.replay_meta, work.replay_status, work.replay_q,
-               work.shaping)  # fmt: skip
+               kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], si, raw, rs, work.replay_idx,
+               work.replay_obs, work.replay_meta, work.replay_status, work.replay_q)  # fmt: skip
 
 
 @kernel(inline="always")
@@ -273,7 +266,6 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
                          learn)  # fmt: skip
         copy_into(work.phi_m, work.phi2_m)
     copy_into(work.phi, work.phi2)
-    copy_into(work.obs, obs)
     if cluster_mode and learn:
         _cluster(settings, si, work, stats, clusters, j_near, d_near, best_p, n_m)
     elif cluster_mode:  # the clusters stay put: s' is in its nearest one within the threshold
@@ -306,7 +298,6 @@ def agent_act(obs, mode, settings, state, stream, values, coding, macro_coding, 
         # macros, so a first macro created later starts from these (kept as it was)
         code_observation(obs, coding, work.phi)
         code_observation(obs, macro_coding, work.phi_m)
-        copy_into(work.obs, obs)
     if mode & ACT_VALUES:
         touch_rows(w, touched, column_init, work.phi, ncol)
         row_sums(w, work.phi, ncol, work.q2)

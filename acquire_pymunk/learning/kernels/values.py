@@ -108,13 +108,12 @@ def bank_values(w, idx, sg_i, m, out):
 
 
 @kernel
-def bank_learn(w, idx, sg_i, action, reached, values_next, shaping, alpha, gamma, first, last):
+def bank_learn(w, idx, sg_i, action, reached, values_next, alpha, gamma, first, last):
     """One-step Q-learning of macros ``first..last-1``'s own values on ``(s, a, s')``:
-    ``Q_m(s, a) += α_m/n [ρ_m + F_m + γ_m (1 − ρ_m) max_b Q_m(s', b) − Q_m(s, a)]``, with the
-    pseudo-reward ``ρ_m = 1`` where ``m``'s subgoal holds in ``s'`` (then terminal), the
-    shaping term ``F_m = shaping[m]`` (``macros.shaping``; zero without), over the ``n``
-    tilings macro ``m`` reads (``bank_values``). Each current value is the sum of the active
-    weights in order from the first."""
+    ``Q_m(s, a) += α_m/n [ρ_m + γ_m (1 − ρ_m) max_b Q_m(s', b) − Q_m(s, a)]``, with the
+    pseudo-reward ``ρ_m = 1`` where ``m``'s subgoal holds in ``s'`` (then terminal), over the
+    ``n`` tilings macro ``m`` reads (``bank_values``). Each current value is the sum of the
+    active weights in order from the first."""
     n_a = values_next.shape[1]
     for b in range(first, last):
         t0, t1 = sg_i[SG_TILE_FIRST, b], sg_i[SG_TILE_LAST, b]
@@ -127,7 +126,6 @@ def bank_learn(w, idx, sg_i, action, reached, values_next, shaping, alpha, gamma
                 if values_next[b, a] > best:
                     best = values_next[b, a]
             target = gamma * best
-        target += shaping[b]
         current = 0.0
         for k in range(t0, t1):
             current += w[b, idx[k], action]
