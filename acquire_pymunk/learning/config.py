@@ -37,8 +37,7 @@ class LearningConfig:
     """Discount per primitive step."""
     epsilon: float = 0.1
     """Probability of a uniformly random choice among primitives and available macros (among
-    the primitives only with ``exploration = "primitives"``, among them and the macros that
-    have rarely run with ``exploration = "untried"``)."""
+    the primitives only with ``exploration = "primitives"``)."""
     initial_value: float = 1.0
     """Q(s, a) before learning, for primitives (and new macros' main values, unless
     ``macro_initial_value`` says otherwise). The paper starts
@@ -101,13 +100,9 @@ class LearningConfig:
     """How many of the latest transitions the replay draws from (steps)."""
     exploration: Exploration = "all"
     """What ε's random choice draws from: every primitive and available macro (``all``, the
-    paper's ε-greedy), the primitives only (``primitives``: a macro starts only as the greedy
+    paper's ε-greedy), or the primitives only (``primitives``: a macro starts only as the greedy
     choice, since a random macro commits the robot for up to ``macro_timeout`` steps, a random
-    primitive for one), or the primitives and the available macros that have started fewer than
-    ``untried_runs`` runs (``untried``: a new macro is tried at random, a known one is not)."""
-    untried_runs: int = 20
-    """With ``exploration = "untried"``: how many runs (started in any way) a macro needs before
-    ε's random choice leaves it out."""
+    primitive for one)."""
 
     def __post_init__(self) -> None:
         for name in ("alpha", "macro_alpha"):
@@ -122,7 +117,6 @@ class LearningConfig:
         check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)
         check_integer("macro_replay", self.macro_replay, 0, MAX_MACRO_REPLAY)
         check_integer("macro_replay_memory", self.macro_replay_memory, 1, MAX_REPLAY_MEMORY)
-        check_integer("untried_runs", self.untried_runs, 1, 1_000_000_000)
         for name in ("macro_off_policy", "interruption"):
             check_flag(name, getattr(self, name))
         check_choice("doorway_initiation", self.doorway_initiation, DoorwayInitiation)

@@ -207,24 +207,6 @@ def test_exploration_over_the_primitives_never_starts_a_macro_at_random():
         LearningConfig(exploration="macros")
 
 
-def test_exploration_over_the_untried_starts_each_macro_at_random_until_it_has_run_enough():
-    both = np.array([True, True])
-    every = choices(np.zeros(4), both, 1.0, 3, 3000)
-    untried = choices(np.zeros(4), both, 1.0, 3, 3000, exploration="untried", untried_runs=4)
-    counts = np.bincount(untried, minlength=4)
-    assert counts[2] == counts[3] == 4  # each macro drawn at random exactly untried_runs times
-    # the same draws as ε over every choice until a macro has had its runs
-    fourth = min(np.flatnonzero(np.asarray(untried) == m)[3] for m in (2, 3))
-    assert untried[: fourth + 1] == every[: fourth + 1]
-    assert np.all(np.abs(counts[:2] / 3000 - 1 / 2) < 0.04)
-    # a greedy start counts as a run: the greedy macro never comes up at random after that
-    greedy = choices(np.array([0.0, 0.0, 1.0, 0.0]), both, 0.5, 4, 2000, exploration="untried",
-                     untried_runs=4)  # fmt: skip
-    assert greedy.count(3) == 4 and greedy.count(2) > 500
-    with pytest.raises(ConfigError, match="untried_runs"):
-        LearningConfig(untried_runs=0)
-
-
 def test_greedy_ties_are_broken_at_random():
     none = np.zeros(0, dtype=bool)
     assert set(choices(np.array([1.0, 1.0]), none, 0.0, 5, 100)) == {0, 1}

@@ -1,7 +1,6 @@
 """The choice in compiled code: the running macro's greedy action, else ε-greedy over the
 primitives and the available macros (ε's random choice among the primitives alone, with
-``exploration = "primitives"``, or among them and the macros that have rarely run, with
-``"untried"``), ties broken at random."""
+``exploration = "primitives"``), ties broken at random."""
 
 from __future__ import annotations
 
@@ -10,8 +9,6 @@ from acquire_pymunk.learning.kernels import draws
 from acquire_pymunk.learning.kernels.macros import record_start
 from acquire_pymunk.learning.kernels.records import (
     C_EXPLORE,
-    C_UNTRIED,
-    EXPLORE_ALL,
     EXPLORE_PRIMITIVES,
     F_RETURN,
     G_EPSILON,
@@ -19,7 +16,6 @@ from acquire_pymunk.learning.kernels.records import (
     I_AGE,
     I_FORCE,
     I_RUNNING,
-    MS_EXECUTIONS,
 )
 from acquire_pymunk.learning.kernels.values import copy_into
 
@@ -58,30 +54,12 @@ def _candidates(options, n_p, n_m, available):
 
 
 @kernel(inline="always")
-def _explorable(settings, stats, options, n_p, n_o):
-    """How many of the first ``options`` ε's random choice draws from: every one (``all``), the
-    primitives (``primitives``), or the primitives and the macros that have started fewer than
-    ``C_UNTRIED`` runs, moved up behind them (``untried``)."""
-    rule = settings.ints[C_EXPLORE]
-    if rule == EXPLORE_ALL:
-        return n_o
-    if rule == EXPLORE_PRIMITIVES:
-        return n_p
-    k = n_p
-    for j in range(n_p, n_o):
-        if stats.ints[MS_EXECUTIONS, options[j] - n_p] < settings.ints[C_UNTRIED]:
-            options[k] = options[j]
-            k += 1
-    return k
-
-
-@kernel(inline="always")
 def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_p, n_m, running):
     """The next primitive action: the running macro's greedy one, else ε-greedy over the
     primitives and the available macros (ties at random, a scripted choice first: ``I_FORCE``).
     With ``EXPLORE_PRIMITIVES`` the random choice is among the primitives only, so a macro
     starts only as the greedy choice: a random macro is a commitment of up to its timeout, not
-    one step; with ``EXPLORE_UNTRIED`` a macro stays in it for its first ``C_UNTRIED`` runs. A macro chosen starts now, in ``s'``: it remembers the features it started from."""
+    one step. A macro chosen starts now, in ``s'``: it remembers the features it started from."""
     if running >= 0:
         action = greedy(qm2[running], n_p, raw, rs, work.ties)
     else:
@@ -91,8 +69,8 @@ def choose_action(settings, si, sf, raw, rs, q2, qm2, work, stats, available, n_
             col = si[I_FORCE]
             si[I_FORCE] = -1
         elif draws.random(raw, rs) < settings.floats[G_EPSILON]:
-            n_draw = _explorable(settings, stats, options, n_p, n_o)  # the primitives first
-            col = options[draws.integers(raw, rs, n_draw)]
+            n_draw = n_p if settings.ints[C_EXPLORE] == EXPLORE_PRIMITIVES else n_o
+            col = options[draws.integers(raw, rs, n_draw)]  # the primitives come first
         else:
             scratch = work.choice
             for k in range(n_o):
