@@ -110,16 +110,13 @@ class AcquireMacrosAgent(MacroQAgent):
         seed: int | np.random.SeedSequence = 0,
     ) -> None:
         d = self.discovery = discovery or DiscoveryConfig()
-        self.filter: MacroFilter = filter_named(d.filter)
-        names = tuple(names)
+        self.names = names = tuple(names)
         if d.progress_room_start == "neighbours" and len(scenario.rooms) > K.MAX_ROOMS_SET + 1:
             raise ConfigError(
                 "progress_room_start", "neighbours",
                 f"holds rooms 0..{K.MAX_ROOMS_SET}; {scenario.name!r} has {len(scenario.rooms)}",
             )  # fmt: skip
-        variables = clustering_variables(names, d.clustering)
-        self._cidx, self._cweight = clustering_vector_indices(names, variables, d.room_weight)
-        vector = tuple(names[i] for i in self._cidx)
+        vector = self._derive_clustering()
         grid_dims = grid_dimensions(vector, SonarRoles.of(scenario.sensors))
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)
         self.peaks = PeakDetector(d.peak_threshold)
@@ -127,8 +124,6 @@ class AcquireMacrosAgent(MacroQAgent):
         self._current = [-1]  # cluster of the newest observation, shared with the subgoals
         self.current_cluster = -1
         self._previous_cluster = -1
-        self._band = _band_positions(names, self._cidx, self._cweight, d)
-        self._room_pos = vector.index("room")
         self._grid_version = -1
         self.dropped: list[MacroRecord] = []
         self._banned: set[int] = set()
@@ -139,6 +134,18 @@ class AcquireMacrosAgent(MacroQAgent):
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
             macro_capacity=d.max_macros,
         )  # fmt: skip
+
+    def _derive_clustering(self) -> tuple[str, ...]:
+        """The filter, the clustering vector and the positions read from it, from the config
+        and the observation's names (a loaded agent derives them again); the vector's names."""
+        d, names = self.discovery, self.names
+        self.filter: MacroFilter = filter_named(d.filter)
+        variables = clustering_variables(names, d.clustering)
+        self._cidx, self._cweight = clustering_vector_indices(names, variables, d.room_weight)
+        vector = tuple(names[i] for i in self._cidx)
+        self._band = _band_positions(names, self._cidx, self._cweight, d)
+        self._room_pos = vector.index("room")
+        return vector
 
     def seed(self, seed: np.random.SeedSequence | int) -> None:
         """Reset the agent's generator (and the random-subgoal control's, a stream of its own)."""

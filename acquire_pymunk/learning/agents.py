@@ -105,15 +105,10 @@ class MacroQAgent:
             self.coder.size, n_primitives, self.coder.n_active, cfg.initial_value,
             capacity=n_primitives + capacity,
         )  # fmt: skip
-        spec = self.macro_coder.spec
-        by_entry = (
-            tuple(tuple(self.names.index(v) for v in t.variables) for t in spec.tilings)
-            if spec.by_entry
-            else None
-        )
         self.bank = MacroBank(
-            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity, by_entry
-        )
+            self.macro_coder.size, n_primitives, self.macro_coder.n_active, capacity,
+            self._macro_entries(),
+        )  # fmt: skip
         self._settings = R.build_settings(
             cfg, n_primitives, self.coder.n_active, self.macro_coder.n_active,
             admissible_bounds(scenario, self.names), **self._clustering_settings(),
@@ -128,6 +123,14 @@ class MacroQAgent:
         self._work = self._new_workspace(capacity)
         for g in subgoals:
             self.add_macro(g)
+
+    def _macro_entries(self) -> tuple[tuple[int, ...], ...] | None:
+        """Per tiling of the macros' coding, the entries it reads, for a coding whose macros
+        each read only the tiling over their subgoal's entry (``MacroBank``'s ``by_entry``)."""
+        spec = self.macro_coder.spec
+        if not spec.by_entry:
+            return None
+        return tuple(tuple(self.names.index(v) for v in t.variables) for t in spec.tilings)
 
     def _clustering_settings(self) -> dict:
         """The clustering entries of the settings (``records.build_settings``): none here."""
@@ -276,16 +279,21 @@ class MacroQAgent:
         if self._flat is not None:
             return self._flat
         w = self._work  # fresh buffers around what is kept from step to step
-        self._work = w = self._workspace(
+        self._work = self._workspace(
             w.phi, w.phi_m, w.macro_phi, w.replay_idx, w.replay_obs, w.replay_meta
         )
-        self._flat = flat_records(
+        self._flat = self._bound()
+        return self._flat
+
+    def _bound(self) -> tuple:
+        """The records around the current workspace, as flat arrays (a loaded agent is bound
+        again by this, its buffers kept as they were saved)."""
+        return flat_records(
             self._settings, self._state, R.Stream(self._rng.raw, self._rng.state),
             R.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
-            self.coder.packed(), self.macro_coder.packed(), w,
+            self.coder.packed(), self.macro_coder.packed(), self._work,
             R.Subgoals(*self.bank.subgoal_codes), self.bank.stats, self._clusters(),
         )  # fmt: skip
-        return self._flat
 
     def _clusters(self) -> R.Clusters:
         """The clustering record (placeholders: this agent does not cluster)."""

@@ -372,6 +372,15 @@ class MacroBank:
         self.records.append(record)
         return n
 
+    def rebuild_codes(self, by_entry: tuple[tuple[int, ...], ...] | None) -> None:
+        """The subgoal tables again from the subgoals (a loaded bank's are never read)."""
+        self.by_entry = by_entry
+        cols = self.stats.ints.shape[1]
+        self.subgoal_codes = _tables([], cols)
+        for m, sg in enumerate(self.subgoals):
+            c = sg.code()
+            _write(*self.subgoal_codes, m, c, self.tilings(c))
+
     def tilings(self, code: SubgoalCode) -> tuple[int, int]:
         """The tilings ``first..last-1`` the own values of a macro with subgoal ``code`` read:
         with ``by_entry``, the one tiling over a band's entry; else (and for a subgoal whose entry
