@@ -94,12 +94,18 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         return self.task.obs.copy(), reward, False, False, self._info()
 
     def advance(self, action: int) -> tuple[np.ndarray, float]:
-        """:meth:`step` for a learning loop: no action check, no copy, no ``info``.
+        """:meth:`step` for a learning loop: no copy, no ``info`` (and a Python ``int`` action
+        in range is taken without the full check).
 
         Returns:
             The observation (the task's own buffer: overwritten by the next step, so read it or
             copy it before stepping again) and the reward.
+
+        Raises:
+            ConfigError: for an action outside the action space (nothing moves).
         """
+        if type(action) is not int or not 0 <= action < self._n_actions:
+            action = self._action(action)
         reward = self.task.step(action)
         return self.task.obs, reward
 

@@ -672,10 +672,7 @@ def test_a_step_before_start_is_refused(kind):
     env = ap.ForagingEnv("two_rooms", backend="analytic")
     obs, _ = env.reset(seed=0)
     agent = make_agent(kind, env)
-    if kind == "scripted":  # a controller has nothing to start: it just steers
-        assert 0 <= agent.step(0.0, obs) < 13
-        return
-    with pytest.raises(ConfigError, match="start"):
+    with pytest.raises(ConfigError, match="start"):  # the scripted controller too: as every kind
         agent.step(0.0, obs)
 
 

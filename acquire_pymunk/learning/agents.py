@@ -325,7 +325,7 @@ class MacroQAgent:
             self._force_next()
         try:
             r = float(reward)
-        except (TypeError, ValueError):
+        except (TypeError, ValueError, OverflowError):
             raise ConfigError("reward", reward, "must be a finite number") from None
         action = step_flat(obs, r, mode, *args)
         if action == _BAD:

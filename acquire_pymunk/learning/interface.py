@@ -10,7 +10,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.options import MacroRecord
 from acquire_pymunk.scenario import Scenario
 
-__all__ = ["Agent", "admissible_bounds", "checked_observation"]
+__all__ = ["Agent", "admissible_bounds", "checked_observation", "checked_reward"]
 
 
 @runtime_checkable
@@ -75,3 +75,17 @@ def checked_observation(obs: object, bounds: np.ndarray, names: tuple[str, ...])
             f"must be finite and within [{bounds[0, k]:g}, {bounds[1, k]:g}]",
         )  # fmt: skip
     return x
+
+
+def checked_reward(value: object) -> float:
+    """A reward as a float, or a ConfigError: it must be a finite real number (an environment
+    or wrapper may return anything)."""
+    if isinstance(value, complex | np.complexfloating):
+        raise ConfigError("reward", value, "must be a finite number")
+    try:
+        reward = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        raise ConfigError("reward", value, "must be a finite number") from None
+    if reward - reward != 0.0:
+        raise ConfigError("reward", value, "must be a finite number")
+    return reward

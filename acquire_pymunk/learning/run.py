@@ -1,7 +1,8 @@
 """The continuing-task loop: drive an agent in an environment for a number of steps and record it.
 
-Memory grows only with what is recorded: one reward (uint8) and one running-macro index (int16) per
-step, preallocated; per-step cost is constant in the step count.
+Memory grows only with what is recorded: one reward (float64, as the environment gave it: a
+wrapper's scaled or shifted reward is kept exactly) and one running-macro index (int16) per step,
+preallocated; per-step cost is constant in the step count.
 
 On a :class:`~acquire_pymunk.ForagingEnv` of a compiled backend, with an agent of this package and no
 observer but a :class:`~acquire_pymunk.discovery.SubgoalMap`, the steps run in one compiled loop
@@ -21,6 +22,7 @@ import numpy as np
 from acquire_pymunk.env import ForagingEnv
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import Agent
+from acquire_pymunk.learning.interface import checked_reward
 from acquire_pymunk.learning.kernels.loop import EXIT_AGENT, EXIT_REFILL, MAP_NONE, Recorder
 from acquire_pymunk.learning.options import MacroRecord
 
@@ -99,7 +101,7 @@ def run_agent(
         or progress_every < 1
     ):
         raise ConfigError("progress_every", progress_every, "must be an integer >= 1")
-    rewards = np.zeros(steps, dtype=np.uint8)
+    rewards = np.zeros(steps, dtype=np.float64)
     running = np.full(steps, -1, dtype=np.int16)
     positions = np.zeros((steps, 2)) if record_positions else None
     action = _resume(env, agent) if resume else _start(env, agent, seed)
@@ -171,7 +173,7 @@ class _Run:
             running[t] = agent.running_macro
             obs, reward = advance(action)
             if reward:
-                rewards[t] = reward
+                rewards[t] = reward = checked_reward(reward)
             action = agent_step(reward, obs)
             if need_position:
                 self._record(t, obs)

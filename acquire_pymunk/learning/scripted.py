@@ -10,7 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.agents import checked_observation
+from acquire_pymunk.learning.interface import checked_observation, checked_reward
 from acquire_pymunk.learning.kernels.loop import run_scripted_flat
 from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.options import MacroRecord
@@ -130,6 +130,7 @@ class ScriptedForager:
         if self.tour is None:
             self.tour = np.zeros((2, 0), dtype=np.int64)
         self.tour = np.array(self.tour, dtype=np.int64).reshape(2, -1)
+        self._started = False
         self.memory = np.zeros(3, dtype=np.int64)
         """The controller's memory (``kernels.steer.P_*``): where the robot is on the tour, and
         an escape from a wall under way."""
@@ -160,12 +161,19 @@ class ScriptedForager:
 
     def start(self, obs: np.ndarray) -> int:
         """First action."""
-        return self._act(obs)
+        action = self._act(obs)
+        self._started = True
+        return action
 
     def step(self, reward: float, obs: np.ndarray) -> int:
-        """Next action (no learning; the reward must still be a finite number)."""
-        if not isinstance(reward, int | float | np.number) or not np.isfinite(reward):
-            raise ConfigError("reward", reward, "must be a finite number")
+        """Next action (no learning; the reward must still be a finite number).
+
+        Raises:
+            ConfigError: before ``start``, or for a reward or observation that is not one.
+        """
+        if not self._started:
+            raise ConfigError("step", "before start", "call start(obs) first")
+        checked_reward(reward)
         return self._act(obs)
 
     def loop_chunk(self) -> Callable[..., tuple] | None:

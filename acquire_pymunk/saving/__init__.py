@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 AGENT_FORMAT = "acquire_pymunk agent 5"
-ENV_FORMAT = "acquire_pymunk env 3"
+ENV_FORMAT = "acquire_pymunk env 2"
 _HEADER = "__header__"
 MAX_HEADER_BYTES = 1 << 28
 """The longest JSON header a file may have (256 MiB)."""
@@ -140,7 +140,6 @@ def save_env(env: Any, path: str | Path) -> Path:
 
 def load_env(path: str | Path) -> Any:
     """The environment saved in ``path``, in the state it was saved in."""
-    from acquire_pymunk import _world as W
     from acquire_pymunk.dynamics import RobotState
     from acquire_pymunk.env import ForagingEnv
     from acquire_pymunk.learning.rng import RandomStream
@@ -157,13 +156,45 @@ def load_env(path: str | Path) -> Any:
         if header["task_stream"]:
             task._generator, task._stream = env.np_random, RandomStream(env.np_random.bit_generator)
             task.world = task._build()
-        w = task.world
-        w.ints[W.W_ROOM :] = arrays["ints"][W.W_ROOM :]
-        for name in ("floats", "obs", "raw", "rs"):
-            getattr(w, name)[:] = arrays[name]
+        _restore_world(task.world, arrays, len(scenario.rooms))
     except (KeyError, ValueError, TypeError, IndexError, tomllib.TOMLDecodeError) as err:
         raise ConfigError("env file", str(path), f"is damaged ({err})") from None
     return env
+
+
+_WORLD_STATE = ("W_ROOM", "W_FOOD_ROOM", "W_LIT", "W_COLLIDED", "W_ATE", "W_CAME_FROM")
+"""The world's integers that change as it runs (the rest are its scenario's, rebuilt)."""
+
+
+def _restore_world(w: Any, arrays: dict, n_rooms: int) -> None:
+    """A saved world's state into ``w`` (built from its scenario), checked first: what the
+    compiled step indexes with lies within its tables, and the rest is the scenario's."""
+    from acquire_pymunk import _world as W
+    from acquire_pymunk.learning.rng import BLOCK, MARGIN
+
+    for name in ("ints", "floats", "obs", "raw", "rs"):
+        got = arrays[name]
+        if got.shape != getattr(w, name).shape or got.dtype != getattr(w, name).dtype:
+            raise ValueError(f"its {name} has shape {got.shape} ({got.dtype}), not the world's")
+    ints, floats = arrays["ints"], arrays["floats"]
+    keep = [getattr(W, k) for k in _WORLD_STATE]
+    other = [i for i in range(W.N_WORLD_INT) if i not in keep]
+    moving = [W.V_FOOD_X, W.V_FOOD_Y]
+    fixed = [i for i in range(W.N_WORLD_FLOAT) if i not in moving]
+    if not (np.array_equal(ints[other], w.ints[other]) and
+            np.array_equal(floats[fixed], w.floats[fixed])):  # fmt: skip
+        raise ValueError("its world's constants are not its scenario's")
+    room, food, lit, collided, ate, came = (int(ints[i]) for i in keep)
+    ok = 0 <= room < n_rooms and 0 <= food < n_rooms and -1 <= came < n_rooms
+    ok = ok and -1 <= lit < len(w.obs) and collided in (0, 1) and ate in (0, 1)
+    pos, end = int(arrays["rs"][0]), int(arrays["rs"][1])
+    ok = ok and 0 <= pos <= end <= BLOCK + MARGIN and np.isfinite(floats[moving]).all()
+    if not (ok and np.isfinite(arrays["obs"]).all()):
+        raise ValueError("its world's state is out of range (room, food, sensors or stream)")
+    w.ints[keep] = ints[keep]
+    w.floats[moving] = floats[moving]
+    for name in ("obs", "raw", "rs"):
+        getattr(w, name)[:] = arrays[name]
 
 
 def _write(path: str | Path, header: dict, arrays: dict[str, np.ndarray]) -> Path:

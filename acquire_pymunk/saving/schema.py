@@ -207,7 +207,7 @@ def saved_classes() -> dict[str, Saved]:
         Saved(AcquireMacrosAgent, acquire, dump=acquire_dump, restore=C.acquire),
         _dataclass(
             ScriptedForager,
-            {"memory": Arr(I8, 1)},
+            {"memory": Arr(I8, 1), "_started": BOOL},
             bounds=Arr(F8, 2),
             tour=Arr(I8, 2),
             names=names,

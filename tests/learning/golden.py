@@ -76,9 +76,11 @@ def digests(case: str, steps: int | None = None, kind=None) -> dict[str, object]
     touched = np.flatnonzero(agent.q.touched)
     main = agent.q._w[touched, : agent.q.n_actions]
     bank = agent.bank._w[: agent.n_macros]
+    food = rec.rewards.astype(np.uint8)  # food per step, whatever dtype the record keeps
+    assert np.array_equal(food, rec.rewards)
     return {
         "total_reward": float(rec.total_reward),
-        "rewards": _digest(rec.rewards),
+        "rewards": _digest(food),
         "running_macro": _digest(rec.running_macro),
         "main_weights": _digest(touched, main),
         "macro_weights": _digest(bank),

@@ -152,7 +152,7 @@ def test_run_records_rewards_and_macros(backend):
     env = ForagingEnv(backend=backend)
     agent = ap.DoorwayMacroAgent(env.scenario, env.observation_names, 13)
     rec = run_agent(env, agent, 3000, seed=1)
-    assert rec.rewards.shape == (3000,) and rec.rewards.dtype == np.uint8
+    assert rec.rewards.shape == (3000,) and rec.rewards.dtype == np.float64
     assert rec.running_macro.shape == (3000,)
     assert set(np.unique(rec.running_macro)) <= {-1, 0, 1}
     ran = rec.running_macro >= 0

@@ -93,7 +93,7 @@ def _world_step(t, action, world, rec, running):
     rec.running[t] = running
     reward = env_step(action, world)
     if reward != 0.0:
-        rec.rewards[t] = np.uint8(reward)
+        rec.rewards[t] = reward
     return reward
 
 
