@@ -36,8 +36,13 @@ def carry_macros(source: Any, target: Any) -> int:
     the number carried.
 
     Raises:
-        ConfigError: for a source with macros that are not bands, or a target without macros.
+        ConfigError: for a source that is not a learner with macros (a primitive or scripted
+            agent), with macros that are not bands, or whose tilings differ from the target's.
     """
+    from acquire_pymunk.learning.agents import PrimitiveQAgent
+
+    if not hasattr(source, "bank") or type(source) is PrimitiveQAgent:
+        raise ConfigError("init_from", type(source).__name__, "holds no macros to carry")
     if not hasattr(target, "add_macro"):
         raise ConfigError("init_from", type(target).__name__, "this agent has no macros to carry")
     most = getattr(getattr(target, "discovery", None), "max_macros", None)
@@ -79,15 +84,15 @@ def feature_map(source, target, room: int) -> tuple[np.ndarray, np.ndarray]:
         ConfigError: where the two tile their variables differently (other than the room's count).
     """
     tgt_out, src_out = [], []
-    for i in range(target._gather.shape[0]):
-        names = [target.names[g] for g in target._gather[i]]
-        if i >= source._gather.shape[0] or names != [source.names[g] for g in source._gather[i]]:
-            raise ConfigError("init_from", names, "the macros' tilings differ between the worlds")
+    tilings = [t.variables for t in target.spec.tilings]
+    if tilings != [t.variables for t in source.spec.tilings]:
+        raise ConfigError("init_from", tilings, "the macros' tilings differ between the agents")
+    for i, names in enumerate(tilings):
         keep = [j for j, n in enumerate(names) if n != "room"]
         for attr in ("_low", "_scale", "_offset", "_top"):
             if not np.array_equal(getattr(target, attr)[i][keep], getattr(source, attr)[i][keep]):
                 raise ConfigError("init_from", names, f"the worlds tile them differently ({attr})")
-        tops = target._top[i].astype(int)
+        tops = target._top[i, : len(names)].astype(int)
         codes = np.array(list(itertools.product(*(range(k + 1) for k in tops))), dtype=float)
         src_codes = codes.copy()
         for j, n in enumerate(names):
@@ -103,6 +108,6 @@ def _features(coder, i: int, digits: np.ndarray) -> np.ndarray:
     each value sits mid-tile, and the coder itself codes it (one rule, its own)."""
     obs = np.zeros((len(digits), len(coder.names)))
     low, scale, offset = coder._low[i], coder._scale[i], coder._offset[i]
-    for j, g in enumerate(coder._gather[i]):
+    for j, g in enumerate(coder._gather[i, : digits.shape[1]]):
         obs[:, g] = low[j] + (digits[:, j] + 0.5 - offset[j]) / scale[j]
     return np.array([coder.indices(o)[i] for o in obs], dtype=np.int64)

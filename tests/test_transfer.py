@@ -91,5 +91,5 @@ def test_an_experiment_starts_every_run_from_its_own_copy(tmp_path):
         ap.experiments.config_from_toml(out / "config.toml")
     missing = ExperimentConfig(scenario="four_rooms", agents=("acquire",), runs=3, steps=2_000,
                                curve_stride=500, init_from=str(source))  # fmt: skip
-    with pytest.raises(ConfigError, match="is not a saved agent"):
+    with pytest.raises(ConfigError, match="no such file"):
         run_experiment(missing, tmp_path / "other")

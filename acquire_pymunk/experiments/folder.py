@@ -107,14 +107,33 @@ def open_folder(out_dir: str | Path) -> Folder:
     return Folder(out, config, load_scenario(out / SCENARIO_FILE))
 
 
+_SUBFOLDERS = ("runs", f"runs/{CORRUPT_DIR}", "agents", f"agents/{CORRUPT_DIR}", INIT_DIR)
+"""The folders inside an experiment folder that runs write and move files in."""
+_PRODUCTS = ("summary.json", "runs.csv", "curves.csv", "report.md", "evaluation.csv",
+             "fig2_left_subgoals.png", "fig2_right_reward.png")  # fmt: skip
+"""What a folder's runs make, besides its runs and agents (``--force`` discards them too)."""
+
+
 def _refuse_links(out: Path) -> None:
-    """A folder's runs are its own: ``runs/`` (and ``runs/corrupt/``) may not be links, which a
-    run would then write through."""
-    for sub in (out / "runs", out / "runs" / CORRUPT_DIR):
+    """A folder's files are its own: none of its folders (``runs/``, ``agents/``, ``init/`` and
+    their ``corrupt/``) may be a link, which a run would write or move files through (a file
+    that is a link is replaced, never written through: ``write_bytes_atomic``)."""
+    for sub in (out / name for name in _SUBFOLDERS):
         if sub.is_symlink():
             raise ConfigError(
                 "DIR", str(out), f"{sub} is a symbolic link: a folder's files must be its own"
             )
+
+
+def _discard(out: Path, keep_init: bool) -> None:
+    """``--force``: the whole experiment goes before anything is written (runs, agents, the
+    copies of the agents it started from, tables, report and figures); its provenance stays,
+    with this run added."""
+    log.warning("--force: discarding the experiment in %s", out)
+    for name in ("runs", "agents", *(() if keep_init else (INIT_DIR,))):
+        shutil.rmtree(out / name, ignore_errors=True)
+    for name in _PRODUCTS:
+        (out / name).unlink(missing_ok=True)
 
 
 def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None:
@@ -128,10 +147,26 @@ def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None
     return None
 
 
-def _init_sources(config: ExperimentConfig, out: Path) -> dict[str, Path]:
+def _init_sources(config: ExperimentConfig, out: Path, scenario: Scenario) -> dict[str, Path]:
     """The agent file each run starts from (by run name), when ``init_from`` lies outside the
-    folder and so is copied in; empty when there is none or the folder has its copies."""
-    if not config.init_from or Path(config.init_from).resolve() == (out / INIT_DIR).resolve():
+    folder and so is copied in; empty when there is none or the folder has its copies. Every
+    source is checked before anything is copied: it exists, is an agent file, and its macros
+    carry into a fresh agent of each kind (``transfer.carry_macros``, tried).
+
+    Raises:
+        ConfigError: for a kind that takes no macros, a missing or unreadable source, or one
+            whose macros do not carry.
+    """
+    from acquire_pymunk.experiments.registry import agent_class
+
+    if not config.init_from:
+        return {}
+    for kind in config.agents:
+        if not agent_class(kind.agent).takes_macros:
+            raise ConfigError("--init-from", config.init_from, f"agent {kind.name!r} (class "
+                              f"{kind.agent!r}) takes no macros: carry them into a kind of "
+                              "acquire or doorway")  # fmt: skip
+    if Path(config.init_from).resolve() == (out / INIT_DIR).resolve():
         return {}
     source = Path(config.init_from)
     files = {}
@@ -145,8 +180,30 @@ def _init_sources(config: ExperimentConfig, out: Path) -> dict[str, Path]:
     missing = [str(p) for p in files.values() if not p.is_file()]
     if missing:
         more = f" (and {len(missing) - 1} more)" if len(missing) > 1 else ""
-        raise ConfigError("--init-from", missing[0], f"is not a saved agent{more}")
+        raise ConfigError("--init-from", missing[0], f"no such file{more}")
+    _check_sources(config, files, scenario)
     return files
+
+
+def _check_sources(config: ExperimentConfig, files: dict[str, Path], scenario: Scenario) -> None:
+    """Every source file is an agent whose macros carry into each kind (one trial each)."""
+    from acquire_pymunk.env import ForagingEnv
+    from acquire_pymunk.saving import load_agent
+    from acquire_pymunk.transfer import carry_macros
+
+    env = ForagingEnv(scenario, backend="analytic")
+    sources = {path: load_agent(path) for path in sorted(set(files.values()))}
+    tried = set()
+    for kind in config.agents:
+        for k in range(config.runs):
+            path = files[run_name(kind.name, k)]
+            if (kind.name, path) not in tried:
+                tried.add((kind.name, path))
+                try:
+                    carry_macros(sources[path], kind.build(env))
+                except ConfigError as err:
+                    raise ConfigError("--init-from", str(path), f"cannot start {kind.name!r}: "
+                                      f"{err}") from None  # fmt: skip
 
 
 def prepare_folder(
@@ -167,10 +224,10 @@ def prepare_folder(
     """
     out = Path(out_dir)
     _refuse_links(out)
-    init = _init_sources(config, out)  # checked before anything is written
+    scenario = load_scenario(config.scenario)
+    init = _init_sources(config, out, scenario)  # checked before anything is written
     if init:
         config = replace(config, init_from=str(out / INIT_DIR), init_agent="")
-    scenario = load_scenario(config.scenario)
     text = scenario_to_toml(scenario)
     stored = config
     cfg_path, world_path = out / CONFIG_FILE, out / SCENARIO_FILE
@@ -200,8 +257,7 @@ def prepare_folder(
                 "use another --out, or --force to discard its runs and start afresh",
             )
         else:
-            log.warning("--force: discarding the runs in %s", out / "runs")
-            shutil.rmtree(out / "runs", ignore_errors=True)
+            _discard(out, keep_init=not init and bool(config.init_from))
     if not force:
         _refuse_foreign(scan_runs(out / "runs", stored, scenario))  # before anything is written
     make_folder(out)

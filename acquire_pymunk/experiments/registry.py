@@ -88,6 +88,8 @@ class AgentClass:
     """The role of its kinds unless a kind says otherwise."""
     records_subgoals: bool = False
     """Whether its macros' subgoals are mapped to the world (``SubgoalMap``) during a run."""
+    takes_macros: bool = False
+    """Whether its agents can start from a trained agent's macros (``run --init-from``)."""
 
     def __post_init__(self) -> None:
         _check_name("agent", self.name)
@@ -233,8 +235,10 @@ def build_scripted(env: ForagingEnv, kind: AgentKind) -> Any:
 
 
 register_agent_class(AgentClass("acquire", build_acquire, discovers=True,
-                                role=AgentRole.DISCOVERS, records_subgoals=True))  # fmt: skip
-register_agent_class(AgentClass("doorway", build_doorway, records_subgoals=True))
+                                role=AgentRole.DISCOVERS, records_subgoals=True,
+                                takes_macros=True))  # fmt: skip
+register_agent_class(AgentClass("doorway", build_doorway, records_subgoals=True,
+                                takes_macros=True))  # fmt: skip
 register_agent_class(AgentClass("primitive", build_primitive))
 register_agent_class(AgentClass("scripted", build_scripted, learns=False,
                                 role=AgentRole.REFERENCE))  # fmt: skip
