@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import hashlib
 import inspect
+import io
 import logging
 import os
+import pickle
 import shutil
 from collections.abc import Callable
 from pathlib import Path
@@ -82,11 +84,23 @@ def _find_cache_dir() -> Path | None:
     return folder
 
 
-def _intact(data: bytes) -> bool:
-    """Whether ``data`` looks like a whole pickle (numba's cache files are pickles): it starts
-    with the protocol opcode and ends with the stop opcode. An empty, truncated or garbage file
-    does not (the check reads two bytes, so it costs nothing at start-up)."""
-    return len(data) > 2 and data[:1] == b"\x80" and data[-1:] == b"."
+def _intact(path: Path) -> bool:
+    """Whether a cache file reads back as numba reads it: an index (``.nbi``) is a pickled
+    version and a pickled index, a data file (``.nbc``) one pickle. An empty, truncated or
+    garbage file, or one damaged inside, does not (all of them take about 15 ms to read)."""
+    try:
+        data = path.read_bytes()
+        if path.suffix == ".nbi":
+            stream = io.BytesIO(data)
+            pickle.load(stream)
+            pickle.loads(stream.read())
+        else:
+            pickle.loads(data)
+    except OSError:
+        return True  # gone or unreadable now: numba meets the same and compiles afresh
+    except Exception:  # any unpickling error: numba would raise it at every call
+        return False
+    return True
 
 
 def _repair(folder: Path) -> None:
@@ -96,11 +110,7 @@ def _repair(folder: Path) -> None:
     for index in folder.rglob("*.nbi"):
         stem = index.name[: -len(".nbi")]
         files = [index, *index.parent.glob(f"{stem}.*.nbc")]
-        try:
-            damaged = [f for f in files if not _intact(f.read_bytes())]
-        except OSError:
-            continue
-        if damaged:
+        if not all(_intact(f) for f in files):
             for f in files:
                 f.unlink(missing_ok=True)
             removed += 1
@@ -109,6 +119,8 @@ def _repair(folder: Path) -> None:
                     removed, folder)  # fmt: skip
 
 
+_WARNED = "ACQUIRE_PYMUNK_NO_CACHE_WARNED"
+"""Set once the "no writable cache" warning is given, so that a run's workers do not repeat it."""
 KEEP = 8
 """Cache folders kept: those of the sources' latest versions (an edit makes a new one)."""
 
@@ -125,8 +137,9 @@ def _prune(base: Path, current: Path) -> None:
 
 
 _CACHE_DIR = _find_cache_dir()
-if _CACHE_DIR is None:
+if _CACHE_DIR is None and not os.environ.get(_WARNED):
     log.warning("no writable cache folder for the compiled kernels: compiling them in memory")
+    os.environ[_WARNED] = "1"  # worker processes inherit it: the warning is said once
 
 
 def cache_dir() -> Path | None:

@@ -1001,19 +1001,34 @@ def test_no_writable_cache_compiles_in_memory_and_says_so_once(tmp_path):
         done = _python(_TINY_KERNEL, {**env, **extra})
         assert done.returncode == 0, done.stderr[-1500:]
         assert done.stderr.count("compiling them in memory") == 1
+    # a run's workers inherit that it was said: they do not say it again
+    done = _python(_TINY_KERNEL, {**env, "ACQUIRE_PYMUNK_NO_CACHE_WARNED": "1"})
+    assert done.returncode == 0 and "compiling them in memory" not in done.stderr
     done = subprocess.run([sys.executable, "-m", "acquire_pymunk.cli", "--help"],
                           env=env, capture_output=True, text=True, timeout=120)  # fmt: skip
     assert done.returncode == 0 and "usage: acquire-pymunk" in done.stdout
 
 
-def test_a_damaged_cache_is_rebuilt_not_fatal(tmp_path):
+def _damage_inside(path: Path) -> None:
+    """Every byte but the first and the last flipped (it still looks like a pickle's ends)."""
+    data = bytearray(path.read_bytes())
+    data[1:-1] = bytes(b ^ 0x5A for b in data[1:-1])
+    path.write_bytes(bytes(data))
+
+
+@pytest.mark.parametrize("how", ["empty-and-garbage", "inside"])
+def test_a_damaged_cache_is_rebuilt_not_fatal(how, tmp_path):
     cache = tmp_path / "cache"
     env = {**os.environ, "ACQUIRE_PYMUNK_CACHE_DIR": str(cache)}
     assert _python(_TINY_KERNEL, env).returncode == 0
     files = sorted(cache.rglob("*.nb*"))
     assert files
-    files[0].write_bytes(b"")
-    files[-1].write_bytes(os.urandom(200))
+    if how == "inside":
+        for f in files:
+            _damage_inside(f)
+    else:
+        files[0].write_bytes(b"")
+        files[-1].write_bytes(os.urandom(200))
     for _ in range(2):  # rebuilt once, then loaded as usual
         done = _python(_TINY_KERNEL, env)
         assert done.returncode == 0, done.stderr[-1500:]

@@ -9,14 +9,18 @@ ceiling. The rows go to ``DIR/evaluation.csv``; :func:`evaluation_lines` is the 
 from __future__ import annotations
 
 import csv
+import logging
+import math
 from dataclasses import asdict, dataclass, fields
 from pathlib import Path
 
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.experiments.folder import AGENTS_DIR, open_folder
+from acquire_pymunk.experiments.folder import AGENTS_DIR, Folder, open_folder
 from acquire_pymunk.experiments.results import write_text_atomic
+
+log = logging.getLogger("acquire_pymunk")
 
 __all__ = [
     "EVALUATION_FILE",
@@ -100,29 +104,45 @@ def evaluate_folder(
     from acquire_pymunk.experiments.executors import LocalExecutor
 
     folder = open_folder(out_dir)
-    paths = sorted((folder.path / AGENTS_DIR).glob("*.npz"))
-    if not paths:
-        raise ConfigError(
-            "DIR", str(folder.path), "has no saved agents (run it with --save-agents)"
-        )
     config = folder.config
     scripted = {kind.name for kind in config.agents if kind.agent == "scripted"}
     tasks, runs = [], set()
-    for path in paths:
-        agent, _, k = path.stem.rpartition("-")
-        seed = evaluation_seed(config.seed, int(k))
-        runs.add((int(k), seed))
+    for path, agent, k in _agent_files(folder):
+        seed = evaluation_seed(config.seed, k)
+        runs.add((k, seed))
         if agent not in scripted:  # a scripted agent learns nothing: it is the ceiling below
             tasks.append(
-                (path, agent, int(k), seed, folder.scenario, config.backend, steps, epsilon,
-                 learning)
-            )  # fmt: skip
+                (path, agent, k, seed, folder.scenario, config.backend, steps, epsilon, learning)
+            )
     for k, seed in sorted(runs):
         tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0, False))
     executor = executor or LocalExecutor(1)
     rows = sorted(executor.map_unordered(_evaluate, tasks), key=lambda r: (r.agent, r.run))
     _write_csv(folder.path / EVALUATION_FILE, rows)
     return rows
+
+
+def _agent_files(folder: Folder) -> list[tuple[Path, str, int]]:
+    """The folder's saved agents, ``(path, agent, run)``, each the agent of one of its runs.
+
+    Raises:
+        ConfigError: for a folder without saved agents, or a file that is not one of its runs'
+            (named otherwise, of an agent or a run it does not have).
+    """
+    paths = sorted((folder.path / AGENTS_DIR).glob("*.npz"))
+    if not paths:
+        raise ConfigError(
+            "DIR", str(folder.path), "has no saved agents (run it with --save-agents)"
+        )
+    config, out = folder.config, []
+    for path in paths:
+        agent, _, k = path.stem.rpartition("-")
+        if agent not in config.names or not k.isdigit() or not int(k) < config.runs:
+            raise ConfigError("", str(path), f"{path}: is not the agent of one of this "
+                              f"experiment's runs ({', '.join(config.names)} × {config.runs}); "
+                              "move it away")  # fmt: skip
+        out.append((path, agent, int(k)))
+    return out
 
 
 def _write_csv(path: Path, rows: list[Evaluation]) -> None:
@@ -136,17 +156,39 @@ def _write_csv(path: Path, rows: list[Evaluation]) -> None:
 
 
 def read_evaluation(out_dir: str | Path) -> list[Evaluation] | None:
-    """The rows of ``DIR/evaluation.csv``, or ``None`` without one."""
+    """The rows of ``DIR/evaluation.csv``, or ``None`` without one, or with one that does not
+    read back whole (hand-edited, damaged: a warning says so; ``evaluate`` writes it again)."""
     path = Path(out_dir) / EVALUATION_FILE
     if not path.is_file():
         return None
-    types = {f.name: f.type for f in fields(Evaluation)}
-    conv = {"str": str, "int": int, "float": float, "bool": lambda v: v == "True"}
-    with path.open() as f:
-        return [
-            Evaluation(**{k: conv[types[k]](v) for k, v in ({"learning": "False"} | row).items()})
-            for row in csv.DictReader(f)  # files from before the learning column: off
-        ]
+    try:
+        with path.open(encoding="utf-8", newline="") as f:
+            return [_row(row) for row in csv.DictReader(f)]
+    except (OSError, ValueError, TypeError, KeyError, csv.Error) as err:
+        log.warning("%s is unreadable (%s: %.60s): its table is left out; run evaluate again",
+                    path, type(err).__name__, err)  # fmt: skip
+        return None
+
+
+_CONVERT = {
+    "str": str,
+    "int": int,
+    "float": float,
+    "bool": {"True": True, "False": False}.__getitem__,
+}
+_FIELDS = {f.name: f.type for f in fields(Evaluation)}
+
+
+def _row(row: dict) -> Evaluation:
+    """One row of ``evaluation.csv`` (files from before the learning column: off)."""
+    row = {"learning": "False"} | row
+    if set(row) != set(_FIELDS) or any(v is None for v in row.values()):
+        raise ValueError(f"a row with the columns {sorted(map(str, row))[:4]}…")
+    values = {k: _CONVERT[_FIELDS[k]](v) for k, v in row.items()}
+    numbers = [v for v in values.values() if isinstance(v, float)]
+    if not all(math.isfinite(v) for v in numbers) or values["steps"] < 1:
+        raise ValueError(f"a row of {values['agent']!r} with numbers out of range")
+    return Evaluation(**values)
 
 
 def evaluation_lines(rows: list[Evaluation], seeds: np.random.SeedSequence) -> list[str]:

@@ -323,10 +323,7 @@ def scan_runs(runs_dir: Path, config: ExperimentConfig, scenario: Scenario) -> R
     foreign: list[tuple[Path, str]] = []
     for path in sorted(runs_dir.glob("*.npz")) if runs_dir.is_dir() else []:
         try:
-            r = load_run(path)
-            if r.macro_histograms.shape[1:] != (grid.ny, grid.nx):
-                raise DamagedRun(path, f"macro_histograms are {r.macro_histograms.shape[1:]}, "
-                                 f"not the world's {(grid.ny, grid.nx)} tiles")  # fmt: skip
+            r = load_run(path, (grid.ny, grid.nx))
         except DamagedRun as err:
             damaged.append(err)
             continue

@@ -7,6 +7,7 @@ under ``history``, so a folder extended over several sessions says which runs ea
 from __future__ import annotations
 
 import json
+import logging
 import platform
 import subprocess
 import sys
@@ -81,9 +82,17 @@ def provenance_record(command_line: Sequence[str] | None = None) -> dict[str, An
 
 
 def read_provenance(path: Path) -> dict[str, Any] | None:
-    """The document in ``path``, or None if there is none or it is unreadable."""
+    """The document in ``path``, or None if there is none or it is unreadable (damaged, not
+    UTF-8, nested too deep: a new record starts its history afresh, with a warning)."""
+    if not path.is_file():
+        return None
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+    except (OSError, ValueError, RecursionError) as err:
+        data = f"{type(err).__name__}"
+    if not isinstance(data, dict):
+        logging.getLogger("acquire_pymunk").warning(
+            "%s is unreadable (%s): its history is not kept", path, str(data)[:40]
+        )
         return None
-    return data if isinstance(data, dict) else None
+    return data

@@ -30,6 +30,7 @@ import io
 import json
 import math
 import os
+import unicodedata
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -155,37 +156,91 @@ _META = {
 }  # fmt: skip
 
 
-def load_run(path: Path) -> RunResult:
-    """Read a run written by :func:`save_run` (no pickle), checking its whole layout.
+MAX_RUN_VALUE = 2**53
+"""The largest count or time a run file may hold (every integer below it is a float too)."""
+MAX_TILES = 1 << 22
+"""The most tiles a run file's subgoal histograms may have per macro."""
+MAX_POSITION = 1e5
+"""Feet: beyond any world (a scenario's coordinates are within ±10,000 ft)."""
+
+
+def load_run(path: Path, grid: tuple[int, int] | None = None) -> RunResult:
+    """Read a run written by :func:`save_run` (no pickle), checking its whole layout; every
+    array's shape is checked against its meta before it is inflated (``grid``: the world's
+    tiles, ``(ny, nx)``, which its histograms must have).
 
     Raises:
         DamagedRun: for anything but a complete run file.
     """
+    from acquire_pymunk.saving.npz import NpzError, read_npz
+
     path = Path(path)
     if path.is_symlink() and not path.exists():
         raise DamagedRun(path, "a link to nothing")
     if not path.is_file():
         raise DamagedRun(path, "not a file")
     try:
-        with np.load(path, allow_pickle=False) as z:
-            missing = [k for k in (*_ARRAYS, "meta") if k not in z.files]
-            if missing:
-                raise DamagedRun(path, f"lacks {', '.join(missing)}")
-            arrays = {k: z[k] for k in _ARRAYS}
-            meta = json.loads(str(z["meta"]))
+        meta = _meta(path, read_npz(path, ("meta",), limit=1 << 24)["meta"])
+        arrays = read_npz(path, _ARRAYS, _expected_shapes(meta, grid))
     except DamagedRun:
         raise
-    except Exception as err:  # zipfile, OSError, ValueError (object arrays), JSON, EOF …
-        raise DamagedRun(path, f"unreadable ({type(err).__name__}: {err})") from None
-    if not isinstance(meta, dict):
-        raise DamagedRun(path, "its meta is not a JSON object")
-    for key, kind in _META.items():
-        if not isinstance(meta.get(key), kind) or isinstance(meta.get(key), bool):
-            raise DamagedRun(path, f"meta.{key} is missing or not a {kind}")
+    except (NpzError, OSError) as err:
+        raise DamagedRun(path, f"unreadable ({err})") from None
     _check_shapes(path, arrays, meta)
     fields = {key: meta[key] for key in _META}
     fields["macro_names"] = [str(m) for m in meta["macro_names"]]
     return RunResult(**fields, **arrays)
+
+
+def _meta(path: Path, blob: np.ndarray) -> dict:
+    """A run file's meta (a JSON string), every key of its type and within bounds."""
+    try:
+        meta = json.loads(str(blob))
+    except (ValueError, RecursionError) as err:
+        raise DamagedRun(path, f"its meta is not JSON ({err})") from None
+    if not isinstance(meta, dict):
+        raise DamagedRun(path, "its meta is not a JSON object")
+    for key, kind in _META.items():
+        value = meta.get(key)
+        if not isinstance(value, kind) or isinstance(value, bool):
+            raise DamagedRun(path, f"meta.{key} is missing or not a {kind}")
+        if isinstance(value, int | float) and not -MAX_RUN_VALUE <= value <= MAX_RUN_VALUE:
+            raise DamagedRun(path, f"meta.{key} = {str(value)[:40]} is out of range")
+    names = meta["macro_names"]
+    bad = [n for n in names if not isinstance(n, str) or len(n) > 300 or _unsafe(n)]
+    if bad or len(names) > 100_000:
+        raise DamagedRun(path, f"meta.macro_names holds {str(bad[:1])[:60] or 'too many'}")
+    return meta
+
+
+def _unsafe(name: str) -> bool:
+    """A macro name that would break a table of the report: a control character or ``|``."""
+    return "|" in name or any(unicodedata.category(c) == "Cc" for c in name)
+
+
+def _expected_shapes(meta: dict, grid: tuple[int, int] | None):
+    """The check of each array's shape, from the run's meta, before it is inflated."""
+    from acquire_pymunk.saving.npz import NpzError
+
+    n, stride = len(meta["macro_names"]), meta["curve_stride"]
+    points = meta["steps"] // stride if stride >= 1 else -1
+    shapes = {
+        "curve": (points,), "macro_created_at": (n,), "macro_executions": (n,),
+        "macro_successes": (n,), "macro_subgoal_xy": (n, 2), "macro_dropped": (n,),
+    }  # fmt: skip
+
+    def check(name: str, shape: tuple[int, ...], dtype: np.dtype) -> None:
+        want = shapes.get(name)
+        if name == "macro_histograms":
+            ok = len(shape) == 3 and shape[0] == n and shape[1] * shape[2] <= MAX_TILES
+            ok = ok and (grid is None or shape[1:] == grid)
+            want = (n, *(grid or ("ny", "nx")))
+        else:
+            ok = shape == want
+        if not ok:
+            raise NpzError(f"{name} has shape {shape}, not {want}")
+
+    return check
 
 
 def _check_shapes(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None:
@@ -225,15 +280,18 @@ def _check_values(path: Path, arrays: dict[str, np.ndarray], meta: dict) -> None
     if not (math.isfinite(seconds) and seconds >= 0):
         raise DamagedRun(path, f"its seconds {seconds} is not a finite time")
     xy = arrays["macro_subgoal_xy"]
-    if np.isinf(xy).any():
-        raise DamagedRun(path, "macro_subgoal_xy holds an infinite position")
+    if (np.abs(xy) > MAX_POSITION).any():  # NaN (never visited) passes
+        raise DamagedRun(path, f"macro_subgoal_xy holds a position beyond ±{MAX_POSITION:g} ft")
     ex, ok, at = arrays["macro_executions"], arrays["macro_successes"], arrays["macro_created_at"]
     if (ex < 0).any() or (ok < 0).any() or (ok > ex).any() or (at < 0).any() or (at > steps).any():
         raise DamagedRun(
             path, "its macro counts do not add up (negative, or more successes than runs)"
         )
-    if (arrays["macro_histograms"] < 0).any():
-        raise DamagedRun(path, "macro_histograms holds a negative count")
+    if (ex > steps).any():
+        raise DamagedRun(path, f"a macro ran more times than the run's {steps} steps")
+    hist = arrays["macro_histograms"]
+    if (hist < 0).any() or (hist.sum(axis=(1, 2), dtype=np.int64) > steps).any():
+        raise DamagedRun(path, "macro_histograms holds a negative count, or more than its steps")
 
 
 def save_run(result: RunResult, runs_dir: Path) -> Path:
