@@ -16,18 +16,18 @@ The analytic backend keeps a NumPy reference (``geometry.WallSet``) that
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import inspect
-import io
 import logging
 import os
-import pickle
 import shutil
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import numba
+from numba.core.caching import FunctionCache
 
 __all__ = ["KERNEL_SOURCES", "cache_dir", "default_enabled", "flat_entry", "kernel"]
 
@@ -80,43 +80,23 @@ def _find_cache_dir() -> Path | None:
     if not _writable(folder):
         return None
     _prune(base, folder)
-    _repair(folder)
     return folder
 
 
-def _intact(path: Path) -> bool:
-    """Whether a cache file reads back as numba reads it: an index (``.nbi``) is a pickled
-    version and a pickled index, a data file (``.nbc``) one pickle. An empty, truncated or
-    garbage file, or one damaged inside, does not (all of them take about 15 ms to read)."""
-    try:
-        data = path.read_bytes()
-        if path.suffix == ".nbi":
-            stream = io.BytesIO(data)
-            pickle.load(stream)
-            pickle.loads(stream.read())
-        else:
-            pickle.loads(data)
-    except OSError:
-        return True  # gone or unreadable now: numba meets the same and compiles afresh
-    except Exception:  # any unpickling error: numba would raise it at every call
-        return False
-    return True
+class _Cache(FunctionCache):
+    """numba's cache of one kernel, where an entry that does not read back (empty, truncated,
+    damaged inside: numba would raise at every call until it was deleted by hand) is a miss: its
+    index is written afresh and the kernel compiled again, once."""
 
-
-def _repair(folder: Path) -> None:
-    """Remove the cache entries that cannot be read back (numba would fail on them at every
-    call until they were deleted by hand): they are compiled again, once."""
-    removed = 0
-    for index in folder.rglob("*.nbi"):
-        stem = index.name[: -len(".nbi")]
-        files = [index, *index.parent.glob(f"{stem}.*.nbc")]
-        if not all(_intact(f) for f in files):
-            for f in files:
-                f.unlink(missing_ok=True)
-            removed += 1
-    if removed:
-        log.warning("%d damaged kernel cache entries removed from %s: compiling them again",
-                    removed, folder)  # fmt: skip
+    def load_overload(self, sig: Any, target_context: Any) -> Any:
+        try:
+            return super().load_overload(sig, target_context)
+        except Exception as err:  # any unpickling error; numba raises none of its own here
+            log.warning("a damaged kernel cache entry (%s: %.60s) of %s: compiling it again",
+                        type(err).__name__, err, self._name)  # fmt: skip
+            with contextlib.suppress(OSError):
+                self.flush()
+            return None
 
 
 _WARNED = "ACQUIRE_PYMUNK_NO_CACHE_WARNED"
@@ -173,7 +153,9 @@ def kernel(fn: Callable[..., Any] | None = None, **options: Any) -> Any:
     saved = numba.config.CACHE_DIR
     numba.config.CACHE_DIR = str(_CACHE_DIR)  # read once, when the dispatcher's cache is made
     try:
-        return numba.njit(cache=True, **options)(fn)
+        dispatcher = numba.njit(cache=True, **options)(fn)
+        dispatcher._cache = _Cache(fn)
+        return dispatcher
     finally:
         numba.config.CACHE_DIR = saved
 
