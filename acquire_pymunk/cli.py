@@ -19,6 +19,7 @@ from pathlib import Path
 from typing import NoReturn
 
 from acquire_pymunk.errors import ConfigError, RunError
+from acquire_pymunk.experiments.config import MAX_RUNS, MAX_STEPS
 from acquire_pymunk.scenario import (
     SensorSpec,
     bundled_scenarios,
@@ -151,7 +152,10 @@ def _probability(text: str) -> float:
     return value
 
 
-_COUNT = _integer(1, 10**9)
+_COUNT = _integer(1, MAX_STEPS)
+"""Runs, steps and curve strides: the limits of an experiment's config, said the same way."""
+MAX_WATCH_STEPS = 1_000_000
+"""``watch`` keeps every step's position and macro to draw them."""
 _SEED = _integer(0, 2**63 - 1)
 _MAX_WORKERS = 1024
 
@@ -280,7 +284,9 @@ def _run_parser(sub, common: dict) -> None:
         help="registered kinds (acquire-pymunk agents) or agent files (.toml)",
     )  # fmt: skip
     p.add_argument("--filter", help="the filter-macro of every acQuire agent (room, paper, auto)")
-    p.add_argument("--runs", type=_COUNT, help="runs per agent (default: the preset's, or 30)")
+    p.add_argument(
+        "--runs", type=_integer(1, MAX_RUNS), help="runs per agent (default: the preset's, or 30)"
+    )
     p.add_argument("--steps", type=_COUNT, help="steps per run (default: the preset's, or 1M)")
     p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (default: 0)")
     p.add_argument("--curve-stride", type=_COUNT, help="steps between points of the reward curve")
@@ -345,7 +351,8 @@ def _folder_parsers(sub, common: dict) -> None:
     p.add_argument("source", metavar="DIR|FILE", help="an experiment folder, or an agent file")
     p.add_argument("--run", help="the run whose agent to watch, e.g. acquire-3 (with DIR)")
     p.add_argument("-o", "--out", default="watch.gif", help="a .gif animation or a .png still")
-    p.add_argument("--steps", type=_COUNT, default=2_000, help="steps to watch")
+    p.add_argument("--steps", type=_integer(1, MAX_WATCH_STEPS), default=2_000,
+                   help="steps to watch (a drawing of each: at most 1M)")  # fmt: skip
     p.add_argument("--seed", type=_SEED, default=0, help="the episode's seed")
     p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
     p.add_argument(
@@ -384,6 +391,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; return the exit status."""
     parser = build_parser()
     argv = list(sys.argv[1:] if argv is None else argv)
+    for arg in argv:  # names and paths are written into files that must read back as UTF-8
+        try:
+            arg.encode("utf-8")
+        except UnicodeEncodeError:
+            shown = arg.encode("utf-8", "surrogateescape").decode("utf-8", "replace")
+            print(f"error: argument {shown!r} is not UTF-8 text: names and paths must be",
+                  file=sys.stderr)  # fmt: skip
+            return 2
     args = parser.parse_args(argv)
     args.argv = argv
     logging.basicConfig(

@@ -157,19 +157,19 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
             return None, None
         if not isinstance(options, dict):
             raise ConfigError("options", options, "must be a dict")
-        unknown = set(options) - {"state", "food"}
+        unknown = [k for k in options if k not in ("state", "food")]
         if unknown:
             raise ConfigError(
-                f"options.{sorted(unknown)[0]}", options[sorted(unknown)[0]], "unknown option"
+                f"options.{unknown[0]}", options[unknown[0]], "unknown option (state, food)"
             )
         state = None
         if options.get("state") is not None:
             raw = options["state"]
             if not isinstance(raw, dict):
                 raise ConfigError("options.state", raw, f"must be a dict with keys {_STATE_KEYS}")
-            bad = set(raw) - set(_STATE_KEYS)
+            bad = [k for k in raw if k not in _STATE_KEYS]
             if bad:
-                raise ConfigError(f"options.state.{sorted(bad)[0]}", raw, "unknown state key")
+                raise ConfigError(f"options.state.{bad[0]}", raw, "unknown state key")
             for key in ("x", "y"):
                 if key not in raw:
                     raise ConfigError(f"options.state.{key}", None, "is required")
@@ -182,7 +182,7 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         food = None
         if options.get("food") is not None:
             raw = options["food"]
-            if not isinstance(raw, list | tuple | np.ndarray) or np.shape(raw) != (2,):
+            if not isinstance(raw, list | tuple | np.ndarray) or len(raw) != 2:
                 raise ConfigError("options.food", raw, "must be [x, y]")
             food = (_real("options.food[0]", raw[0]), _real("options.food[1]", raw[1]))
             if not self.scenario.inside(*food):

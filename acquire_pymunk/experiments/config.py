@@ -303,11 +303,13 @@ def config_from_toml(path: str | Path) -> ExperimentConfig:
     path = Path(path)
     try:
         data = parse_toml(path.read_bytes())
-        if data.pop("format", None) != FORMAT:
+        got = data.pop("format", None)
+        if got != FORMAT:
+            older = "written by acquire_pymunk 0.1 (a [learning] table for every agent)"
             raise ConfigError(
-                "format", None, f"this version reads experiment configs of format {FORMAT}; "
-                "one written by acquire_pymunk 0.1 (a [learning] table for every agent) needs "
-                "acquire_pymunk 0.1 to plot or resume it",
+                "format", got, f"this version reads experiment configs of format {FORMAT}; "
+                + (f"one {older} needs acquire_pymunk 0.1 to plot or resume it" if got is None
+                   else "this one was written by another version of acquire_pymunk"),
             )  # fmt: skip
         world = data.get("scenario")
         if world != SCENARIO_FILE:

@@ -185,6 +185,20 @@ def _init_sources(config: ExperimentConfig, out: Path, scenario: Scenario) -> di
     return files
 
 
+def _check_agents(config: ExperimentConfig, scenario: Scenario) -> None:
+    """Every agent kind builds in the world (its tilings fit the sensors, its features are
+    there), once, so that a kind that cannot is refused before any run starts."""
+    from acquire_pymunk.env import ForagingEnv
+
+    env = ForagingEnv(scenario, backend="analytic")
+    for kind in config.agents:
+        try:
+            kind.build(env)
+        except ConfigError as err:
+            raise ConfigError("--agent", kind.name, f"cannot run in {scenario.name!r}: "
+                              f"{err}") from None  # fmt: skip
+
+
 def _check_sources(config: ExperimentConfig, files: dict[str, Path], scenario: Scenario) -> None:
     """Every source file is an agent whose macros carry into each kind (one trial each)."""
     from acquire_pymunk.env import ForagingEnv
@@ -225,7 +239,8 @@ def prepare_folder(
     out = Path(out_dir)
     _refuse_links(out)
     scenario = load_scenario(config.scenario)
-    init = _init_sources(config, out, scenario)  # checked before anything is written
+    _check_agents(config, scenario)  # each of these before anything is written
+    init = _init_sources(config, out, scenario)
     if init:
         config = replace(config, init_from=str(out / INIT_DIR), init_agent="")
     text = scenario_to_toml(scenario)

@@ -61,6 +61,10 @@ class AgentRole(StrEnum):
     """A fixed controller: a reference line that does not set the scale."""
 
 
+MAX_NAME = 100
+"""The longest agent name: its run files are ``<name>-<k>.npz`` (a file name has 255 bytes)."""
+
+
 def _check_name(field: str, name: object) -> str:
     if (
         not isinstance(name, str)
@@ -68,7 +72,18 @@ def _check_name(field: str, name: object) -> str:
         or not name.replace("_", "").replace("-", "").isalnum()
     ):
         raise ConfigError(field, name, "must be letters, digits, '-' or '_'")
+    if len(name) > MAX_NAME:
+        raise ConfigError(field, name, f"must be at most {MAX_NAME} characters")
     return name
+
+
+def _check_colour(colour: object) -> None:
+    """A colour matplotlib draws (``#rrggbb``, a name, …): checked before any run."""
+    from matplotlib.colors import is_color_like
+
+    check_text("colour", colour, empty=False)
+    if not is_color_like(colour):
+        raise ConfigError("colour", colour, "is not a colour (e.g. '#d62828' or 'teal')")
 
 
 @dataclass(frozen=True)
@@ -131,7 +146,7 @@ class AgentKind:
                 raise ConfigError(part, "...", f"an agent of class {self.agent!r} has none")
         object.__setattr__(self, "role", AgentRole(self.role or cls.role))
         check_text("description", self.description)
-        check_text("colour", self.colour, empty=False)
+        _check_colour(self.colour)
 
     @property
     def records_subgoals(self) -> bool:

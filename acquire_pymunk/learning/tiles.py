@@ -190,7 +190,10 @@ class TileCoder:
                 self._stride[i, j] = stride
                 stride *= levels
                 if stride > 2**62:
-                    raise ConfigError(f"tilings.{t.name}.resolutions", t.resolutions, "too fine")
+                    raise ConfigError(
+                        f"tilings.{t.name}.resolutions", t.resolutions,
+                        "too fine: its codes would pass 2**62 (fewer variables, or coarser)",
+                    )  # fmt: skip
             self._exact[i] = stride <= t.memory
             self._base[i] = base
             base += t.memory
