@@ -9,6 +9,8 @@ held; the runs already finished are kept by the caller.
 
 from __future__ import annotations
 
+import contextlib
+import logging
 import math
 import multiprocessing
 import os
@@ -204,6 +206,9 @@ class DaskExecutor:
         if not (isinstance(timeout, int | float) and 0 < timeout < math.inf):
             raise ConfigError("--connect-timeout", timeout, "must be a positive number of seconds")
         check_scheduler_address(address)
+        self.address, self.timeout = address, float(timeout)
+        # a lost scheduler is this executor's one-line RunError, not also the client's log
+        logging.getLogger("distributed.client").setLevel(logging.CRITICAL)
         self.client = self._connect(Client, address, timeout)
         try:
             self.client.wait_for_workers(1, timeout=timeout)
@@ -231,16 +236,61 @@ class DaskExecutor:
             raise ConfigError("--scheduler", address, f"cannot connect: {first}") from None
 
     def map_unordered(self, fn: Callable[[Any], Any], tasks: list[Any]) -> Iterator[Any]:
-        """Yield results as runs finish on the cluster; a failed run cancels the rest."""
-        from distributed import as_completed as dask_as_completed
+        """Yield results as runs finish on the cluster; a failed run cancels the rest.
 
-        futures = [self.client.submit(fn, task, pure=False) for task in tasks]
+        Raises:
+            RunError: when the cluster has had no worker for ``timeout`` seconds, or the
+                scheduler is gone, naming the runs left (the finished ones are kept).
+        """
+        from distributed import wait
+
+        futures = {self.client.submit(fn, task, pure=False): task for task in tasks}
+        pending, alone = set(futures), None
         try:
-            for future in dask_as_completed(futures):
-                yield future.result()
+            while pending:
+                try:
+                    done, pending = wait(pending, timeout=0.5, return_when="FIRST_COMPLETED")
+                except TimeoutError:
+                    done = set()
+                except Exception:  # the runs were cancelled under it: the scheduler is gone
+                    raise self._lost("lost its scheduler", pending, futures) from None
+                for future in done:
+                    yield self._result(future, pending, futures)
+                alone = self._check_workers(alone, pending, futures)
         except BaseException:
-            self.client.cancel(futures)
+            with contextlib.suppress(Exception):
+                self.client.cancel(list(futures))
             raise
+
+    def _result(self, future: Any, pending: set, futures: dict) -> Any:
+        """A finished run's result; a run cancelled under it: the scheduler is gone."""
+        if future.status == "cancelled":
+            raise self._lost("lost its scheduler", {future, *pending}, futures)
+        return future.result()
+
+    def _check_workers(self, alone: float | None, pending: set, futures: dict) -> float | None:
+        """When the cluster first had no worker (None: it has one), or a RunError once it has
+        had none for ``timeout`` seconds (Dask would wait for one for ever)."""
+        if not pending:
+            return None
+        try:
+            workers = len(self.client.scheduler_info(n_workers=-1).get("workers", {}))
+        except Exception:  # the scheduler does not answer
+            raise self._lost("lost its scheduler", pending, futures) from None
+        if workers:
+            return None
+        now = time.monotonic()
+        if alone is not None and now - alone > self.timeout:
+            raise self._lost(f"has had no worker for {self.timeout:g} s", pending, futures)
+        return alone if alone is not None else now
+
+    def _lost(self, what: str, pending: set, futures: dict) -> RunError:
+        left = sorted(_name(futures[f]) for f in pending)
+        return RunError(
+            f"the Dask cluster at {self.address} {what} while running "
+            f"{', '.join(left[:6])}{' …' if len(left) > 6 else ''}; the finished runs are "
+            "kept: run the same command again to resume"
+        )
 
     def close(self) -> None:
         """Disconnect from the scheduler."""
