@@ -54,6 +54,7 @@ from acquire_pymunk.discovery.subgoals import (
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import MacroQAgent
 from acquire_pymunk.learning.config import LearningConfig
+from acquire_pymunk.learning.interface import checked_reward
 from acquire_pymunk.learning.kernels import records as K
 from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
 from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
@@ -220,6 +221,8 @@ class AcquireMacrosAgent(MacroQAgent):
         known beforehand; only then does the choice wait for Python.
         """
         obs = self._readable(obs)
+        if type(reward) is not float:  # read as a number before the peak detector reads it
+            reward = checked_reward(reward)
         if not self.learning:  # an evaluation: no clustering update, no discovery
             action = self._step(reward, obs, K.MODE_CLUSTER | K.MODE_ACT | K.MODE_FROZEN)
             self._set_cluster(int(self._state.ints[K.I_CLUSTER]))

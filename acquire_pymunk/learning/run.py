@@ -172,8 +172,10 @@ class _Run:
         for t in range(start, end):
             running[t] = agent.running_macro
             obs, reward = advance(action)
+            if type(reward) is not float or reward - reward != 0.0:  # a wrapper's: anything
+                reward = checked_reward(reward)
             if reward:
-                rewards[t] = reward = checked_reward(reward)
+                rewards[t] = reward
             action = agent_step(reward, obs)
             if need_position:
                 self._record(t, obs)
