@@ -182,7 +182,10 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
         food = None
         if options.get("food") is not None:
             raw = options["food"]
-            if not isinstance(raw, list | tuple | np.ndarray) or len(raw) != 2:
+            nested = isinstance(raw, list | tuple | np.ndarray) and any(
+                isinstance(v, list | tuple | np.ndarray) for v in raw
+            )
+            if not isinstance(raw, list | tuple | np.ndarray) or len(raw) != 2 or nested:
                 raise ConfigError("options.food", raw, "must be [x, y]")
             food = (_real("options.food[0]", raw[0]), _real("options.food[1]", raw[1]))
             if not self.scenario.inside(*food):

@@ -51,8 +51,8 @@ def _run(env, agent, scripted, m, pose, food, timeout, who) -> tuple[int | None,
             break
         if who == "macro":
             action = int(np.argmax(agent.bank.values(agent.macro_coder.indices(obs))[m]))
-        else:
-            action = scripted.step(0.0, obs)
+        else:  # the controller's first choice from this pose is its start
+            action = scripted.start(obs) if k == 0 else scripted.step(0.0, obs)
         obs, *_ = env.step(action)
     x, y = env.sim.position
     return None, env.scenario.clearance(x, y) < env.scenario.robot.radius + 0.05

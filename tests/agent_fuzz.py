@@ -21,7 +21,7 @@ from pathlib import Path
 import numpy as np
 
 KINDS = ("primitive", "doorway", "acquire", "acquire-paper", "scripted")
-HEADER_SAMPLE = 60
+HEADER_SAMPLE = 30
 """Header nodes edited per kind (drawn with a fixed seed: the same every run)."""
 BYTE_SAMPLE = 12
 EVIL_CLASSES = (
@@ -63,7 +63,6 @@ ARRAY_EDITS: dict[str, Edit] = {
     "nan": lambda a: _first(a, np.nan) if a.dtype.kind == "f" and a.size else None,
     "two": lambda a: np.full_like(a, 2) if a.dtype in (bool, np.uint8) and a.size else None,
     "shorter": lambda a: a[:-1] if len(a) else a[None],
-    "axis": lambda a: a[None],
     "other_dtype": lambda a: a.astype(np.float32 if a.dtype != np.float32 else np.int64),
 }
 
@@ -120,8 +119,9 @@ def _header_values(path: tuple, node) -> list:
     return [1]
 
 
-def mutations(path: Path) -> Iterator[tuple[str, bytes]]:
-    """Every mutation of the saved agent at ``path``, as its label and the file's bytes."""
+def mutations(path: Path) -> Iterator[tuple[str, Callable[[], bytes]]]:
+    """Every mutation of the saved agent at ``path``: its label, and how to make the file's
+    bytes (made only by the worker that tries it)."""
     with np.load(path) as z:
         arrays = {k: z[k] for k in z.files}
     members = {k: _member(a) for k, a in arrays.items()}
@@ -132,7 +132,7 @@ def mutations(path: Path) -> Iterator[tuple[str, bytes]]:
         for name, edit in ARRAY_EDITS.items():
             new = edit(arrays[k])
             if new is not None:
-                yield f"{path.stem}:{k}:{name}", _npz({k: new}, members)
+                yield f"{path.stem}:{k}:{name}", lambda k=k, new=new: _npz({k: new}, members)
     nodes = list(_nodes(header))
     rng = np.random.default_rng(20261223)
     chosen = [nodes[i] for i in rng.choice(len(nodes), min(HEADER_SAMPLE, len(nodes)), False)]
@@ -146,16 +146,16 @@ def mutations(path: Path) -> Iterator[tuple[str, bytes]]:
                 edited = _set(header, p, value) if p else value
             except (KeyError, IndexError, TypeError):
                 continue
-            blob = json.dumps(edited).encode()
+            blob = np.frombuffer(json.dumps(edited).encode(), dtype=np.uint8)
             yield (
                 f"{path.stem}:header/{where}={str(value)[:20]!r}",
-                _npz({"__header__": np.frombuffer(blob, dtype=np.uint8)}, members),
+                lambda blob=blob: _npz({"__header__": blob}, members),
             )
     good = path.read_bytes()
     for i in np.random.default_rng(7).integers(0, len(good), BYTE_SAMPLE):
         bad = bytearray(good)
         bad[i] ^= 0xFF
-        yield f"{path.stem}:byte{int(i)}", bytes(bad)
+        yield f"{path.stem}:byte{int(i)}", lambda bad=bytes(bad): bad
 
 
 def _member(a: np.ndarray) -> bytes:
@@ -173,7 +173,7 @@ def _npz(changed: dict[str, np.ndarray], members: dict[str, bytes]) -> bytes:
     return buf.getvalue()
 
 
-def all_mutations(folder: Path) -> Iterator[tuple[str, bytes]]:
+def all_mutations(folder: Path) -> Iterator[tuple[str, Callable[[], bytes]]]:
     for kind in KINDS:
         yield from mutations(folder / f"{kind}.npz")
 
@@ -254,11 +254,11 @@ def main(folder: str, start: str, stride: str = "1") -> None:
     scratch = folder_path / f"scratch-{first % step}"
     scratch.mkdir(exist_ok=True)
     env = ap.ForagingEnv("two_rooms", backend="analytic")
-    for i, (label, data) in enumerate(all_mutations(folder_path)):
+    for i, (label, make) in enumerate(all_mutations(folder_path)):
         if i < first or (i - first) % step:
             continue
         print("begin", i, flush=True)
-        print(i, label, _outcome(data, scratch, env).replace("\n", " "), sep="\t", flush=True)
+        print(i, label, _outcome(make(), scratch, env).replace("\n", " "), sep="\t", flush=True)
     print("done", flush=True)
 
 

@@ -18,6 +18,8 @@ WORKERS = 2
 FIRST_LINE_S = 120.0
 """The first mutation may wait for the kernels to compile."""
 LINE_S = 30.0
+MAX_RESTARTS = 20
+"""A worker that dies this often is broken, not a file: the test stops and fails."""
 
 
 def _lines(proc: subprocess.Popen, out: queue.Queue) -> None:
@@ -30,7 +32,7 @@ def _lines(proc: subprocess.Popen, out: queue.Queue) -> None:
 def _run_worker(folder: Path, start: int, stride: int, results: dict, failures: list) -> None:
     """Run one worker from ``start``; a signal or a hang is a failure of the mutation it was
     trying, and the worker goes on from the next."""
-    while True:
+    for _ in range(MAX_RESTARTS):
         proc = subprocess.Popen(
             [sys.executable, str(HERE / "agent_fuzz.py"), str(folder), str(start), str(stride)],
             stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, cwd=folder,
@@ -64,6 +66,7 @@ def _run_worker(folder: Path, start: int, stride: int, results: dict, failures: 
         if code != 0:
             failures.append((trying, f"worker died with {code}"))
         start = trying + stride
+    failures.append(("worker", f"restarted {MAX_RESTARTS} times: stopped"))
 
 
 def test_every_edit_of_every_kinds_file_is_refused_in_one_line_or_runs(tmp_path):

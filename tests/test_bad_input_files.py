@@ -169,6 +169,7 @@ def test_an_out_of_range_state_is_refused_before_the_compiled_step(trained, tmp_
     _one_line(capsys, code, "_state.ints")
 
 
+@pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 def test_a_zip_bomb_of_a_run_file_is_set_aside_without_inflating_it(trained, tmp_path):
     """A run file whose array inflates to 1 GB (a megabyte on disk) is damaged, read no further."""
     folder = tmp_path / "f"
@@ -185,12 +186,12 @@ def test_a_zip_bomb_of_a_run_file_is_set_aside_without_inflating_it(trained, tmp
             header = {"descr": "|b1", "fortran_order": False, "shape": (10**9,)}
             np.lib.format.write_array_header_1_0(f, header)
             zeros = bytes(1 << 20)
-            for _ in range(1000):
+            for _ in range(954):  # 10**9 bytes
                 f.write(zeros)
     assert target.stat().st_size < 5_000_000
-    code = (
-        "import resource, sys; from acquire_pymunk.cli import main; rc = main(['plot', sys.argv[1]]);"
-        "print(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss)"
+    code = (  # the peak of the child's own memory (ru_maxrss would keep the parent's)
+        "import re, sys; from acquire_pymunk.cli import main; main(['plot', sys.argv[1]]);"
+        "print(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1))"
     )
     done = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True,
                           text=True, timeout=120)  # fmt: skip
@@ -252,11 +253,20 @@ def test_provenance_nested_too_deep_is_set_aside(trained, tmp_path, caplog):
     assert isinstance(json.loads((folder / "provenance.json").read_text()), dict)
 
 
-@pytest.mark.parametrize("edit", ["extra-column", "nan", "short-row", "not-utf8"])
-def test_a_hand_edited_evaluation_table_is_left_out_with_a_warning(edit, trained, tmp_path, caplog):
-    folder = tmp_path / "f"
+@pytest.fixture(scope="module")
+def evaluated(trained, tmp_path_factory) -> Path:
+    """The trained folder, evaluated."""
+    folder = tmp_path_factory.mktemp("evaluated") / "f"
     shutil.copytree(trained, folder)
     assert exit_code(["evaluate", str(folder), "--steps", "200", "--workers", "1"]) == 0
+    return folder
+
+
+@pytest.mark.parametrize("edit", ["extra-column", "nan", "short-row", "not-utf8"])
+def test_a_hand_edited_evaluation_table_is_left_out_with_a_warning(edit, evaluated, tmp_path,
+                                                                   caplog):  # fmt: skip
+    folder = tmp_path / "f"
+    shutil.copytree(evaluated, folder)
     path = folder / "evaluation.csv"
     lines = path.read_text().splitlines()
     if edit == "extra-column":
@@ -303,10 +313,9 @@ def test_no_folder_inside_an_experiment_may_be_a_link(sub, trained, tmp_path, ca
     assert sorted(p.name for p in elsewhere.iterdir()) == ["mydata.npz"]
 
 
-def test_force_discards_the_whole_experiment_agents_included(trained, tmp_path, capsys):
+def test_force_discards_the_whole_experiment_agents_included(evaluated, tmp_path, capsys):
     folder = tmp_path / "f"
-    shutil.copytree(trained, folder)
-    assert exit_code(["evaluate", str(folder), "--steps", "100", "--workers", "1"]) == 0
+    shutil.copytree(evaluated, folder)
     args = ["run", "--agent", "doorway", "--runs", "1", "--steps", "2000", "--curve-stride",
             "500", "--workers", "1", "--no-plot", "--out", str(folder), "--force"]  # fmt: skip
     assert exit_code(args) == 0
@@ -468,7 +477,7 @@ def test_losing_the_cluster_mid_run_is_one_line_within_the_timeout(lose, tmp_pat
              address, "--connect-timeout", "3", "--no-plot", "--out", str(tmp_path / "x")],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-        time.sleep(8)  # connected, and the runs started on the worker
+        time.sleep(6)  # connected, and the runs started on the worker
         os.killpg((worker if lose == "worker" else scheduler).pid, signal.SIGKILL)
         t0 = time.monotonic()
         _, err = run.communicate(timeout=60)

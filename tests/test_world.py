@@ -127,6 +127,7 @@ def test_one_compiled_step_is_the_task_over_a_python_simulator(backend, scenario
     obs = fast.reset(np.random.default_rng(3))
     np.testing.assert_array_equal(obs, slow.reset(np.random.default_rng(3)))
     rewards = 0.0
+    forager.start(obs)
     for t in range(4000):
         action = forager.step(0.0, obs) if t % 7 else t % 13
         reward = fast.step(action)

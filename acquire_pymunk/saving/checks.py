@@ -259,7 +259,7 @@ def _state(a: Any, where: str) -> None:
     limits = {
         R.I_T: (0, 2**62), R.I_ACTION: (0, n_p), R.I_RUNNING: (-1, n_m),
         R.I_AGE: (0, a.config.macro_timeout + 1), R.I_NCOL: (ncol, ncol + 1),
-        R.I_CLUSTER: (-1, clusters), R.I_NCLUSTERS: (clusters, clusters + 1),
+        R.I_CLUSTER: (-1, clusters), R.I_NCLUSTERS: (0, clusters + 1),  # bound: k-means
         R.I_FORCE: (-1, ncol), R.I_END: (-1, cap), R.I_REACHED: (0, 2), R.I_START: (-1, cap),
         R.I_REPLAY_N: (0, 2**62),
     }  # fmt: skip

@@ -70,15 +70,15 @@ def read_npz(
         with zipfile.ZipFile(source) as zf:
             members = _members(zf, names)
             headers = {k: _header(zf, info, limit) for k, info in members.items()}
-            total = sum(array_bytes(shape, dtype) for shape, dtype in headers.values())
+            total = sum(array_bytes(h[0], h[1]) for h in headers.values())
             if total > MAX_FILE_BYTES:
                 raise NpzError(
                     f"its arrays would take {total:,} bytes (at most {MAX_FILE_BYTES:,})"
                 )
             if check is not None:
-                for k, (shape, dtype) in headers.items():
+                for k, (shape, dtype, _, _) in headers.items():
                     check(k, shape, dtype)
-            return {k: _array(zf, info) for k, info in members.items()}
+            return {k: _array(zf, members[k], *headers[k]) for k in members}
     except (zipfile.BadZipFile, zipfile.LargeZipFile, zlib.error, EOFError) as err:
         raise NpzError(f"is damaged ({type(err).__name__}: {err})") from None
     except (OSError, ValueError, KeyError, NotImplementedError, RuntimeError) as err:
@@ -100,8 +100,11 @@ def _members(zf: zipfile.ZipFile, names: tuple[str, ...] | None) -> dict[str, zi
     return {n: found[n] for n in names}
 
 
-def _header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, limit: int) -> tuple[tuple, np.dtype]:
-    """A member's shape and dtype, from its header alone, checked against its stored size."""
+def _header(
+    zf: zipfile.ZipFile, info: zipfile.ZipInfo, limit: int
+) -> tuple[tuple[int, ...], np.dtype, bool, int]:
+    """A member's shape, dtype, order and where its data starts, from its header alone, checked
+    against its stored size."""
     name = info.filename
     if info.file_size > limit + 65_536:
         raise NpzError(f"{name} would inflate to {info.file_size:,} bytes (at most {limit:,})")
@@ -123,10 +126,28 @@ def _header(zf: zipfile.ZipFile, info: zipfile.ZipInfo, limit: int) -> tuple[tup
         raise NpzError(f"{name} has shape {shape}: {size:,} bytes (at most {limit:,})")
     if offset + size != info.file_size:
         raise NpzError(f"{name} has shape {shape}, which its {info.file_size:,} bytes do not hold")
-    del fortran
-    return tuple(int(s) for s in shape), dtype
+    return tuple(int(s) for s in shape), dtype, bool(fortran), offset
 
 
-def _array(zf: zipfile.ZipFile, info: zipfile.ZipInfo) -> np.ndarray:
-    with zf.open(info) as f:  # its header was checked: the array it allocates is bounded
-        return np.lib.format.read_array(f, allow_pickle=False)
+def _array(
+    zf: zipfile.ZipFile,
+    info: zipfile.ZipInfo,
+    shape: tuple,
+    dtype: np.dtype,
+    fortran: bool,
+    offset: int,
+) -> np.ndarray:
+    """A member's data, read straight into an array of its checked shape (one allocation)."""
+    out = np.empty(shape, dtype=dtype, order="F" if fortran else "C")
+    if not out.size:
+        return out
+    view = memoryview(out.reshape(-1, order="A")).cast("B")
+    got = 0
+    with zf.open(info) as f:
+        f.read(offset)
+        while got < out.nbytes:
+            n = f.readinto(view[got:])
+            if not n:
+                raise NpzError(f"{info.filename} holds {got:,} of its {out.nbytes:,} bytes")
+            got += n
+    return out

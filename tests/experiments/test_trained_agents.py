@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import logging
+import shutil
 
 import numpy as np
 import pytest
@@ -18,10 +19,18 @@ from acquire_pymunk.experiments.evaluate import SCRIPTED, evaluate_folder, read_
 CONFIG = ExperimentConfig(agents=("acquire", "primitive"), runs=2, steps=4_000, curve_stride=500)
 
 
-@pytest.fixture
-def trained(tmp_path):
-    out = tmp_path / "exp"
+@pytest.fixture(scope="module")
+def _trained_once(tmp_path_factory):
+    out = tmp_path_factory.mktemp("trained") / "exp"
     run_experiment(CONFIG, out, save_agents=True)
+    return out
+
+
+@pytest.fixture
+def trained(_trained_once, tmp_path):
+    """A copy of one trained folder per test (tests edit it)."""
+    out = tmp_path / "exp"
+    shutil.copytree(_trained_once, out)
     return out
 
 
