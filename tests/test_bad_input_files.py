@@ -171,7 +171,8 @@ def test_an_out_of_range_state_is_refused_before_the_compiled_step(trained, tmp_
 
 @pytest.mark.skipif(not Path("/proc/self/status").exists(), reason="needs Linux's /proc")
 def test_a_zip_bomb_of_a_run_file_is_set_aside_without_inflating_it(trained, tmp_path):
-    """A run file whose array inflates to 1 GB (a megabyte on disk) is damaged, read no further."""
+    """A run file whose array inflates to 400 MB (half a megabyte on disk) is damaged, read no
+    further (a plot itself peaks near 300 MB)."""
     folder = tmp_path / "f"
     shutil.copytree(trained, folder)
     target = folder / "runs" / "primitive-0.npz"
@@ -183,12 +184,12 @@ def test_a_zip_bomb_of_a_run_file_is_set_aside_without_inflating_it(trained, tmp
                 with zf.open(f"{k}.npy", "w") as f:
                     np.lib.format.write_array(f, a, allow_pickle=False)
         with zf.open("macro_dropped.npy", "w", force_zip64=True) as f:
-            header = {"descr": "|b1", "fortran_order": False, "shape": (10**9,)}
+            header = {"descr": "|b1", "fortran_order": False, "shape": (400 << 20,)}
             np.lib.format.write_array_header_1_0(f, header)
             zeros = bytes(1 << 20)
-            for _ in range(954):  # 10**9 bytes
+            for _ in range(400):
                 f.write(zeros)
-    assert target.stat().st_size < 5_000_000
+    assert target.stat().st_size < 2_000_000
     code = (  # the peak of the child's own memory (ru_maxrss would keep the parent's)
         "import re, sys; from acquire_pymunk.cli import main; main(['plot', sys.argv[1]]);"
         "print(re.search(r'VmHWM:\\s+(\\d+)', open('/proc/self/status').read()).group(1))"
@@ -196,7 +197,7 @@ def test_a_zip_bomb_of_a_run_file_is_set_aside_without_inflating_it(trained, tmp
     done = subprocess.run([sys.executable, "-c", code, str(folder)], capture_output=True,
                           text=True, timeout=120)  # fmt: skip
     assert done.returncode == 0, done.stderr[-800:]
-    assert int(done.stdout.split()[-1]) < 600_000  # KiB: nothing near the gigabyte
+    assert int(done.stdout.split()[-1]) < 500_000  # KiB: a plot's own, not the 400 MB more
     assert "skipping damaged run file" in done.stderr and "macro_dropped" in done.stderr
     assert "Traceback" not in done.stderr
 
