@@ -16,10 +16,9 @@ import logging
 import sys
 from collections.abc import Sequence
 from pathlib import Path
-from typing import NoReturn
 
+from acquire_pymunk._argtypes import SEED, Formatter, Parser, integer, positive_number
 from acquire_pymunk.errors import ConfigError, RunError
-from acquire_pymunk.experiments.config import MAX_RUNS, MAX_STEPS
 from acquire_pymunk.scenario import (
     SensorSpec,
     bundled_scenarios,
@@ -114,81 +113,9 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     return 0
 
 
-def _integer(lo: int, hi: int):
-    """An argparse type: an integer in [lo, hi]."""
-
-    def parse(text: str) -> int:
-        try:
-            value = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if not lo <= value <= hi:
-            raise argparse.ArgumentTypeError(f"{value} is not in [{lo:,}, {hi:,}]")
-        return value
-
-    parse.__name__ = "integer"
-    return parse
-
-
-def _positive_number(text: str) -> float:
-    """An argparse type: a finite number > 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"{text} is not a positive finite number")
-    return value
-
-
-def _probability(text: str) -> float:
-    """An argparse type: a number in [0, 1]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"{text} is not in [0, 1]")
-    return value
-
-
-_COUNT = _integer(1, MAX_STEPS)
-"""Runs, steps and curve strides: the limits of an experiment's config, said the same way."""
-MAX_WATCH_STEPS = 1_000_000
-"""``watch`` keeps every step's position and macro to draw them."""
-_SEED = _integer(0, 2**63 - 1)
-_MAX_WORKERS = 1024
-
-
-class _Parser(argparse.ArgumentParser):
-    """Argument errors as one line, like every other error of the command."""
-
-    def error(self, message: str) -> NoReturn:
-        self.exit(2, f"error: {self.prog}: {message} (see {self.prog} --help)\n")
-
-
-class _Formatter(argparse.HelpFormatter):
-    """Each flag's default once: appended where the flag has one (and its help does not name
-    it already); flags whose default comes from the preset say so in their help."""
-
-    def __init__(self, prog: str) -> None:
-        super().__init__(prog, max_help_position=32)
-
-    def _get_help_string(self, action: argparse.Action) -> str:
-        text = action.help or ""
-        default = action.default
-        if (
-            default in (None, False, argparse.SUPPRESS)
-            or "default" in text
-            or not action.option_strings
-        ):
-            return text
-        return f"{text} (default: %(default)s)"
-
-
 def _scenario_parsers(sub, common: dict) -> None:
     sc = sub.add_parser("scenario", help="list, show and generate scenario files", **common)
-    scs = sc.add_subparsers(dest="scenario_command", required=True, parser_class=_Parser)
+    scs = sc.add_subparsers(dest="scenario_command", required=True, parser_class=Parser)
     p = scs.add_parser("list", help="the bundled scenarios", **common)
     p.add_argument("--names", action="store_true", help="print only the names")
     p.set_defaults(func=_cmd_scenario_list)
@@ -197,10 +124,10 @@ def _scenario_parsers(sub, common: dict) -> None:
     p.add_argument("--picture", metavar="FILE.png", help="save a map of the world")
     p.set_defaults(func=_cmd_scenario_show)
     p = scs.add_parser("new", help="write an n-room scenario file", **common)
-    p.add_argument("--rooms", type=_integer(2, 256), required=True, help="number of rooms")
+    p.add_argument("--rooms", type=integer(2, 256), required=True, help="number of rooms")
     p.add_argument("--layout", choices=["row", "grid"], default="row", help="room arrangement")
-    p.add_argument("--room-size", type=_positive_number, default=10.0, help="room side in feet")
-    p.add_argument("--door-width", type=_positive_number, default=3.0, help="door width in feet")
+    p.add_argument("--room-size", type=positive_number, default=10.0, help="room side in feet")
+    p.add_argument("--door-width", type=positive_number, default=3.0, help="door width in feet")
     p.add_argument("--name", help="scenario name (default: the file's stem)")
     p.add_argument(
         "--door-sides",
@@ -226,9 +153,9 @@ def _world_parsers(sub, common: dict) -> None:
         "validate", help="check the Pymunk backend against the analytic dynamics", **common
     )
     p.add_argument("scenarios", nargs="*", metavar="SCENARIO", help="default: all bundled")
-    p.add_argument("--rollouts", type=_integer(1, 10_000), default=20, help="rollouts per world")
-    p.add_argument("--steps", type=_integer(1, 10_000_000), default=5000, help="steps per rollout")
-    p.add_argument("--seed", type=_SEED, default=0, help="root seed of the rollouts")
+    p.add_argument("--rollouts", type=integer(1, 10_000), default=20, help="rollouts per world")
+    p.add_argument("--steps", type=integer(1, 10_000_000), default=5000, help="steps per rollout")
+    p.add_argument("--seed", type=SEED, default=0, help="root seed of the rollouts")
     p.set_defaults(func=_cmd_validate)
     p = sub.add_parser(
         "simulate", help="roll out a simple policy and save a picture or animation", **common
@@ -240,150 +167,40 @@ def _world_parsers(sub, common: dict) -> None:
     p.add_argument(
         "--policy", choices=["random", "forward"], default="forward", help="the policy to roll out"
     )
-    p.add_argument("--steps", type=_integer(1, 10_000_000), default=2000, help="steps to simulate")
-    p.add_argument("--seed", type=_SEED, default=0, help="seed of the policy and the world")
+    p.add_argument("--steps", type=integer(1, 10_000_000), default=2000, help="steps to simulate")
+    p.add_argument("--seed", type=SEED, default=0, help="seed of the policy and the world")
     p.add_argument(
-        "--frames", type=_integer(1, 100_000), default=300, help="most frames in an animation"
+        "--frames", type=integer(1, 100_000), default=300, help="most frames in an animation"
     )
     p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
 
 
-def _agents_parsers(sub, common: dict) -> None:
-    from acquire_pymunk.experiments import commands
-
-    ag = sub.add_parser("agents", help="the agent kinds, and a kind as an agent file", **common)
-    ags = ag.add_subparsers(dest="agents_command", parser_class=_Parser)
-    p = ags.add_parser("list", help="every registered kind (the default)", **common)
-    p = ags.add_parser(
-        "show", help="a kind's whole configuration as an agent file (--agent FILE.toml)", **common
-    )
-    p.add_argument("kind", help="a registered kind, or an agent file to resolve")
-    p.add_argument("-o", "--output", metavar="FILE.toml", help="write it here, not to stdout")
-    ag.set_defaults(func=commands.cmd_agents, agents_command="list")
-
-
-def _run_parser(sub, common: dict) -> None:
-    from acquire_pymunk.experiments import commands
-    from acquire_pymunk.experiments.config import PRESETS
-
-    p = sub.add_parser(
-        "run",
-        help="run an experiment: runs x steps per agent, resumable; then plot it",
-        description="Without --preset or --config: the default acquire and primitive agents, "
-        "30 runs x 1M steps on two_rooms. Flags override the preset or config; --set changes a "
-        "parameter of every agent that has it.",
-        **common,
-    )
-    p.add_argument("--preset", choices=sorted(PRESETS), help="a named experiment")
-    p.add_argument("--config", metavar="FILE", help="an experiment's config.toml to run again")
-    p.add_argument("--scenario", help="bundled name or .toml path (default: two_rooms)")
-    p.add_argument("--backend", choices=["pymunk", "analytic"], help="physics (default: pymunk)")
-    p.add_argument(
-        "--agent", nargs="+", metavar="KIND",
-        help="registered kinds (acquire-pymunk agents) or agent files (.toml)",
-    )  # fmt: skip
-    p.add_argument("--filter", help="the filter-macro of every acQuire agent (room, paper, auto)")
-    p.add_argument(
-        "--runs", type=_integer(1, MAX_RUNS), help="runs per agent (default: the preset's, or 30)"
-    )
-    p.add_argument("--steps", type=_COUNT, help="steps per run (default: the preset's, or 1M)")
-    p.add_argument("--seed", type=_SEED, help="root seed; run k gets its k-th child (default: 0)")
-    p.add_argument("--curve-stride", type=_COUNT, help="steps between points of the reward curve")
-    p.add_argument(
-        "--set", action="extend", nargs="+", metavar="KEY=VALUE",
-        help="learning/discovery parameters (auto.KEY: the auto filter's); each key once",
-    )  # fmt: skip
-    p.add_argument(
-        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPUs)"
-    )
-    p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
-    p.add_argument(
-        "--connect-timeout", type=_positive_number, default=10.0,
-        help="seconds to wait for the Dask scheduler",
-    )  # fmt: skip
-    p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
-    p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
-    p.add_argument(
-        "--init-from", metavar="DIR|FILE",
-        help="carry the macros of trained agents into every run (a folder run with "
-        "--save-agents: run k of agent A takes A-k's; or one agent file)",
-    )  # fmt: skip
-    p.add_argument(
-        "--init-agent", metavar="AGENT", help="with --init-from DIR: take every run's from AGENT"
-    )
-    p.add_argument(
-        "--save-agents", action="store_true",
-        help="keep every run's trained agent in DIR/agents/ (for evaluate, watch, --init-from)",
-    )  # fmt: skip
-    p.add_argument("--no-plot", action="store_true", help="skip the figures and report")
-    p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
-    p.set_defaults(func=commands.cmd_run)
-
-
-def _folder_parsers(sub, common: dict) -> None:
-    """``plot``, ``evaluate`` and ``watch``: commands on a finished experiment folder."""
-    from acquire_pymunk.experiments import commands
-
-    p = sub.add_parser(
-        "plot", help="Figure 2, report.md and the CSV tables of an experiment folder", **common
-    )
-    p.add_argument("dir", metavar="DIR", help="the experiment folder")
-    p.add_argument("--log", action="store_true", help="cumulative reward on a log axis")
-    p.set_defaults(func=commands.cmd_plot)
-    p = sub.add_parser(
-        "evaluate", help="run an experiment's saved agents with learning off", **common
-    )
-    p.add_argument("dir", metavar="DIR", help="an experiment folder run with --save-agents")
-    p.add_argument("--steps", type=_COUNT, default=100_000, help="steps per agent")
-    p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
-    p.add_argument(
-        "--learning", action="store_true", help="keep learning (what freezing an agent costs)"
-    )
-    p.add_argument(
-        "--workers", type=_integer(1, _MAX_WORKERS), help="local processes (default: the CPUs)"
-    )
-    p.set_defaults(func=commands.cmd_evaluate)
-    p = sub.add_parser(
-        "watch", help="draw or animate a saved agent (path coloured by its running macro)",
-        **common,
-    )  # fmt: skip
-    p.add_argument("source", metavar="DIR|FILE", help="an experiment folder, or an agent file")
-    p.add_argument("--run", help="the run whose agent to watch, e.g. acquire-3 (with DIR)")
-    p.add_argument("-o", "--out", default="watch.gif", help="a .gif animation or a .png still")
-    p.add_argument("--steps", type=_integer(1, MAX_WATCH_STEPS), default=2_000,
-                   help="steps to watch (a drawing of each: at most 1M)")  # fmt: skip
-    p.add_argument("--seed", type=_SEED, default=0, help="the episode's seed")
-    p.add_argument("--epsilon", type=_probability, default=0.0, help="exploration (0: greedy)")
-    p.add_argument(
-        "--scenario", default="two_rooms", help="the world of an agent file (a folder has its own)"
-    )
-    p.set_defaults(func=commands.cmd_watch)
-
-
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``acquire-pymunk``."""
     from acquire_pymunk._version import package_version
+    from acquire_pymunk.experiments import arguments
 
     # -v works before or after the subcommand; SUPPRESS keeps a subcommand from resetting it
     verbose = argparse.ArgumentParser(add_help=False)
     verbose.add_argument(
         "-v", "--verbose", action="store_true", default=argparse.SUPPRESS, help="log progress"
     )
-    common = {"parents": [verbose], "formatter_class": _Formatter}
-    parser = _Parser(
+    common = {"parents": [verbose], "formatter_class": Formatter}
+    parser = Parser(
         prog="acquire-pymunk",
         description="acQuire-macros on a Pymunk-backed robot foraging world.",
-        formatter_class=_Formatter,
+        formatter_class=Formatter,
     )
     parser.add_argument("-v", "--verbose", action="store_true", help="log progress")
     parser.add_argument("--version", action="version", version=f"%(prog)s {package_version()}")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=Parser)
     _scenario_parsers(sub, common)
     _world_parsers(sub, common)
-    _agents_parsers(sub, common)
-    _run_parser(sub, common)
-    _folder_parsers(sub, common)
+    arguments.agents_parsers(sub, common)
+    arguments.run_parser(sub, common)
+    arguments.folder_parsers(sub, common)
+    arguments.study_parsers(sub, common)
     return parser
 
 

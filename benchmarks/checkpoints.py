@@ -28,58 +28,20 @@ import argparse
 from dataclasses import replace
 from pathlib import Path
 
-import numpy as np
-
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments import load_results
 from acquire_pymunk.experiments.folder import open_folder
-from acquire_pymunk.experiments.stats import compare
-
-
-def reward_at(run, steps: int) -> float:
-    """A run's cumulative reward after ``steps`` steps (a point of its curve)."""
-    i = steps // run.curve_stride - 1
-    if steps % run.curve_stride or not 0 <= i < len(run.curve):
-        raise ValueError(f"{steps:,} steps is not a point of {run.name}'s curve")
-    return float(run.curve[i])
+from acquire_pymunk.experiments.tables import markdown, paired_rows
 
 
 def table(
     results, pairs: list[tuple[str, str]], points: list[int], seed: int, pool: bool = False
 ) -> list[str]:
-    """Markdown lines: one row per (pair, point). ``results``: ``(root seed, run)`` pairs; a
-    run is known by its run index, or with ``pool`` by its root seed and run index."""
-    by: dict[str, dict[object, object]] = {}
-    for f, r in results:
-        key = (f, r.run) if pool else r.run
-        seen = by.setdefault(r.agent, {}).get(key)
-        # the same run in two folders run on one root seed must be the same run: that is what
-        # makes pairing across folders sound, so it is checked, not assumed
-        if seen is not None and not (seen.seed == r.seed and seen.same_outcome(r)):
-            raise SystemExit(f"run {r.run} of {r.agent} differs between the folders")
-        by[r.agent][key] = r
-    seeds = np.random.SeedSequence(seed, spawn_key=(0x4350,))
-    lines = [
-        "| B | A | steps | mean B | mean A | ratio | B − A, paired (95 % CI) | B wins (ties) |",
-        "|---|---|---|---|---|---|---|---|",
-    ]
-    for b, a in pairs:
-        missing = [n for n in (a, b) if n not in by]
-        if missing:
-            raise SystemExit(f"no runs of {missing} in the folders (have {sorted(by)})")
-        runs = sorted(set(by[a]) & set(by[b]))
-        if any(by[a][k].seed != by[b][k].seed for k in runs):
-            raise SystemExit(f"{a} and {b} were not run on the same seeds")
-        for n in points:
-            xa = np.array([reward_at(by[a][k], n) for k in runs])
-            xb = np.array([reward_at(by[b][k], n) for k in runs])
-            c = compare(xa, xb, seeds.spawn(1)[0], paired=True)
-            ratio = xb.mean() / xa.mean() if xa.mean() else float("nan")
-            lines.append(
-                f"| {b} | {a} | {n:,} | {xb.mean():,.0f} | {xa.mean():,.0f} | {ratio:.2f} | "
-                f"{c.difference:+,.0f} [{c.ci[0]:+,.0f}, {c.ci[1]:+,.0f}] | "
-                f"{int((xb > xa).sum())}/{len(runs)} ({int((xb == xa).sum())}) |"
-            )
-    return lines
+    """Markdown lines: one row per (pair, point) (``experiments.tables``, the package's rule)."""
+    try:
+        return markdown(paired_rows(results, pairs, points, seed, pool))
+    except ConfigError as err:
+        raise SystemExit(str(err)) from None
 
 
 def main(argv: list[str] | None = None) -> int:

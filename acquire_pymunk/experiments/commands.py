@@ -17,7 +17,7 @@ from pathlib import Path
 
 from acquire_pymunk.errors import ConfigError
 
-__all__ = ["cmd_agents", "cmd_plot", "cmd_run", "experiment_config"]
+__all__ = ["cmd_agents", "cmd_plot", "cmd_run", "cmd_study", "cmd_tune", "experiment_config"]
 
 log = logging.getLogger("acquire_pymunk")
 
@@ -194,4 +194,67 @@ def cmd_watch(args: argparse.Namespace) -> int:
     w = watch(agent, scenario, args.steps, args.seed, args.epsilon, backend)
     out = save_watch(scenario, w, args.out, args.run or path.stem)
     print(f"{out} written: {args.steps} steps, ate {int(w.reward.sum())}")
+    return 0
+
+
+def _executor(args: argparse.Namespace):
+    from acquire_pymunk.experiments.executors import DaskExecutor, LocalExecutor
+
+    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
+    if scheduler:
+        return DaskExecutor(scheduler, timeout=args.connect_timeout)
+    return LocalExecutor(args.workers)
+
+
+def cmd_tune(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.folder import check_out_dir
+    from acquire_pymunk.experiments.tune import TUNED_FILE, TuneSpec, best, parse_space, tune
+
+    if args.trials and args.sampler != "tpe":
+        raise ConfigError("--trials", args.trials, "is for --sampler tpe (a grid runs every point)")
+    spec = TuneSpec(
+        args.agent, parse_space(args.space), args.scenario, args.runs, args.steps, args.seed,
+        tuple(args.at), args.score or 0, args.sampler, args.trials or 0, args.backend,
+        args.init_from or "",
+    )  # fmt: skip
+    out = check_out_dir(args.out)
+    executor = _executor(args)
+    try:
+        with _stopped_by(signal.SIGTERM, signal.SIGHUP):
+            trials = tune(spec, out, executor, progress=print)
+    finally:
+        executor.close()
+    top = best(trials)
+    print(f"best of {len(trials)} trials: p{top.point:03d} {top.score:,.1f} food at "
+          f"{spec.score_at:,}; {out / TUNED_FILE} written")  # fmt: skip
+    return 0
+
+
+def cmd_study(args: argparse.Namespace) -> int:
+    from acquire_pymunk.experiments.study import (
+        plan,
+        read_study,
+        run_study,
+        study_tables,
+        update_page,
+    )
+
+    study = read_study(args.file)
+    if args.dry_run:
+        print("\n".join(plan(study)))
+        return 0
+    if not args.out:
+        raise ConfigError("--out", None, "name the folder the study's tunings and folders live in")
+    if args.update:
+        tables = study_tables(study, args.out)
+        names = update_page(args.update, tables)
+        print(f"{args.update}: {len(names)} tables rewritten ({', '.join(names)})")
+        return 0
+    executor = _executor(args)
+    try:
+        with _stopped_by(signal.SIGTERM, signal.SIGHUP):
+            tables = run_study(study, args.out, executor)
+    finally:
+        executor.close()
+    print(f"{len(tables)} tables in {Path(args.out) / 'tables.md'}")
     return 0

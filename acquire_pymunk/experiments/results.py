@@ -86,6 +86,18 @@ class RunResult:
         """``<agent>-<run>``, the file's stem."""
         return run_name(self.agent, self.run)
 
+    def food_at(self, steps: int) -> float:
+        """The cumulative reward after ``steps`` steps (a point of the curve; the first ``n``
+        steps of a run are the ``n``-step run of its seed).
+
+        Raises:
+            ValueError: for a step count that is not a point of the curve.
+        """
+        i = steps // self.curve_stride - 1
+        if steps % self.curve_stride or not 0 <= i < len(self.curve):
+            raise ValueError(f"{steps:,} steps is not a point of {self.name}'s curve")
+        return float(self.curve[i])
+
     def reward_per_10k(self, start_fraction: float = 0.9) -> float:
         """Reward per 10,000 steps from ``start_fraction`` of the run to its end."""
         n = len(self.curve)

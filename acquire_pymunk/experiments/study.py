@@ -1,0 +1,375 @@
+"""Study files: a results page's whole experiment as data, run and turned into its tables.
+
+A study file (TOML) declares the tunings, the experiment folders and the tables a page shows::
+
+    [study]
+    name = "fair"
+    page = "fair.md"                    # the page it feeds (beside the study file)
+
+    [[tune]]                            # the fair protocol's budget (``tune``)
+    name = "primitive-two_rooms"
+    agent = "primitive"
+    scenario = "two_rooms"
+    space = { initial_value = [0.3, 1.0, 3.0], gamma = [0.99, 0.995] }
+    runs = 5
+    steps = 300000
+    seed = 9001
+    at = [100000]
+    score = 300000
+
+    [[folders]]                         # an experiment, as ``run`` takes it
+    name = "two_rooms"
+    scenario = "two_rooms"
+    agents = ["tuned:primitive-two_rooms", "acquire-progress-meet.toml"]
+    runs = 30
+    steps = 1000000
+    seed = 31337
+    set = []                            # ``run --set`` items
+    init_from = ""                      # a study folder's name, or a path
+
+    [[tables]]
+    name = "two_rooms"
+    folders = ["two_rooms"]             # merged: folders run on one root seed pair run by run
+    pairs = [["acquire-progress-meet", "primitive-tuned"]]
+    at = [100000, 300000, 1000000]
+
+An agent is a registered kind, an agent file (relative to the study file) or ``tuned:NAME``,
+the ``tuned.toml`` of a tuning of the study. ``study FILE --out DIR`` runs every tuning and
+folder (``DIR/tune/NAME``, ``DIR/folders/NAME``; each resumes), then writes ``DIR/tables.md``
+and ``DIR/tables/NAME.csv``; ``--dry-run`` checks the file and lists what it would run;
+``--update PAGE.md`` rewrites, in the page, each table between ``<!-- table:NAME -->`` and
+``<!-- /table:NAME -->`` (the rest of the page is left as it is).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import re
+from dataclasses import dataclass, fields
+from pathlib import Path
+from typing import Any
+
+from acquire_pymunk._checks import check_text
+from acquire_pymunk._toml import parse_toml
+from acquire_pymunk.errors import ConfigError
+
+__all__ = ["Study", "read_study", "run_study", "study_tables", "update_page"]
+
+TUNED = "tuned:"
+
+
+@dataclass(frozen=True)
+class FolderSpec:
+    """One experiment folder of a study."""
+
+    name: str
+    scenario: str = "two_rooms"
+    agents: tuple[str, ...] = ()
+    runs: int = 30
+    steps: int = 1_000_000
+    seed: int = 0
+    curve_stride: int = 10_000
+    set: tuple[str, ...] = ()
+    init_from: str = ""
+    init_agent: str = ""
+    backend: str = "pymunk"
+    save_agents: bool = False
+    """Keep every run's trained agent (a folder others carry macros from)."""
+
+
+@dataclass(frozen=True)
+class TableSpec:
+    """One table of a study: pairs of agents at checkpoints, over merged folders."""
+
+    name: str
+    folders: tuple[str, ...]
+    pairs: tuple[tuple[str, str], ...]
+    at: tuple[int, ...]
+    pool: bool = False
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class Study:
+    """A study file, read and checked (every agent resolves, every space is valid)."""
+
+    name: str
+    page: str
+    base: Path
+    """The study file's folder (agent files and the page are relative to it)."""
+    tunes: tuple[Any, ...]
+    """``(name, TuneSpec)`` pairs."""
+    folders: tuple[FolderSpec, ...]
+    tables: tuple[TableSpec, ...]
+
+    def tune(self, name: str) -> Any:
+        for n, spec in self.tunes:
+            if n == name:
+                return spec
+        raise ConfigError("tuned", name, f"is no tuning of the study ({self.tune_names})")
+
+    @property
+    def tune_names(self) -> list[str]:
+        return [n for n, _ in self.tunes]
+
+
+def _table(data: dict, key: str, where: str) -> list[dict]:
+    items = data.get(key, [])
+    if not isinstance(items, list) or not all(isinstance(x, dict) for x in items):
+        raise ConfigError(key, items, f"{where}: must be [[{key}]] tables")
+    return items
+
+
+def _fields(cls: type, raw: dict, where: str) -> dict:
+    known = {f.name for f in fields(cls)}
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise ConfigError(f"{where}.{unknown[0]}", raw[unknown[0]], f"unknown key; known: "
+                          f"{sorted(known)}")  # fmt: skip
+    if "name" not in raw:
+        raise ConfigError(f"{where}.name", None, "every entry needs a name")
+    check_text(f"{where}.name", raw["name"], empty=False)
+    if not re.fullmatch(r"[A-Za-z0-9_.-]+", raw["name"]):
+        raise ConfigError(f"{where}.name", raw["name"], "must be letters, digits, '.', '-', '_'")
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()}
+
+
+def read_study(path: str | Path) -> Study:
+    """Read and check a study file.
+
+    Raises:
+        ConfigError: naming the file, the entry and the key.
+    """
+    path = Path(path)
+    try:
+        return _read(path)
+    except ConfigError as err:  # an agent or scenario file it names: both files are named
+        source = f"{path}: {err.source}" if err.source and err.source != str(path) else str(path)
+        raise ConfigError(err.field, err.value, err.problem, source) from None
+    except OSError as err:
+        raise ConfigError("", str(path), f"not a readable study file: {err}") from None
+
+
+def _read(path: Path) -> Study:
+    from acquire_pymunk.experiments.tune import TuneSpec, parse_space
+
+    data = parse_toml(path.read_bytes())
+    head = data.get("study")
+    if not isinstance(head, dict) or not isinstance(head.get("name"), str):
+        raise ConfigError("study", head, "needs a [study] table with a name")
+    base = path.parent
+    tunes = []
+    for i, raw in enumerate(_table(data, "tune", "tune")):
+        raw = _fields_tune(raw, f"tune[{i}]")
+        space = raw.pop("space")
+        items = [f"{k}={','.join(map(str, v))}" for k, v in space.items()]
+        agent = _agent_path(raw.pop("agent"), base)
+        name = raw.pop("name")
+        if "scenario" in raw:
+            raw["scenario"] = _scenario(raw["scenario"], base)
+        tunes.append((name, TuneSpec(agent, parse_space(items), **raw)))
+    folders = tuple(FolderSpec(**_fields(FolderSpec, raw, f"folders[{i}]"))
+                    for i, raw in enumerate(_table(data, "folders", "folders")))  # fmt: skip
+    tables = tuple(_table_spec(raw, f"tables[{i}]")
+                   for i, raw in enumerate(_table(data, "tables", "tables")))  # fmt: skip
+    study = Study(head["name"], str(head.get("page", "")), base, tuple(tunes), folders, tables)
+    _check(study)
+    return study
+
+
+def _fields_tune(raw: dict, where: str) -> dict:
+    known = {"name", "agent", "space", "scenario", "runs", "steps", "seed", "at", "score",
+             "sampler", "trials", "backend", "init_from", "init_agent"}  # fmt: skip
+    unknown = sorted(set(raw) - known)
+    if unknown:
+        raise ConfigError(f"{where}.{unknown[0]}", raw[unknown[0]], f"unknown key; known: "
+                          f"{sorted(known)}")  # fmt: skip
+    for key in ("name", "agent", "space"):
+        if key not in raw:
+            raise ConfigError(f"{where}.{key}", None, "is needed")
+    if not isinstance(raw["space"], dict) or not all(
+        isinstance(v, list) for v in raw["space"].values()
+    ):
+        raise ConfigError(f"{where}.space", raw["space"], "must be { KEY = [V1, V2, …] }")
+    return {k: tuple(v) if isinstance(v, list) else v for k, v in raw.items()}
+
+
+def _table_spec(raw: dict, where: str) -> TableSpec:
+    out = _fields(TableSpec, raw, where)
+    pairs = out.get("pairs", ())
+    if not all(isinstance(p, list | tuple) and len(p) == 2 for p in pairs) or not pairs:
+        raise ConfigError(f"{where}.pairs", pairs, 'must be [["B", "A"], …]')
+    out["pairs"] = tuple(tuple(p) for p in pairs)
+    return TableSpec(**out)
+
+
+def _agent_path(agent: str, base: Path) -> str:
+    """An agent file relative to the study file; a kind or a ``tuned:`` reference as it is."""
+    if isinstance(agent, str) and agent.endswith(".toml") and not agent.startswith(TUNED):
+        return str(base / agent)
+    return agent
+
+
+def _check(study: Study) -> None:
+    """Every folder's agents resolve (a ``tuned:`` one to its tuning's agent), every table
+    names folders of the study, and some order runs everything."""
+    names = [f.name for f in study.folders]
+    for group, entries in (("tune", study.tune_names), ("folders", names),
+                           ("tables", [t.name for t in study.tables])):  # fmt: skip
+        if len(set(entries)) != len(entries):
+            raise ConfigError(group, entries, "names an entry twice")
+    for f in study.folders:
+        folder_config(study, f, dry=True)
+    for t in study.tables:
+        missing = [n for n in t.folders if n not in names]
+        if missing or not t.folders:
+            raise ConfigError(f"tables.{t.name}.folders", list(t.folders), f"not folders of the "
+                              f"study ({names})")  # fmt: skip
+    _order(study)
+
+
+def folder_config(study: Study, f: FolderSpec, out: Path | None = None, dry: bool = False):
+    """The ``ExperimentConfig`` of a study folder (``dry``: a tuned agent is its tuning's agent,
+    before the tuning has run)."""
+    from dataclasses import replace
+
+    from acquire_pymunk.experiments.config import ExperimentConfig, with_overrides
+
+    agents = []
+    for a in f.agents:
+        if a.startswith(TUNED):
+            spec = study.tune(a[len(TUNED) :])
+            agents.append(
+                replace(spec.kind, name=f"{spec.kind.name}-tuned")
+                if dry
+                else str((out or Path()) / "tune" / a[len(TUNED) :] / "tuned.toml")
+            )
+        else:
+            agents.append(_agent_path(a, study.base))
+    init = f.init_from
+    if init and out is not None and init in [x.name for x in study.folders]:
+        init = str(out / "folders" / init)
+    config = ExperimentConfig(
+        scenario=_scenario(f.scenario, study.base), backend=f.backend, agents=tuple(agents),
+        runs=f.runs, steps=f.steps, seed=f.seed, curve_stride=f.curve_stride, init_from=init,
+        init_agent=f.init_agent,
+    )  # fmt: skip
+    return with_overrides(config, list(f.set))
+
+
+def _scenario(name: str, base: Path) -> str:
+    return str(base / name) if name.endswith(".toml") else name
+
+
+def plan(study: Study) -> list[str]:
+    """What ``run_study`` would run, a line each."""
+    lines = [f"study {study.name}: {len(study.tunes)} tunings, {len(study.folders)} folders, "
+             f"{len(study.tables)} tables"]  # fmt: skip
+    for name, spec in study.tunes:
+        n = spec.trials or len(spec.points())
+        lines.append(f"  tune {name}: {spec.kind.name} in {spec.scenario}, {n} trials × "
+                     f"{spec.runs} runs × {spec.steps:,} steps (seed {spec.seed})")  # fmt: skip
+    for f in study.folders:
+        lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {f.scenario}, {f.runs} runs "
+                     f"× {f.steps:,} steps (seed {f.seed})")  # fmt: skip
+    return lines
+
+
+def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[str, list[str]]:
+    """Run every tuning and folder, each after what it needs (each resumes), then write the
+    tables; the tables' Markdown lines by name."""
+    from dataclasses import replace
+
+    from acquire_pymunk.experiments.report import write_report
+    from acquire_pymunk.experiments.runner import run_experiment
+    from acquire_pymunk.experiments.tune import tune
+
+    out = Path(out_dir)
+    folders = {f.name: f for f in study.folders}
+    for kind, name in _order(study):
+        if kind == "tune":
+            spec = study.tune(name)
+            if spec.init_from in folders:  # macros carried from a folder of the study
+                spec = replace(spec, init_from=str(out / "folders" / spec.init_from))
+            tune(spec, out / "tune" / name, executor)
+        else:
+            folder, f = out / "folders" / name, folders[name]
+            run_experiment(folder_config(study, f, out), folder, executor,
+                           save_agents=f.save_agents)  # fmt: skip
+            write_report(folder)
+    return study_tables(study, out)
+
+
+def _order(study: Study) -> list[tuple[str, str]]:
+    """Tunings and folders in an order that runs each after what it needs: a tuning after the
+    folder it carries macros from, a folder after its tunings and the folder it carries from."""
+    names = {f.name for f in study.folders}
+    needs: dict[tuple[str, str], set[tuple[str, str]]] = {}
+    for name, spec in study.tunes:
+        needs[("tune", name)] = {("folder", spec.init_from)} if spec.init_from in names else set()
+    for f in study.folders:
+        deps = {("tune", a[len(TUNED) :]) for a in f.agents if a.startswith(TUNED)}
+        needs[("folder", f.name)] = deps | ({("folder", f.init_from)} if f.init_from in names
+                                            else set())  # fmt: skip
+    order: list[tuple[str, str]] = []
+    while len(order) < len(needs):
+        ready = [k for k, deps in needs.items() if k not in order and deps <= set(order)]
+        if not ready:
+            cycle = sorted(k[1] for k in needs if k not in order)
+            raise ConfigError("study", cycle, "these need each other: no order runs them")
+        order += ready
+    return order
+
+
+def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
+    """Write ``DIR/tables.md`` and ``DIR/tables/NAME.csv`` from the finished folders."""
+    from dataclasses import astuple
+
+    from acquire_pymunk.experiments.folder import open_folder
+    from acquire_pymunk.experiments.results import write_text_atomic
+    from acquire_pymunk.experiments.runner import load_results
+    from acquire_pymunk.experiments.tables import COLUMNS, markdown, paired_rows
+
+    out = Path(out_dir)
+    (out / "tables").mkdir(parents=True, exist_ok=True)
+    tables, doc = {}, [f"# {study.name}: tables", ""]
+    for t in study.tables:
+        results = []
+        for name in t.folders:
+            path = out / "folders" / name
+            seed = open_folder(path).config.seed
+            results += [(seed, r) for r in load_results(path)]
+        rows = paired_rows(results, list(t.pairs), list(t.at), t.seed, t.pool)
+        tables[t.name] = markdown(rows)
+        buf = io.StringIO()
+        w = csv.writer(buf, lineterminator="\n")
+        w.writerow(COLUMNS)
+        w.writerows(astuple(r) for r in rows)
+        write_text_atomic(out / "tables" / f"{t.name}.csv", buf.getvalue())
+        doc += [f"## {t.name}", "", *tables[t.name], ""]
+    write_text_atomic(out / "tables.md", "\n".join(doc))
+    return tables
+
+
+def update_page(page: str | Path, tables: dict[str, list[str]]) -> list[str]:
+    """Rewrite each table of ``tables`` between its markers in ``page``; the names rewritten.
+
+    Raises:
+        ConfigError: for a table whose markers the page lacks.
+    """
+    from acquire_pymunk.experiments.results import write_text_atomic
+
+    path = Path(page)
+    text = path.read_text(encoding="utf-8")
+    done = []
+    for name, lines in tables.items():
+        begin, end = f"<!-- table:{name} -->", f"<!-- /table:{name} -->"
+        pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
+        if not pattern.search(text):
+            raise ConfigError("--update", str(path), f"has no {begin} … {end} markers")
+        block = "\n".join([begin, *lines, end])
+        text = pattern.sub(lambda _, block=block: block, text, count=1)
+        done.append(name)
+    write_text_atomic(path, text)
+    return done

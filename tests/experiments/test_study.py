@@ -1,0 +1,145 @@
+"""The fair protocol as a feature: ``tune`` (every point of a space on pilot seeds, resumable,
+reproducible) and study files (tunings, folders and tables, the page rewritten from them)."""
+
+from __future__ import annotations
+
+import csv
+import shutil
+
+import pytest
+
+from acquire_pymunk import ConfigError
+from acquire_pymunk.cli import main
+from acquire_pymunk.experiments import read_agent_file
+from acquire_pymunk.experiments.executors import LocalExecutor
+from acquire_pymunk.experiments.study import plan, read_study, run_study, update_page
+from acquire_pymunk.experiments.tune import TuneSpec, parse_space, tune
+
+SPACE = parse_space(["initial_value=0.3,1.0", "gamma=0.99,0.995"])
+SPEC = TuneSpec("primitive", SPACE, runs=2, steps=8_000, seed=3, at=(4_000,))
+
+
+@pytest.fixture(scope="module")
+def tuned(tmp_path_factory):
+    out = tmp_path_factory.mktemp("tune") / "t"
+    return out, tune(SPEC, out, LocalExecutor(1))
+
+
+def test_every_point_is_a_trial_scored_on_the_pilot_seed(tuned):
+    out, trials = tuned
+    assert [t.values for t in trials] == SPEC.points() and len(trials) == 4
+    with (out / "trials.csv").open() as f:
+        rows = list(csv.DictReader(f))
+    assert [r["initial_value"] for r in rows] == ["0.3", "0.3", "1.0", "1.0"]
+    assert set(rows[0]) >= {"score", "ci_low", "ci_high", "food_at_4000", "food_at_8000"}
+    best = max(trials, key=lambda t: (t.score, -t.point))
+    kind = read_agent_file(out / "tuned.toml")
+    assert kind.name == "primitive-tuned" and "tuned in two_rooms" in kind.description
+    assert kind.learning.initial_value == float(best.values[0])
+    assert kind.learning.gamma == float(best.values[1])
+    for t in trials:  # a trial's score is its folder's food at the checkpoint, run by run
+        assert t.ci[0] <= t.score <= t.ci[1]
+
+
+def test_a_tuning_resumes_and_gives_the_same_tuned_agent(tuned, tmp_path):
+    out, trials = tuned
+    copy = tmp_path / "t"
+    shutil.copytree(out, copy)
+    shutil.rmtree(copy / "trials" / "p002")  # a trial's folder gone: it is run again
+    again = tune(SPEC, copy, LocalExecutor(1))
+    assert again == trials
+    assert (copy / "tuned.toml").read_text() == (out / "tuned.toml").read_text()
+    with pytest.raises(ConfigError, match="holds another tuning"):
+        tune(TuneSpec("primitive", SPACE, runs=3, steps=8_000, seed=3), copy, LocalExecutor(1))
+
+
+@pytest.mark.parametrize(
+    ("space", "needle"),
+    [
+        (["alhpa=0.1,0.2"], "unknown parameter"),
+        (["alpha=0.1,nope"], "--space alpha"),
+        (["alpha=0.1,0.1"], "twice"),
+        (["alpha"], "KEY=V1,V2"),
+        (["max_macros=2,3"], "no agent here has discovery"),
+    ],
+)
+def test_a_bad_space_is_one_line_before_anything_runs(space, needle, tmp_path, capsys):
+    code = main(["tune", "primitive", "--space", *space, "-o", str(tmp_path / "t")])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and needle in err, err
+    assert not (tmp_path / "t").exists()
+
+
+STUDY = """
+[study]
+name = "tiny"
+page = "page.md"
+
+[[tune]]
+name = "prim"
+agent = "primitive"
+space = {{ initial_value = [0.3, 1.0] }}
+runs = 2
+steps = 4000
+seed = 5
+
+[[folders]]
+name = "two"
+agents = ["tuned:prim", "primitive", "{agent}"]
+runs = 2
+steps = 6000
+seed = 11
+curve_stride = 1000
+
+[[tables]]
+name = "two"
+folders = ["two"]
+pairs = [["primitive-tuned", "primitive"], ["eager", "primitive"]]
+at = [3000, 6000]
+"""
+
+
+def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
+    (tmp_path / "eager.toml").write_text(
+        'agent = "primitive"\ndescription = "a greedier one"\n[learning]\nepsilon = 0.3\n'
+    )
+    (tmp_path / "study.toml").write_text(STUDY.format(agent="eager.toml"))
+    (tmp_path / "page.md").write_text(
+        "# A page\n\n<!-- table:two -->\nold\n<!-- /table:two -->\n\nend\n"
+    )
+    study = read_study(tmp_path / "study.toml")
+    assert "tune prim: primitive in two_rooms, 2 trials" in "\n".join(plan(study))
+    assert main(["study", str(tmp_path / "study.toml"), "--dry-run"]) == 0
+    assert not (tmp_path / "out").exists()
+    tables = run_study(study, tmp_path / "out", LocalExecutor(1))
+    assert len(tables["two"]) == 2 + 4  # header, rule, two pairs at two checkpoints
+    assert "| primitive-tuned | primitive | 3,000 |" in tables["two"][2]
+    assert (tmp_path / "out" / "tables" / "two.csv").read_text().count("\n") == 5
+    assert update_page(tmp_path / "page.md", tables) == ["two"]
+    page = (tmp_path / "page.md").read_text()
+    assert "old" not in page and page.startswith("# A page") and page.endswith("end\n")
+    assert "| eager | primitive | 6,000 |" in page
+    before = (tmp_path / "out" / "folders" / "two" / "runs" / "primitive-0.npz").stat().st_mtime_ns
+    assert main(["study", str(tmp_path / "study.toml"), "-o", str(tmp_path / "out"),
+                 "--workers", "1"]) == 0  # fmt: skip
+    after = (tmp_path / "out" / "folders" / "two" / "runs" / "primitive-0.npz").stat().st_mtime_ns
+    assert before == after  # resumed: nothing run again
+
+
+@pytest.mark.parametrize(
+    ("edit", "needle"),
+    [
+        (lambda s: s.replace('"tuned:prim"', '"tuned:nope"'), "is no tuning of the study"),
+        (lambda s: s.replace('folders = ["two"]', 'folders = ["three"]'), "not folders of"),
+        (
+            lambda s: s.replace("runs = 2\nsteps = 6000", "runs = 2\nsteps = 6000\nwho = 1"),
+            "unknown key",
+        ),
+        (lambda s: s.replace('"{agent}"', '"nosuch.toml"'), "nosuch.toml"),
+    ],
+)
+def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
+    (tmp_path / "study.toml").write_text(edit(STUDY).format(agent="doorway"))
+    code = main(["study", str(tmp_path / "study.toml"), "--dry-run"])
+    err = capsys.readouterr().err
+    assert code == 2 and err.count("\n") == 1 and needle in err and "study.toml" in err, err
