@@ -1,18 +1,26 @@
 """Agent files: an agent kind as TOML, what ``agents show`` prints and ``--agent FILE.toml`` runs.
 
-::
+A file is absolute: it holds every key of its kind, so that it means the same whatever the
+defaults of a later version::
 
-    name = "acquire-slow"          # optional: the file's stem
-    agent = "acquire"              # the class (AGENT_CLASSES)
-    description = "acQuire-macros with a smaller step size"
+    agent = "acquire"              # the class (AGENT_CLASSES); the file's stem names it
+    description = "a variant of acquire: k = 10"
+    role = "discovers"
+    colour = "#d62828"
 
-    [learning]                     # keys left out take the defaults of this version
-    alpha = 0.02
+    [learning]                     # every key (``agents show KIND`` writes them all)
+    alpha = 0.05
+    ...
 
     [discovery]
     k = 10
+    ...
 
-The same tables describe each agent of an experiment's ``config.toml``, which holds every key.
+A file that lacks a key is refused, naming the keys, unless it says ``extends = "KIND"``: then
+the registered kind's values fill the rest (and an experiment's ``config.toml`` records the
+whole result). A key whose value is unset (``macro_initial_value``: TOML has no null) is the one
+kind of key a file may leave out. The same tables describe each agent of an experiment's
+``config.toml``, which holds every key.
 """
 
 from __future__ import annotations
@@ -32,11 +40,14 @@ __all__ = [
     "agent_file_text",
     "kind_from_mapping",
     "kind_to_mapping",
+    "missing_keys",
     "read_agent_file",
     "resolve_agent",
 ]
 
-_KEYS = ("name", "agent", "description", "role", "colour", "learning", "discovery")
+_KEYS = ("name", "extends", "agent", "description", "role", "colour", "learning", "discovery")
+_TOP = ("agent", "description", "role", "colour")
+"""The keys every complete file holds (``name`` is the file's stem unless it says otherwise)."""
 
 
 def kind_to_mapping(kind: AgentKind) -> dict[str, Any]:
@@ -55,42 +66,124 @@ def kind_to_mapping(kind: AgentKind) -> dict[str, Any]:
     return out
 
 
-def kind_from_mapping(data: object, default_name: str | None = None) -> AgentKind:
-    """An agent kind from its tables (``kind_to_mapping``'s, or a file's with keys left out).
+def kind_from_mapping(
+    data: object, default_name: str | None = None, complete: bool = False
+) -> AgentKind:
+    """An agent kind from its tables (``kind_to_mapping``'s, or a file's).
+
+    Args:
+        data: the tables.
+        default_name: the name unless the tables give one (an agent file's stem).
+        complete: every key must be there (an agent file), unless ``extends`` names a kind
+            whose values fill the rest; else keys left out take the defaults (an experiment's
+            ``config.toml``, which this version writes whole).
 
     Raises:
-        ConfigError: naming the key, for an unknown key, class or value.
+        ConfigError: naming the key, for an unknown key, class or value, or the keys missing.
     """
     if not isinstance(data, dict):
         raise ConfigError("", data, "an agent must be a table")
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ConfigError(unknown[0], data[unknown[0]], f"unknown key; known: {list(_KEYS)}")
-    if "agent" not in data:
+    base = _extended(data)
+    if "agent" not in data and base is None:
         raise ConfigError("agent", None, 'name the agent\'s class (e.g. agent = "acquire")')
-    fields: dict[str, Any] = {
-        k: data[k] for k in ("agent", "description", "role", "colour") if k in data
-    }
+    fields: dict[str, Any] = dict(kind_to_mapping(base)) if base is not None else {}
+    fields.pop("name", None)
+    fields.update({k: data[k] for k in _TOP if k in data})
     fields["name"] = data.get("name", default_name)
-    if "learning" in data:
-        fields["learning"] = config_from_mapping(LearningConfig, data["learning"], "learning")
-    if "discovery" in data:
-        fields["discovery"] = config_from_mapping(DiscoveryConfig, data["discovery"], "discovery")
+    for part, cls in (("learning", LearningConfig), ("discovery", DiscoveryConfig)):
+        table = _merged(fields.get(part), data.get(part)) if part in data else fields.get(part)
+        if table is not None:
+            fields[part] = config_from_mapping(cls, table, part)
+        else:
+            fields.pop(part, None)
     try:
-        return AgentKind(**fields)
+        kind = AgentKind(**fields)
     except ValueError as err:  # a bad role
         if isinstance(err, ConfigError):
             raise
         raise ConfigError("role", data.get("role"), str(err)) from None
+    if base is None and complete:  # every value is good: is every key there?
+        _refuse_missing(data)
+    return kind
 
 
-def agent_file_text(kind: AgentKind) -> str:
-    """``kind`` as an agent file, every key written out."""
+def _extended(data: dict) -> AgentKind | None:
+    """The registered kind a file ``extends`` (its class must be the file's, if it names one)."""
+    name = data.get("extends")
+    if name is None:
+        return None
+    if not isinstance(name, str):
+        raise ConfigError("extends", name, "must name a registered kind")
+    base = agent_kind(name)
+    if "agent" in data and data["agent"] != base.agent:
+        raise ConfigError("agent", data["agent"], f"differs from the class of {name!r} "
+                          f"({base.agent!r})")  # fmt: skip
+    return base
+
+
+def _merged(base: dict | None, table: object) -> object:
+    """A file's table over its base's (nested ``auto`` too)."""
+    if not isinstance(base, dict) or not isinstance(table, dict):
+        return table
+    out = dict(base)
+    for k, v in table.items():
+        out[k] = _merged(base.get(k), v) if isinstance(v, dict) else v
+    return out
+
+
+def missing_keys(data: dict) -> list[str]:
+    """The keys a complete agent file of ``data``'s class holds that ``data`` lacks (a key
+    whose value is unset aside)."""
+    from acquire_pymunk.experiments.registry import agent_class
+
+    missing = [k for k in _TOP if k not in data]
+    if not isinstance(data.get("agent"), str):
+        return missing
+    cls = agent_class(data["agent"])
+    for part, wanted, config in (("learning", cls.learns, LearningConfig()),
+                                 ("discovery", cls.discovers, DiscoveryConfig())):  # fmt: skip
+        if wanted:
+            missing += _missing_in(config_to_mapping(config), data.get(part), part)
+    return missing
+
+
+def _missing_in(full: dict, table: object, where: str) -> list[str]:
+    if not isinstance(table, dict):
+        return [where]
+    out = []
+    for k, v in full.items():
+        if isinstance(v, dict):
+            out += _missing_in(v, table.get(k), f"{where}.{k}")
+        elif k not in table:
+            out.append(f"{where}.{k}")
+    return out
+
+
+def _refuse_missing(data: dict) -> None:
+    missing = missing_keys(data)
+    if missing:
+        shown = ", ".join(missing[:6]) + (f" (and {len(missing) - 6} more)" if len(missing) > 6
+                                          else "")  # fmt: skip
+        raise ConfigError("", shown, f"an agent file holds every key; it lacks {shown}: give "
+                          "them, or extends = \"KIND\" to take the rest from a kind")  # fmt: skip
+
+
+def agent_file_text(kind: AgentKind, variant: bool = False) -> str:
+    """``kind`` as an agent file, every key written out; with ``variant`` (``agents show``),
+    without its name (a copy's stem names it) and with a description saying whose variant it
+    is."""
     header = (
         f"# acquire-pymunk agent kind {kind.name!r} (acquire_pymunk {package_version()}):\n"
         "# run it with --agent FILE.toml; a copy with other values is a variant\n"
     )
-    return header + toml_document(kind_to_mapping(kind))
+    data = kind_to_mapping(kind)
+    if variant:
+        del data["name"]
+        data["description"] = f"a variant of {kind.name} ({kind.description})"
+    return header + toml_document(data)
 
 
 def read_agent_file(path: str | Path) -> AgentKind:
@@ -102,7 +195,7 @@ def read_agent_file(path: str | Path) -> AgentKind:
     path = Path(path)
     try:
         data = parse_toml(path.read_bytes())
-        return kind_from_mapping(data, default_name=path.stem)
+        return kind_from_mapping(data, default_name=path.stem, complete=True)
     except ConfigError as err:
         raise err.at(str(path)) from None
     except (ValueError, OSError) as err:

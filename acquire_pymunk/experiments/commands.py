@@ -75,7 +75,7 @@ def cmd_agents(args: argparse.Namespace) -> int:
     from acquire_pymunk.plugins import load_plugins
 
     if args.agents_command == "show":
-        text = agent_file_text(resolve_agent(args.kind))
+        text = agent_file_text(resolve_agent(args.kind), variant=True)
         if args.output:
             path = Path(args.output)
             path.parent.mkdir(parents=True, exist_ok=True)

@@ -302,23 +302,36 @@ def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[s
 
 
 def _order(study: Study) -> list[tuple[str, str]]:
-    """Tunings and folders in an order that runs each after what it needs: a tuning after the
-    folder it carries macros from, a folder after its tunings and the folder it carries from."""
-    names = {f.name for f in study.folders}
-    needs: dict[tuple[str, str], set[tuple[str, str]]] = {}
-    for name, spec in study.tunes:
-        needs[("tune", name)] = {("folder", spec.init_from)} if spec.init_from in names else set()
-    for f in study.folders:
-        deps = {("tune", a[len(TUNED) :]) for a in f.agents if a.startswith(TUNED)}
-        needs[("folder", f.name)] = deps | ({("folder", f.init_from)} if f.init_from in names
-                                            else set())  # fmt: skip
+    """Tunings and folders in an order that runs each after what it needs (a tuning after the
+    folder it carries macros from, a folder after its tunings and the folder it carries from),
+    folder by folder as declared, so that each folder is finished as soon as it can be; tunings
+    no folder needs come last."""
+    names = {f.name: f for f in study.folders}
+
+    def needs(item: tuple[str, str]) -> list[tuple[str, str]]:
+        kind, name = item
+        if kind == "tune":
+            source = study.tune(name).init_from
+            return [("folder", source)] if source in names else []
+        f = names[name]
+        deps = [("tune", a[len(TUNED) :]) for a in f.agents if a.startswith(TUNED)]
+        return deps + ([("folder", f.init_from)] if f.init_from in names else [])
+
     order: list[tuple[str, str]] = []
-    while len(order) < len(needs):
-        ready = [k for k, deps in needs.items() if k not in order and deps <= set(order)]
-        if not ready:
-            cycle = sorted(k[1] for k in needs if k not in order)
-            raise ConfigError("study", cycle, "these need each other: no order runs them")
-        order += ready
+
+    def visit(item: tuple[str, str], path: tuple) -> None:
+        if item in order:
+            return
+        if item in path:
+            raise ConfigError("study", [n for _, n in (*path, item)], "need each other: no "
+                              "order runs them")  # fmt: skip
+        for dep in needs(item):
+            visit(dep, (*path, item))
+        order.append(item)
+
+    for item in [("folder", f.name) for f in study.folders] + [("tune", n) for n in
+                                                              study.tune_names]:  # fmt: skip
+        visit(item, ())
     return order
 
 

@@ -152,14 +152,25 @@ def test_an_agent_file_round_trips_a_kind_and_a_variant_is_a_file(tmp_path):
         path = tmp_path / f"{kind.name}.toml"
         path.write_text(agent_file_text(kind))
         assert read_agent_file(path) == kind
-    short = tmp_path / "acquire-slow.toml"  # keys left out take the defaults; named by its stem
-    short.write_text(
-        'agent = "acquire"\n[learning]\nalpha = 0.02\n[discovery.auto]\nprune_age = 9\n'
-    )
+    short = tmp_path / "acquire-slow.toml"  # extends a kind: its values fill the rest
+    text = "[learning]\nalpha = 0.02\n[discovery.auto]\nprune_age = 9\n"
+    short.write_text('extends = "acquire"\n' + text)
     kind = read_agent_file(short)
     assert kind.name == "acquire-slow" and kind.learning == LearningConfig(alpha=0.02)
-    assert kind.discovery.auto.prune_age == 9
+    assert kind.discovery.auto.prune_age == 9 and kind.agent == "acquire"
+    assert kind.description == AGENT_KINDS["acquire"].description
     assert ExperimentConfig(agents=(str(short), "primitive")).names == ("acquire-slow", "primitive")
+    short.write_text('agent = "acquire"\n' + text)  # without it, a file holds every key
+    with pytest.raises(ConfigError, match=r"lacks description, role, colour, learning\.gamma"):
+        read_agent_file(short)
+    shown = tmp_path / "acquire-k10.toml"  # agents show: a variant, named by its file's stem
+    shown.write_text(agent_file_text(AGENT_KINDS["acquire"], variant=True).replace(
+        "k = 5", "k = 10"))  # fmt: skip
+    kind = read_agent_file(shown)
+    assert kind.name == "acquire-k10" and kind.discovery.k == 10
+    assert kind.description.startswith("a variant of acquire")
+    assert ExperimentConfig(agents=(str(shown), "acquire", "primitive")).names == (
+        "acquire-k10", "acquire", "primitive")  # fmt: skip
 
 
 @pytest.mark.parametrize(
@@ -168,7 +179,7 @@ def test_an_agent_file_round_trips_a_kind_and_a_variant_is_a_file(tmp_path):
 def test_every_agent_file_a_results_page_runs_reads_under_its_own_name(path):
     """The results pages' commands run these files: each must still read, as the kind its file
     is named after (a renamed or retired option would break a published command)."""
-    kind = read_agent_file(path)
+    kind = read_agent_file(path)  # complete: it holds every key (or it would be refused)
     assert kind.name == path.stem
     assert path.read_text().startswith(f"# acquire-pymunk agent kind '{path.stem}'")
 
@@ -201,11 +212,15 @@ def test_agents_show_prints_a_file_that_run_accepts(tmp_path, capsys):
     assert all(name in listing for name in AGENT_KINDS)
     path = tmp_path / "mine.toml"
     assert main(["agents", "show", "doorway", "-o", str(path)]) == 0
-    assert read_agent_file(path) == agent_kind("doorway")
+    mine = read_agent_file(path)  # the kind's every value, under its file's name
+    assert mine.name == "mine" and mine.description.startswith("a variant of doorway")
+    assert replace(mine, name="doorway", description=agent_kind("doorway").description) == (
+        agent_kind("doorway"))  # fmt: skip
     out = tmp_path / "x"
-    assert main(["run", "--agent", str(path), "--runs", "1", "--steps", "2000", "--curve-stride",
-                 "500", "--workers", "1", "--no-plot", "--out", str(out)]) == 0  # fmt: skip
-    assert (out / "runs" / "doorway-0.npz").is_file()
+    assert main(["run", "--agent", str(path), "doorway", "--runs", "1", "--steps", "2000",
+                 "--curve-stride", "500", "--workers", "1", "--no-plot", "--out",
+                 str(out)]) == 0  # fmt: skip
+    assert (out / "runs" / "mine-0.npz").is_file() and (out / "runs" / "doorway-0.npz").is_file()
 
 
 def test_plugins_from_an_installed_package_reach_the_cli_and_a_resumed_folder(tmp_path):
@@ -244,3 +259,15 @@ def test_plugins_from_an_installed_package_reach_the_cli_and_a_resumed_folder(tm
         assert done.returncode == 0, done.stderr[-2000:]
     assert 'agent = "plug-primitive"' in (out / "config.toml").read_text()
     assert "| plugged | 1 |" in (out / "report.md").read_text()
+
+
+def test_every_published_agent_file_runs_as_its_digest_says():
+    """Every agent file under docs/results is complete, and a short run of it (and its whole
+    configuration) is what its digest pins (``agent_file_digests``)."""
+    import json
+
+    from tests.experiments import agent_file_digests as D
+
+    expected = json.loads(D.DIGESTS.read_text())
+    assert sorted(expected) == sorted(str(p.relative_to(D.ROOT)) for p in D.agent_files())
+    assert D.all_digests() == expected

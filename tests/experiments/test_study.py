@@ -101,7 +101,7 @@ at = [3000, 6000]
 
 def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
     (tmp_path / "eager.toml").write_text(
-        'agent = "primitive"\ndescription = "a greedier one"\n[learning]\nepsilon = 0.3\n'
+        'extends = "primitive"\ndescription = "a greedier one"\n[learning]\nepsilon = 0.3\n'
     )
     (tmp_path / "study.toml").write_text(STUDY.format(agent="eager.toml"))
     (tmp_path / "page.md").write_text(
@@ -136,6 +136,10 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
             "unknown key",
         ),
         (lambda s: s.replace('"{agent}"', '"nosuch.toml"'), "nosuch.toml"),
+        (
+            lambda s: s.replace("curve_stride = 1000", 'curve_stride = 1000\ninit_from = "two"'),
+            "need each other",
+        ),
     ],
 )
 def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):

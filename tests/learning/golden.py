@@ -32,6 +32,9 @@ CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FI
     "doorway-joint-replay": (20_000, "doorway-joint-replay.toml"),
     "acquire-joint": (80_000, "acquire-joint.toml"),
     "acquire-early-near": (80_000, "acquire-early-near.toml"),
+    "acquire-random": (80_000, "acquire-random"),
+    "acquire-unreachable": (80_000, "acquire-unreachable"),
+    "scripted": (20_000, "scripted"),
 }
 """The digests of ``doorway-joint-replay`` and ``acquire-early-near`` equal the defaults'
 (``doorway``, ``acquire``): they are the same configurations, measured before they became
@@ -73,11 +76,14 @@ def digests(case: str, steps: int | None = None, kind=None) -> dict[str, object]
     env = ap.ForagingEnv("two_rooms", backend="pymunk")
     agent = (kind or kind_of(case)).build(env)
     rec = ap.run_agent(env, agent, steps or CASES[case][0], SEED)
+    food = rec.rewards.astype(np.uint8)  # food per step, whatever dtype the record keeps
+    assert np.array_equal(food, rec.rewards)
+    if not hasattr(agent, "q"):  # the scripted forager learns nothing: what it did
+        return {"total_reward": float(rec.total_reward), "rewards": _digest(food),
+                "running_macro": _digest(rec.running_macro)}  # fmt: skip
     touched = np.flatnonzero(agent.q.touched)
     main = agent.q._w[touched, : agent.q.n_actions]
     bank = agent.bank._w[: agent.n_macros]
-    food = rec.rewards.astype(np.uint8)  # food per step, whatever dtype the record keeps
-    assert np.array_equal(food, rec.rewards)
     return {
         "total_reward": float(rec.total_reward),
         "rewards": _digest(food),
