@@ -61,12 +61,12 @@ def _cmd_scenario_new(args: argparse.Namespace) -> int:
         args.layout,
         room_size=args.room_size,
         door_width=args.door_width,
-        name=args.name or Path(args.output).stem,
+        name=args.name or Path(args.out).stem,
         sensors=SensorSpec(
             door_sides=args.door_sides, compass=args.compass, came_from=args.came_from
         ),
     )
-    path = Path(args.output)
+    path = Path(args.out)
     path.parent.mkdir(parents=True, exist_ok=True)
     scenario.save(path)
     load_scenario(path)  # what we write must read back
@@ -144,7 +144,8 @@ def _scenario_parsers(sub, common: dict) -> None:
         action="store_true",
         help="the robot remembers the room it was in before this one (one step of memory)",
     )
-    p.add_argument("-o", "--output", required=True, metavar="FILE.toml", help="file to write")
+    p.add_argument("-o", "--out", "--output", dest="out", required=True, metavar="FILE.toml",
+                   help="file to write")  # fmt: skip
     p.set_defaults(func=_cmd_scenario_new)
 
 
@@ -172,7 +173,7 @@ def _world_parsers(sub, common: dict) -> None:
     p.add_argument(
         "--frames", type=integer(1, 100_000), default=300, help="most frames in an animation"
     )
-    p.add_argument("--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
+    p.add_argument("-o", "--out", required=True, metavar="FILE", help=".png (path) or .gif/.mp4")
     p.set_defaults(func=_cmd_simulate)
 
 

@@ -745,6 +745,7 @@ def test_a_killed_writer_leaves_no_stuck_lock(tmp_path):
     subprocess.run([sys.executable, "-c", code], timeout=60)
     assert (out / ".lock").exists()  # left behind, but no process holds it
     assert run_experiment(_tiny(tmp_path), out, LocalExecutor(1))
+    assert not (out / ".lock").exists()  # a writer that ends takes its lock file with it
 
 
 def test_links_in_a_folder_are_never_written_through(tmp_path, capsys):

@@ -28,7 +28,8 @@ def agents_parsers(sub, common: dict) -> None:
         "show", help="a kind's whole configuration as an agent file (--agent FILE.toml)", **common
     )
     p.add_argument("kind", help="a registered kind, or an agent file to resolve")
-    p.add_argument("-o", "--output", metavar="FILE.toml", help="write it here, not to stdout")
+    p.add_argument("-o", "--out", "--output", dest="out", metavar="FILE.toml",
+                   help="write it here, not to stdout")  # fmt: skip
     ag.set_defaults(func=commands.cmd_agents, agents_command="list")
 
 
@@ -68,7 +69,7 @@ def run_parser(sub, common: dict) -> None:
         "--connect-timeout", type=positive_number, default=10.0,
         help="seconds to wait for the Dask scheduler",
     )  # fmt: skip
-    p.add_argument("--out", required=True, metavar="DIR", help="the experiment folder")
+    p.add_argument("-o", "--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument(
         "--init-from", metavar="DIR|FILE",
@@ -101,7 +102,8 @@ def folder_parsers(sub, common: dict) -> None:
     )
     p.add_argument("dir", metavar="DIR", help="an experiment folder run with --save-agents")
     p.add_argument("--steps", type=COUNT, default=100_000, help="steps per agent")
-    p.add_argument("--epsilon", type=probability, default=0.0, help="exploration (0: greedy)")
+    p.add_argument("--epsilon", type=probability, default=0.01,
+                   help="exploration (0: greedy, whose loops nothing breaks)")  # fmt: skip
     p.add_argument(
         "--learning", action="store_true", help="keep learning (what freezing an agent costs)"
     )
@@ -119,7 +121,8 @@ def folder_parsers(sub, common: dict) -> None:
     p.add_argument("--steps", type=integer(1, MAX_WATCH_STEPS), default=2_000,
                    help="steps to watch (a drawing of each: at most 1M)")  # fmt: skip
     p.add_argument("--seed", type=SEED, default=0, help="the episode's seed")
-    p.add_argument("--epsilon", type=probability, default=0.0, help="exploration (0: greedy)")
+    p.add_argument("--epsilon", type=probability, default=0.01,
+                   help="exploration (0: greedy, whose loops nothing breaks)")  # fmt: skip
     p.add_argument(
         "--scenario", default="two_rooms", help="the world of an agent file (a folder has its own)"
     )

@@ -76,8 +76,8 @@ def cmd_agents(args: argparse.Namespace) -> int:
 
     if args.agents_command == "show":
         text = agent_file_text(resolve_agent(args.kind), variant=True)
-        if args.output:
-            path = Path(args.output)
+        if args.out:
+            path = Path(args.out)
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_text(text, encoding="utf-8")
             print(f"wrote {path}")
@@ -109,15 +109,11 @@ def _stopped_by(*signums: int) -> Iterator[None]:
 def cmd_run(args: argparse.Namespace) -> int:
     from acquire_pymunk.experiments.folder import check_out_dir
     from acquire_pymunk.experiments.report import write_report
-    from acquire_pymunk.experiments.runner import DaskExecutor, LocalExecutor, run_experiment
+    from acquire_pymunk.experiments.runner import run_experiment
 
     config = experiment_config(args)  # every check happens before anything runs
     out = check_out_dir(args.out)
-    scheduler = args.scheduler or os.environ.get("DASK_SCHEDULER_ADDRESS")
-    if scheduler:
-        executor = DaskExecutor(scheduler, timeout=args.connect_timeout)
-    else:
-        executor = LocalExecutor(args.workers)
+    executor = _executor(args)
     log.info(
         "experiment: %s runs x %s steps of %s on %s (%s) -> %s",
         config.runs, config.steps, list(config.names), config.scenario,
@@ -139,11 +135,21 @@ def cmd_run(args: argparse.Namespace) -> int:
         return 128 + (stop.args[1] if len(stop.args) > 1 else signal.SIGINT)
     finally:
         executor.close()
+    if not _finished_now(out):
+        print(f"nothing to run: all {len(results)} runs in {out}/runs were finished already")
     print(f"{len(results)} runs in {out}/runs; summary in {out}/summary.json")
     if not args.no_plot:
         report = write_report(out, log_scale=args.log)
         print(f"figures, tables and {report} written")
     return 0
+
+
+def _finished_now(out: Path) -> list[str]:
+    """The runs this invocation finished (the newest provenance record's)."""
+    from acquire_pymunk.experiments.folder import PROVENANCE_FILE
+    from acquire_pymunk.experiments.provenance import read_provenance
+
+    return list((read_provenance(out / PROVENANCE_FILE) or {}).get("runs_finished", []))
 
 
 def cmd_plot(args: argparse.Namespace) -> int:

@@ -19,7 +19,7 @@ from __future__ import annotations
 import logging
 import shutil
 from collections.abc import Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, fields, replace
 from pathlib import Path
 from typing import Any
 
@@ -140,11 +140,30 @@ def _same_experiment(old: ExperimentConfig, new: ExperimentConfig) -> str | None
     """Why ``new`` is not ``old`` continued (perhaps with more agents), or None if it is: the
     same settings but for the world's name, and the same configuration for every agent in both."""
     if replace(old, agents=new.agents, scenario=new.scenario) != new:
-        return f"its {CONFIG_FILE} differs beyond the agents"
+        keys = [f.name for f in fields(new) if f.name not in ("agents", "scenario")
+                and getattr(old, f.name) != getattr(new, f.name)]  # fmt: skip
+        shown = ", ".join(f"{k} {getattr(old, k)!r} there, {getattr(new, k)!r} here" for k in keys)
+        return f"its {CONFIG_FILE} differs: {shown}"
     for kind in new.agents:
         if kind.name in old.names and old.agent(kind.name) != kind:
-            return f"its agent {kind.name!r} ran with another configuration"
+            return f"its agent {kind.name!r} ran with another configuration ({_kind_diff(old.agent(kind.name), kind)})"
     return None
+
+
+def _kind_diff(old: Any, new: Any) -> str:
+    """The keys in which two agent kinds differ, with both values (the first few)."""
+    from acquire_pymunk.experiments.agent_file import kind_to_mapping
+
+    def flat(m: dict, prefix: str = "") -> dict:
+        out = {}
+        for k, v in m.items():
+            out.update(flat(v, f"{prefix}{k}.") if isinstance(v, dict) else {f"{prefix}{k}": v})
+        return out
+
+    a, b = flat(kind_to_mapping(old)), flat(kind_to_mapping(new))
+    keys = [k for k in sorted(set(a) | set(b)) if a.get(k) != b.get(k)]
+    shown = ", ".join(f"{k} {a.get(k)!r} there, {b.get(k)!r} here" for k in keys[:3])
+    return shown + (f" and {len(keys) - 3} more" if len(keys) > 3 else "")
 
 
 def _init_sources(config: ExperimentConfig, out: Path, scenario: Scenario) -> dict[str, Path]:

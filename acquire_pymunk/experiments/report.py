@@ -180,6 +180,32 @@ def _header_lines(folder: Folder, by_agent: dict[str, list[RunResult]]) -> list[
         + ", ".join(f"{a} {len(rs)}/{config.runs}" for a, rs in by_agent.items())
         + ".",
         "",
+        *_carried_lines(folder, by_agent),
+    ]
+
+
+def _carried_lines(folder: Folder, by_agent: dict[str, list[RunResult]]) -> list[str]:
+    """Where the runs' carried macros came from (``--init-from``), and how many each run has."""
+    from acquire_pymunk.experiments.folder import PROVENANCE_FILE
+    from acquire_pymunk.experiments.provenance import read_provenance
+
+    if not folder.config.init_from:
+        return []
+    source = "?"
+    record = read_provenance(folder.path / PROVENANCE_FILE) or {}
+    for r in [record, *reversed(record.get("history", []))]:
+        argv = r.get("command_line") or []
+        if "--init-from" in argv[:-1]:
+            source = argv[argv.index("--init-from") + 1]
+            break
+    counts = {a: sorted({sum(n.startswith("carried-") for n in r.macro_names) for r in rs})
+              for a, rs in by_agent.items()}  # fmt: skip
+    shown = "; ".join(f"{a}: {'–'.join(map(str, (c[0], c[-1])) if len(c) > 1 else map(str, c))}"
+                      for a, c in counts.items() if c)  # fmt: skip
+    return [
+        f"Every run starts from the macros of a trained agent (`--init-from {source}`; the "
+        f"folder's own copies are in `init/`). Carried macros per run: {shown}.",
+        "",
     ]
 
 

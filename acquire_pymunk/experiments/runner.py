@@ -9,7 +9,6 @@ an output folder that holds a different experiment.
 from __future__ import annotations
 
 import logging
-import sys
 import time
 from collections.abc import Sequence
 from dataclasses import replace
@@ -39,6 +38,13 @@ from acquire_pymunk.experiments.folder import (
     set_aside_damaged,
     set_aside_damaged_agents,
     writer_lock,
+)
+from acquire_pymunk.experiments.progress import (
+    EVERY,
+    PROGRESS_DIR,
+    Progress,
+    step_reporter,
+    warm_up,
 )
 from acquire_pymunk.experiments.registry import AgentClass, AgentKind, agent_class
 from acquire_pymunk.experiments.results import (
@@ -80,6 +86,8 @@ class Task(NamedTuple):
     caller's script is unknown to a Dask worker); default: looked up by name."""
     save_agent: bool = False
     """Return the trained agent too (``RunResult.agent_file``)."""
+    progress: str = ""
+    """Where the run reports its steps (``progress.step_reporter``; empty: it does not)."""
 
 
 def run_seed(root: int, k: int) -> int:
@@ -106,7 +114,7 @@ def execute_run(task: Task) -> RunResult:
 
 
 def _execute(task: Task) -> RunResult:
-    config, scenario, kind, k, cls, keep = task
+    config, scenario, kind, k, cls, keep, progress = task
     cls = cls or agent_class(kind.agent)
     seed = run_seed(config.seed, k)
     env = ForagingEnv(scenario, backend=config.backend)
@@ -118,8 +126,10 @@ def _execute(task: Task) -> RunResult:
         carry_macros(load_agent(Path(config.init_from) / f"{run_name(kind.name, k)}.npz"), agent)
     smap = SubgoalMap(env.scenario)
     observers = [smap] if cls.records_subgoals else []
+    report = step_reporter(progress, run_name(kind.name, k)) if progress else None
     t0 = time.perf_counter()
-    rec = run_agent(env, agent, config.steps, seed, observers=observers)
+    rec = run_agent(env, agent, config.steps, seed, observers=observers, progress=report,
+                    progress_every=EVERY)  # fmt: skip
     seconds = time.perf_counter() - t0
     stride = config.curve_stride
     curve = np.cumsum(rec.rewards, dtype=np.int64)[stride - 1 :: stride]
@@ -172,21 +182,6 @@ def load_results(out_dir: str | Path) -> list[RunResult]:
     return sorted(runs, key=lambda r: r.name)
 
 
-def _progress(total: int, initial: int) -> Any:
-    try:
-        from tqdm import tqdm
-    except ImportError:  # pragma: no cover - tqdm is a dependency
-        return None
-    return tqdm(
-        total=total,
-        initial=initial,
-        unit="step",
-        unit_scale=True,
-        disable=not sys.stderr.isatty(),
-        desc="runs",
-    )
-
-
 def run_experiment(
     config: ExperimentConfig,
     out_dir: str | Path,
@@ -224,8 +219,9 @@ def _run_locked(config, out_dir, executor, force, command_line, save_agents) -> 
         done &= set_aside_damaged_agents(folder)
     # run index first, so an unfinished experiment holds whole sets of agents for its first runs
     classes = {k.name: agent_class(k.agent) for k in config.agents}
+    watching = str(out / PROGRESS_DIR)
     tasks = [
-        Task(config, folder.scenario, a, k, classes[a.name], save_agents)
+        Task(config, folder.scenario, a, k, classes[a.name], save_agents, watching)
         for k in range(config.runs)
         for a in config.agents
     ]
@@ -236,7 +232,9 @@ def _run_locked(config, out_dir, executor, force, command_line, save_agents) -> 
             out, len(tasks) - len(todo), len(tasks),
         )  # fmt: skip
     executor = executor or LocalExecutor()
-    bar = _progress(len(tasks) * config.steps, (len(tasks) - len(todo)) * config.steps)
+    if todo:
+        warm_up(list(config.agents), folder.scenario, config.backend.value)
+    bar = Progress(out, len(tasks), len(tasks) - len(todo), config.steps)
     finished: list[str] = []
     try:
         for result in executor.map_unordered(execute_run, todo):
@@ -246,15 +244,9 @@ def _run_locked(config, out_dir, executor, force, command_line, save_agents) -> 
                 write_bytes_atomic(path, result.agent_file, fsync=True)
             save_run(result, runs_dir)
             finished.append(result.name)
-            log.info(
-                "finished %s: reward %.0f in %d steps (%.0f steps/s)",
-                result.name, result.total_reward, result.steps, result.steps / max(result.seconds, 1e-9),
-            )  # fmt: skip
-            if bar is not None:
-                bar.update(config.steps)
+            bar.finished(result)  # a line per run off a terminal, the bar on one
     finally:
-        if bar is not None:
-            bar.close()
+        bar.close()
         record_finished(out, finished)
     results = load_results(out)
     write_tables(out, results, folder.scenario)

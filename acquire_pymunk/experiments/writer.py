@@ -47,16 +47,9 @@ def writer_lock(out_dir: str | Path) -> Iterator[None]:
     if fcntl is None:  # pragma: no cover - not POSIX
         yield
         return
-    fd = _open_lock(out / LOCK_FILE, os.O_RDWR | os.O_CREAT)
+    path = out / LOCK_FILE
+    fd = _locked(path)
     try:
-        try:
-            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
-        except BlockingIOError:
-            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
-            raise ConfigError(
-                "--out", str(out), f"is being written by another run (pid {holder}); wait for it "
-                "to finish, or use another --out",
-            ) from None  # fmt: skip
         os.ftruncate(fd, 0)
         os.pwrite(fd, str(os.getpid()).encode(), 0)
         yield
@@ -65,7 +58,36 @@ def writer_lock(out_dir: str | Path) -> Iterator[None]:
             shutil.rmtree(out, ignore_errors=True)  # refused before anything was written
         raise
     finally:
+        with contextlib.suppress(OSError):
+            os.unlink(path)  # while still held: a writer that opened it retries (``_locked``)
         os.close(fd)  # releases the lock
+
+
+def _locked(path: Path) -> int:
+    """The lock file's descriptor, locked: the file that is at ``path`` when the lock is taken
+    (a writer that ends removes it; one that opened it before then tries the new one).
+
+    Raises:
+        ConfigError: if another process holds it.
+    """
+    for _ in range(100):
+        fd = _open_lock(path, os.O_RDWR | os.O_CREAT)
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            os.close(fd)
+            raise ConfigError(
+                "--out", str(path.parent), f"is being written by another run (pid {holder}); "
+                "wait for it to finish, or use another --out",
+            ) from None  # fmt: skip
+        try:
+            if os.fstat(fd).st_ino == os.stat(path, follow_symlinks=False).st_ino:
+                return fd
+        except FileNotFoundError:
+            pass
+        os.close(fd)  # removed (or replaced) by the writer that ended: take the new one
+    raise ConfigError("--out", str(path.parent), f"its {LOCK_FILE} keeps changing")
 
 
 def writer_of(out_dir: str | Path) -> str | None:

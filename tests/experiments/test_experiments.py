@@ -189,7 +189,7 @@ def test_the_same_experiment_can_be_extended_with_more_agents(tmp_path):
     assert (tmp_path / "runs" / "primitive-0.npz").stat().st_mtime_ns == stamp
     stored = config_from_toml(tmp_path / "config.toml")
     assert stored.names == ("primitive", "scripted")
-    with pytest.raises(ConfigError, match="beyond the agents"):
+    with pytest.raises(ConfigError, match=r"config\.toml differs: "):
         run_experiment(tiny(tmp_path, agents=("scripted",), seed=4), tmp_path, LocalExecutor(1))
 
 

@@ -127,7 +127,7 @@ def test_the_same_world_given_by_path_or_name_continues_the_experiment(tmp_path)
         scenario=str(bundled_scenario_dir() / "two_rooms.toml"),
         agents=("scripted",), runs=2, steps=3000, curve_stride=500,
     )  # fmt: skip
-    with pytest.raises(ConfigError, match="beyond the agents"):
+    with pytest.raises(ConfigError, match=r"config\.toml differs: "):
         run_experiment(by_path, tmp_path, LocalExecutor(1))  # runs differ: another experiment
     results = run_experiment(
         ExperimentConfig(scenario=by_path.scenario, agents=("scripted",), runs=1, steps=3000,

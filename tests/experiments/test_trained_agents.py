@@ -80,7 +80,7 @@ def test_an_evaluation_may_keep_learning_and_older_tables_read_as_learning_off(t
     assert main(["evaluate", str(trained), "--steps", "2000", "--learning", "--workers", "1"]) == 0
     rows = read_evaluation(trained)
     assert {r.learning for r in rows if r.agent != SCRIPTED} == {True}
-    assert "with learning on (ε = 0)" in (trained / "report.md").read_text()
+    assert "with learning on (ε = 0.01)" in (trained / "report.md").read_text()
     path = trained / "evaluation.csv"
     lines = path.read_text().splitlines()
     drop = lines[0].split(",").index("learning")
