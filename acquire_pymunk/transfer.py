@@ -26,7 +26,7 @@ from typing import Any
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.options import BandSubgoal
+from acquire_pymunk.learning.subgoals import BandSubgoal
 
 __all__ = ["carry_macros"]
 
@@ -39,7 +39,7 @@ def carry_macros(source: Any, target: Any) -> int:
         ConfigError: for a source that is not a learner with macros (a primitive or scripted
             agent), with macros that are not bands, or whose tilings differ from the target's.
     """
-    from acquire_pymunk.learning.agents import PrimitiveQAgent
+    from acquire_pymunk.learning.baselines import PrimitiveQAgent
 
     if not hasattr(source, "bank") or type(source) is PrimitiveQAgent:
         raise ConfigError("init_from", type(source).__name__, "holds no macros to carry")

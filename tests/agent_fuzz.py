@@ -31,9 +31,10 @@ EVIL_CLASSES = (
     "os:system",
     "builtins:eval",
     "acquire_pymunk.learning.options:MacroBank",
-    "acquire_pymunk.learning.agents:PrimitiveQAgent",
-    "acquire_pymunk.discovery.acquire:AcquireMacrosAgent",
-    "acquire_pymunk.learning.kernels.records:State",
+    "MacroBank",
+    "PrimitiveQAgent",
+    "AcquireMacrosAgent",
+    "State",
 )
 
 Edit = Callable[[np.ndarray], np.ndarray | None]
@@ -193,7 +194,7 @@ def build_agents(folder: Path) -> None:
 
     import acquire_pymunk as ap
     from acquire_pymunk.experiments.registry import AGENT_KINDS
-    from acquire_pymunk.learning.tiles import macro_features, main_features
+    from acquire_pymunk.learning.features import macro_features, main_features
 
     folder.mkdir(parents=True, exist_ok=True)
     for kind in KINDS:

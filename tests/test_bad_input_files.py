@@ -128,7 +128,7 @@ HEADER_EDITS = {
     "rows-shape-1e12": (_rows_shape, "a table of shape"),
     "rows-dtype-object": (_rows_dtype, "dtype 'O'"),
     "class-not-the-roots": (
-        lambda h: h.update({"class": "acquire_pymunk.learning.agents:DoorwayMacroAgent"}),
+        lambda h: h.update({"class": "DoorwayMacroAgent"}),
         "not the one its root holds",
     ),
     "class-attribute-path": (

@@ -9,7 +9,7 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.experiments import ExperimentConfig, run_experiment
 from acquire_pymunk.experiments.registry import AGENT_KINDS
-from acquire_pymunk.learning.options import BandSubgoal
+from acquire_pymunk.learning.subgoals import BandSubgoal
 from acquire_pymunk.transfer import carry_macros
 
 

@@ -24,7 +24,6 @@ the steps that discover or prune macros (known beforehand: peaks depend on the r
 from __future__ import annotations
 
 import dataclasses
-import math
 
 import numpy as np
 
@@ -40,13 +39,11 @@ from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.progress import (
     Progress,
     choose_progress,
-    neighbour_rooms,
     progress_candidates,
     progress_entries,
 )
+from acquire_pymunk.discovery.proposals import ProposalSubgoals
 from acquire_pymunk.discovery.subgoals import (
-    SUBGOAL_BANDS,
-    ClusterSubgoal,
     MacroProposal,
     find_common_subsequences,
     propose_new_subgoal_macro,
@@ -54,10 +51,11 @@ from acquire_pymunk.discovery.subgoals import (
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.agents import MacroQAgent
 from acquire_pymunk.learning.config import LearningConfig
+from acquire_pymunk.learning.features import SonarRoles
 from acquire_pymunk.learning.interface import checked_reward
 from acquire_pymunk.learning.kernels import records as K
-from acquire_pymunk.learning.options import BandSubgoal, MacroRecord
-from acquire_pymunk.learning.tiles import FeatureSpec, SonarRoles
+from acquire_pymunk.learning.options import MacroRecord
+from acquire_pymunk.learning.tiles import FeatureSpec
 from acquire_pymunk.scenario import Scenario
 from acquire_pymunk.task import observation_bounds
 
@@ -85,7 +83,7 @@ def _band_positions(
     return vector.index("door_distance"), names.index("room"), names.index("door_distance")
 
 
-class AcquireMacrosAgent(MacroQAgent):
+class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
     """Macro Q-learning that grows subgoal macros online (the paper's Table 1).
 
     Args:
@@ -351,94 +349,6 @@ class AcquireMacrosAgent(MacroQAgent):
             band=self.band_of(proposal),
         )
         return m
-
-    def room_of(self, proposal: MacroProposal) -> int:
-        """The room of a proposal's cluster, read from its centre."""
-        pos = self._room_pos
-        return round(float(proposal.centre[pos]) / self._cweight[pos])
-
-    def band_of(self, proposal: MacroProposal) -> list[int]:
-        """The proposal's room, and for a ``progress`` subgoal the clustering entry its band is
-        on and the direction (the ``band`` filter's key)."""
-        p = self._progress.get(proposal.cluster)
-        room = self.room_of(proposal) if self.discovery.subgoal_rooms == "own" else -1
-        return [room] if p is None else [room, p.position, p.direction]
-
-    def _door_distance_of(self, proposal: MacroProposal) -> float:
-        """The door distance of a proposal's cluster centre, in feet."""
-        door_pos = self._band[0]
-        return float(proposal.centre[door_pos]) / self._cweight[door_pos]
-
-    def _subgoal_of(self, proposal: MacroProposal) -> ClusterSubgoal | BandSubgoal:
-        """The subgoal of a new macro, of the configured kind (``DiscoveryConfig.subgoal``): the
-        proposal's cluster (``cluster``, the paper's), or a heading-free band of door distance in
-        the cluster's room (``subgoals.SUBGOAL_BANDS``: e.g. ``approach``, ``door_distance ≤
-        d_c + r``: where the cluster lies, whatever the heading, and everywhere nearer the door).
-
-        ``r`` is ``subgoal_radius_scale · √cluster_threshold`` (the cluster's own radius), and
-        ``d_c`` and the room are read from the cluster's centre. With ``subgoal_initiation =
-        "room"`` a band macro may start only in its room.
-        """
-        g, kind = proposal.cluster, self.discovery.subgoal
-        if kind == "cluster":
-            return ClusterSubgoal(g, f"cluster-{g}", self._current)
-        _, room_index, door_index = self._band
-        d = self.discovery
-        r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
-        if kind == "progress" and self._progress[g].position == self._room_pos:
-            return self._room_subgoal(proposal)
-        if kind == "progress":
-            p = self._progress[g]
-            edge = (
-                p.at
-                if p.at is not None
-                else proposal.centre[p.position] / self._cweight[p.position]
-            )
-            low, high = p.band(float(edge), r)
-            entry, own = int(self._cidx[p.position]), d.subgoal_rooms == "own"
-            return BandSubgoal(
-                f"progress-{self.names[entry]}-{p.way}-{g}", entry, low, high,
-                room_index=room_index if own else -1, room=self.room_of(proposal) if own else -1,
-                initiation=d.subgoal_initiation, cluster=g, sensed=float(self._highs[entry]),
-            )  # fmt: skip
-        low, high = SUBGOAL_BANDS[kind].band(
-            self._door_distance_of(proposal), r, self.config.doorway_radius
-        )
-        return BandSubgoal(
-            f"{kind}-{g}", door_index, low, high, room_index=room_index,
-            room=self.room_of(proposal), initiation=d.subgoal_initiation, cluster=g,
-            sensed=float(self._highs[door_index]),
-        )  # fmt: skip
-
-    def _no_start(self, proposal: MacroProposal) -> bool:
-        """Whether the proposal is a macro into a room to start from its neighbours, of which
-        the finished trajectories show none (only a random control's room can be: a discovered
-        one was entered by them)."""
-        p = self._progress.get(proposal.cluster)
-        into_room = p is not None and p.position == self._room_pos
-        if self.discovery.progress_room_start != "neighbours" or not into_room:
-            return False
-        return not self._start_rooms(proposal)
-
-    def _start_rooms(self, proposal: MacroProposal) -> tuple[int, ...]:
-        """The neighbours of the proposal's room in the finished trajectories."""
-        raw = self.kmeans.centres / self._cweight
-        finished = self.trajectories.finished
-        return neighbour_rooms(self.room_of(proposal), finished, raw, self._room_pos)
-
-    def _room_subgoal(self, proposal: MacroProposal) -> BandSubgoal:
-        """The whole room, entered from outside it (inside, it holds already): from anywhere,
-        or from the rooms the finished trajectories pass between it and (``neighbour_rooms``)."""
-        room, room_index, g = self.room_of(proposal), self._band[1], proposal.cluster
-        if self.discovery.progress_room_start == "outside":
-            return BandSubgoal(
-                f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
-                room_index=room_index, room=room, initiation="outside", cluster=g,
-            )  # fmt: skip
-        return BandSubgoal(
-            f"progress-room-from-{g}", room_index, -math.inf, math.inf, room_index=room_index,
-            room=room, initiation="rooms", cluster=g, start_rooms=self._start_rooms(proposal),
-        )  # fmt: skip
 
     def _prune(self) -> bool:
         """Drop the macros the filter condemns; a dropped subgoal is never proposed again."""

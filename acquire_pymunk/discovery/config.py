@@ -13,7 +13,7 @@ from acquire_pymunk._checks import check_choice, check_integer, check_number
 from acquire_pymunk.discovery.filters import AutoFilterConfig, filter_named
 from acquire_pymunk.discovery.subgoals import subgoal_kinds
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.options import Initiation
+from acquire_pymunk.learning.subgoals import Initiation
 
 __all__ = [
     "MAX_MACROS",

@@ -21,8 +21,8 @@ from __future__ import annotations
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.features import SonarRoles
 from acquire_pymunk.learning.kernels import clusters as K
-from acquire_pymunk.learning.tiles import SonarRoles
 from acquire_pymunk.scenario import COMPASS_RANGES, SIDE_NAMES, needs_compass, needs_side_sensors
 
 __all__ = [

@@ -14,7 +14,7 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records as R
-from acquire_pymunk.learning.options import SubgoalCode, _Compiled
+from acquire_pymunk.learning.subgoals import SubgoalCode, _Compiled
 
 __all__ = [
     "SUBGOAL_BANDS",

@@ -20,7 +20,8 @@ from acquire_pymunk.experiments.registry import (
     register_agent,
     register_agent_class,
 )
-from acquire_pymunk.experiments.results import RunResult, load_run, save_run, summary_dict
+from acquire_pymunk.experiments.results import RunResult, summary_dict
+from acquire_pymunk.experiments.runfile import load_run, save_run
 from acquire_pymunk.experiments.runner import (
     DaskExecutor,
     Executor,

@@ -223,14 +223,14 @@ def build_acquire(env: ForagingEnv, kind: AgentKind) -> Any:
 
 def build_primitive(env: ForagingEnv, kind: AgentKind) -> Any:
     """A ``PrimitiveQAgent`` with the kind's learning parameters."""
-    from acquire_pymunk.learning.agents import PrimitiveQAgent
+    from acquire_pymunk.learning.baselines import PrimitiveQAgent
 
     return PrimitiveQAgent(*_primitives(env), kind.learning)
 
 
 def build_doorway(env: ForagingEnv, kind: AgentKind) -> Any:
     """A ``DoorwayMacroAgent`` with the kind's learning parameters."""
-    from acquire_pymunk.learning.agents import DoorwayMacroAgent
+    from acquire_pymunk.learning.baselines import DoorwayMacroAgent
 
     return DoorwayMacroAgent(*_primitives(env), kind.learning)
 
@@ -239,8 +239,8 @@ def build_scripted(env: ForagingEnv, kind: AgentKind) -> Any:
     """The ``ScriptedForager`` (it steers by the sonar ahead, if the robot has one, and tours
     the rooms if it senses their sides)."""
     from acquire_pymunk.learning.agents import admissible_bounds
+    from acquire_pymunk.learning.features import SonarRoles
     from acquire_pymunk.learning.scripted import ScriptedForager, room_tour
-    from acquire_pymunk.learning.tiles import SonarRoles
 
     s = env.scenario
     ahead = SonarRoles.of(s.sensors).ahead

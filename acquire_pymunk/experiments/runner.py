@@ -47,13 +47,8 @@ from acquire_pymunk.experiments.progress import (
     warm_up,
 )
 from acquire_pymunk.experiments.registry import AgentClass, AgentKind, agent_class
-from acquire_pymunk.experiments.results import (
-    RunResult,
-    run_name,
-    save_run,
-    write_bytes_atomic,
-    write_tables,
-)
+from acquire_pymunk.experiments.results import RunResult, run_name, write_bytes_atomic, write_tables
+from acquire_pymunk.experiments.runfile import save_run
 from acquire_pymunk.learning.run import run_agent
 from acquire_pymunk.scenario import Scenario
 

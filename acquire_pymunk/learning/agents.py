@@ -2,8 +2,10 @@
 
 - :class:`MacroQAgent`: Macro Q-learning (McGovern, Sutton & Fagg 1997; the paper's eq. 1) over the
   paper's tile coding, with a given set of macros;
-- :class:`PrimitiveQAgent`: the same learner with primitives only (the paper's baseline);
-- :class:`DoorwayMacroAgent`: with one hand-coded "go to the doorway" macro per room.
+- :class:`~acquire_pymunk.learning.baselines.PrimitiveQAgent`: the same learner with primitives
+  only (the paper's baseline);
+- :class:`~acquire_pymunk.learning.baselines.DoorwayMacroAgent`: with one hand-coded "go to the
+  doorway" macro per room.
 
 One step of :class:`MacroQAgent`, on arriving in ``s'`` with reward ``r`` after primitive ``a`` in
 ``s``, is one compiled function, ``kernels.step.agent_step``, whose docstring lists its parts and
@@ -20,25 +22,19 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.config import LearningConfig
+from acquire_pymunk.learning.features import macro_features, main_features
 from acquire_pymunk.learning.interface import Agent, admissible_bounds, checked_observation
 from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.kernels.boundary import act_flat, flat_records, step_flat
 from acquire_pymunk.learning.kernels.loop import run_macro_q_flat
-from acquire_pymunk.learning.options import MacroBank, MacroRecord, Subgoal, doorway_subgoals
+from acquire_pymunk.learning.options import MacroBank, MacroRecord
 from acquire_pymunk.learning.rng import RandomStream
-from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, macro_features, main_features
+from acquire_pymunk.learning.subgoals import Subgoal
+from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder
 from acquire_pymunk.learning.values import ActionValues
 from acquire_pymunk.scenario import Scenario
 
-__all__ = [
-    "Agent",
-    "DoorwayMacroAgent",
-    "MacroQAgent",
-    "PrimitiveQAgent",
-    "admissible_bounds",
-    "checked_observation",
-    "doorway_subgoals",
-]
+__all__ = ["Agent", "MacroQAgent", "admissible_bounds", "checked_observation"]
 
 
 _BAD = R.BAD_OBSERVATION
@@ -374,41 +370,3 @@ class MacroQAgent:
 
     def loop_synced(self) -> None:
         """Bring the Python views up to date after the loop ran (nothing to do here)."""
-
-
-class PrimitiveQAgent(MacroQAgent):
-    """Q-learning over the same features with primitive actions only (the paper's baseline)."""
-
-    def __init__(
-        self,
-        scenario: Scenario,
-        names: tuple[str, ...],
-        n_primitives: int,
-        config: LearningConfig | None = None,
-        features: FeatureSpec | None = None,
-        seed: int | np.random.SeedSequence = 0,
-    ) -> None:
-        super().__init__(scenario, names, n_primitives, config, (), features, None, seed)
-
-
-class DoorwayMacroAgent(MacroQAgent):
-    """Macro Q-learning with one hand-coded doorway macro per room (the earlier macro work)."""
-
-    def __init__(
-        self,
-        scenario: Scenario,
-        names: tuple[str, ...],
-        n_primitives: int,
-        config: LearningConfig | None = None,
-        features: FeatureSpec | None = None,
-        macro_features_spec: FeatureSpec | None = None,
-        seed: int | np.random.SeedSequence = 0,
-    ) -> None:
-        config = config or LearningConfig()
-        subgoals = doorway_subgoals(
-            scenario, tuple(names), config.doorway_radius, config.doorway_initiation,
-            config.doorway_macros,
-        )  # fmt: skip
-        super().__init__(
-            scenario, names, n_primitives, config, subgoals, features, macro_features_spec, seed
-        )

@@ -11,9 +11,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
+from acquire_pymunk.learning.features import MacroFeatures, MainFeatures
 from acquire_pymunk.learning.kernels.records import Exploration, MacroValues
-from acquire_pymunk.learning.options import DoorwayInitiation, DoorwayMacros
-from acquire_pymunk.learning.tiles import MacroFeatures, MainFeatures
+from acquire_pymunk.learning.subgoals import DoorwayInitiation, DoorwayMacros
 
 __all__ = ["MAX_MACRO_REPLAY", "MAX_MACRO_TIMEOUT", "PAPER_LEARNING", "LearningConfig"]
 

@@ -10,11 +10,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.learning.features import FORWARD_ARC_DEG
 from acquire_pymunk.learning.interface import checked_observation, checked_reward
 from acquire_pymunk.learning.kernels.loop import run_scripted_flat
 from acquire_pymunk.learning.kernels.steer import scripted_act
 from acquire_pymunk.learning.options import MacroRecord
-from acquire_pymunk.learning.tiles import FORWARD_ARC_DEG
 from acquire_pymunk.scenario import SIDE_NAMES, Scenario
 
 __all__ = ["CRUISE_SPEED", "TURN_GAIN", "ScriptedForager", "room_tour"]

@@ -211,7 +211,7 @@ def learner(a: Any, where: str) -> None:
 
 
 def _subgoals(a: Any, where: str) -> None:
-    from acquire_pymunk.learning.options import _check_code
+    from acquire_pymunk.learning.subgoals import _check_code
 
     n_obs = len(a.names)
     for m, sg in enumerate(a.bank.subgoals):

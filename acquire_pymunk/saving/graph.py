@@ -34,8 +34,9 @@ _CONTAINERS = {"list": list, "tuple": tuple, "set": set, "frozenset": frozenset,
 
 
 def class_name(cls: type) -> str:
-    """A class's name in a file: ``module:qualname``."""
-    return f"{cls.__module__}:{cls.__qualname__}"
+    """A class's name in a file: its own name (unique in the closed set, and kept when the
+    class moves to another module)."""
+    return cls.__qualname__
 
 
 class Encoder:

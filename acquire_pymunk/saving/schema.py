@@ -1,7 +1,8 @@
 """The closed set of classes an agent file may hold, and the fields each saved object keeps.
 
-A class is named in a file by its exact ``module:qualname`` and decoded only if that name is in
-:func:`saved_classes`; nothing is imported or looked up by attribute. Each :class:`Saved` lists
+A class is named in a file by its exact name (``BandSubgoal``: unique in the set, so a class may
+move between modules) and decoded only if that name is in :func:`saved_classes`; nothing is
+imported or looked up by attribute. Each :class:`Saved` lists
 its fields with their specs (``saving.specs``), how the object is rebuilt (``object``: its fields
 set on a bare instance; ``init``: its constructor, which checks them; ``record``: a NamedTuple),
 and its ``restore``: the checks of ``saving.checks``, which also rebuild what is derived (tile
@@ -167,12 +168,14 @@ def saved_classes() -> dict[str, Saved]:
     from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
     from acquire_pymunk.discovery.progress import Progress
     from acquire_pymunk.discovery.subgoals import ClusterSubgoal
-    from acquire_pymunk.learning.agents import DoorwayMacroAgent, MacroQAgent, PrimitiveQAgent
+    from acquire_pymunk.learning.agents import MacroQAgent
+    from acquire_pymunk.learning.baselines import DoorwayMacroAgent, PrimitiveQAgent
     from acquire_pymunk.learning.config import LearningConfig
     from acquire_pymunk.learning.kernels import records as R
-    from acquire_pymunk.learning.options import BandSubgoal, DoorwaySubgoal, MacroBank, MacroRecord
+    from acquire_pymunk.learning.options import MacroBank, MacroRecord
     from acquire_pymunk.learning.rng import RandomStream
     from acquire_pymunk.learning.scripted import ScriptedForager
+    from acquire_pymunk.learning.subgoals import BandSubgoal, DoorwaySubgoal
     from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, TilingSpec
     from acquire_pymunk.learning.values import ActionValues
     from acquire_pymunk.saving import checks as C
@@ -335,4 +338,6 @@ def saved_classes() -> dict[str, Saved]:
             ),
         ),
     ]
-    return {f"{s.cls.__module__}:{s.cls.__qualname__}": s for s in saved}
+    out = {s.cls.__qualname__: s for s in saved}
+    assert len(out) == len(saved), "a class name is in the closed set twice"
+    return out

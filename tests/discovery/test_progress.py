@@ -12,7 +12,7 @@ from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
 from acquire_pymunk.discovery.progress import Progress, progress_of, room_cover
 from acquire_pymunk.learning.kernels import records as R
-from acquire_pymunk.learning.options import BandSubgoal
+from acquire_pymunk.learning.subgoals import BandSubgoal
 from acquire_pymunk.scenario import n_room_scenario
 from acquire_pymunk.task import SensorBlock, observation_layout
 

@@ -34,7 +34,7 @@ from acquire_pymunk.experiments import (
 )
 from acquire_pymunk.experiments.runner import make_agent
 from acquire_pymunk.learning import PAPER_LEARNING
-from acquire_pymunk.learning.agents import PrimitiveQAgent
+from acquire_pymunk.learning.baselines import PrimitiveQAgent
 
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -81,7 +81,7 @@ def test_an_enter_the_room_doorway_macro_starts_only_in_the_other_rooms():
 
 
 def test_shared_side_macros_reach_that_sides_doorway_of_any_room_and_start_where_it_has_one():
-    from acquire_pymunk.learning.options import BandSubgoal
+    from acquire_pymunk.learning.subgoals import BandSubgoal
     from acquire_pymunk.scenario import SensorSpec, n_room_scenario
 
     s = n_room_scenario(9, layout="grid").replace(sensors=SensorSpec(door_sides=True))
@@ -115,7 +115,7 @@ def test_shared_side_macros_reach_that_sides_doorway_of_any_room_and_start_where
 
 
 def test_a_sensed_band_starts_only_below_its_sensors_nothing_there_reading():
-    from acquire_pymunk.learning.options import BandSubgoal
+    from acquire_pymunk.learning.subgoals import BandSubgoal
 
     g = BandSubgoal("b", 0, -math.inf, 1.0, initiation="sensed", sensed=10.0)
     assert g.available(np.array([5.0])) and not g.reached(np.array([5.0]))
@@ -126,7 +126,7 @@ def test_a_sensed_band_starts_only_below_its_sensors_nothing_there_reading():
 
 
 def test_a_band_with_start_rooms_starts_only_in_them():
-    from acquire_pymunk.learning.options import BandSubgoal
+    from acquire_pymunk.learning.subgoals import BandSubgoal
 
     # entry 0 is the room: the whole of room 2, to start from rooms 1 and 3 only
     g = BandSubgoal("into-2", 0, -math.inf, math.inf, room_index=0, room=2, initiation="rooms",

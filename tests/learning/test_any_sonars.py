@@ -10,7 +10,7 @@ import pytest
 
 from acquire_pymunk import load_scenario
 from acquire_pymunk.experiments import AGENT_KINDS, ExperimentConfig, LocalExecutor, run_experiment
-from acquire_pymunk.learning.tiles import SonarRoles, macro_features, paper_features
+from acquire_pymunk.learning.features import SonarRoles, macro_features, paper_features
 from acquire_pymunk.scenario import bundled_scenario_dir
 
 WORLDS = {

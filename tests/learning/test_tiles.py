@@ -200,7 +200,8 @@ def test_bad_specs_name_the_field(make, field):
 
 def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
     from acquire_pymunk import LearningConfig
-    from acquire_pymunk.learning.tiles import TileCoder, macro_features
+    from acquire_pymunk.learning.features import macro_features
+    from acquire_pymunk.learning.tiles import TileCoder
     from acquire_pymunk.scenario import SensorSpec
 
     two = load_scenario("two_rooms")
@@ -226,7 +227,8 @@ def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
 
 
 def test_shared_macro_features_are_the_joint_tiling_without_the_room():
-    from acquire_pymunk.learning.tiles import TileCoder, macro_features
+    from acquire_pymunk.learning.features import macro_features
+    from acquire_pymunk.learning.tiles import TileCoder
 
     four = load_scenario("four_rooms")
     joint = macro_features(four.sensors, 4, kind="joint").tilings[0]
@@ -246,7 +248,8 @@ def test_shared_macro_features_are_the_joint_tiling_without_the_room():
 
 
 def test_side_macro_features_are_the_joint_tiling_of_each_sides_doorway():
-    from acquire_pymunk.learning.tiles import TileCoder, macro_features
+    from acquire_pymunk.learning.features import macro_features
+    from acquire_pymunk.learning.tiles import TileCoder
     from acquire_pymunk.scenario import SensorSpec, n_room_scenario
 
     plain = n_room_scenario(9, layout="grid")
@@ -271,7 +274,7 @@ def test_side_macro_features_are_the_joint_tiling_of_each_sides_doorway():
 
 
 def test_shared_side_macro_features_are_the_side_tilings_without_the_room():
-    from acquire_pymunk.learning.tiles import macro_features
+    from acquire_pymunk.learning.features import macro_features
     from acquire_pymunk.scenario import SensorSpec, n_room_scenario
 
     plain = n_room_scenario(9, layout="grid")
@@ -287,19 +290,19 @@ def test_shared_side_macro_features_are_the_side_tilings_without_the_room():
 
 
 def plain_joint_by_entry(scenario):
-    from acquire_pymunk.learning.tiles import macro_features
+    from acquire_pymunk.learning.features import macro_features
 
     return any(macro_features(scenario.sensors, 9, kind=k).by_entry for k in ("joint", "split"))
 
 
 def test_compass_codings_tile_where_the_robot_is_and_which_way_it_faces():
-    from acquire_pymunk.learning.tiles import (
-        TileCoder,
+    from acquire_pymunk.learning.features import (
         compass_tiling,
         macro_features,
         main_features,
         paper_features,
     )
+    from acquire_pymunk.learning.tiles import TileCoder
     from acquire_pymunk.scenario import SensorSpec
 
     plain = load_scenario("gaps")
@@ -326,12 +329,8 @@ def test_compass_codings_tile_where_the_robot_is_and_which_way_it_faces():
 
 
 def test_the_memory_tiling_has_a_tile_for_each_way_into_each_room():
-    from acquire_pymunk.learning.tiles import (
-        TileCoder,
-        main_features,
-        memory_tiling,
-        paper_features,
-    )
+    from acquire_pymunk.learning.features import main_features, memory_tiling, paper_features
+    from acquire_pymunk.learning.tiles import TileCoder
     from acquire_pymunk.scenario import SensorSpec
 
     plain = load_scenario("three_rooms")
