@@ -160,14 +160,24 @@ def _without(*names: str, flat: bool = False) -> Callable[[Any], dict]:
 
 @functools.cache
 def saved_classes() -> dict[str, Saved]:
-    """Every class an agent file may hold, by its name in the file (``module:qualname``)."""
+    """Every class an agent file may hold, by its name in the file (its own, e.g. ``MacroBank``)."""
+    saved = [*_agents(), *_configs(), *_parts(), *_records()]
+    out = {s.cls.__qualname__: s for s in saved}
+    assert len(out) == len(saved), "a class name is in the closed set twice"
+    return out
+
+
+NAMES = Seq("tuple", NAME, 4096)
+"""An observation's entry names."""
+
+
+def _agents() -> list[Saved]:
+    """The agent classes: the learners (their state records and binding) and the forager."""
     from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
     from acquire_pymunk.discovery.config import DiscoveryConfig
-    from acquire_pymunk.discovery.filters import AutoFilterConfig
     from acquire_pymunk.discovery.kmeans import AdaptiveKMeans
     from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
     from acquire_pymunk.discovery.progress import Progress
-    from acquire_pymunk.discovery.subgoals import ClusterSubgoal
     from acquire_pymunk.learning.agents import MacroQAgent
     from acquire_pymunk.learning.baselines import DoorwayMacroAgent, PrimitiveQAgent
     from acquire_pymunk.learning.config import LearningConfig
@@ -175,15 +185,13 @@ def saved_classes() -> dict[str, Saved]:
     from acquire_pymunk.learning.options import MacroBank, MacroRecord
     from acquire_pymunk.learning.rng import RandomStream
     from acquire_pymunk.learning.scripted import ScriptedForager
-    from acquire_pymunk.learning.subgoals import BandSubgoal, DoorwaySubgoal
-    from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, TilingSpec
+    from acquire_pymunk.learning.tiles import TileCoder
     from acquire_pymunk.learning.values import ActionValues
     from acquire_pymunk.saving import checks as C
 
-    names = Seq("tuple", NAME, 4096)
     record = Obj((MacroRecord,))
     learner = {
-        "config": Obj((LearningConfig,)), "names": names, "n_primitives": Int(1, 256),
+        "config": Obj((LearningConfig,)), "names": NAMES, "n_primitives": Int(1, 256),
         "coder": Obj((TileCoder,)), "macro_coder": Obj((TileCoder,)), "q": Obj((ActionValues,)),
         "bank": Obj((MacroBank,)), "_settings": Obj((R.Settings,)), "_started": BOOL,
         "_state": Obj((R.State,)), "_forced": Seq("deque", COUNT), "_flat": BOOL,
@@ -201,143 +209,89 @@ def saved_classes() -> dict[str, Saved]:
     agent_dump = _without("_no_acquire", flat=True)
     acquire_dump = _without("_no_acquire", "filter", "_cidx", "_cweight", "_band", "_room_pos",
                             flat=True)  # fmt: skip
-    subgoal = Obj((DoorwaySubgoal, BandSubgoal, ClusterSubgoal))
-    saved = [
-        *(
-            Saved(c, learner, dump=agent_dump, restore=C.learner)
-            for c in (MacroQAgent, PrimitiveQAgent, DoorwayMacroAgent)
-        ),
+    return [
+        *(Saved(c, learner, dump=agent_dump, restore=C.learner)
+          for c in (MacroQAgent, PrimitiveQAgent, DoorwayMacroAgent)),
         Saved(AcquireMacrosAgent, acquire, dump=acquire_dump, restore=C.acquire),
-        _dataclass(
-            ScriptedForager,
-            {"memory": Arr(I8, 1), "_started": BOOL},
-            bounds=Arr(F8, 2),
-            tour=Arr(I8, 2),
-            names=names,
-            ahead_sonar=Opt(NAME),
-            macros=Seq("list", record, 0),
-            restore=C.scripted,
-        ),
-        _dataclass(LearningConfig),
-        _dataclass(DiscoveryConfig),
-        _dataclass(AutoFilterConfig),
-        _dataclass(
-            TilingSpec,
-            variables=Seq("tuple", NAME, 64),
-            resolutions=Seq("tuple", COUNT, 64),
-            name=NAME,
-            memory=Int(1, 2**40),
-        ),
-        _dataclass(
-            FeatureSpec,
-            tilings=Seq("tuple", Obj((TilingSpec,)), 64),
-            ranges=Map(NAME, Seq("tuple", FLOAT, 2)),
-            discrete=Map(NAME, Int(1, 2**20)),
-        ),
-        Saved(
-            TileCoder,
-            {"names": names, "spec": Obj((FeatureSpec,))},
-            "init",
-            dump=lambda v: {"names": v.names, "spec": v.spec},
-        ),
+        _dataclass(ScriptedForager, {"memory": Arr(I8, 1), "_started": BOOL}, bounds=Arr(F8, 2),
+                   tour=Arr(I8, 2), names=NAMES, ahead_sonar=Opt(NAME),
+                   macros=Seq("list", record, 0), restore=C.scripted),
+    ]  # fmt: skip
+
+
+def _configs() -> list[Saved]:
+    """The configurations and specs, each rebuilt by its constructor (which checks it)."""
+    from acquire_pymunk.discovery.config import DiscoveryConfig
+    from acquire_pymunk.discovery.filters import AutoFilterConfig
+    from acquire_pymunk.discovery.progress import Progress
+    from acquire_pymunk.discovery.subgoals import ClusterSubgoal
+    from acquire_pymunk.learning.config import LearningConfig
+    from acquire_pymunk.learning.kernels import records as R
+    from acquire_pymunk.learning.subgoals import BandSubgoal, DoorwaySubgoal
+    from acquire_pymunk.learning.tiles import FeatureSpec, TileCoder, TilingSpec
+
+    return [
+        _dataclass(LearningConfig), _dataclass(DiscoveryConfig), _dataclass(AutoFilterConfig),
+        _dataclass(TilingSpec, variables=Seq("tuple", NAME, 64),
+                   resolutions=Seq("tuple", COUNT, 64), name=NAME, memory=Int(1, 2**40)),
+        _dataclass(FeatureSpec, tilings=Seq("tuple", Obj((TilingSpec,)), 64),
+                   ranges=Map(NAME, Seq("tuple", FLOAT, 2)), discrete=Map(NAME, Int(1, 2**20))),
+        Saved(TileCoder, {"names": NAMES, "spec": Obj((FeatureSpec,))}, "init",
+              dump=lambda v: {"names": v.names, "spec": v.spec}),
         _dataclass(DoorwaySubgoal, name=NAME),
         _dataclass(BandSubgoal, name=NAME, start_rooms=Seq("tuple", Int(0, R.MAX_ROOMS_SET))),
         _dataclass(ClusterSubgoal, name=NAME, current=Seq("list", ANY_INT, 1)),
         _dataclass(Progress),
-        Saved(
-            ActionValues,
-            {
-                "n_active": Int(1, 4096),
-                "initial_value": FLOAT,
-                "_w": Arr(F8, 2),
-                "touched": Arr(U8, 1),
-                "column_init": Arr(F8, 1),
-                "_n": COUNT,
-            },
-            restore=C.values,
-        ),
-        Saved(
-            MacroBank,
-            {
-                "size": COUNT,
-                "n_primitives": Int(1, 256),
-                "n_active": Int(1, 4096),
-                "_w": Arr(F8, 3),
-                "_used": COUNT,
-                "subgoals": Seq("list", subgoal, 10_000),
-                "records": Seq("list", record, 10_000),
-                "stats": Obj((R.MacroStats,)),
-            },
-            dump=_without("by_entry", "subgoal_codes"),
-            restore=C.bank,
-        ),
-        Saved(
-            MacroRecord,
-            {
-                "name": NAME,
-                "created_at": COUNT,
-                "extra": Map(Str(64), PLAIN),
-                "_bank": Opt(Obj((MacroBank,))),
-                "_slot": Int(-1),
-                "_own": Seq("list", PLAIN, 3),
-            },
-            restore=C.record,
-        ),
-        Saved(
-            RandomStream,
-            {"raw": Arr(U64, 1), "state": Arr(I8, 1), "_bitgen": BitGen()},
-            restore=C.stream,
-        ),
-        Saved(
-            AdaptiveKMeans,
-            {
-                "dim": Int(1, 4096),
-                "threshold": FLOAT,
-                "grid_dims": Arr(I8, 1),
-                "_centres": Arr(F8, 2),
-                "_counts": Arr(I8, 1),
-                "n": COUNT,
-                "version": COUNT,
-            },
-            dump=_without("inv_cell", "_head", "_links", "_q"),
-            restore=C.kmeans,
-        ),
+    ]  # fmt: skip
+
+
+def _parts() -> list[Saved]:
+    """The learners' parts: values, macros, random stream, clusters, peaks, trajectories."""
+    from acquire_pymunk.discovery.kmeans import AdaptiveKMeans
+    from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
+    from acquire_pymunk.discovery.subgoals import ClusterSubgoal
+    from acquire_pymunk.learning.kernels import records as R
+    from acquire_pymunk.learning.options import MacroBank, MacroRecord
+    from acquire_pymunk.learning.rng import RandomStream
+    from acquire_pymunk.learning.subgoals import BandSubgoal, DoorwaySubgoal
+    from acquire_pymunk.learning.values import ActionValues
+    from acquire_pymunk.saving import checks as C
+
+    subgoal = Obj((DoorwaySubgoal, BandSubgoal, ClusterSubgoal))
+    record = Obj((MacroRecord,))
+    return [
+        Saved(ActionValues, {"n_active": Int(1, 4096), "initial_value": FLOAT, "_w": Arr(F8, 2),
+                             "touched": Arr(U8, 1), "column_init": Arr(F8, 1), "_n": COUNT},
+              restore=C.values),
+        Saved(MacroBank, {"size": COUNT, "n_primitives": Int(1, 256), "n_active": Int(1, 4096),
+                          "_w": Arr(F8, 3), "_used": COUNT,
+                          "subgoals": Seq("list", subgoal, 10_000),
+                          "records": Seq("list", record, 10_000), "stats": Obj((R.MacroStats,))},
+              dump=_without("by_entry", "subgoal_codes"), restore=C.bank),
+        Saved(MacroRecord, {"name": NAME, "created_at": COUNT, "extra": Map(Str(64), PLAIN),
+                            "_bank": Opt(Obj((MacroBank,))), "_slot": Int(-1),
+                            "_own": Seq("list", PLAIN, 3)}, restore=C.record),
+        Saved(RandomStream, {"raw": Arr(U64, 1), "state": Arr(I8, 1), "_bitgen": BitGen()},
+              restore=C.stream),
+        Saved(AdaptiveKMeans, {"dim": Int(1, 4096), "threshold": FLOAT, "grid_dims": Arr(I8, 1),
+                               "_centres": Arr(F8, 2), "_counts": Arr(I8, 1), "n": COUNT,
+                               "version": COUNT},
+              dump=_without("inv_cell", "_head", "_links", "_q"), restore=C.kmeans),
         Saved(PeakDetector, {"threshold": FLOAT, "history": Arr(F8, 1)}, restore=C.peaks),
-        Saved(
-            TrajectoryBuffer,
-            {
-                "k": Int(1, 100_000),
-                "finished": Seq("deque", Arr(I8, 1)),
-                "buffer": Arr(I8, 1),
-                "length": Arr(I8, 1),
-            },
-            restore=C.trajectories,
-        ),
-        _record(R.Settings, (Arr(I8, 1), Arr(F8, 1))),
-        _record(R.State, (Arr(I8, 1), Arr(F8, 1))),
-        _record(R.MacroStats, (Arr(I8, 2), Arr(F8, 2))),
-        _record(
-            R.Workspace,
-            (
-                Arr(I8, 1),
-                Arr(I8, 1),
-                Arr(I8, 1),
-                Arr(I8, 1),
-                Arr(I8, 1),
-                Arr(F8, 1),
-                Arr(F8, 2),
-                Arr(B1, 2),
-                Arr(I8, 1),
-                Arr(I8, 1),
-                Arr(F8, 1),
-                Arr(I8, 3),
-                Arr(F8, 2),
-                Arr(I8, 2),
-                Arr(B1, 2),
-                Arr(F8, 2),
-            ),
-        ),
-    ]
-    out = {s.cls.__qualname__: s for s in saved}
-    assert len(out) == len(saved), "a class name is in the closed set twice"
-    return out
+        Saved(TrajectoryBuffer, {"k": Int(1, 100_000), "finished": Seq("deque", Arr(I8, 1)),
+                                 "buffer": Arr(I8, 1), "length": Arr(I8, 1)},
+              restore=C.trajectories),
+    ]  # fmt: skip
+
+
+def _records() -> list[Saved]:
+    """The compiled step's records (NamedTuples of arrays)."""
+    from acquire_pymunk.learning.kernels import records as R
+
+    i, f, b = Arr(I8, 1), Arr(F8, 1), Arr(B1, 2)
+    work = (i, i, i, i, i, f, Arr(F8, 2), b, i, i, f, Arr(I8, 3), Arr(F8, 2), Arr(I8, 2), b,
+            Arr(F8, 2))  # fmt: skip
+    return [
+        _record(R.Settings, (i, f)), _record(R.State, (i, f)),
+        _record(R.MacroStats, (Arr(I8, 2), Arr(F8, 2))), _record(R.Workspace, work),
+    ]  # fmt: skip
