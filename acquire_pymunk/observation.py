@@ -58,8 +58,8 @@ class SensorBlock:
     """True upper bound of each entry."""
     turns: tuple[bool, ...] = ()
     """Per entry, whether it turns with the robot: at a given place its value depends on the
-    heading (an egocentric bearing, a sonar). Empty: no entry does. Discovery may build subgoals
-    only of entries that do not (``DiscoveryConfig.progress_entries``)."""
+    heading (an egocentric bearing, a sonar). Empty: no entry does. Discovery builds ``progress``
+    subgoals only of entries that do not (``progress.progress_entries``)."""
 
     def __post_init__(self) -> None:
         if self.turns and len(self.turns) != len(self.names):

@@ -313,14 +313,12 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         raw = km.centres / self._cweight
         found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
-            converge=d.progress_spread == "converge", meet=d.progress_band == "meet",
+            meet=d.progress_band == "meet",
             room_entry=d.progress_room != "never", onward=d.progress_room == "onward",
         )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None
-        best = choose_progress(
-            found, g, raw, km.counts, self._room_pos, r, d.progress_choice, sensed
-        )
+        best = choose_progress(found, g, raw, km.counts, self._room_pos, r, sensed)
         if best is not None:
             self._progress[g] = best
         return best

@@ -21,7 +21,6 @@ __all__ = [
     "PAPER_DISCOVERY",
     "CandidateOrder",
     "DiscoveryConfig",
-    "ProgressEntries",
     "ProgressRoom",
     "ProgressToward",
     "SubgoalKind",
@@ -43,16 +42,10 @@ CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 SubgoalSource = Literal["discovered", "random"]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
-ProgressEntries = Literal["heading_free", "any"]
-"""The entries a ``progress`` subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
-ProgressChoice = Literal["consistent", "specific"]
-"""Which entry a ``progress`` subgoal is built on (``DiscoveryConfig.progress_choice``)."""
 Clustering = Literal["paper", "sides", "compass"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
-ProgressSpread = Literal["any", "converge"]
-"""Which entries of agreeing direction a ``progress`` band may be on (``progress_spread``)."""
 ProgressBand = Literal["cluster", "meet"]
 """Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
@@ -116,16 +109,6 @@ class DiscoveryConfig:
     paper's), or, a control, ``random``: each proposal's cluster is replaced by one drawn
     uniformly from the clusters visited so far (from a stream of its own), so that macros come
     as many, of the same kind and at the same steps as discovered ones."""
-    progress_entries: ProgressEntries = "heading_free"
-    """The entries a ``progress`` subgoal may be built on: those that do not turn with the robot
-    (``SensorBlock.turns``: a place, not a heading, so that the band is a place to go to), or
-    ``any`` entry of the clustering vector."""
-    progress_choice: ProgressChoice = "consistent"
-    """Among the entries the trajectories progress along, the one a ``progress`` band is built
-    on: the most consistent (``consistent``), or the most specific bottleneck (``specific``: of
-    the bands that pass the bottleneck rule, the one that holds in the smallest share of the
-    room's visits; a band of the nearest door's distance holds near every doorway of the room,
-    a band of one side's door distance near one)."""
     clustering: Clustering = "paper"
     """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
     and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
@@ -137,12 +120,6 @@ class DiscoveryConfig:
     """What a ``progress`` direction points to: the places a trajectory visits just after the
     cluster (``next``), or the last place in the cluster's room before the trajectory leaves it
     (``exit``; a trajectory that ends in the room says nothing)."""
-    progress_spread: ProgressSpread = "any"
-    """Of the entries the trajectories progress along, those a ``progress`` band may be built
-    on: any (``any``), or only those on which the trajectories meet (``converge``: their values
-    after the cluster spread less across trajectories than before it; the distance to the
-    doorway they leave by falls to one value, the distance from the one they came in by rises
-    to wherever each leaves)."""
     progress_band: ProgressBand = "cluster"
     """Where a ``progress`` band's edge is: at the cluster's value of its entry (``cluster``: "as
     far along as here, or farther"), or at the median value of the places the trajectories move
@@ -175,13 +152,10 @@ class DiscoveryConfig:
             raise ConfigError("subgoal", self.subgoal, f"must be one of {subgoal_kinds()}")
         check_choice("candidate_order", self.candidate_order, CandidateOrder)
         check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
-        check_choice("progress_entries", self.progress_entries, ProgressEntries)
         check_choice("progress_toward", self.progress_toward, ProgressToward)
         check_choice("clustering", self.clustering, Clustering)
-        check_choice("progress_choice", self.progress_choice, ProgressChoice)
         check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
         check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
-        check_choice("progress_spread", self.progress_spread, ProgressSpread)
         check_choice("progress_band", self.progress_band, ProgressBand)
         check_choice("progress_room", self.progress_room, ProgressRoom)
         check_choice("progress_room_start", self.progress_room_start, RoomStart)

@@ -125,7 +125,6 @@ def progress_candidates(
     toward: str = "next",
     window: int = 3,
     min_agreement: float = 0.8,
-    converge: bool = False,
     meet: bool = False,
     room_entry: bool = False,
     onward: bool = False,
@@ -140,10 +139,6 @@ def progress_candidates(
         room_position: where the room is in the clustering vector.
         eligible: the entries a subgoal may be built on.
         window: places before and after ``g`` compared.
-        converge: keep only the entries on which the trajectories meet: their values after
-            ``g`` spread less (standard deviation across trajectories) than before it. On the
-            way to a doorway its distance falls to one value whatever the start; away from a
-            doorway it rises to wherever each trajectory leaves (``progress_spread``).
         meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
         room_entry: the room is a candidate too (:func:`room_entry_of`), scored as a step of
             its whole range (ties: before the other entries).
@@ -152,7 +147,7 @@ def progress_candidates(
     if onward and dead_end(g, trajectories, raw_centres, room_position, min_agreement):
         return []
     found = _entry_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
-                              toward, window, min_agreement, converge, meet)  # fmt: skip
+                              toward, window, min_agreement, meet)  # fmt: skip
     if not room_entry:
         return found
     entered = room_entry_of(g, trajectories, raw_centres, room_position, min_agreement)
@@ -250,7 +245,6 @@ def _entry_candidates(
     toward: str,
     window: int,
     min_agreement: float,
-    converge: bool,
     meet: bool,
 ) -> list[Progress]:
     """:func:`progress_candidates` of the entries within ``g``'s room."""
@@ -284,8 +278,6 @@ def _entry_candidates(
     median = np.median(steps, axis=0)
     score = agreement * np.abs(median)
     score[~eligible | (agreement < min_agreement)] = -1.0
-    if converge:
-        score[np.std(afters, axis=0) >= np.std(befores, axis=0)] = -1.0
     score[room_position] = -1.0
     order = np.argsort(-score, kind="stable")
     at = np.median(afters, axis=0) if meet else None
@@ -337,30 +329,26 @@ def choose_progress(
     counts: np.ndarray,
     room_position: int,
     tolerance: float,
-    choice: str = "consistent",
     sensed: np.ndarray | None = None,
 ) -> Progress | None:
-    """The band a ``progress`` subgoal is built on, of ``candidates`` (most consistent first):
-    a bottleneck, the rarer side of its cluster among its room's visits and at most
-    ``MAX_COVER`` of them (:func:`room_cover`), else none. ``consistent`` looks only at the
-    first candidate; ``specific`` keeps the bottleneck of smallest cover (ties: the more
-    consistent), the one place the trajectories share that the robot is least often in.
-    ``sensed`` (per clustering entry), for bands of every room: see :func:`room_cover`."""
-    best, best_cover = None, math.inf
-    for p in candidates[:1] if choice == "consistent" else candidates:
-        at = None if sensed is None else float(sensed[p.position])
-        cover = room_cover(p, g, raw_centres, counts, room_position, tolerance, at)
-        other = room_cover(p.reversed(), g, raw_centres, counts, room_position, tolerance, at)
-        if cover <= min(MAX_COVER, other) and cover < best_cover:
-            best, best_cover = p, cover
-    return best
+    """The band a ``progress`` subgoal is built on: the most consistent of ``candidates`` (the
+    first), if it is a bottleneck, the rarer side of its cluster among its room's visits and at
+    most ``MAX_COVER`` of them (:func:`room_cover`), else none. ``sensed`` (per clustering
+    entry), for bands of every room: see :func:`room_cover`."""
+    if not candidates:
+        return None
+    p = candidates[0]
+    at = None if sensed is None else float(sensed[p.position])
+    cover = room_cover(p, g, raw_centres, counts, room_position, tolerance, at)
+    other = room_cover(p.reversed(), g, raw_centres, counts, room_position, tolerance, at)
+    return p if cover <= min(MAX_COVER, other) else None
 
 
 def progress_entries(
     scenario: Scenario, names: tuple[str, ...], cidx: np.ndarray, d: DiscoveryConfig
 ) -> tuple[np.ndarray, np.ndarray]:
     """The clustering entries' ranges (their declared bounds) and which of them a ``progress``
-    subgoal may be built on (``DiscoveryConfig.progress_entries``)."""
+    subgoal may be built on: those that do not turn with the robot (``SensorBlock.turns``)."""
     if d.subgoal != "progress":
         return np.ones(len(cidx)), np.zeros(len(cidx), dtype=bool)
     layout = observation_layout(scenario)
@@ -368,5 +356,5 @@ def progress_entries(
         raise ConfigError("subgoal", d.subgoal, f"needs the scenario's observation {layout.names}")
     low, high = layout.bounds
     turns = layout.turns[cidx]
-    eligible = ~turns if d.progress_entries == "heading_free" else np.ones_like(turns)
+    eligible = ~turns
     return np.where(high > low, high - low, 1.0)[cidx], eligible

@@ -73,15 +73,13 @@ def _check_sources(config: ExperimentConfig, files: dict[str, Path], scenario: S
     from acquire_pymunk.transfer import carry_macros
 
     env = ForagingEnv(scenario, backend="analytic")
-    sources = {path: load_agent(path) for path in sorted(set(files.values()))}
-    tried = set()
-    for kind in config.agents:
-        for k in range(config.runs):
-            path = files[run_name(kind.name, k)]
-            if (kind.name, path) not in tried:
-                tried.add((kind.name, path))
-                try:
-                    carry_macros(sources[path], kind.build(env))
-                except ConfigError as err:
-                    raise ConfigError("--init-from", str(path), f"cannot start {kind.name!r}: "
-                                      f"{err}") from None  # fmt: skip
+    for path in sorted(set(files.values())):  # one source in memory at a time
+        source = load_agent(path)
+        for kind in config.agents:
+            if path not in {files[run_name(kind.name, k)] for k in range(config.runs)}:
+                continue
+            try:
+                carry_macros(source, kind.build(env))
+            except ConfigError as err:
+                raise ConfigError("--init-from", str(path), f"cannot start {kind.name!r}: "
+                                  f"{err}") from None  # fmt: skip

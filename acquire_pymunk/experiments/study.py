@@ -361,8 +361,45 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
         w.writerows(astuple(r) for r in rows)
         write_text_atomic(out / "tables" / f"{t.name}.csv", buf.getvalue())
         doc += [f"## {t.name}", "", *tables[t.name], ""]
+    if study.tunes:
+        tables["tuning"] = tuning_lines(study, out)
+        doc += ["## tuning", "", *tables["tuning"], ""]
     write_text_atomic(out / "tables.md", "\n".join(doc))
     return tables
+
+
+def tuning_lines(study: Study, out: Path) -> list[str]:
+    """A table of every tuning: the values it chose, and their pilot score against the worst
+    point's and the default's (the point whose values are the kind's own, if the grid has it)."""
+    from acquire_pymunk.experiments.tune import TRIALS_FILE
+
+    lines = ["| tuning | agent | world | chosen | pilot score (CI) | worst point | the kind's own |",
+             "|---|---|---|---|---|---|---|"]  # fmt: skip
+    for name, spec in study.tunes:
+        with (out / "tune" / name / TRIALS_FILE).open(encoding="utf-8") as f:
+            rows = list(csv.DictReader(f))
+        keys = spec.keys()
+        best = max(rows, key=lambda r: (float(r["score"]), -int(r["point"])))
+        worst = min(rows, key=lambda r: float(r["score"]))
+        own = [r for r in rows if all(_same_value(spec.kind, k, r[k]) for k in keys)]
+        chosen = ", ".join(f"{k} = {best[k]}" for k in keys)
+        score = f"{float(best['score']):,.0f} [{float(best['ci_low']):,.0f}, {float(best['ci_high']):,.0f}]"
+        mine = f"{float(own[0]['score']):,.0f}" if own else "–"
+        lines.append(f"| {name} | {spec.kind.name} | {Path(spec.scenario).stem} | {chosen} | "
+                     f"{score} | {float(worst['score']):,.0f} | {mine} |")  # fmt: skip
+    return lines
+
+
+def _same_value(kind: Any, key: str, text: str) -> bool:
+    """Whether ``kind``'s own value of ``key`` is ``text`` (a point of its tuning's grid)."""
+    for part in (kind.learning, kind.discovery):
+        if part is not None and hasattr(part, key):
+            value = getattr(part, key)
+            try:
+                return type(value)(text) == value if value is not None else text == "none"
+            except (TypeError, ValueError):
+                return False
+    return False
 
 
 def update_page(page: str | Path, tables: dict[str, list[str]]) -> list[str]:

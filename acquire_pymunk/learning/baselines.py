@@ -45,7 +45,7 @@ class DoorwayMacroAgent(MacroQAgent):
     ) -> None:
         config = config or LearningConfig()
         subgoals = doorway_subgoals(
-            scenario, tuple(names), config.doorway_radius, config.doorway_initiation,
+            scenario, tuple(names), config.doorway_radius, "room",
             config.doorway_macros,
         )  # fmt: skip
         super().__init__(

@@ -13,7 +13,7 @@ from typing import Any
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
 from acquire_pymunk.learning.features import MacroFeatures, MainFeatures
 from acquire_pymunk.learning.kernels.records import Exploration, MacroValues
-from acquire_pymunk.learning.subgoals import DoorwayInitiation, DoorwayMacros
+from acquire_pymunk.learning.subgoals import DoorwayMacros
 
 __all__ = ["MAX_MACRO_REPLAY", "MAX_MACRO_TIMEOUT", "PAPER_LEARNING", "LearningConfig"]
 
@@ -59,8 +59,6 @@ class LearningConfig:
     macro_gamma: float = 0.99
     """Discount per step of the macros' own values, in their pseudo-reward task (the paper has
     one discount for both; 0.95 made the doorway macros' policies worse)."""
-    macro_off_policy: bool = True
-    """Every macro learns from every primitive transition (else only the running one)."""
     doorway_radius: float = 1.5
     """Feet from a doorway's centre that count as "at the doorway" for the hand-coded macros
     (half the paper's 3 ft opening)."""
@@ -68,9 +66,6 @@ class LearningConfig:
     """The hand-coded doorway macros: one per room, to its nearest doorway (``room``, the earlier
     macro work's), or one per doorway of each room, by its side (``sides``; a robot with side
     sensors, ``SensorSpec.door_sides``)."""
-    doorway_initiation: DoorwayInitiation = "room"
-    """Where a hand-coded doorway macro of room r may start: inside r (the earlier macro work's
-    "go to the doorway"), or outside r (``outside``: "enter room r", ending at its doorway)."""
     interruption: bool = False
     """End a running macro early where another choice's main value beats its own by more than
     ``interruption_margin`` (Sutton, Singh, Precup & Ravindran 1998); its SMDP update (if any)
@@ -117,9 +112,7 @@ class LearningConfig:
         check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)
         check_integer("macro_replay", self.macro_replay, 0, MAX_MACRO_REPLAY)
         check_integer("macro_replay_memory", self.macro_replay_memory, 1, MAX_REPLAY_MEMORY)
-        for name in ("macro_off_policy", "interruption"):
-            check_flag(name, getattr(self, name))
-        check_choice("doorway_initiation", self.doorway_initiation, DoorwayInitiation)
+        check_flag("interruption", self.interruption)
         check_choice("doorway_macros", self.doorway_macros, DoorwayMacros)
         check_choice("macro_values", self.macro_values, MacroValues)
         check_choice("main_features", self.main_features, MainFeatures)
@@ -133,7 +126,6 @@ PAPER_LEARNING: dict[str, Any] = {
     "interruption_margin": 0.0,
     "macro_timeout": 100,
     "macro_gamma": 0.99,
-    "doorway_initiation": "room",
     "macro_features": "split",
     "macro_replay": 0,
 }

@@ -94,8 +94,8 @@ def test_an_agent_builds_its_progress_band_from_its_own_trajectories(tmp_path):
         assert not env.observation_names[sg.value_index].startswith("sonar")
     ap.save_agent(agent, tmp_path / "a.npz")
     assert ap.load_agent(tmp_path / "a.npz")._progress == agent._progress
-    with pytest.raises(ConfigError, match="progress_entries"):
-        DiscoveryConfig(subgoal="progress", progress_entries="most")
+    with pytest.raises(TypeError, match="progress_entries"):  # measured no gain: it left
+        DiscoveryConfig(subgoal="progress", progress_entries="any")
 
 
 def test_a_band_most_of_the_room_already_satisfies_is_no_bottleneck():
@@ -117,7 +117,7 @@ def test_a_band_most_of_the_room_already_satisfies_is_no_bottleneck():
     assert room_cover(up, 2, other, counts, ROOM, 0.5, sensed=9.0) == pytest.approx(60 / 150)
 
 
-def test_converge_keeps_the_entries_on_which_the_trajectories_meet():
+def test_a_meet_band_puts_its_edge_where_the_trajectories_go():
     # trajectory k comes in by the east doorway (entry 1, its distance, is 1 + k/10 before
     # cluster 0) and leaves by the west one (entry 0: from 6 + k before to 0.5 after) or the
     # north one: entry 0 falls to one value in all of them, entry 1 rises to many
@@ -132,12 +132,10 @@ def test_converge_keeps_the_entries_on_which_the_trajectories_meet():
     every = np.array([True, True, False, True])
     both = progress_candidates(0, paths(n), c, RANGES, ROOM, every)
     assert sorted((p.position, p.direction) for p in both) == [(0, -1), (1, 1)]
-    met = progress_candidates(0, paths(n), c, RANGES, ROOM, every, converge=True)
-    assert [(p.position, p.direction) for p in met] == [(0, -1)]
-    with pytest.raises(ConfigError, match="progress_spread"):
-        DiscoveryConfig(progress_spread="narrow")
+    met = [p for p in both if p.position == 0]
     # "meet": the band's edge where the trajectories go, not at the cluster (4.0)
-    (at,) = progress_candidates(0, paths(n), c, RANGES, ROOM, every, converge=True, meet=True)
+    (at,) = [p for p in progress_candidates(0, paths(n), c, RANGES, ROOM, every, meet=True)
+             if p.position == 0]  # fmt: skip
     assert at.at == 0.5 and at.reversed().at == 0.5 and met[0].at is None
     counts = np.ones(len(c))
     # by hand: "entry 0 <= 0.5 + 0.25" holds for the six after-places (of 13), "<= 4.25" for 7
@@ -216,7 +214,7 @@ def test_side_clustering_adds_each_sides_door_distance_and_needs_the_sensors():
         assert entry in ("door_distance", *clustering_variables(names, "sides")[-4:])
 
 
-def test_the_most_specific_bottleneck_is_the_side_doorway_not_the_nearest():
+def test_only_the_most_consistent_entry_is_a_candidate_and_only_as_a_bottleneck():
     # a room with doorways west and east: entry 0 is the nearest doorway's distance, entry 1
     # the east doorway's. The trajectories pass cluster 1 and leave by the east doorway
     # (cluster 2); the robot is most often near the west doorway (cluster 3)
@@ -235,10 +233,8 @@ def test_the_most_specific_bottleneck_is_the_side_doorway_not_the_nearest():
     # the room), entry 1 for clusters 1 and 2 (15 of 95)
     assert room_cover(found[0], 1, c, counts, ROOM, 0.5) == pytest.approx(75 / 95)
     assert room_cover(found[1], 1, c, counts, ROOM, 0.5) == pytest.approx(15 / 95)
-    assert choose_progress(found, 1, c, counts, ROOM, 0.5, "consistent") is None  # no bottleneck
-    assert choose_progress(found, 1, c, counts, ROOM, 0.5, "specific") == found[1]
-    with pytest.raises(ConfigError, match="progress_choice"):
-        DiscoveryConfig(progress_choice="best")
+    assert choose_progress(found, 1, c, counts, ROOM, 0.5) is None  # the first: no bottleneck
+    assert choose_progress(found[1:], 1, c, counts, ROOM, 0.5) == found[1]
 
 
 @pytest.mark.parametrize(

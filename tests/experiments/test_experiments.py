@@ -83,12 +83,12 @@ def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
 
 
 def test_overrides_are_validated():
-    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "macro_off_policy=false",
+    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "interruption=true",
                                               "auto.prune_age=100"])  # fmt: skip
     acquire, primitive = cfg.agent("acquire"), cfg.agent("primitive")
     assert acquire.learning.alpha == primitive.learning.alpha == 0.1  # every agent that has it
     assert acquire.discovery.filter == "auto" and acquire.discovery.auto.prune_age == 100
-    assert primitive.learning.macro_off_policy is False and primitive.discovery is None
+    assert primitive.learning.interruption is True and primitive.discovery is None
     for bad, text in [
         (["alpah=0.1"], "unknown parameter"),
         (["alpha"], "KEY=VALUE"),

@@ -72,12 +72,8 @@ def test_an_enter_the_room_doorway_macro_starts_only_in_the_other_rooms():
     assert g.reached(at_door) and not g.available(at_door)
     assert not g.reached(far) and not g.available(far)  # its own room: not started there
     assert not g.reached(other_room) and g.available(other_room)
-    agent = ap.DoorwayMacroAgent(
-        env.scenario, env.observation_names, 13, LearningConfig(doorway_initiation="outside")
-    )
-    assert [sg.initiation for sg in agent.bank.subgoals] == ["outside", "outside"]
-    with pytest.raises(ConfigError, match="doorway_initiation"):
-        LearningConfig(doorway_initiation="anywhere")
+    with pytest.raises(TypeError, match="doorway_initiation"):  # measured no gain: it left
+        LearningConfig(doorway_initiation="outside")
 
 
 def test_shared_side_macros_reach_that_sides_doorway_of_any_room_and_start_where_it_has_one():
@@ -196,7 +192,7 @@ def test_run_agent_rejects_bad_step_counts():
         ({"macro_timeout": 0}, "macro_timeout"),
         ({"initial_value": float("nan")}, "initial_value"),
         ({"macro_initial_value": "high"}, "macro_initial_value"),
-        ({"macro_off_policy": "yes"}, "macro_off_policy"),
+        ({"interruption": "yes"}, "interruption"),
         ({"main_features": "no_door"}, "main_features"),
     ],
 )

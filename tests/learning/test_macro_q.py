@@ -139,14 +139,6 @@ def test_macros_learn_off_policy_from_primitive_steps():
     np.testing.assert_allclose(agent.bank.w[0, :, 0], [0, 0.25, 0, 0.25, 0])
 
 
-def test_on_policy_macros_learn_only_while_running():
-    agent = make_agent([ReachX(2)], macro_off_policy=False)
-    script(agent, [0, 0])
-    agent.start(s(1, 0))
-    agent.step(0.0, s(2, 0))
-    assert np.all(agent.bank.w == 0.0)
-
-
 def test_a_macro_is_not_available_where_its_subgoal_holds():
     agent = make_agent([ReachX(2)], epsilon=1.0)
     agent.seed(np.random.SeedSequence(1))

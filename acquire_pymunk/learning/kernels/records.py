@@ -105,7 +105,7 @@ class Settings(NamedTuple):
     """The configuration as the compiled step reads it (set once, at construction)."""
 
     ints: np.ndarray
-    """Rows ``C_*``: primitives, macro timeout, off-policy macros, interruption, how macro values
+    """Rows ``C_*``: primitives, macro timeout, 1 (off-policy macros), interruption, how macro values
     learn, transitions replayed per step, whether to count the macros' greedy wins, what ε's
     random choice draws from."""
     floats: np.ndarray
@@ -273,7 +273,8 @@ def build_settings(
     floats = np.zeros(N_CONFIG_FLOAT)
     ints[C_NP] = n_primitives
     ints[C_TIMEOUT] = config.macro_timeout
-    ints[C_OFF_POLICY] = config.macro_off_policy
+    ints[C_OFF_POLICY] = 1  # every macro learns from every transition (a kept slot: the
+    # on-policy alternative, never measured, left the package)
     ints[C_INTERRUPT] = config.interruption
     ints[C_MACRO_VALUES] = switch_code("macro_values", config.macro_values, MacroValues)
     ints[C_REPLAY] = config.macro_replay

@@ -41,7 +41,6 @@ from acquire_pymunk.learning.kernels.records import (
     C_INTERRUPT,
     C_MACRO_VALUES,
     C_NP,
-    C_OFF_POLICY,
     C_REPLAY,
     C_TIMEOUT,
     F_RETURN,
@@ -164,19 +163,16 @@ def _learn_primitive(values, phi, a, reward, gamma, step, best_next, ncol):
 
 @kernel(inline="always")
 def _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_coding, work,
-                      subgoals, n_m, running, learn):  # fmt: skip
-    """Step 4: every macro's own values (or only the running one's, on-policy) learn from
-    ``(s, a, s')``, then ``C_REPLAY`` stored transitions are replayed; ``qm2`` becomes the
+                      subgoals, n_m, learn):  # fmt: skip
+    """Step 4: every macro's own values learn from ``(s, a, s')`` (off-policy, the running one's
+    and every other's), then ``C_REPLAY`` stored transitions are replayed; ``qm2`` becomes the
     macros' own values in ``s'`` (all that is done without ``learn``)."""
     ki, kf = settings.ints, settings.floats
     code_observation(obs, macro_coding, work.phi2_m)
     bank_values(values.bank_w, work.phi2_m, subgoals.ints, n_m, work.qm2)
     if not learn:
         return
-    if ki[C_OFF_POLICY]:
-        first, last = 0, n_m
-    else:
-        first, last = (running, running + 1) if running >= 0 else (0, 0)
+    first, last = 0, n_m
     bank_learn(values.bank_w, work.phi_m, subgoals.ints, a, work.status[1], work.qm2,
                kf[G_MACRO_ALPHA], kf[G_MACRO_GAMMA], first, last)  # fmt: skip
     if ki[C_REPLAY] > 0:
@@ -260,7 +256,7 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
                             best_next)  # fmt: skip
     if n_m:
         _learn_macros_own(obs, a, current, settings, si, raw, rs, values, macro_coding, work,
-                          subgoals, n_m, running, learn)  # fmt: skip
+                          subgoals, n_m, learn)  # fmt: skip
         if running >= 0:
             _end_running(reward, settings, si, sf, values, work, stats, best_next, running,
                          learn)  # fmt: skip
