@@ -46,6 +46,16 @@ __all__ = [
 ]
 
 _KEYS = ("name", "extends", "agent", "description", "role", "colour", "learning", "discovery")
+RETIRED: dict[tuple[str, str], object] = {
+    ("learning", "macro_off_policy"): True,
+    ("learning", "doorway_initiation"): "room",
+    ("discovery", "progress_entries"): "heading_free",
+    ("discovery", "progress_choice"): "consistent",
+    ("discovery", "progress_spread"): "any",
+}
+"""Keys that left the package (measured no gain), each with the value that is now its only
+behaviour: a folder's config or an agent file written before reads as it did where it holds that
+value, and is refused, naming the key, where it holds another."""
 _TOP = ("agent", "description", "role", "colour")
 """The keys every complete file holds (``name`` is the file's stem unless it says otherwise)."""
 
@@ -83,6 +93,7 @@ def kind_from_mapping(
     """
     if not isinstance(data, dict):
         raise ConfigError("", data, "an agent must be a table")
+    data = _without_retired(data)
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ConfigError(unknown[0], data[unknown[0]], f"unknown key; known: {list(_KEYS)}")
@@ -108,6 +119,25 @@ def kind_from_mapping(
     if base is None and complete:  # every value is good: is every key there?
         _refuse_missing(data)
     return kind
+
+
+def _without_retired(data: dict) -> dict:
+    """``data`` without the retired keys it holds at their only value (:data:`RETIRED`).
+
+    Raises:
+        ConfigError: for a retired key at another value.
+    """
+    out = dict(data)
+    for (part, key), only in RETIRED.items():
+        table = out.get(part)
+        if not isinstance(table, dict) or key not in table:
+            continue
+        if table[key] != only:
+            raise ConfigError(f"{part}.{key}", table[key], f"left the package (measured no gain; "
+                              f"its only behaviour now is {only!r}): this agent needs an older "
+                              "acquire_pymunk")  # fmt: skip
+        out[part] = {k: v for k, v in table.items() if k != key}
+    return out
 
 
 def _extended(data: dict) -> AgentKind | None:

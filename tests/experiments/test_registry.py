@@ -271,3 +271,23 @@ def test_every_published_agent_file_runs_as_its_digest_says():
     expected = json.loads(D.DIGESTS.read_text())
     assert sorted(expected) == sorted(str(p.relative_to(D.ROOT)) for p in D.agent_files())
     assert D.all_digests() == expected
+
+
+@pytest.mark.parametrize(
+    ("part", "key", "only", "other"),
+    [("learning", "macro_off_policy", "true", "false"),
+     ("discovery", "progress_entries", '"heading_free"', '"any"')],
+)  # fmt: skip
+def test_a_retired_key_reads_at_its_only_value_and_is_refused_at_another(part, key, only, other,
+                                                                        tmp_path):  # fmt: skip
+    """A folder or file written before a switch left still reads where it held the value that
+    is now the only behaviour."""
+    base = agent_file_text(AGENT_KINDS["acquire"], variant=True)
+    path = tmp_path / "old.toml"
+    path.write_text(base.replace(f"[{part}]\n", f"[{part}]\n{key} = {only}\n", 1))
+    kind = read_agent_file(path)
+    assert replace(kind, name="acquire", description=AGENT_KINDS["acquire"].description) == (
+        AGENT_KINDS["acquire"])  # fmt: skip
+    path.write_text(base.replace(f"[{part}]\n", f"[{part}]\n{key} = {other}\n", 1))
+    with pytest.raises(ConfigError, match=rf"{part}\.{key} = .*left the package"):
+        read_agent_file(path)
