@@ -80,12 +80,16 @@ class FolderSpec:
 
 @dataclass(frozen=True)
 class TableSpec:
-    """One table of a study: pairs of agents at checkpoints, over merged folders."""
+    """One table of a study: pairs of agents at checkpoints, over merged folders; or, with
+    ``of``, a summary of other tables' folders, one row per pair and a column per table and
+    checkpoint (what a README shows)."""
 
     name: str
-    folders: tuple[str, ...]
     pairs: tuple[tuple[str, str], ...]
     at: tuple[int, ...]
+    folders: tuple[str, ...] = ()
+    of: tuple[str, ...] = ()
+    """Other tables of the study, each a column group (their folders, these pairs)."""
     pool: bool = False
     seed: int = 0
 
@@ -221,11 +225,14 @@ def _check(study: Study) -> None:
             raise ConfigError(group, entries, "names an entry twice")
     for f in study.folders:
         folder_config(study, f, dry=True)
+    tables = [t.name for t in study.tables]
     for t in study.tables:
         missing = [n for n in t.folders if n not in names]
-        if missing or not t.folders:
+        if missing or not (t.folders or t.of) or (t.folders and t.of):
             raise ConfigError(f"tables.{t.name}.folders", list(t.folders), f"not folders of the "
-                              f"study ({names})")  # fmt: skip
+                              f"study ({names}), or given beside 'of'")  # fmt: skip
+        if [n for n in t.of if n not in tables or n == t.name]:
+            raise ConfigError(f"tables.{t.name}.of", list(t.of), f"not other tables ({tables})")
     _order(study)
 
 
@@ -339,22 +346,21 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
     """Write ``DIR/tables.md`` and ``DIR/tables/NAME.csv`` from the finished folders."""
     from dataclasses import astuple
 
-    from acquire_pymunk.experiments.folder import open_folder
     from acquire_pymunk.experiments.results import write_text_atomic
-    from acquire_pymunk.experiments.runner import load_results
-    from acquire_pymunk.experiments.tables import COLUMNS, markdown, paired_rows
+    from acquire_pymunk.experiments.tables import COLUMNS, markdown
 
     out = Path(out_dir)
     (out / "tables").mkdir(parents=True, exist_ok=True)
     tables, doc = {}, [f"# {study.name}: tables", ""]
+    by_name = {t.name: t for t in study.tables}
     for t in study.tables:
-        results = []
-        for name in t.folders:
-            path = out / "folders" / name
-            seed = open_folder(path).config.seed
-            results += [(seed, r) for r in load_results(path)]
-        rows = paired_rows(results, list(t.pairs), list(t.at), t.seed, t.pool)
-        tables[t.name] = markdown(rows)
+        if t.of:
+            groups = [(n, _rows(out, by_name[n].folders, t)) for n in t.of]
+            tables[t.name] = summary_lines(groups, list(t.pairs), list(t.at))
+            rows = [r for _, rs in groups for r in rs]
+        else:
+            rows = _rows(out, t.folders, t)
+            tables[t.name] = markdown(rows)
         buf = io.StringIO()
         w = csv.writer(buf, lineterminator="\n")
         w.writerow(COLUMNS)
@@ -366,6 +372,41 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
         doc += ["## tuning", "", *tables["tuning"], ""]
     write_text_atomic(out / "tables.md", "\n".join(doc))
     return tables
+
+
+def _rows(out: Path, folders: tuple[str, ...], t: TableSpec) -> list:
+    """The paired rows of ``t``'s pairs over ``folders`` (merged, by root seed)."""
+    from acquire_pymunk.experiments.folder import open_folder
+    from acquire_pymunk.experiments.runner import load_results
+    from acquire_pymunk.experiments.tables import paired_rows
+
+    results = []
+    for name in folders:
+        path = out / "folders" / name
+        seed = open_folder(path).config.seed
+        results += [(seed, r) for r in load_results(path)]
+    return paired_rows(results, list(t.pairs), list(t.at), t.seed, t.pool)
+
+
+def summary_lines(groups: list[tuple[str, list]], pairs: list, at: list[int]) -> list[str]:
+    """One row per pair, a column per (group, checkpoint): the ratio of means and the paired
+    difference with its 95 % CI, in bold where the CI is above zero."""
+    cols = [(g, n) for g, _ in groups for n in at]
+    head = "| B against A | " + " | ".join(f"{g} at {_steps(n)}" for g, n in cols) + " |"
+    lines = [head, "|---|" + "---|" * len(cols)]
+    cells = {(g, r.b, r.a, r.steps): r for g, rows in groups for r in rows}
+    for b, a in pairs:
+        row = []
+        for g, n in cols:
+            r = cells[(g, b, a, n)]
+            text = f"{r.ratio:.2f}×, {r.difference:+,.0f} [{r.ci_low:+,.0f}, {r.ci_high:+,.0f}]"
+            row.append(f"**{text}**" if r.ci_low > 0 else text)
+        lines.append(f"| `{b}` against `{a}` | " + " | ".join(row) + " |")
+    return lines
+
+
+def _steps(n: int) -> str:
+    return f"{n // 1_000_000}M" if n % 1_000_000 == 0 else f"{n // 1000}k"
 
 
 def tuning_lines(study: Study, out: Path) -> list[str]:
@@ -403,10 +444,11 @@ def _same_value(kind: Any, key: str, text: str) -> bool:
 
 
 def update_page(page: str | Path, tables: dict[str, list[str]]) -> list[str]:
-    """Rewrite each table of ``tables`` between its markers in ``page``; the names rewritten.
+    """Rewrite each table of ``tables`` between its markers in ``page`` (a page holds the
+    tables it shows: a README only the summary); the names rewritten.
 
     Raises:
-        ConfigError: for a table whose markers the page lacks.
+        ConfigError: for a page that holds none of them.
     """
     from acquire_pymunk.experiments.results import write_text_atomic
 
@@ -417,9 +459,12 @@ def update_page(page: str | Path, tables: dict[str, list[str]]) -> list[str]:
         begin, end = f"<!-- table:{name} -->", f"<!-- /table:{name} -->"
         pattern = re.compile(re.escape(begin) + r".*?" + re.escape(end), re.S)
         if not pattern.search(text):
-            raise ConfigError("--update", str(path), f"has no {begin} … {end} markers")
+            continue
         block = "\n".join([begin, *lines, end])
         text = pattern.sub(lambda _, block=block: block, text, count=1)
         done.append(name)
+    if not done:
+        raise ConfigError("--update", str(path), f"holds no table's markers (<!-- table:NAME --> "
+                          f"… <!-- /table:NAME -->; NAME one of {sorted(tables)})")  # fmt: skip
     write_text_atomic(path, text)
     return done

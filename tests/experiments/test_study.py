@@ -96,6 +96,12 @@ name = "two"
 folders = ["two"]
 pairs = [["primitive-tuned", "primitive"], ["eager", "primitive"]]
 at = [3000, 6000]
+
+[[tables]]
+name = "summary"
+of = ["two"]
+pairs = [["eager", "primitive"]]
+at = [6000]
 """
 
 
@@ -119,6 +125,12 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
     page = (tmp_path / "page.md").read_text()
     assert "old" not in page and page.startswith("# A page") and page.endswith("end\n")
     assert "| eager | primitive | 6,000 |" in page
+    assert tables["summary"][0] == "| B against A | two at 6k |"
+    assert tables["summary"][2].startswith("| `eager` against `primitive` | ")
+    assert "table:tuning" not in page  # a page holds the tables it shows
+    (tmp_path / "other.md").write_text("no markers\n")
+    with pytest.raises(ConfigError, match="holds no table's markers"):
+        update_page(tmp_path / "other.md", tables)
     before = (tmp_path / "out" / "folders" / "two" / "runs" / "primitive-0.npz").stat().st_mtime_ns
     assert main(["study", str(tmp_path / "study.toml"), "-o", str(tmp_path / "out"),
                  "--workers", "1"]) == 0  # fmt: skip
