@@ -110,11 +110,6 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
     ) -> None:
         d = self.discovery = discovery or DiscoveryConfig()
         self.names = names = tuple(names)
-        if d.progress_room_start == "neighbours" and len(scenario.rooms) > K.MAX_ROOMS_SET + 1:
-            raise ConfigError(
-                "progress_room_start", "neighbours",
-                f"holds rooms 0..{K.MAX_ROOMS_SET}; {scenario.name!r} has {len(scenario.rooms)}",
-            )  # fmt: skip
         vector = self._derive_clustering()
         grid_dims = grid_dimensions(vector, SonarRoles.of(scenario.sensors))
         self.kmeans = AdaptiveKMeans(len(self._cidx), d.cluster_threshold, grid_dims=grid_dims)
@@ -299,8 +294,6 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         if d.candidate_order == "nearest":
             proposals.sort(key=self._door_distance_of)  # stable: ties keep the support order
         for proposal in proposals:
-            if self._no_start(proposal):  # the control's random room, seen from no other room
-                continue
             if self.filter_macro(proposal):
                 self.create_new_macro(proposal)
                 created = True
@@ -314,7 +307,7 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         found = progress_candidates(
             g, finished, raw, self._ranges, self._room_pos, self._eligible, d.progress_toward,
             meet=d.progress_band == "meet",
-            room_entry=d.progress_room != "never", onward=d.progress_room == "onward",
+            room_entry=d.progress_room != "never",
         )  # fmt: skip
         r = d.subgoal_radius_scale * float(np.sqrt(d.cluster_threshold))
         sensed = self._highs[self._cidx] if d.subgoal_rooms == "any" else None

@@ -50,10 +50,8 @@ ProgressBand = Literal["cluster", "meet"]
 """Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
 """Where a ``progress`` subgoal holds (``DiscoveryConfig.subgoal_rooms``)."""
-ProgressRoom = Literal["never", "entered", "onward"]
+ProgressRoom = Literal["never", "entered"]
 """Whether a ``progress`` subgoal may be a whole room (``DiscoveryConfig.progress_room``)."""
-RoomStart = Literal["outside", "neighbours"]
-"""Where a macro into a room may start (``DiscoveryConfig.progress_room_start``)."""
 
 
 @dataclass(frozen=True)
@@ -135,16 +133,8 @@ class DiscoveryConfig:
     ``min_agreement`` of the trajectories through a cluster came into its room from another
     before reaching it (``progress.room_entry_of``), the room is a direction of
     progress, scored as a step of its whole range; if it is the one chosen, the subgoal is the
-    whole room (every other entry drops out), started only outside it. ``onward``: the same,
-    and a cluster whose room is a dead end holds no subgoal at all: at least ``min_agreement``
-    of the trajectories that came into the room left it for the room they came from, without
-    reward there (``progress.dead_end``). ``never`` (every earlier result): a ``progress`` band
-    is of an entry within the room."""
-    progress_room_start: RoomStart = "outside"
-    """Where a macro into a room (``progress_room`` not ``never``) may start: anywhere outside the
-    room (``outside``), or only in its neighbours as the data show them (``neighbours``: the
-    rooms the finished trajectories pass to or from it, ``progress.neighbour_rooms``), so that
-    it is one doorway long."""
+    whole room (every other entry drops out), started only outside it. ``never`` (every earlier
+    result): a ``progress`` band is of an entry within the room."""
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "filter", filter_named(self.filter).name)
@@ -158,17 +148,11 @@ class DiscoveryConfig:
         check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
         check_choice("progress_band", self.progress_band, ProgressBand)
         check_choice("progress_room", self.progress_room, ProgressRoom)
-        check_choice("progress_room_start", self.progress_room_start, RoomStart)
-        if self.progress_room_start != "outside" and self.progress_room == "never":
-            raise ConfigError(
-                "progress_room_start", self.progress_room_start,
-                "needs progress_room = 'entered' or 'onward', not 'never'",
-            )  # fmt: skip
         if self.subgoal_initiation == "rooms":
             raise ConfigError(
                 "subgoal_initiation", "rooms",
-                "is a macro's start in a set of rooms, which discovery sets itself "
-                "(progress_room_start = 'neighbours'); use 'room', 'outside', 'anywhere' or 'sensed'",
+                "is a macro's start in a set of rooms (a BandSubgoal's start_rooms), which "
+                "discovery does not make; use 'room', 'outside', 'anywhere' or 'sensed'",
             )  # fmt: skip
         if self.progress_room != "never" and (
             self.subgoal != "progress" or self.subgoal_rooms != "own"

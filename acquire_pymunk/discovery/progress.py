@@ -16,9 +16,6 @@ builds by name.
 The room itself may be a direction of progress (``progress_room = "entered"``): where the
 trajectories came into ``g``'s room from another on their way through ``g``, the room is what
 they agree on, and the region may be the whole room (``Progress.position`` is then the room's).
-With ``progress_room = "onward"`` a room the trajectories agree they turned back from (out
-the way they came in, without reward there: a dead end) holds no subgoal at all, the room
-itself or a band within it.
 """
 
 from __future__ import annotations
@@ -41,8 +38,6 @@ __all__ = [
     "MAX_COVER",
     "Progress",
     "choose_progress",
-    "dead_end",
-    "neighbour_rooms",
     "progress_candidates",
     "progress_entries",
     "progress_of",
@@ -127,7 +122,6 @@ def progress_candidates(
     min_agreement: float = 0.8,
     meet: bool = False,
     room_entry: bool = False,
-    onward: bool = False,
 ) -> list[Progress]:
     """Every entry along which the trajectories through ``g`` progress, the most consistent
     first (agreement times the median change as a share of the entry's range; ties in the
@@ -142,10 +136,7 @@ def progress_candidates(
         meet: put each band's edge where the trajectories go (``Progress.at``), not at ``g``.
         room_entry: the room is a candidate too (:func:`room_entry_of`), scored as a step of
             its whole range (ties: before the other entries).
-        onward: none at all in a room the trajectories turn back from (:func:`dead_end`).
     """
-    if onward and dead_end(g, trajectories, raw_centres, room_position, min_agreement):
-        return []
     found = _entry_candidates(g, trajectories, raw_centres, ranges, room_position, eligible,
                               toward, window, min_agreement, meet)  # fmt: skip
     if not room_entry:
@@ -175,26 +166,6 @@ def room_entry_of(
     return Progress(room_position, 1, entered / passed, 1.0)
 
 
-def dead_end(
-    g: int,
-    trajectories: Sequence[np.ndarray],
-    raw_centres: np.ndarray,
-    room_position: int,
-    min_agreement: float = 0.8,
-) -> bool:
-    """Whether ``g``'s room is a dead end as the trajectories show it: of those that came into
-    it before ``g`` (two at least), at least ``min_agreement`` left it, after their last visit
-    through ``g``, for the room they came from (neither reached the reward there nor went on
-    to another room). A room with one doorway and no reward is always one."""
-    room = raw_centres[g, room_position]
-    entered = back = 0
-    for rooms, hits, came_in in _passes(g, trajectories, raw_centres, room_position):
-        if came_in:
-            entered += 1
-            back += _turned_back(rooms, int(hits[-1]), room)
-    return entered >= 2 and back >= min_agreement * entered - 1e-9
-
-
 def _passes(
     g: int, trajectories: Sequence[np.ndarray], raw_centres: np.ndarray, room_position: int
 ) -> Iterator[tuple[np.ndarray, np.ndarray, bool]]:
@@ -208,31 +179,6 @@ def _passes(
         if len(hits) and hits[0] > 0:
             rooms = raw_centres[places, room_position]
             yield rooms, hits, bool(np.any(rooms[: hits[0]] != room))
-
-
-def _turned_back(rooms: np.ndarray, at: int, room: float) -> bool:
-    """Whether the visit to ``room`` that holds place ``at`` (one the trajectory came into from
-    another room) leaves for the room it came from."""
-    outside = np.flatnonzero(rooms != room)
-    came_from = rooms[outside[outside < at][-1]]
-    later = outside[outside > at]
-    return len(later) > 0 and bool(rooms[later[0]] == came_from)
-
-
-def neighbour_rooms(
-    room: int, trajectories: Sequence[np.ndarray], raw_centres: np.ndarray, room_position: int
-) -> tuple[int, ...]:
-    """The rooms the trajectories pass to or from ``room`` in one step between places (its
-    neighbours as the data show them: one doorway away), in order."""
-    rooms = np.rint(raw_centres[:, room_position]).astype(np.int64)
-    found: set[int] = set()
-    for trajectory in trajectories:
-        here = rooms[_distinct(np.asarray(trajectory))]
-        moves = np.flatnonzero(here[1:] != here[:-1])
-        for a, b in zip(here[moves], here[moves + 1], strict=True):
-            if room in (a, b):
-                found.add(int(b if a == room else a))
-    return tuple(sorted(found))
 
 
 def _entry_candidates(

@@ -15,7 +15,6 @@ from typing import Any
 
 import numpy as np
 
-from acquire_pymunk.discovery.progress import neighbour_rooms
 from acquire_pymunk.discovery.subgoals import SUBGOAL_BANDS, ClusterSubgoal, MacroProposal
 from acquire_pymunk.learning.subgoals import BandSubgoal
 
@@ -96,32 +95,10 @@ class ProposalSubgoals:
             sensed=float(self._highs[door_index]),
         )  # fmt: skip
 
-    def _no_start(self, proposal: MacroProposal) -> bool:
-        """Whether the proposal is a macro into a room to start from its neighbours, of which
-        the finished trajectories show none (only a random control's room can be: a discovered
-        one was entered by them)."""
-        p = self._progress.get(proposal.cluster)
-        into_room = p is not None and p.position == self._room_pos
-        if self.discovery.progress_room_start != "neighbours" or not into_room:
-            return False
-        return not self._start_rooms(proposal)
-
-    def _start_rooms(self, proposal: MacroProposal) -> tuple[int, ...]:
-        """The neighbours of the proposal's room in the finished trajectories."""
-        raw = self.kmeans.centres / self._cweight
-        finished = self.trajectories.finished
-        return neighbour_rooms(self.room_of(proposal), finished, raw, self._room_pos)
-
     def _room_subgoal(self, proposal: MacroProposal) -> BandSubgoal:
-        """The whole room, entered from outside it (inside, it holds already): from anywhere,
-        or from the rooms the finished trajectories pass between it and (``neighbour_rooms``)."""
+        """The whole room, entered from outside it (inside, it holds already)."""
         room, room_index, g = self.room_of(proposal), self._band[1], proposal.cluster
-        if self.discovery.progress_room_start == "outside":
-            return BandSubgoal(
-                f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
-                room_index=room_index, room=room, initiation="outside", cluster=g,
-            )  # fmt: skip
         return BandSubgoal(
-            f"progress-room-from-{g}", room_index, -math.inf, math.inf, room_index=room_index,
-            room=room, initiation="rooms", cluster=g, start_rooms=self._start_rooms(proposal),
+            f"progress-room-enter-{g}", room_index, -math.inf, math.inf,
+            room_index=room_index, room=room, initiation="outside", cluster=g,
         )  # fmt: skip

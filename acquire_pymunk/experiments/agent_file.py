@@ -52,6 +52,7 @@ RETIRED: dict[tuple[str, str], object] = {
     ("discovery", "progress_entries"): "heading_free",
     ("discovery", "progress_choice"): "consistent",
     ("discovery", "progress_spread"): "any",
+    ("discovery", "progress_room_start"): "outside",
 }
 """Keys that left the package (measured no gain), each with the value that is now its only
 behaviour: a folder's config or an agent file written before reads as it did where it holds that

@@ -11,7 +11,6 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import AcquireMacrosAgent, DiscoveryConfig
 from acquire_pymunk.discovery.progress import Progress, progress_of, room_cover
-from acquire_pymunk.learning.kernels import records as R
 from acquire_pymunk.learning.subgoals import BandSubgoal
 from acquire_pymunk.scenario import n_room_scenario
 from acquire_pymunk.task import SensorBlock, observation_layout
@@ -370,56 +369,6 @@ def row_of_rooms():
     return c
 
 
-def test_a_dead_end_is_a_room_the_trajectories_turn_back_from():
-    from acquire_pymunk.discovery.progress import dead_end
-
-    c, t = row_of_rooms(), lambda *p: np.repeat(np.array(p), 2)
-    assert not dead_end(1, [t(0, 1, 2)] * 5, c, ROOM)  # A -> B -> C: B is passed on the way
-    assert dead_end(3, [t(2, 3, 2)] * 5, c, ROOM)  # C -> D -> back to C
-    assert not dead_end(3, [t(2, 3)] * 5, c, ROOM)  # the reward is in D
-    # the visit that counts is the last one through g: a detour before it does not
-    assert not dead_end(1, [t(0, 1, 0, 1, 2)] * 2, c, ROOM)
-    assert dead_end(1, [t(0, 1, 2, 1, 2)] * 2, c, ROOM)
-    # min_agreement of those that came in must turn back: 8 of 10 do, then 7 of 10
-    mixed = lambda k: [t(2, 3, 2)] * k + [t(2, 3)] * (10 - k)  # noqa: E731
-    assert dead_end(3, mixed(8), c, ROOM) and not dead_end(3, mixed(7), c, ROOM)
-    # trajectories that start in the room say nothing; two that came in at least
-    assert dead_end(3, [t(3, 2)] * 10 + mixed(8), c, ROOM)
-    assert not dead_end(3, [t(3, 2)] * 10 + [t(2, 3, 2)], c, ROOM)
-    # onward, a dead end's cluster has no candidate at all: neither the room nor a band in it
-    from acquire_pymunk.discovery.progress import progress_candidates
-
-    c = np.zeros((4, 4))
-    c[:, ROOM] = [2, 3, 3, 3]  # C, then three places in D along entry 0: 8, 5, 2 ft
-    c[1:, 0] = [8.0, 5.0, 2.0]
-    detours = [np.array([0, 1, 2, 3, 0])] * 5
-    every = np.ones(4, dtype=bool)
-    found = progress_candidates(2, detours, c, RANGES, ROOM, every, room_entry=True)
-    assert [p.position for p in found] == [ROOM, 0]
-    assert progress_candidates(2, detours, c, RANGES, ROOM, every, room_entry=True,
-                               onward=True) == []  # fmt: skip
-
-
-def test_an_onward_agent_makes_no_subgoal_of_a_dead_end_room():
-    env = ap.ForagingEnv(n_room_scenario(4), backend="analytic")
-    g, agent = {}, {}
-    for mode in ("entered", "onward"):
-        d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_room=mode)
-        agent[mode] = a = AcquireMacrosAgent(env.scenario, env.observation_names, 13, discovery=d)
-        for room in range(4):  # one cluster in each of rooms A-D, as many visits each
-            vector = np.zeros(a.kmeans.centres.shape[1])
-            vector[a._room_pos] = room * d.room_weight
-            g[room] = a.kmeans.observe(vector)
-    into_d = [np.array([g[1], g[2], g[3], g[2]])] * 5
-    assert agent["entered"]._find_progress(g[3], into_d).position == agent["entered"]._room_pos
-    assert agent["onward"]._find_progress(g[3], into_d) is None  # nor a band within D
-    through_c = [np.array([g[1], g[2], g[3]])] * 5
-    assert agent["onward"]._find_progress(g[2], through_c).position == agent["onward"]._room_pos
-    with pytest.raises(ConfigError, match="progress_room"):
-        DiscoveryConfig(subgoal="approach", progress_room="onward")
-    DiscoveryConfig(subgoal="progress", progress_room="onward", progress_room_start="neighbours")
-
-
 def test_a_room_is_a_subgoal_only_where_the_robot_spends_at_most_half_its_visits():
     # clusters 0-2 in room A (60 + 30 + 10 visits), 3-4 in room B (50 + 50): by hand A holds
     # 100 of 200 visits, B 100; with 150 in B, A holds 100 of 250
@@ -466,57 +415,13 @@ def test_a_room_subgoal_holds_anywhere_in_the_room_and_starts_outside_it():
         DiscoveryConfig(subgoal="progress", progress_room="always")
 
 
-def test_a_rooms_neighbours_are_the_rooms_the_trajectories_pass_to_or_from_it():
-    from acquire_pymunk.discovery.progress import neighbour_rooms
-
-    # clusters 0-5 in rooms 0, 0, 1, 2, 3, 1 (room 1 reached from 0 and 2, left for 3)
-    c = np.zeros((6, 4))
-    c[:, ROOM] = [0, 0, 1, 2, 3, 1]
-    trajectories = [np.array([0, 0, 1, 2, 2]), np.array([3, 5, 4]), np.array([1, 1, 0])]
-    assert neighbour_rooms(1, trajectories, c, ROOM) == (0, 2, 3)
-    assert neighbour_rooms(0, trajectories, c, ROOM) == (1,)  # 0 -> 0 is no move between rooms
-    assert neighbour_rooms(3, trajectories, c, ROOM) == (1,)
-    assert neighbour_rooms(4, trajectories, c, ROOM) == ()  # a room no trajectory reached
-
-
-def test_a_room_macro_from_its_neighbours_starts_only_in_the_rooms_the_data_show(tmp_path):
-    from acquire_pymunk.discovery.subgoals import MacroProposal
-
-    env = ap.ForagingEnv("four_rooms", backend="analytic")
-    names = env.observation_names
-    d = DiscoveryConfig(subgoal="progress", candidate_order="support", progress_room="entered",
-                        progress_room_start="neighbours")  # fmt: skip
-    agent = AcquireMacrosAgent(env.scenario, names, 13, discovery=d)
-    width = agent.kmeans.centres.shape[1]
-    g = {}
-    for room in (0, 1, 2):  # one cluster in each of rooms A, B, C
-        vector = np.zeros(width)
-        vector[agent._room_pos] = room * d.room_weight
-        g[room] = agent.kmeans.observe(vector)
-    agent.trajectories.finished.append(np.array([g[1], g[1], g[2], g[2]]))  # B, then C
-    agent._progress[g[2]] = Progress(agent._room_pos, 1, 1.0, 1.0)
-    proposal = MacroProposal(g[2], agent.kmeans.centres[g[2]].copy(), 1.0, 0.01, 0)
-    assert not agent._no_start(proposal)
-    agent.create_new_macro(proposal)
-    sg = agent.bank.subgoals[0]
-    assert sg.name == f"progress-room-from-{g[2]}" and sg.start_rooms == (1,)
-    obs = np.zeros(len(names))
-    for room, start, reached in [(0, False, False), (1, True, False), (2, False, True)]:
-        obs[names.index("room")] = room
-        assert (sg.available(obs), sg.reached(obs)) == (start, reached)
-    ap.save_agent(agent, tmp_path / "a.npz")  # the set of start rooms is saved with the macro
-    loaded = ap.load_agent(tmp_path / "a.npz").bank
-    assert loaded.subgoals[0].start_rooms == (1,)
-    assert loaded.subgoal_codes[0][R.SG_ROOMS, 0] == 0b10  # bit 1: room B
-    agent._progress[g[0]] = Progress(agent._room_pos, 1, 1.0, 1.0)  # A: no trajectory was there
-    assert agent._no_start(MacroProposal(g[0], agent.kmeans.centres[g[0]].copy(), 1.0, 0.01, 0))
-    with pytest.raises(ConfigError, match="progress_room_start"):
-        DiscoveryConfig(subgoal="progress", progress_room_start="neighbours")
-    with pytest.raises(ConfigError, match="progress_room_start"):
-        DiscoveryConfig(subgoal="progress", progress_room="entered", progress_room_start="near")
+def test_the_room_switches_that_made_no_difference_are_gone():
+    """A dead end read from the data (``progress_room = "onward"``) and a macro into a room
+    started only in its neighbours (``progress_room_start``) measured level with their random
+    controls: they left (discovery.md, "tried, no gain")."""
+    with pytest.raises(ConfigError, match="progress_room"):
+        DiscoveryConfig(subgoal="progress", progress_room="onward")
+    with pytest.raises(TypeError, match="progress_room_start"):
+        DiscoveryConfig(subgoal="progress", progress_room="entered", progress_room_start="outside")
     with pytest.raises(ConfigError, match="subgoal_initiation"):
         DiscoveryConfig(subgoal_initiation="rooms")
-    big = n_room_scenario(64, layout="grid")  # room 63 would not fit the compiled bit mask
-    with pytest.raises(ConfigError, match=r"progress_room_start.*has 64"):
-        AcquireMacrosAgent(big, ap.ForagingEnv(big, backend="analytic").observation_names, 13,
-                           discovery=d)  # fmt: skip
