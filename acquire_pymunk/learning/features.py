@@ -11,12 +11,9 @@ from typing import Literal, get_args
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.tiles import FeatureSpec, TilingSpec
 from acquire_pymunk.scenario import (
-    COMPASS_NAMES,
-    COMPASS_RANGES,
     DOOR_SIDES,
     SIDE_NAMES,
     SensorSpec,
-    needs_compass,
     needs_side_sensors,
 )
 
@@ -27,10 +24,8 @@ __all__ = [
     "MacroFeatures",
     "MainFeatures",
     "SonarRoles",
-    "compass_tiling",
     "macro_features",
     "main_features",
-    "memory_tiling",
     "paper_features",
 ]
 
@@ -142,34 +137,14 @@ def paper_features(
     return FeatureSpec((door, sonars, *food), ranges, discrete)
 
 
-MainFeatures = Literal["paper", "doorless", "compass", "memory"]
+MainFeatures = Literal["paper", "doorless"]
 """The main tile codings (``LearningConfig.main_features``)."""
 
 
 MAIN_FEATURES: tuple[str, ...] = get_args(MainFeatures)
-"""Their names: ``paper`` (Table 2, which sees the door), ``doorless`` (door distance and
+"""Their names: ``paper`` (Table 2, which sees the door) and ``doorless`` (door distance and
 bearing left out of the main values; the macros' own values and the subgoal tests still see
-them), ``compass`` (Table 2 and the :func:`compass_tiling`, for robots with
-``SensorSpec.compass``) and ``memory`` (Table 2 and the :func:`memory_tiling`, for robots with
-``SensorSpec.came_from``)."""
-
-
-def compass_tiling(memory: int = 20_000) -> TilingSpec:
-    """One tiling of where the robot is and which way it faces, read from the compass: the room,
-    the four ranges (4 tiles each over 10 ft), the heading (8) and the speed (2)."""
-    return TilingSpec("compass", ("room", *COMPASS_NAMES, "speed"), (1, 4, 4, 4, 4, 8, 2), memory)
-
-
-def memory_tiling(n_rooms: int) -> TilingSpec:
-    """One tiling of the room, the room the robot came from and whether the food is elsewhere
-    (every value its own tile, no collisions): a value per action for each way into each room,
-    so that a choice made room by room can go on rather than back."""
-    variables = ("room", "came_from", "food_eaten_in_room")
-    return TilingSpec("memory", variables, (1, 1, 1), memory=2 * n_rooms * n_rooms)
-
-
-def _compass_ranges(ranges: dict) -> dict:
-    return ranges | {n: (0.0, 10.0) for n in COMPASS_RANGES} | {"heading": (0.0, 2 * math.pi)}
+them)."""
 
 
 def main_features(
@@ -178,23 +153,10 @@ def main_features(
     """The main tile coding called ``kind`` (:data:`MAIN_FEATURES`)."""
     if kind not in MAIN_FEATURES:
         raise ConfigError("main_features", kind, f"must be one of {list(MAIN_FEATURES)}")
-    paper = paper_features(sensors, n_rooms, sonar_cap, see_door=kind != "doorless")
-    if kind == "memory":
-        if not sensors.came_from:
-            raise ConfigError(
-                "main_features", kind, "needs a robot that remembers (sensors.came_from = true)"
-            )
-        return FeatureSpec((*paper.tilings, memory_tiling(n_rooms)), paper.ranges,
-                           {**paper.discrete, "came_from": n_rooms})  # fmt: skip
-    if kind != "compass":
-        return paper
-    if not sensors.compass:
-        raise needs_compass("main_features", kind)
-    return FeatureSpec((*paper.tilings, compass_tiling()), _compass_ranges(dict(paper.ranges)),
-                       paper.discrete)  # fmt: skip
+    return paper_features(sensors, n_rooms, sonar_cap, see_door=kind != "doorless")
 
 
-MacroFeatures = Literal["split", "joint", "shared", "sides", "sides_shared", "compass"]
+MacroFeatures = Literal["split", "joint", "shared", "sides", "sides_shared"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 
 
@@ -205,10 +167,8 @@ over the door's distance and bearing, speed, turn rate and the sonar ahead), ``s
 nearest doorway", learns one policy from all of them), ``sides`` (the
 ``joint`` tiling, and the same tiling of each side's doorway, for robots with
 ``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
-tiling), ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
-every room, such as "the doorway on this side", learns one policy from all of them) and
-``compass`` (the :func:`compass_tiling`, for robots with ``SensorSpec.compass``: a macro learns
-its way to a place from where it is, not from where the door is)."""
+tiling) and ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
+every room, such as "the doorway on this side", learns one policy from all of them)."""
 
 
 def _side_features(
@@ -255,12 +215,8 @@ def macro_features(
         raise ConfigError("macro_features", kind, f"must be one of {list(MACRO_FEATURES)}")
     if kind in ("sides", "sides_shared") and not sensors.door_sides:
         raise needs_side_sensors("macro_features", kind)
-    if kind == "compass" and not sensors.compass:
-        raise needs_compass("macro_features", kind)
     roles = SonarRoles.of(sensors)
     ranges = _ranges(roles.names, sonar_cap)
-    if kind == "compass":
-        return FeatureSpec((compass_tiling(),), _compass_ranges(ranges), {"room": n_rooms})
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
     ahead = () if roles.ahead is None else (roles.ahead,)

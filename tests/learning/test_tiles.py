@@ -295,61 +295,15 @@ def plain_joint_by_entry(scenario):
     return any(macro_features(scenario.sensors, 9, kind=k).by_entry for k in ("joint", "split"))
 
 
-def test_compass_codings_tile_where_the_robot_is_and_which_way_it_faces():
-    from acquire_pymunk.learning.features import (
-        compass_tiling,
-        macro_features,
-        main_features,
-        paper_features,
-    )
-    from acquire_pymunk.learning.tiles import TileCoder
+def test_the_codings_that_made_no_difference_are_gone():
+    """A compass tiling (main or macro) and a memory tiling of the way in measured no gain in
+    the learners that used them: they left (discovery.md, "tried, no gain")."""
+    from acquire_pymunk.learning.features import macro_features, main_features
     from acquire_pymunk.scenario import SensorSpec
 
-    plain = load_scenario("gaps")
-    for build in (lambda sn: macro_features(sn, 2, kind="compass"),
-                  lambda sn: main_features("compass", sn, 2)):  # fmt: skip
-        with pytest.raises(ConfigError, match=r"sensors\.compass = true"):
-            build(plain.sensors)
-    s = plain.replace(sensors=SensorSpec(compass=True))
-    macro = macro_features(s.sensors, 2, kind="compass")
-    assert macro.tilings == (compass_tiling(),) and not macro.by_entry
-    assert compass_tiling().variables == (
-        "room", "range_east", "range_north", "range_west", "range_south", "heading", "speed"
-    )  # fmt: skip
-    main = main_features("compass", s.sensors, 2)
-    assert main.tilings == (*paper_features(s.sensors, 2).tilings, compass_tiling())
-    env = ForagingEnv(s)
-    coder = TileCoder(env.observation_names, macro)
-    at = {}
-    for name, (x, y, theta) in {"a": (6.0, 3.0, 0.0), "a_turned": (6.0, 3.0, 3.0),
-                                "gap": (8.25, 7.5, 0.0)}.items():  # fmt: skip
-        obs, _ = env.reset(seed=0, options={"state": {"x": x, "y": y, "theta": theta}})
-        at[name] = coder.indices(obs)[0]
-    assert len(set(at.values())) == 3  # the gap is another place; a turn another heading
-
-
-def test_the_memory_tiling_has_a_tile_for_each_way_into_each_room():
-    from acquire_pymunk.learning.features import main_features, memory_tiling, paper_features
-    from acquire_pymunk.learning.tiles import TileCoder
-    from acquire_pymunk.scenario import SensorSpec
-
-    plain = load_scenario("three_rooms")
-    with pytest.raises(ConfigError, match=r"sensors\.came_from = true"):
-        main_features("memory", plain.sensors, 3)
-    s = plain.replace(sensors=SensorSpec(came_from=True))
-    main = main_features("memory", s.sensors, 3)
-    assert main.tilings == (*paper_features(s.sensors, 3).tilings, memory_tiling(3))
-    assert main.discrete["came_from"] == 3 and memory_tiling(3).memory == 18
-    env = ForagingEnv(s)
-    names = env.observation_names
-    coder = TileCoder(names, main)
-    obs, _ = env.reset(seed=0)
-    tiles = set()
-    for room in range(3):
-        for came in range(3):
-            for elsewhere in (0.0, 1.0):
-                o = obs.copy()
-                o[names.index("room")], o[names.index("came_from")] = room, came
-                o[names.index("food_eaten_in_room")] = elsewhere
-                tiles.add(int(coder.indices(o)[-1]))
-    assert len(tiles) == 18  # exact: every (room, came from, food elsewhere) its own tile
+    sensors = SensorSpec(compass=True, came_from=True)
+    for kind in ("compass", "memory"):
+        with pytest.raises(ConfigError, match="main_features"):
+            main_features(kind, sensors, 2)
+    with pytest.raises(ConfigError, match="macro_features"):
+        macro_features(sensors, 2, kind="compass")
