@@ -127,8 +127,6 @@ PAIRS = [  # (A, B, what B against A shows)
     ),
     ("acq-combo", "acq-combo-outside", "starting band macros only outside their room"),
     ("acq-combo", "acq-combo-perroom-outside", "one per room, started outside it"),
-    ("door-outside-unreachable", "door-outside", "reaching the doorway, entering macros"),
-    ("door-intra-interrupt", "door-outside", "entering the room instead of leaving it"),
     # round 6
     ("primitive", "primitive-doorless", "the primitive learner without door features"),
     ("primitive-doorless", "acq-doorless", "discovered macros, no door features"),

@@ -76,7 +76,7 @@ class LearningConfig:
     macro_values: MacroValues = "intra_option"
     """How the macros' main values ``Q(s, m)`` learn: from each finished run of the macro
     (``smdp``, the paper's eq. 1), on every step whose primitive the macro's own greedy policy
-    would have taken (``intra_option``, Sutton, Precup & Singh 1998), or both."""
+    would have taken (``intra_option``, Sutton, Precup & Singh 1998)."""
     main_features: MainFeatures = "paper"
     """The main values' tile coding (``tiles.MAIN_FEATURES``): the paper's Table 2, or
     ``doorless``, without door distance and bearing (a world in which the learner must find the

@@ -275,8 +275,7 @@ def test_intra_option_learning_by_hand():
     assert np.all(agent.q.w[:, 2] == 0.0)
 
 
-@pytest.mark.parametrize(("mode", "expected"), [("smdp", 0.1125), ("intra_option", 0.0),
-                                                ("both", 0.1125)])  # fmt: skip
+@pytest.mark.parametrize(("mode", "expected"), [("smdp", 0.1125), ("intra_option", 0.0)])
 def test_which_updates_a_finished_macro_run_makes(mode, expected):
     agent = make_agent([ReachX(2)], macro_timeout=1, macro_values=mode)
     agent.q.w[1, 1] = 0.5  # max Q((1, y), .) = 0.5, Q((1, y), m) = 0

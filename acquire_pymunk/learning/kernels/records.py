@@ -38,9 +38,9 @@ __all__ = [
 ]
 
 
-MacroValues = Literal["smdp", "intra_option", "both"]
+MacroValues = Literal["smdp", "intra_option"]
 """How the macros' main values learn (``LearningConfig.macro_values``)."""
-MV_SMDP, MV_INTRA, MV_BOTH = range(3)
+MV_SMDP, MV_INTRA = range(2)
 Exploration = Literal["all", "primitives"]
 """What ε's random choice draws from (``LearningConfig.exploration``)."""
 EXPLORE_ALL, EXPLORE_PRIMITIVES = range(2)

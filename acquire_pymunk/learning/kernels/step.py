@@ -7,9 +7,9 @@ targets use the weights as they were before this step's updates):
    ``s'``, the main values in ``s'`` and their best over the primitives and available macros;
 2. ``_learn_primitive``: ``Q(s, a) += α/n [r + γ max_b Q(s', b) − Q(s, a)]``, also while a macro
    runs;
-3. ``macros.intra_option_update`` (``macro_values`` ``intra_option`` or ``both``);
+3. ``macros.intra_option_update`` (``macro_values = "intra_option"``);
 4. ``_learn_macros_own``: every macro's own values, off-policy, then their replay;
-5. ``_end_running``: the running macro's termination and, with ``smdp`` or ``both``, eq. 1;
+5. ``_end_running``: the running macro's termination and, with ``smdp``, eq. 1;
 6. ``_cluster``: acQuire's k-means update, and the macros' greedy wins (the ``auto`` filter);
 7. ``choice.choose_action``.
 
