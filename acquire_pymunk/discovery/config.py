@@ -13,7 +13,6 @@ from acquire_pymunk._checks import check_choice, check_integer, check_number
 from acquire_pymunk.discovery.filters import AutoFilterConfig, filter_named
 from acquire_pymunk.discovery.subgoals import subgoal_kinds
 from acquire_pymunk.errors import ConfigError
-from acquire_pymunk.learning.subgoals import Initiation
 
 __all__ = [
     "MAX_MACROS",
@@ -21,6 +20,7 @@ __all__ = [
     "PAPER_DISCOVERY",
     "CandidateOrder",
     "DiscoveryConfig",
+    "DiscoveryInitiation",
     "ProgressRoom",
     "ProgressToward",
     "SubgoalKind",
@@ -46,6 +46,10 @@ ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
 Clustering = Literal["paper", "sides", "compass"]
 """The clustering vector (``DiscoveryConfig.clustering``)."""
+DiscoveryInitiation = Literal["anywhere", "room", "outside", "sensed"]
+"""Where a discovered macro may start (``DiscoveryConfig.subgoal_initiation``): the subgoals'
+initiation sets less ``rooms``, a hand-built band's set of start rooms that discovery never makes."""
+
 ProgressBand = Literal["cluster", "meet"]
 """Where a ``progress`` band's edge is (``DiscoveryConfig.progress_band``)."""
 SubgoalRooms = Literal["own", "any"]
@@ -92,7 +96,7 @@ class DiscoveryConfig:
     paper's ``find-common-subsequences`` order), or ``nearest`` the door first (by the door
     distance of the cluster's centre). With the ``room`` filter it picks which candidate becomes
     a room's one macro."""
-    subgoal_initiation: Initiation = "room"
+    subgoal_initiation: DiscoveryInitiation = "room"
     """Where a macro with a band subgoal may start: wherever its subgoal does not hold
     (``anywhere``, the paper's rule for every macro), only in its subgoal's room (``room``: the
     hand-coded doorway macros' initiation set), or only outside it (``outside``: a macro that
@@ -144,16 +148,10 @@ class DiscoveryConfig:
         check_choice("subgoal_source", self.subgoal_source, SubgoalSource)
         check_choice("progress_toward", self.progress_toward, ProgressToward)
         check_choice("clustering", self.clustering, Clustering)
-        check_choice("subgoal_initiation", self.subgoal_initiation, Initiation)
+        check_choice("subgoal_initiation", self.subgoal_initiation, DiscoveryInitiation)
         check_choice("subgoal_rooms", self.subgoal_rooms, SubgoalRooms)
         check_choice("progress_band", self.progress_band, ProgressBand)
         check_choice("progress_room", self.progress_room, ProgressRoom)
-        if self.subgoal_initiation == "rooms":
-            raise ConfigError(
-                "subgoal_initiation", "rooms",
-                "is a macro's start in a set of rooms (a BandSubgoal's start_rooms), which "
-                "discovery does not make; use 'room', 'outside', 'anywhere' or 'sensed'",
-            )  # fmt: skip
         if self.progress_room != "never" and (
             self.subgoal != "progress" or self.subgoal_rooms != "own"
         ):

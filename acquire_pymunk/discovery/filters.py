@@ -22,7 +22,7 @@ there are fewer than ``max_macros`` macros.
    within 300k steps: they all fail while untrained.)
 
 Each filter is a :class:`MacroFilter` in :data:`FILTERS`, the one registry that the config, the
-CLI's ``--filter`` choices and the agent read; a third filter is one :func:`register_filter` call.
+CLI's ``--filter`` choices and the agent read; another filter is one :func:`register_filter` call.
 """
 
 from __future__ import annotations

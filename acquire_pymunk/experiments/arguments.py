@@ -52,7 +52,9 @@ def run_parser(sub, common: dict) -> None:
         "--agent", nargs="+", metavar="KIND",
         help="registered kinds (acquire-pymunk agents) or agent files (.toml)",
     )  # fmt: skip
-    p.add_argument("--filter", help="the filter-macro of every acQuire agent (room, paper, auto)")
+    p.add_argument(
+        "--filter", help="the filter-macro of every acQuire agent (room, paper, auto, band)"
+    )
     p.add_argument("--runs", type=RUNS, help="runs per agent (default: the preset's, or 30)")
     p.add_argument("--steps", type=COUNT, help="steps per run (default: the preset's, or 1M)")
     p.add_argument("--seed", type=SEED, help="root seed; run k gets its k-th child (default: 0)")

@@ -83,9 +83,10 @@ class LearningConfig:
     doorway from its sonars; the macros' own values still see the door)."""
     macro_features: MacroFeatures = "joint"
     """The macros' own tile coding (``tiles.MACRO_FEATURES``): a door tiling and a sonar tiling,
-    summed (``split``, the paper's reading), or one tiling over the door's distance and bearing,
+    summed (``split``, the paper's reading); one tiling over the door's distance and bearing,
     speed, turn rate and the sonar ahead (``joint``), whose learnt policies reach their subgoal
-    sooner."""
+    sooner; ``shared``, ``sides`` and ``sides_shared`` are its variants without the room or with
+    each side's doorway (``features.MACRO_FEATURES`` says which)."""
     macro_replay: int = 4
     """Experience replay of the macros' own values (Lin 1992): every step, this many stored
     transitions, drawn uniformly from the last ``macro_replay_memory``, get the macros' one-step
