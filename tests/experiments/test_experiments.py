@@ -73,7 +73,7 @@ def _round_trip(cfg: ExperimentConfig, folder: Path) -> ExperimentConfig:
 
 
 def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
-    cfg = with_overrides(ExperimentConfig(), ["macro_values=both", "subgoal=region",
+    cfg = with_overrides(ExperimentConfig(), ["macro_values=intra_option", "subgoal=region",
                                               "interruption=true", "subgoal_initiation=room",
                                               "candidate_order=nearest"])  # fmt: skip
     back = _round_trip(cfg, tmp_path)
