@@ -55,7 +55,8 @@ W_BACKEND, W_ROOM, W_FOOD_ROOM, W_LIT, W_COLLIDED, W_ATE, W_RESPAWN = range(7)
 W_I_DOOR, W_I_FOOD, W_I_SLICE, W_I_PLACE, W_I_MOTION, W_I_SIDES, W_I_COMPASS = range(7, 14)
 W_N_SONAR = 14
 W_CAME_FROM, W_I_MEMORY = 15, 16
-N_WORLD_INT = 17
+W_STEP, W_PHASE, W_PHASE_END, W_SHIFTED = range(17, 21)
+N_WORLD_INT = 21
 # World.floats
 V_KEEP, V_MAX_SPEED, V_CAP, V_RADIUS, V_SONAR_RANGE, V_FOOD_RANGE = range(6)
 V_EAT2, V_MARGIN, V_FOOD_X, V_FOOD_Y, V_DIAGONAL = range(6, 11)
@@ -71,7 +72,8 @@ class World(NamedTuple):
     """``W_*``: the backend, the robot's room, the food's room, the lit food slice (or -1),
     whether the last step collided and ate, the respawn rule, the sensor blocks' offsets (-1 for
     a block the robot does not have), the number of sonars, the room the robot was in before
-    its own and the memory block's offset."""
+    its own and the memory block's offset; the steps since the reset, the food's phase, the
+    step it ends at, and whether the food moved to a new phase's rooms this step."""
     floats: np.ndarray
     """``V_*``: 1 − μ, the speed caps, the robot's radius, the sonar and food ranges, the eat
     radius squared, the respawn margin, the food's position, the world's diagonal."""
@@ -90,6 +92,10 @@ class World(NamedTuple):
     compass's four world-frame angles in both rows (``W_N_SONAR`` sonars first)."""
     rooms: np.ndarray
     """``(rooms, 7)``: ``Scenario.room_boxes``, and 1.0 for a room food may reappear in."""
+    phases: np.ndarray
+    """``int64 (phases, 1 + rooms)``: the food's schedule (``FoodSpec.phases``), each phase's
+    steps and 1 for each room food appears in during it (which replace ``rooms``' column 6);
+    no rows for food that does not move."""
     doors: np.ndarray
     """``(doors of every room, 3)``: each room's door centres and the side of the room each is in
     (``N_SIDES``), room after room ..."""
@@ -177,6 +183,14 @@ def wrap_bearing(angle):
 
 
 @kernel(inline="always")
+def _food_room(world, r):
+    """Whether food may appear in room ``r`` now (its phase's rooms, if it moves)."""
+    if world.phases.shape[0] == 0:
+        return world.rooms[r, 6] != 0.0
+    return world.phases[world.ints[W_PHASE], 1 + r] != 0
+
+
+@kernel(inline="always")
 def _respawn(world):
     """The food reappears in a food room the robot is not in, drawn uniformly among them: at its
     centre, or at a uniform point ``margin`` from its walls. (With food in every room this is
@@ -185,12 +199,12 @@ def _respawn(world):
     room = wi[W_ROOM]
     n = 0
     for r in range(rooms.shape[0]):
-        if rooms[r, 6] != 0.0 and r != room:
+        if r != room and _food_room(world, r):
             n += 1
     k = integers(world.raw, world.rs, n)
     target = -1
     for r in range(rooms.shape[0]):
-        if rooms[r, 6] != 0.0 and r != room:
+        if r != room and _food_room(world, r):
             if k == 0:
                 target = r
                 break
@@ -227,8 +241,22 @@ def after_move(world, collided):
     wi[W_ATE] = ate
     if ate:
         _respawn(world)
-        return 1.0
-    return 0.0
+    wi[W_STEP] += 1
+    if world.phases.shape[0] != 0:
+        _schedule(world)
+    return 1.0 if ate else 0.0
+
+
+@kernel(inline="always")
+def _schedule(world):
+    """At the end of a phase, the next one (cycling), and the food moves to one of its rooms."""
+    wi, phases = world.ints, world.phases
+    wi[W_SHIFTED] = wi[W_STEP] == wi[W_PHASE_END]
+    if wi[W_SHIFTED]:
+        p = (wi[W_PHASE] + 1) % phases.shape[0]
+        wi[W_PHASE] = p
+        wi[W_PHASE_END] += phases[p, 0]
+        _respawn(world)
 
 
 @kernel(inline="always")

@@ -20,6 +20,7 @@ from pathlib import Path
 from acquire_pymunk._argtypes import SEED, Formatter, Parser, integer, positive_number
 from acquire_pymunk.errors import ConfigError, RunError
 from acquire_pymunk.scenario import (
+    MAX_PHASE_STEPS,
     SensorSpec,
     bundled_scenarios,
     load_scenario,
@@ -32,13 +33,16 @@ log = logging.getLogger("acquire_pymunk")
 
 
 def _cmd_scenario_list(args: argparse.Namespace) -> int:
-    for name in bundled_scenarios():
+    names = bundled_scenarios()
+    width = max(map(len, names), default=0)
+    for name in names:
         if args.names:
             print(name)
         else:
             s = load_scenario(name)
+            doors = f"{s.n_doors} door" + ("s" if s.n_doors != 1 else "")
             blocks = f", {len(s.obstacles)} obstacles" if s.obstacles else ""
-            print(f"{name:<14} {s.n_rooms} rooms, {s.n_doors} doors{blocks}  {s.description}")
+            print(f"{name:<{width}}  {s.n_rooms} rooms, {doors}{blocks}  {s.description}")
     return 0
 
 
@@ -62,6 +66,7 @@ def _cmd_scenario_new(args: argparse.Namespace) -> int:
         room_size=args.room_size,
         door_width=args.door_width,
         name=args.name or Path(args.out).stem,
+        moving_food=args.moving_food,
         sensors=SensorSpec(
             door_sides=args.door_sides, compass=args.compass, came_from=args.came_from
         ),
@@ -144,6 +149,11 @@ def _scenario_parsers(sub, common: dict) -> None:
         action="store_true",
         help="the robot remembers the room it was in before this one (one step of memory)",
     )
+    p.add_argument(
+        "--moving-food", type=integer(1, MAX_PHASE_STEPS), default=0, metavar="STEPS",
+        help="the food moves: its pair of rooms changes every STEPS steps, cycling through "
+        "pairs that share no room with the last where they can",
+    )  # fmt: skip
     p.add_argument("-o", "--out", "--output", dest="out", required=True, metavar="FILE.toml",
                    help="file to write")  # fmt: skip
     p.set_defaults(func=_cmd_scenario_new)

@@ -46,7 +46,8 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
     ``reset(options=...)`` accepts ``{"state": {"x", "y", "theta", "v", "omega"}, "food": [x, y]}``;
     ``x`` and ``y`` are required in ``state``, the rest default to the start heading and rest.
     Every ``info`` holds ``state`` (a dict of the five state entries), ``food`` (x, y), ``room``,
-    ``collided`` and ``ate``.
+    ``collided``, ``ate`` and ``phase`` (the food schedule's phase; 0 for food that does not
+    move: an agent is not meant to read it).
     """
 
     metadata: ClassVar[dict[str, Any]] = {"render_modes": ["rgb_array"], "render_fps": 30}
@@ -148,6 +149,7 @@ class ForagingEnv(gym.Env[np.ndarray, np.int64]):
             "room": self.task.room,
             "collided": self.task.collided,
             "ate": self.task.ate,
+            "phase": self.task.phase,
         }
 
     def _parse_options(

@@ -97,7 +97,7 @@ class ForagingTask:
             ints, floats, self.sim.state_array, c["actions"], c["walls"],
             pointers if pointers is not None else np.zeros(1, dtype=np.int64),
             getattr(self.sim, "info", np.zeros((2, 6))), c["sonar"].copy(), c["rooms"],
-            c["doors"], c["room_doors"], self.obs, self._stream.raw, self._stream.state,
+            c["phases"], c["doors"], c["room_doors"], self.obs, self._stream.raw, self._stream.state,
         )  # fmt: skip
 
     def __getstate__(self) -> dict:
@@ -129,6 +129,11 @@ class ForagingTask:
     def food_room(self) -> int:
         """Index of the food's room."""
         return int(self.world.ints[W.W_FOOD_ROOM])
+
+    @property
+    def phase(self) -> int:
+        """Index of the food's phase (``FoodSpec.phases``; 0 for food that does not move)."""
+        return int(self.world.ints[W.W_PHASE])
 
     @property
     def collided(self) -> bool:
@@ -184,7 +189,8 @@ class ForagingTask:
         if self._draws:
             self._stream.reserve()
         wi, wf = self.world.ints, self.world.floats
-        wi[W.W_COLLIDED] = wi[W.W_ATE] = 0
+        wi[W.W_COLLIDED] = wi[W.W_ATE] = wi[W.W_STEP] = wi[W.W_PHASE] = wi[W.W_SHIFTED] = 0
+        wi[W.W_PHASE_END] = self.world.phases[0, 0] if len(self.world.phases) else 0
         x, y = self.sim.position
         wi[W.W_ROOM] = wi[W.W_CAME_FROM] = self._room_of(x, y)
         wf[W.V_FOOD_X], wf[W.V_FOOD_Y] = fx, fy
@@ -199,7 +205,7 @@ class ForagingTask:
             self.observe()
             return reward
         reward = W.env_step_flat(action, *self.world)
-        if reward and self._draws:
+        if self._draws and (reward or self.world.ints[W.W_SHIFTED]):
             self._stream.reserve()
         return reward
 
@@ -208,7 +214,7 @@ class ForagingTask:
 
         Returns the reward and sets :attr:`collided` and :attr:`ate`."""
         reward = W.after_move_flat(self.sim.step(action), *self.world)
-        if reward and self._draws:
+        if self._draws and (reward or self.world.ints[W.W_SHIFTED]):
             self._stream.reserve()
         return reward
 
@@ -247,6 +253,16 @@ def _food_rooms(s: Scenario) -> np.ndarray:
     return np.array([float(r.name in s.food.rooms) for r in s.rooms])
 
 
+def _phases(s: Scenario) -> np.ndarray:
+    """The food's schedule as the compiled step reads it (``World.phases``)."""
+    names = [r.name for r in s.rooms]
+    table = np.zeros((len(s.food.phases), 1 + len(names)), dtype=np.int64)
+    for i, phase in enumerate(s.food.phases):
+        table[i, 0] = phase.steps
+        table[i, 1:] = [name in phase.rooms for name in names]
+    return table
+
+
 def _constants(s: Scenario, sim: Simulator) -> dict:
     """The world record's constant arrays (shared, never written)."""
     dyn, sn = s.dynamics, s.sensors
@@ -274,6 +290,7 @@ def _constants(s: Scenario, sim: Simulator) -> dict:
         "walls": s.wall_set.packed,
         "sonar": np.array([rays, rays], dtype=np.float64),
         "rooms": np.ascontiguousarray(np.column_stack([s.room_boxes, _food_rooms(s)])),
+        "phases": _phases(s),
         "doors": np.array(centres, dtype=np.float64).reshape(-1, 3),
         "room_doors": np.cumsum([0, *(len(d) for d in s.room_doors)]).astype(np.int64),
         "sonar_range": sn.sonar_range,

@@ -26,6 +26,7 @@ __all__ = [
     "SONAR_TOLERANCE",
     "ValidationReport",
     "compare_backends",
+    "compare_food",
     "random_free_state",
     "validation_action_probabilities",
 ]
@@ -51,12 +52,17 @@ class ValidationReport:
     max_heading_deviation: float
     max_speed_deviation: float
     max_sonar_deviation: float
+    food_mismatches: int | None = None
+    """Steps on which the two backends' tasks disagreed on the reward, the food's position or
+    its phase, over the scenario's food schedule shortened to fit the rollout (None: the food
+    does not move)."""
 
     @property
     def ok(self) -> bool:
         """No mismatch and every deviation within its tolerance."""
         return (
             self.mismatches == 0
+            and not self.food_mismatches
             and self.max_position_deviation <= POSITION_TOLERANCE
             and self.max_heading_deviation <= POSITION_TOLERANCE
             and self.max_speed_deviation <= POSITION_TOLERANCE
@@ -66,9 +72,10 @@ class ValidationReport:
     def row(self) -> str:
         """One line of the ``acquire-pymunk validate`` table."""
         return (
-            f"{self.scenario:<16} {self.rollouts:>3} x {self.steps:<6} {self.collisions:>9} "
+            f"{self.scenario:<18} {self.rollouts:>3} x {self.steps:<6} {self.collisions:>9} "
             f"{self.mismatches:>10} {self.max_position_deviation:>10.3g} "
-            f"{self.max_heading_deviation:>10.3g} {self.max_sonar_deviation:>10.3g}  "
+            f"{self.max_heading_deviation:>10.3g} {self.max_sonar_deviation:>10.3g} "
+            f"{'-' if self.food_mismatches is None else self.food_mismatches:>6}  "
             f"{'ok' if self.ok else 'FAIL'}"
         )
 
@@ -76,8 +83,8 @@ class ValidationReport:
     def header() -> str:
         """Column titles for :meth:`row`."""
         return (
-            f"{'scenario':<16} {'rollouts':<12} {'collisions':>9} {'mismatches':>10} "
-            f"{'max |dpos|':>10} {'max |dhead|':>10} {'max |dsonar|':>10}"
+            f"{'scenario':<18} {'rollouts':<12} {'collisions':>9} {'mismatches':>10} "
+            f"{'max |dpos|':>10} {'max |dhead|':>10} {'max |dsonar|':>10} {'food':>6}"
         )
 
 
@@ -173,4 +180,36 @@ def compare_backends(
         max_heading_deviation=dhead,
         max_speed_deviation=dspeed,
         max_sonar_deviation=dsonar if math.isfinite(dsonar) else math.inf,
+        food_mismatches=compare_food(scenario, steps, seed) if scenario.food.moving else None,
     )
+
+
+def compare_food(scenario: Scenario | str, steps: int = 5000, seed: int = 0) -> int:
+    """Steps on which the two backends' tasks disagree on the reward, the food or its phase.
+
+    One rollout from the start pose, both tasks drawing respawns from generators of the same
+    seed; the food's phases are shortened to ``steps // (2 * phases)`` steps (one at least) so
+    that the schedule cycles twice within the rollout.
+    """
+    from dataclasses import replace
+
+    from acquire_pymunk.task import ForagingTask
+
+    scenario = load_scenario(scenario)
+    phases = scenario.food.phases
+    if phases:
+        length = max(1, steps // (2 * len(phases)))
+        short = tuple(replace(p, steps=length) for p in phases)
+        scenario = replace(scenario, food=replace(scenario.food, phases=short))
+    dyn = scenario.dynamics
+    probs = validation_action_probabilities(dyn.n_actions, len(dyn.linear_accelerations))
+    rng = np.random.default_rng(np.random.SeedSequence(seed))
+    tasks = [ForagingTask(make_simulator(scenario, b)) for b in (Backend.ANALYTIC, Backend.PYMUNK)]
+    for task in tasks:
+        task.reset(np.random.default_rng(np.random.SeedSequence(seed)))
+    mismatches = 0
+    for action in rng.choice(dyn.n_actions, size=steps, p=probs).tolist():
+        a, p = (task.step(action) for task in tasks)
+        if a != p or tasks[0].food != tasks[1].food or tasks[0].phase != tasks[1].phase:
+            mismatches += 1
+    return mismatches

@@ -10,7 +10,15 @@ from acquire_pymunk.scenario import bundled_scenario_dir
 
 def test_scenario_list(capsys):
     assert main(["scenario", "list", "--names"]) == 0
-    assert capsys.readouterr().out.split() == ["four_rooms", "gaps", "three_rooms", "two_rooms"]
+    assert capsys.readouterr().out.split() == [
+        "four_rooms",
+        "four_rooms_moving",
+        "gaps",
+        "nine_rooms_moving",
+        "three_rooms",
+        "three_rooms_moving",
+        "two_rooms",
+    ]
 
 
 def test_scenario_show_prints_a_summary_and_saves_a_map(tmp_path, capsys):

@@ -46,12 +46,12 @@ def test_spaces():
     assert len(env.observation_names) == 22
 
 
-def test_info_holds_state_food_room_collided_ate():
+def test_info_holds_state_food_room_collided_ate_phase():
     env = ForagingEnv()
     _, info = env.reset(seed=0)
-    assert set(info) == {"state", "food", "room", "collided", "ate"}
+    assert set(info) == {"state", "food", "room", "collided", "ate", "phase"}
     assert info["state"] == {"x": 5.0, "y": 1.0, "theta": math.pi / 2, "v": 0.0, "omega": 0.0}
-    assert info["food"] == (5.0, 5.0) and info["room"] == 0
+    assert info["food"] == (5.0, 5.0) and info["room"] == 0 and info["phase"] == 0
     env.reset(options={"state": {"x": 5.0, "y": 0.6, "theta": 3 * math.pi / 2, "v": 0.5}})
     _, _, _, _, info = env.step(0)
     assert info["collided"] is True and info["ate"] is False

@@ -17,6 +17,7 @@ import numpy as np
 from acquire_pymunk.experiments.config import ExperimentConfig
 from acquire_pymunk.experiments.evaluate import evaluation_lines, read_evaluation
 from acquire_pymunk.experiments.folder import Folder, open_folder
+from acquire_pymunk.experiments.phases import RECOVERY_STEPS, phase_spans, recovery, span_food
 from acquire_pymunk.experiments.provenance import read_provenance
 from acquire_pymunk.experiments.registry import AgentRole
 from acquire_pymunk.experiments.results import (
@@ -114,6 +115,37 @@ def _pair_table(by_agent: dict[str, list[RunResult]], seeds: np.random.SeedSeque
             f"{c.p_improvement:.2f} |"
         )
     return lines
+
+
+def _phase_lines(
+    by_agent: dict[str, list[RunResult]], scenario: Scenario, seeds: np.random.SeedSequence
+) -> list[str]:
+    """For food that moves: each agent's food per phase and its recovery after a change."""
+    runs = next(iter(by_agent.values()), [])
+    spans = phase_spans(scenario, runs[0].steps) if runs else []
+    if not spans:
+        return []
+    window = f"food in the first {RECOVERY_STEPS // 1000}k steps after a change"
+    lines = [
+        "## The food's phases",
+        "",
+        f"| agent | {' | '.join(s.label for s in spans)} | {window} |",
+        "|---|" + "---|" * (len(spans) + 1),
+    ]
+    try:
+        for agent, rs in by_agent.items():
+            cells = [summarise(span_food(rs, s), _next(seeds)) for s in spans]
+            back = recovery(rs, spans)
+            rec = summarise(back, _next(seeds)) if len(back) else None
+            shown = [f"{_fmt(c.mean)} {_ci(c.ci)}" for c in cells]
+            shown.append(f"{_fmt(rec.mean, 1)} {_ci(rec.ci, 1)}" if rec else "–")
+            lines.append(f"| {agent} | {' | '.join(shown)} |")
+    except ValueError as err:  # a phase boundary between two points of the curves
+        return ["## The food's phases", "", f"Not shown: {err} (choose a --curve-stride that "
+                "divides every phase's steps).", ""]  # fmt: skip
+    return [*lines, "", "Each phase's food (its rooms and steps, mean [95 % CI]); recovery, "
+            f"the last column: a run's food in the first {RECOVERY_STEPS:,} steps of each phase "
+            "after the first, averaged over those phases.", ""]  # fmt: skip
 
 
 def _provenance_line(folder: Folder) -> list[str]:
@@ -242,6 +274,7 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
         "that ended in their subgoal.",
         "",
     ]
+    lines += _phase_lines(by_agent, scenario, seeds)
     if len(by_agent) > 1:
         lines += [
             "## Pairwise comparisons of total reward",

@@ -80,6 +80,17 @@ class RunResult:
             raise ValueError(f"{steps:,} steps is not a point of {self.name}'s curve")
         return float(self.curve[i])
 
+    def food_between(self, start: int, end: int) -> float:
+        """The reward of steps ``start`` (exclusive) to ``end`` (inclusive), both points of the
+        curve (or ``start`` 0).
+
+        Raises:
+            ValueError: for a step count that is not a point of the curve, or ``end <= start``.
+        """
+        if not 0 <= start < end:
+            raise ValueError(f"the window {start:,}–{end:,} steps is empty")
+        return self.food_at(end) - (self.food_at(start) if start else 0.0)
+
     def reward_per_10k(self, start_fraction: float = 0.9) -> float:
         """Reward per 10,000 steps from ``start_fraction`` of the run to its end."""
         n = len(self.curve)

@@ -50,7 +50,7 @@ __all__ = [
 ]
 
 AGENT_FORMAT = "acquire_pymunk agent 5"
-ENV_FORMAT = "acquire_pymunk env 2"
+ENV_FORMAT = "acquire_pymunk env 3"
 _HEADER = "__header__"
 MAX_HEADER_BYTES = 1 << 28
 """The longest JSON header a file may have (256 MiB)."""
@@ -162,7 +162,18 @@ def load_env(path: str | Path) -> Any:
     return env
 
 
-_WORLD_STATE = ("W_ROOM", "W_FOOD_ROOM", "W_LIT", "W_COLLIDED", "W_ATE", "W_CAME_FROM")
+_WORLD_STATE = (
+    "W_ROOM",
+    "W_FOOD_ROOM",
+    "W_LIT",
+    "W_COLLIDED",
+    "W_ATE",
+    "W_CAME_FROM",
+    "W_STEP",
+    "W_PHASE",
+    "W_PHASE_END",
+    "W_SHIFTED",
+)
 """The world's integers that change as it runs (the rest are its scenario's, rebuilt)."""
 
 
@@ -184,9 +195,10 @@ def _restore_world(w: Any, arrays: dict, n_rooms: int) -> None:
     if not (np.array_equal(ints[other], w.ints[other]) and
             np.array_equal(floats[fixed], w.floats[fixed])):  # fmt: skip
         raise ValueError("its world's constants are not its scenario's")
-    room, food, lit, collided, ate, came = (int(ints[i]) for i in keep)
+    room, food, lit, collided, ate, came, step, phase, end, shifted = (int(ints[i]) for i in keep)
     ok = 0 <= room < n_rooms and 0 <= food < n_rooms and -1 <= came < n_rooms
     ok = ok and -1 <= lit < len(w.obs) and collided in (0, 1) and ate in (0, 1)
+    ok = ok and _schedule_ok(w.phases, step, phase, end, shifted)
     pos, end = int(arrays["rs"][0]), int(arrays["rs"][1])
     ok = ok and 0 <= pos <= end <= BLOCK + MARGIN and np.isfinite(floats[moving]).all()
     if not (ok and np.isfinite(arrays["obs"]).all()):
@@ -195,6 +207,17 @@ def _restore_world(w: Any, arrays: dict, n_rooms: int) -> None:
     w.floats[moving] = floats[moving]
     for name in ("obs", "raw", "rs"):
         getattr(w, name)[:] = arrays[name]
+
+
+def _schedule_ok(phases: np.ndarray, step: int, phase: int, end: int, shifted: int) -> bool:
+    """Whether a saved food schedule's position is one the world can be in."""
+    if not len(phases):
+        return phase == end == shifted == 0 and step >= 0
+    return (
+        0 <= phase < len(phases)
+        and 0 <= step < end <= step + phases[phase, 0]
+        and (shifted in (0, 1))
+    )
 
 
 def _write(path: str | Path, header: dict, arrays: dict[str, np.ndarray]) -> Path:

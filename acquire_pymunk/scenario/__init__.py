@@ -11,6 +11,14 @@ obstacles (solid blocks inside rooms); walls are derived from them, never listed
 4
 """
 
+from acquire_pymunk.scenario.food import (
+    MAX_PHASE_STEPS,
+    MAX_PHASES,
+    FoodPhase,
+    FoodSpec,
+    RespawnRule,
+    food_schedule,
+)
 from acquire_pymunk.scenario.generator import n_room_scenario
 from acquire_pymunk.scenario.io import (
     bundled_scenario_dir,
@@ -31,11 +39,9 @@ from acquire_pymunk.scenario.parts import (
     SIDE_NAMES,
     Door,
     DoorOpening,
-    FoodSpec,
     Layout,
     Obstacle,
     Point,
-    RespawnRule,
     RobotSpec,
     Room,
     SensorSpec,
@@ -49,11 +55,14 @@ __all__ = [
     "DOOR_SIDES",
     "MAX_COORDINATE",
     "MAX_LENGTH",
+    "MAX_PHASES",
+    "MAX_PHASE_STEPS",
     "MAX_ROOMS",
     "MAX_SONARS",
     "SIDE_NAMES",
     "Door",
     "DoorOpening",
+    "FoodPhase",
     "FoodSpec",
     "Layout",
     "Obstacle",
@@ -65,6 +74,7 @@ __all__ = [
     "SensorSpec",
     "bundled_scenario_dir",
     "bundled_scenarios",
+    "food_schedule",
     "load_scenario",
     "n_room_scenario",
     "needs_compass",

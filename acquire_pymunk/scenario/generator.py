@@ -6,12 +6,12 @@ import math
 from typing import Any
 
 from acquire_pymunk.errors import ScenarioError
+from acquire_pymunk.scenario.food import FoodSpec, food_schedule
 from acquire_pymunk.scenario.model import Scenario
 from acquire_pymunk.scenario.parts import (
     MAX_LENGTH,
     MAX_ROOMS,
     Door,
-    FoodSpec,
     Layout,
     RobotSpec,
     Room,
@@ -33,6 +33,7 @@ def n_room_scenario(
     room_size: float = 10.0,
     door_width: float = 3.0,
     name: str | None = None,
+    moving_food: int = 0,
     **parts: Any,
 ) -> Scenario:
     """An ``n``-room world of square rooms in a row or a grid, with a centred door in every shared wall.
@@ -47,6 +48,8 @@ def n_room_scenario(
         room_size: side of each room, feet.
         door_width: width of each door, feet.
         name: scenario name (default ``rooms{n}_{layout}``).
+        moving_food: if positive, the food moves: its pair of rooms changes every
+            ``moving_food`` steps (:func:`food_schedule` over every room, from A's pair).
         **parts: ``robot``, ``dynamics``, ``food`` or ``sensors`` to replace the paper's defaults.
 
     >>> s = n_room_scenario(3)
@@ -90,11 +93,21 @@ def n_room_scenario(
         "food": FoodSpec(start=(size / 2.0, size / 2.0)),
     }
     defaults.update(parts)
+    description = f"{n} rooms of {size:g} ft in a {layout}, a {door_width:g} ft door in every "
+    description += "shared wall"
+    if moving_food:
+        if isinstance(moving_food, bool) or not isinstance(moving_food, int) or moving_food < 0:
+            raise ScenarioError(
+                "moving_food", moving_food, "must be a whole number of steps", "n_room_scenario"
+            )
+        food = defaults["food"]
+        phases = food_schedule(names, moving_food, first=names[0])
+        defaults["food"] = FoodSpec(food.start, food.eat_radius, food.respawn, phases=phases)
+        description += f"; the food's pair of rooms changes every {moving_food:,} steps"
     return Scenario(
         name=name or f"rooms{n}_{layout}",
         rooms=rooms,
         doors=tuple(doors),
-        description=f"{n} rooms of {size:g} ft in a {layout}, a {door_width:g} ft door in every "
-        "shared wall",
+        description=description,
         **defaults,
     )

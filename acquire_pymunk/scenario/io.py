@@ -10,8 +10,9 @@ from typing import Any
 from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError, ScenarioError
+from acquire_pymunk.scenario.food import MAX_PHASES, FoodPhase, FoodSpec
 from acquire_pymunk.scenario.model import Scenario, _as_scenario_error
-from acquire_pymunk.scenario.parts import Door, FoodSpec, Obstacle, RobotSpec, Room, SensorSpec
+from acquire_pymunk.scenario.parts import Door, Obstacle, RobotSpec, Room, SensorSpec
 
 __all__ = [
     "bundled_scenario_dir",
@@ -31,6 +32,7 @@ _TABLE_KEYS: dict[str, set[str]] = {
     "robot": {f.name for f in fields(RobotSpec)},
     "dynamics": {f.name for f in fields(DynamicsParams)},
     "food": {f.name for f in fields(FoodSpec)},
+    "food.phases": {f.name for f in fields(FoodPhase)},
     "sensors": {f.name for f in fields(SensorSpec)},
 }
 
@@ -57,6 +59,21 @@ def _build(kind: type, table: dict[str, Any], path: str) -> Any:
         return kind(**kwargs)
     except ConfigError as err:
         raise err.within(path) from None
+
+
+def _phases(items: object) -> tuple[FoodPhase, ...]:
+    """The food's schedule from its ``[[food.phases]]`` tables."""
+    if not isinstance(items, list) or not items:
+        raise ConfigError("food.phases", items, "must be an array of tables ([[food.phases]])")
+    phases = []
+    for i, item in enumerate(items[: MAX_PHASES + 1]):
+        path = f"food.phases[{i}]"
+        table = _check_keys(item, path, _TABLE_KEYS["food.phases"])
+        missing = sorted(_TABLE_KEYS["food.phases"] - set(table))
+        if missing:
+            raise ConfigError(path, table, f"missing required key(s) {missing}")
+        phases.append(_build(FoodPhase, table, path))
+    return tuple(phases)
 
 
 def scenario_from_dict(data: dict[str, Any], source: str | None = None) -> Scenario:
@@ -100,6 +117,8 @@ def scenario_from_dict(data: dict[str, Any], source: str | None = None) -> Scena
             ("sensors", SensorSpec),
         ):
             table = _check_keys(data.get(key, {}), key, _TABLE_KEYS[key])
+            if key == "food" and "phases" in table:
+                table = table | {"phases": _phases(table["phases"])}
             parts[key] = _build(kind, table, key)
         return Scenario(
             name=name,
@@ -171,4 +190,8 @@ def scenario_to_toml(s: Scenario) -> str:
         data[key] = {f.name: getattr(part, f.name) for f in fields(part)}
     if not s.food.rooms:  # food in every room writes the same file as before the field existed
         del data["food"]["rooms"]
+    if s.food.phases:
+        data["food"]["phases"] = [{"steps": p.steps, "rooms": p.rooms} for p in s.food.phases]
+    else:
+        del data["food"]["phases"]
     return toml_document(data)

@@ -26,11 +26,11 @@ from acquire_pymunk.geometry import (
     point_segment_distance,
     wall_lines,
 )
+from acquire_pymunk.scenario.food import FoodSpec
 from acquire_pymunk.scenario.parts import (
     DOOR_SIDES,
     Door,
     DoorOpening,
-    FoodSpec,
     Obstacle,
     RobotSpec,
     Room,

@@ -1,5 +1,5 @@
-"""The parts of a scenario: rooms, doors, obstacles, robot, food and sensors, each validated at
-construction.
+"""The parts of a scenario: rooms, doors, obstacles, robot and sensors, each validated at
+construction (the food's are ``scenario.food``'s).
 
 The package's limits on worlds (``MAX_*``) live here; the README's "Bad input" lists them.
 """
@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from enum import StrEnum
 from typing import Literal
 
 from acquire_pymunk.dynamics import TWO_PI
@@ -26,11 +25,9 @@ __all__ = [
     "SIDE_NAMES",
     "Door",
     "DoorOpening",
-    "FoodSpec",
     "Layout",
     "Obstacle",
     "Point",
-    "RespawnRule",
     "RobotSpec",
     "Room",
     "SensorSpec",
@@ -40,15 +37,6 @@ __all__ = [
 
 Point = tuple[float, float]
 Layout = Literal["row", "grid"]
-
-
-class RespawnRule(StrEnum):
-    """Where food reappears once eaten."""
-
-    ROOM_CENTRE = "room_centre"
-    """At the centre of a room the robot is not in, drawn uniformly among those rooms (the paper)."""
-    RANDOM_POINT = "random_point"
-    """At a uniform point of a room the robot is not in, at least one robot diameter from its walls."""
 
 
 MAX_COORDINATE = 10_000.0
@@ -246,40 +234,6 @@ class RobotSpec:
         if not 0.0 <= heading < TWO_PI:
             raise ConfigError("heading", heading, "must lie in [0, 2π) radians")
         object.__setattr__(self, "heading", heading)
-
-
-@dataclass(frozen=True)
-class FoodSpec:
-    """The food object."""
-
-    start: Point = (5.0, 5.0)
-    """Position of the first piece, feet."""
-    eat_radius: float = 2.0
-    """The food is eaten when the robot's centre is within this distance, feet."""
-    respawn: RespawnRule = RespawnRule.ROOM_CENTRE
-    """Where food reappears once eaten."""
-    rooms: tuple[str, ...] = ()
-    """The rooms food reappears in, by name, two at least (empty: every room). A world whose
-    other rooms hold no food has rooms not worth entering."""
-
-    def __post_init__(self) -> None:
-        object.__setattr__(self, "start", _point("start", self.start))
-        rooms = self.rooms
-        if not isinstance(rooms, tuple | list) or not all(isinstance(r, str) for r in rooms):
-            raise ConfigError("rooms", rooms, "must be a list of room names")
-        if len(set(rooms)) != len(rooms):
-            raise ConfigError("rooms", list(rooms), "names a room twice")
-        object.__setattr__(self, "rooms", tuple(rooms))
-        object.__setattr__(
-            self,
-            "eat_radius",
-            _number("eat_radius", self.eat_radius, positive=True, limit=MAX_LENGTH),
-        )
-        try:
-            object.__setattr__(self, "respawn", RespawnRule(self.respawn))
-        except ValueError:
-            allowed = ", ".join(repr(r.value) for r in RespawnRule)
-            raise ConfigError("respawn", self.respawn, f"must be one of {allowed}") from None
 
 
 @dataclass(frozen=True)

@@ -42,7 +42,21 @@ def scenario_summary(s: Scenario) -> str:
         f"max turn {dy.max_angular_speed:.6g} rad/step, {dy.n_actions} actions",
         f"  food       first ({fd.start[0]:g}, {fd.start[1]:g}), eat within {fd.eat_radius:g}, "
         f"respawn {fd.respawn.value}" + (f" in rooms {', '.join(fd.rooms)}" if fd.rooms else ""),
+        *_schedule(fd.phases),
         f"  sensors    sonars {list(sn.sonar_bearings_deg)} deg, range {sn.sonar_range:g}; "
         f"food range {sn.food_range:g}",
     ]
     return "\n".join(lines)
+
+
+def _schedule(phases: tuple) -> list[str]:
+    """The food's schedule in a line or two (its phases' rooms, a run of equal lengths once)."""
+    if not phases:
+        return []
+    lengths = {p.steps for p in phases}
+    every = f"every {phases[0].steps:,} steps" if len(lengths) == 1 else "after each phase"
+    cycle = sum(p.steps for p in phases)
+    shown = " ".join("".join(p.rooms) if all(len(r) == 1 for r in p.rooms) else
+                     "+".join(p.rooms) for p in phases[:12])  # fmt: skip
+    more = f" ... ({len(phases)} phases)" if len(phases) > 12 else ""
+    return [f"  schedule   the food's rooms change {every}, cycling every {cycle:,}: {shown}{more}"]

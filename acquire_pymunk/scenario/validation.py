@@ -12,13 +12,12 @@ from acquire_pymunk._checks import check_text
 from acquire_pymunk.dynamics import DynamicsParams
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.geometry import LINE_TOLERANCE
+from acquire_pymunk.scenario.food import FoodSpec, RespawnRule
 from acquire_pymunk.scenario.parts import (
     MAX_ROOMS,
     DoorOpening,
-    FoodSpec,
     Obstacle,
     Point,
-    RespawnRule,
     RobotSpec,
     Room,
     SensorSpec,
@@ -170,6 +169,25 @@ def _check_robot_and_food(s: Scenario) -> None:
             "food.rooms", list(s.food.rooms),
             "needs two rooms at least (food reappears in one the robot is not in)",
         )  # fmt: skip
+    _check_phases(s, names)
+
+
+def _check_phases(s: Scenario, names: list[str]) -> None:
+    """Every phase's rooms are the world's; the first food lies in a room of the first phase."""
+    for i, phase in enumerate(s.food.phases):
+        unknown = [r for r in phase.rooms if r not in names]
+        if unknown:
+            raise ConfigError(
+                f"food.phases[{i}].rooms", list(phase.rooms), f"unknown room(s) {unknown}"
+            )
+    if s.food.phases:
+        room = s.room_at(*s.food.start)
+        first = s.food.phases[0].rooms
+        if room is None or s.rooms[room].name not in first:
+            raise ConfigError(
+                "food.start", list(s.food.start),
+                f"must lie in a room of the first phase {list(first)}, where food is at the start",
+            )  # fmt: skip
 
 
 def _check_obstacles(s: Scenario) -> None:
