@@ -27,8 +27,9 @@ import dataclasses
 
 import numpy as np
 
-from acquire_pymunk.discovery.config import DiscoveryConfig
+from acquire_pymunk.discovery.config import GRAPH_SOURCES, DiscoveryConfig
 from acquire_pymunk.discovery.filters import MacroFilter, filter_named
+from acquire_pymunk.discovery.graph import ClusterGraph, graph_subgoals
 from acquire_pymunk.discovery.kmeans import (
     AdaptiveKMeans,
     clustering_variables,
@@ -124,6 +125,8 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         self._ranges, self._eligible = progress_entries(scenario, names, self._cidx, d)
         self._progress: dict[int, Progress] = {}
         self._highs = observation_bounds(scenario)[1]  # a ``sensed`` band's "sees nothing"
+        self.graph = ClusterGraph() if d.subgoal_source in GRAPH_SOURCES else None
+        """The graph of visited clusters, for a graph source (``discovery.graph``)."""
         super().__init__(
             scenario, names, n_primitives, config, (), features, macro_features_spec, seed,
             macro_capacity=d.max_macros,
@@ -282,10 +285,15 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         d = self.discovery
         created = False
         finished = self.trajectories.finished
-        found = find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
+        if self.graph is not None:  # a peer's subgoals, from the graph of visited clusters
+            self.graph.add(finished[-1])
+            found = graph_subgoals(self.graph, d.subgoal_source, self.kmeans.n, d.max_macros,
+                                   self.t, self._control)  # fmt: skip
+        else:
+            found = find_common_subsequences(finished, d.k, d.min_support, d.edge_steps)
         if d.subgoal == "progress":  # a candidate whose trajectories show no progress drops out
             found = [g for g in found if self._find_progress(g, finished)]
-        if d.subgoal_source == "random":  # the control: as many, of visited clusters at random
+        if d.subgoal_source.endswith("random"):  # a control: as many, of clusters at random
             found = [self._random_cluster(g) for g in found]
         proposals = [
             propose_new_subgoal_macro(g, self.kmeans.centres, self.kmeans.counts, finished, self.t)

@@ -15,6 +15,7 @@ from acquire_pymunk.discovery.subgoals import subgoal_kinds
 from acquire_pymunk.errors import ConfigError
 
 __all__ = [
+    "GRAPH_SOURCES",
     "MAX_MACROS",
     "MAX_TRAJECTORIES",
     "PAPER_DISCOVERY",
@@ -40,8 +41,12 @@ or a band of door distance in ``subgoals.SUBGOAL_BANDS`` (``approach``, ``region
 ``whole_room``, ``unreachable``, and any registered)."""
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
-SubgoalSource = Literal["discovered", "random"]
+SubgoalSource = Literal[
+    "discovered", "random", "eigen", "eigen-random", "betweenness", "betweenness-random"
+]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
+GRAPH_SOURCES = ("eigen", "eigen-random", "betweenness", "betweenness-random")
+"""The sources that choose subgoals on the graph of visited clusters (``discovery.graph``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""
 Clustering = Literal["paper", "sides", "compass"]
@@ -110,7 +115,14 @@ class DiscoveryConfig:
     """Where a proposal's cluster comes from: the peak trajectories' common subsequences (the
     paper's), or, a control, ``random``: each proposal's cluster is replaced by one drawn
     uniformly from the clusters visited so far (from a stream of its own), so that macros come
-    as many, of the same kind and at the same steps as discovered ones."""
+    as many, of the same kind and at the same steps as discovered ones. The field's graph
+    methods on the graph of visited clusters (``discovery.graph``), reward-free: ``eigen``
+    (eigenoptions' subgoals, the extremes of the Laplacian's first eigenvectors) or
+    ``betweenness`` (local maxima of betweenness centrality), up to ``max_macros`` of them,
+    chosen at the first peak after 10,000 steps and again each time the step count has doubled
+    (the graph grows fastest early), in their own order of rank; ``eigen-random`` and
+    ``betweenness-random`` are their controls (as many, at the same steps, of visited clusters
+    at random)."""
     clustering: Clustering = "paper"
     """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
     and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
@@ -159,6 +171,12 @@ class DiscoveryConfig:
                 "progress_room", self.progress_room,
                 "needs subgoal = 'progress' with subgoal_rooms = 'own' (a room's own band), not "
                 f"subgoal = {self.subgoal!r}, subgoal_rooms = {self.subgoal_rooms!r}",
+            )  # fmt: skip
+        if self.subgoal_source in GRAPH_SOURCES and self.subgoal == "progress":
+            raise ConfigError(
+                "subgoal_source", self.subgoal_source,
+                "chooses clusters on a graph, with no trajectories' progress: use a subgoal "
+                "other than 'progress'",
             )  # fmt: skip
         if self.subgoal_rooms == "any" and self.subgoal != "progress":
             raise ConfigError(

@@ -6,8 +6,10 @@ configuration: it means the same in every experiment and under every preset. ``-
 registered kind's name or an agent file (``agent_file``); ``acquire-pymunk agents show KIND``
 prints a kind as such a file, so a variant is a file, not code.
 
->>> sorted(AGENT_KINDS)
-['acquire', 'acquire-paper', 'acquire-random', 'acquire-unreachable', 'doorway', 'doorway-paper', 'primitive', 'scripted']
+>>> sorted(AGENT_KINDS)[:6]
+['acquire', 'acquire-paper', 'acquire-random', 'acquire-unreachable', 'betweenness', 'betweenness-random']
+>>> sorted(AGENT_KINDS)[6:]
+['doorway', 'doorway-paper', 'eigenoptions', 'eigenoptions-random', 'primitive', 'scripted']
 >>> agent_kind("doorway").learning.macro_replay
 4
 
@@ -274,6 +276,22 @@ register_agent(AgentKind(
     "CONTROL: acQuire-macros whose subgoals are random visited clusters (the default otherwise)",
     discovery=DiscoveryConfig(subgoal_source="random"), role=AgentRole.LEARNER, colour="#e9c46a",
 ))  # fmt: skip
+_PEERS = {  # the field's graph methods on the same macro learner (discovery.graph)
+    "eigenoptions": ("eigen", "eigenoptions' subgoals (Machado et al. 2017) on the graph of "
+                     "visited clusters", "#3a86ff"),
+    "betweenness": ("betweenness", "subgoals at local maxima of betweenness (Şimşek & Barto "
+                    "2008) on the graph of visited clusters", "#8338ec"),
+}  # fmt: skip
+for _name, (_source, _what, _colour) in _PEERS.items():
+    _peer = DiscoveryConfig(subgoal_source=_source, candidate_order="support")
+    register_agent(AgentKind(_name, "acquire", f"{_what}, the default acQuire otherwise",
+                             discovery=_peer, colour=_colour))  # fmt: skip
+    register_agent(AgentKind(
+        f"{_name}-random", "acquire",
+        f"CONTROL: {_name} whose subgoals are random visited clusters (as many, as often)",
+        discovery=DiscoveryConfig(subgoal_source=f"{_source}-random", candidate_order="support"),
+        role=AgentRole.LEARNER, colour="#adb5bd",
+    ))  # fmt: skip
 register_agent(AgentKind("doorway", "doorway", "hand-coded doorway macros", colour="#2a9d8f"))
 register_agent(AgentKind("doorway-paper", "doorway",
                          "hand-coded doorway macros, the paper's configuration", _PAPER,

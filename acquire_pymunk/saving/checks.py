@@ -161,6 +161,17 @@ def trajectories(t: Any, where: str) -> None:
     _need(t.finished.maxlen == t.k, f"{where}.finished", f"keeps {t.finished.maxlen}, not k")
 
 
+def graph(g: Any, where: str) -> None:
+    """``ClusterGraph``: its edges' keys sorted, unique, each of two clusters (the smaller first;
+    that they are the agent's clusters: ``acquire``)."""
+    from acquire_pymunk.discovery.graph import _SHIFT
+
+    k = g.keys
+    _need(k.ndim == 1 and bool(np.all(k[1:] > k[:-1])), f"{where}.keys", "are not sorted, unique")
+    lo, hi = k // _SHIFT, k % _SHIFT
+    _need(bool(np.all((lo >= 0) & (lo < hi))), f"{where}.keys", "are not edges of two clusters")
+
+
 def scripted(f: Any, where: str) -> None:
     """``ScriptedForager``: its bounds, tour and memory."""
     from acquire_pymunk._world import N_SIDES
@@ -320,6 +331,12 @@ def acquire(a: Any, where: str) -> None:
     for g, p in a._progress.items():
         ok = 0 <= g < n and 0 <= p.position < dim and p.direction in (-1, 1)
         _need(ok, f"{where}._progress[{g}]", f"{p} is not a direction through a cluster")
+    from acquire_pymunk.discovery.config import GRAPH_SOURCES
+
+    wants = d.subgoal_source in GRAPH_SOURCES
+    _need((a.graph is not None) == wants, f"{where}.graph", f"does not fit {d.subgoal_source!r}")
+    if a.graph is not None and len(a.graph.keys):
+        _within(a.graph.edges(), 0, n, f"{where}.graph.keys")
     for m, sg in enumerate(a.bank.subgoals):
         if hasattr(sg, "current"):
             _need(sg.current is a._current, f"{where}.bank.subgoals[{m}]", "reads another cluster")

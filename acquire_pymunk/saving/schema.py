@@ -60,6 +60,8 @@ class Saved:
     """The fields to save (default: the instance's attributes)."""
     restore: Callable[[Any, str], None] | None = None
     """Checks the rebuilt object (raising ``Damaged``) and rebuilds what is derived."""
+    optional: tuple[str, ...] = ()
+    """Fields a file may lack (one written before they existed): they are then None."""
 
     def state_of(self, v: Any) -> dict:
         """The fields of ``v`` to save."""
@@ -79,6 +81,8 @@ class Saved:
             ]
             obj = dec._keep(node, self.cls(*items))
         else:
+            if isinstance(v, dict) and set(v) < set(names) <= set(v) | set(self.optional):
+                v = {k: v.get(k) for k in names}  # an older file: its missing fields are None
             if not isinstance(v, dict) or set(v) != set(names):
                 have = set(v) if isinstance(v, dict) else set()
                 wrong = sorted(have - set(names)) + sorted(set(names) - have)
@@ -175,6 +179,7 @@ def _agents() -> list[Saved]:
     """The agent classes: the learners (their state records and binding) and the forager."""
     from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
     from acquire_pymunk.discovery.config import DiscoveryConfig
+    from acquire_pymunk.discovery.graph import ClusterGraph
     from acquire_pymunk.discovery.kmeans import AdaptiveKMeans
     from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
     from acquire_pymunk.discovery.progress import Progress
@@ -204,7 +209,7 @@ def _agents() -> list[Saved]:
         "_previous_cluster": ANY_INT, "_grid_version": ANY_INT, "dropped": Seq("list", record),
         "_banned": Seq("set", ANY_INT), "_ranges": Arr(F8, 1), "_eligible": Arr(B1, 1),
         "_progress": Map(ANY_INT, Obj((Progress,))), "_highs": Arr(F8, 1),
-        **learner, "_control": GENERATOR,
+        "graph": Opt(Obj((ClusterGraph,))), **learner, "_control": GENERATOR,
     }  # fmt: skip
     agent_dump = _without("_no_acquire", flat=True)
     acquire_dump = _without("_no_acquire", "filter", "_cidx", "_cweight", "_band", "_room_pos",
@@ -212,7 +217,8 @@ def _agents() -> list[Saved]:
     return [
         *(Saved(c, learner, dump=agent_dump, restore=C.learner)
           for c in (MacroQAgent, PrimitiveQAgent, DoorwayMacroAgent)),
-        Saved(AcquireMacrosAgent, acquire, dump=acquire_dump, restore=C.acquire),
+        Saved(AcquireMacrosAgent, acquire, dump=acquire_dump, restore=C.acquire,
+              optional=("graph",)),
         _dataclass(ScriptedForager, {"memory": Arr(I8, 1), "_started": BOOL}, bounds=Arr(F8, 2),
                    tour=Arr(I8, 2), names=NAMES, ahead_sonar=Opt(NAME),
                    macros=Seq("list", record, 0), restore=C.scripted),
@@ -247,6 +253,7 @@ def _configs() -> list[Saved]:
 
 def _parts() -> list[Saved]:
     """The learners' parts: values, macros, random stream, clusters, peaks, trajectories."""
+    from acquire_pymunk.discovery.graph import ClusterGraph
     from acquire_pymunk.discovery.kmeans import AdaptiveKMeans
     from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
     from acquire_pymunk.discovery.subgoals import ClusterSubgoal
@@ -278,6 +285,7 @@ def _parts() -> list[Saved]:
                                "version": COUNT},
               dump=_without("inv_cell", "_head", "_links", "_q"), restore=C.kmeans),
         Saved(PeakDetector, {"threshold": FLOAT, "history": Arr(F8, 1)}, restore=C.peaks),
+        Saved(ClusterGraph, {"keys": Arr(I8, 1), "refreshed_at": COUNT}, restore=C.graph),
         Saved(TrajectoryBuffer, {"k": Int(1, 100_000), "finished": Seq("deque", Arr(I8, 1)),
                                  "buffer": Arr(I8, 1), "length": Arr(I8, 1)},
               restore=C.trajectories),

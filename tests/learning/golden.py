@@ -35,6 +35,8 @@ CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FI
     "acquire-random": (80_000, "acquire-random"),
     "acquire-unreachable": (80_000, "acquire-unreachable"),
     "scripted": (20_000, "scripted"),
+    "eigenoptions": (30_000, "eigenoptions"),
+    "betweenness": (30_000, "betweenness"),
 }
 """The digests of ``doorway-joint-replay`` and ``acquire-early-near`` equal the defaults'
 (``doorway``, ``acquire``): they are the same configurations, measured before they became

@@ -1,0 +1,173 @@
+"""The graph of visited clusters, and the subgoals the field's graph methods find on it.
+
+The clusters acQuire keeps are the states of a learned, discrete model of the world; an edge
+joins two clusters when one step's observation fell in one and the next step's in the other.
+On that graph two of the field's reward-free option-discovery methods choose subgoals, which
+the same macro learner then pursues exactly as it pursues acQuire's (only where the subgoals
+come from differs):
+
+- **eigenoptions** (Machado, Bellemare & Bowling 2017, *A Laplacian Framework for Option
+  Discovery in Reinforcement Learning*; Machado et al. 2018, with the successor representation;
+  the covering cycle of Machado, Barreto, Precup & Bowling 2023): the eigenvectors of the
+  graph's Laplacian with the smallest non-zero eigenvalues, and for each the clusters where it
+  is largest and smallest (an eigenoption for ``e`` and one for ``-e`` end there);
+- **betweenness** (Şimşek & Barto 2008, *Skill Characterization Based on Betweenness*):
+  the clusters whose betweenness centrality is a local maximum (no neighbour's is higher),
+  most central first (networkx's exact Brandes algorithm).
+
+The graph is unweighted, as the papers' state-transition graphs are: an edge seen once counts as
+an edge seen a thousand times.
+
+>>> g = ClusterGraph()
+>>> g.add(np.array([0, 1, 1, 2, 3, 4, -1, 4]))  # a corridor 0-1-2-3-4 (-1: in no cluster)
+>>> g.edges().tolist()
+[[0, 1], [1, 2], [2, 3], [3, 4]]
+>>> eigen_subgoals(g, 5, 2), betweenness_subgoals(g, 5, 2)  # its two ends; its middle
+([4, 0], [2])
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+__all__ = [
+    "BETWEENNESS_SOURCES",
+    "DENSE",
+    "FIRST_REFRESH",
+    "ClusterGraph",
+    "betweenness_subgoals",
+    "eigen_subgoals",
+    "graph_subgoals",
+]
+
+FIRST_REFRESH = 10_000
+"""The step after which a graph source first chooses subgoals (then whenever the step count has
+doubled since it last did)."""
+
+_SHIFT = np.int64(1 << 32)
+"""An edge ``(a, b)``, ``a < b``, is kept as the key ``a · 2³² + b``."""
+
+
+class ClusterGraph:
+    """The undirected graph of transitions between clusters, grown trajectory by trajectory."""
+
+    def __init__(self) -> None:
+        self.keys = np.zeros(0, dtype=np.int64)
+        """The edges' keys, sorted and unique."""
+        self.refreshed_at = 0
+        """The step its subgoals were last chosen at (0: never)."""
+
+    def add(self, clusters: np.ndarray) -> None:
+        """Add the transitions of a trajectory (its steps' clusters; -1: a step in none)."""
+        c = np.asarray(clusters, dtype=np.int64)
+        a, b = c[:-1], c[1:]
+        keep = (a != b) & (a >= 0) & (b >= 0)
+        lo, hi = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
+        if len(lo):
+            self.keys = np.union1d(self.keys, lo * _SHIFT + hi)
+
+    def edges(self) -> np.ndarray:
+        """``(edges, 2)``: each edge's clusters, the smaller first."""
+        return np.column_stack([self.keys // _SHIFT, self.keys % _SHIFT])
+
+    def adjacency(self, n: int):
+        """The ``(n, n)`` 0/1 adjacency matrix of clusters ``0 … n-1`` (``scipy.sparse``, CSR)."""
+        import scipy.sparse as sp
+
+        e = self.edges()
+        e = e[(e < n).all(axis=1)]
+        w = sp.coo_matrix((np.ones(len(e)), (e[:, 0], e[:, 1])), shape=(n, n))
+        return (w + w.T).tocsr()
+
+
+DENSE = 400
+"""Up to this many clusters the Laplacian's eigenvectors are found densely (``eigh``), beyond
+it by Lanczos iteration from a fixed start (``eigsh``: the graph has thousands of clusters)."""
+BETWEENNESS_SOURCES = 64
+"""Shortest paths from this many clusters, drawn from the agent's stream, estimate betweenness
+(Brandes & Pich 2007; networkx's ``k``): exact Brandes costs a pass over every edge from every
+cluster, about an hour in Python on the graph of a million-step run."""
+
+
+def _component(w) -> np.ndarray:
+    """The clusters of the largest connected component (the first, of equal ones)."""
+    from scipy.sparse.csgraph import connected_components
+
+    _, label = connected_components(w, directed=False)
+    return np.flatnonzero(label == int(np.argmax(np.bincount(label))))
+
+
+def _smallest(normalized_adjacency, k: int) -> np.ndarray:
+    """The ``k`` eigenvectors of a normalized adjacency with the largest eigenvalues (the
+    normalized Laplacian's smallest), largest first."""
+    m = normalized_adjacency
+    if m.shape[0] <= DENSE:
+        _, vectors = np.linalg.eigh(m.toarray())
+        return vectors[:, ::-1][:, :k]
+    from scipy.sparse.linalg import eigsh
+
+    values, vectors = eigsh(m, k=k, which="LA", v0=np.ones(m.shape[0]))
+    return vectors[:, np.argsort(-values, kind="stable")]
+
+
+def eigen_subgoals(graph: ClusterGraph, n: int, count: int) -> list[int]:
+    """Up to ``count`` subgoal clusters of eigenoptions on the graph's largest component: for
+    each eigenvector of the random-walk Laplacian ``I - D⁻¹W`` (the normalized Laplacian's,
+    scaled by ``D^-1/2``; a random walk's successor representation has the same ones), from the
+    smallest non-zero eigenvalue on, its largest and its smallest entry. (The normalized
+    Laplacian's own vectors weigh a cluster by the root of its degree, which moves the extremes
+    off the graph's ends.) An eigenvector's sign is fixed by making its largest magnitude
+    positive, so the order is reproducible."""
+    w = graph.adjacency(n)
+    nodes = _component(w)
+    if len(nodes) < 3:
+        return []
+    w = w[nodes][:, nodes]
+    inv = 1.0 / np.sqrt(np.asarray(w.sum(axis=1)).ravel())
+    import scipy.sparse as sp
+
+    vectors = _smallest(sp.diags(inv) @ w @ sp.diags(inv), min(count // 2 + 2, len(nodes) - 1))
+    found: list[int] = []
+    for k in range(1, vectors.shape[1]):
+        e = vectors[:, k] * inv
+        e = e if e[np.argmax(np.abs(e))] > 0 else -e
+        for i in (int(np.argmax(e)), int(np.argmin(e))):
+            if int(nodes[i]) not in found:
+                found.append(int(nodes[i]))
+    return found[:count]
+
+
+def betweenness_subgoals(
+    graph: ClusterGraph, n: int, count: int, rng: np.random.Generator | None = None
+) -> list[int]:
+    """Up to ``count`` subgoal clusters at local maxima of betweenness centrality (a cluster
+    none of whose neighbours is more central, and that lies on some shortest path), most central
+    first (ties by index); estimated from :data:`BETWEENNESS_SOURCES` clusters drawn by ``rng``
+    where the graph has more (exact without ``rng``)."""
+    import networkx as nx
+
+    e = graph.edges()
+    e = e[(e < n).all(axis=1)]
+    g = nx.Graph()
+    g.add_edges_from(e.tolist())
+    k = BETWEENNESS_SOURCES if rng is not None and len(g) > BETWEENNESS_SOURCES else None
+    seed = int(rng.integers(2**31)) if k else None
+    centrality = nx.betweenness_centrality(g, k=k, seed=seed)
+    peaks = [v for v, c in centrality.items()
+             if c > 0 and all(centrality[u] <= c for u in g.neighbors(v))]  # fmt: skip
+    peaks.sort(key=lambda v: (-centrality[v], v))
+    return [int(v) for v in peaks[:count]]
+
+
+def graph_subgoals(
+    graph: ClusterGraph, source: str, n: int, count: int, t: int, rng: np.random.Generator
+) -> list[int]:
+    """The subgoals ``source`` (``eigen…`` or ``betweenness…``) chooses at step ``t`` of a run
+    whose k-means holds ``n`` clusters: none unless a refresh is due (``FIRST_REFRESH``, then
+    each doubling of the step count), which it records."""
+    if t < max(FIRST_REFRESH, 2 * graph.refreshed_at):
+        return []
+    graph.refreshed_at = t
+    if source.startswith("eigen"):
+        return eigen_subgoals(graph, n, count)
+    return betweenness_subgoals(graph, n, count, rng)

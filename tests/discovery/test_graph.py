@@ -1,0 +1,142 @@
+"""The graph of visited clusters and the peers' subgoals on graphs whose answer is known."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import acquire_pymunk as ap
+from acquire_pymunk.discovery import graph as G
+from acquire_pymunk.discovery.config import DiscoveryConfig
+from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.registry import AGENT_KINDS
+
+
+def _graph(edges) -> G.ClusterGraph:
+    g = G.ClusterGraph()
+    g.add(np.array([(a, b, -1) for a, b in edges]).ravel())  # -1: no transition between edges
+    return g
+
+
+def _two_rooms_and_a_door(size: int) -> tuple[G.ClusterGraph, int]:
+    """Two cliques of ``size`` joined through one door cluster (the last)."""
+    rooms = [range(0, size), range(size, 2 * size)]
+    edges = [(a, b) for r in rooms for a in r for b in r if a < b]
+    door = 2 * size
+    return _graph([*edges, (0, door), (door, size)]), door + 1
+
+
+def test_the_graph_keeps_each_transition_once_and_skips_steps_in_no_cluster():
+    g = G.ClusterGraph()
+    g.add(np.array([3, 3, 1, -1, 2, 1, 3]))
+    g.add(np.array([1, 3, 5]))
+    assert g.edges().tolist() == [[1, 2], [1, 3], [3, 5]]
+    w = g.adjacency(4).toarray()  # clusters beyond n are left out
+    assert w.tolist() == [[0, 0, 0, 0], [0, 0, 1, 1], [0, 1, 0, 0], [0, 1, 0, 0]]
+
+
+@pytest.mark.parametrize("size", [5, 250])  # dense and Lanczos eigenvectors
+def test_betweenness_finds_the_door_and_eigenoptions_the_far_ends(size):
+    g, n = _two_rooms_and_a_door(size)
+    rng = np.random.default_rng(0)
+    # 0, the door and `size` carry every path between the rooms: exactly, the door the most
+    # (a neighbour of it, at most, where a sample of sources estimates it)
+    found = G.betweenness_subgoals(g, n, 3, rng)
+    assert found == [n - 1] if n <= G.BETWEENNESS_SOURCES else found[0] in (0, n - 1, size)
+    first, second = G.eigen_subgoals(g, n, 2)
+    assert {first < size, second < size} == {True, False}  # one in each room
+    assert n - 1 not in (first, second)
+
+
+def test_the_largest_component_alone_is_used_and_a_tiny_graph_gives_none():
+    g, n = _two_rooms_and_a_door(5)
+    g.add(np.array([20, 21]))  # a stray pair of clusters
+    assert all(c < n for c in G.eigen_subgoals(g, 22, 20))
+    assert G.eigen_subgoals(_graph([(0, 1)]), 2, 4) == []
+
+
+def test_refreshes_come_after_the_first_ten_thousand_steps_then_at_each_doubling():
+    g, n = _two_rooms_and_a_door(5)
+    rng = np.random.default_rng(0)
+    due = [t for t in range(0, 100_001, 500) if G.graph_subgoals(g, "eigen", n, 4, t, rng)]
+    assert due == [10_000, 20_000, 40_000, 80_000]
+
+
+def test_a_graph_source_needs_cluster_subgoals_and_keeps_no_graph_otherwise():
+    with pytest.raises(ConfigError, match="subgoal_source = 'eigen'"):
+        DiscoveryConfig(subgoal_source="eigen", subgoal="progress")
+    env = ap.ForagingEnv("two_rooms")
+    assert AGENT_KINDS["acquire"].build(env).graph is None
+    assert AGENT_KINDS["betweenness"].build(env).graph is not None
+
+
+def test_a_peer_and_its_control_make_macros_at_the_same_steps():
+    """Until the first refresh both behave alike; then the control's subgoals are others."""
+    made = {}
+    for name in ("eigenoptions", "eigenoptions-random"):
+        env = ap.ForagingEnv("two_rooms")
+        agent = AGENT_KINDS[name].build(env)
+        ap.run_agent(env, agent, 15_000, 3)
+        made[name] = ([m.created_at for m in agent.macros], agent.subgoal_clusters.tolist())
+        assert agent.graph.refreshed_at >= G.FIRST_REFRESH and len(agent.graph.keys) > 100
+    (steps_a, goals_a), (steps_b, goals_b) = made.values()
+    assert steps_a[0] == steps_b[0] and goals_a != goals_b
+
+
+def test_a_saved_peer_continues_and_an_older_file_without_a_graph_loads(tmp_path):
+    env = ap.ForagingEnv("two_rooms")
+    whole = ap.run_agent(env, AGENT_KINDS["betweenness"].build(env), 24_000, 1)
+    env = ap.ForagingEnv("two_rooms")
+    agent = AGENT_KINDS["betweenness"].build(env)
+    first = ap.run_agent(env, agent, 12_000, 1)
+    back = ap.load_agent(ap.save_agent(agent, tmp_path / "peer.npz"))
+    np.testing.assert_array_equal(back.graph.keys, agent.graph.keys)
+    assert back.graph.refreshed_at == agent.graph.refreshed_at >= G.FIRST_REFRESH
+    env = ap.load_env(ap.save_env(env, tmp_path / "env.npz"))
+    second = ap.run_agent(env, back, 12_000, resume=True)  # refreshes again, at 20k
+    assert back.graph.refreshed_at >= 2 * G.FIRST_REFRESH
+    np.testing.assert_array_equal(whole.rewards, np.concatenate([first.rewards, second.rewards]))
+    plain = AGENT_KINDS["acquire"].build(ap.ForagingEnv("two_rooms"))
+    path = ap.save_agent(plain, tmp_path / "plain.npz")
+    _drop_field(path, "graph")
+    assert ap.load_agent(path).graph is None
+
+
+def _drop_field(path, field: str) -> None:
+    """Rewrite a saved agent as one written before ``field`` existed."""
+    import zipfile
+
+    with zipfile.ZipFile(path) as z:
+        members = {n: z.read(n) for n in z.namelist()}
+    header = json.loads(np.load(path)["__header__"].tobytes())
+    state = header["root"]["v"]
+    assert field in state
+    del state[field]
+    buf = json.dumps(header).encode()
+    import io
+
+    out = io.BytesIO()
+    np.save(out, np.frombuffer(buf, dtype=np.uint8))
+    members["__header__.npy"] = out.getvalue()
+    with zipfile.ZipFile(path, "w", zipfile.ZIP_DEFLATED) as z:
+        for name, data in members.items():
+            z.writestr(name, data)
+
+
+@pytest.mark.parametrize("edit", ["beyond", "unsorted", "self"])
+def test_a_damaged_graph_is_refused_in_one_line(tmp_path, edit):
+    env = ap.ForagingEnv("two_rooms")
+    agent = AGENT_KINDS["eigenoptions"].build(env)
+    ap.run_agent(env, agent, 3_000, 1)
+    keys = agent.graph.keys
+    assert len(keys) > 10
+    agent.graph.keys = {
+        "beyond": keys + (agent.kmeans.n + 5),  # edges of clusters the agent does not have
+        "unsorted": keys[::-1].copy(),
+        "self": np.array([7 * (1 << 32) + 7]),  # a cluster joined to itself
+    }[edit]
+    path = ap.save_agent(agent, tmp_path / "bad.npz")
+    with pytest.raises(ConfigError, match="graph"):
+        ap.load_agent(path)
