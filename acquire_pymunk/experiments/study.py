@@ -32,6 +32,7 @@ A study file (TOML) declares the tunings, the experiment folders and the tables 
     folders = ["two_rooms"]             # merged: folders run on one root seed pair run by run
     pairs = [["acquire-progress-meet", "primitive-tuned"]]
     at = [100000, 300000, 1000000]
+    windows = []                        # [start, end] steps: the food of a window, a row each
 
 An agent is a registered kind, an agent file (relative to the study file) or ``tuned:NAME``,
 the ``tuned.toml`` of a tuning of the study. ``study FILE --out DIR`` runs every tuning and
@@ -92,6 +93,9 @@ class TableSpec:
     """Other tables of the study, each a column group (their folders, these pairs)."""
     pool: bool = False
     seed: int = 0
+    windows: tuple[tuple[int, int], ...] = ()
+    """``[start, end]`` step windows, a row each after the checkpoints: the food of those steps
+    (the first 50k steps after the food moved, in a world whose food moves)."""
 
 
 @dataclass(frozen=True)
@@ -205,6 +209,13 @@ def _table_spec(raw: dict, where: str) -> TableSpec:
     if not all(isinstance(p, list | tuple) and len(p) == 2 for p in pairs) or not pairs:
         raise ConfigError(f"{where}.pairs", pairs, 'must be [["B", "A"], …]')
     out["pairs"] = tuple(tuple(p) for p in pairs)
+    windows = out.get("windows", ())
+    if not all(isinstance(w, list | tuple) and len(w) == 2 and all(
+            isinstance(x, int) and not isinstance(x, bool) for x in w) and 0 <= w[0] < w[1]
+               for w in windows):  # fmt: skip
+        raise ConfigError(f"{where}.windows", list(windows), "must be [[start, end], …] steps, "
+                          "0 <= start < end")  # fmt: skip
+    out["windows"] = tuple(tuple(w) for w in windows)
     return TableSpec(**out)
 
 
@@ -385,7 +396,7 @@ def _rows(out: Path, folders: tuple[str, ...], t: TableSpec) -> list:
         path = out / "folders" / name
         seed = open_folder(path).config.seed
         results += [(seed, r) for r in load_results(path)]
-    return paired_rows(results, list(t.pairs), list(t.at), t.seed, t.pool)
+    return paired_rows(results, list(t.pairs), list(t.at), t.seed, t.pool, list(t.windows))
 
 
 def summary_lines(groups: list[tuple[str, list]], pairs: list, at: list[int]) -> list[str]:

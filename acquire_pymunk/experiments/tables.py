@@ -29,7 +29,7 @@ HEADER = (
     "|---|---|---|---|---|---|---|---|",
 )
 COLUMNS = ("b", "a", "steps", "mean_b", "mean_a", "ratio", "difference", "ci_low", "ci_high",
-           "wins", "ties", "runs")  # fmt: skip
+           "wins", "ties", "runs", "start")  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -48,11 +48,15 @@ class PairRow:
     wins: int
     ties: int
     runs: int
+    start: int = 0
+    """The food of steps ``start`` to ``steps`` (a window, such as the first 50k steps after
+    the food moved); 0: from the run's start."""
 
     def line(self) -> str:
         """The row as Markdown."""
+        steps = f"{self.start:,}–{self.steps:,}" if self.start else f"{self.steps:,}"
         return (
-            f"| {self.b} | {self.a} | {self.steps:,} | {self.mean_b:,.0f} | {self.mean_a:,.0f} "
+            f"| {self.b} | {self.a} | {steps} | {self.mean_b:,.0f} | {self.mean_a:,.0f} "
             f"| {self.ratio:.2f} | {self.difference:+,.0f} [{self.ci_low:+,.0f}, "
             f"{self.ci_high:+,.0f}] | {self.wins}/{self.runs} ({self.ties}) |"
         )
@@ -75,9 +79,11 @@ def paired_rows(
     points: list[int],
     seed: int = 0,
     pool: bool = False,
+    windows: list[tuple[int, int]] = (),
 ) -> list[PairRow]:
     """The table's rows. ``results``: ``(root seed, run)``; a run is known by its run index, or
-    with ``pool`` by its root seed and run index.
+    with ``pool`` by its root seed and run index. Each pair has a row per point (the food up
+    to it), then one per window ``(start, end)`` (the food of those steps).
 
     Raises:
         ConfigError: for an agent without runs, pairs not run on the same seeds, or a point
@@ -93,17 +99,17 @@ def paired_rows(
         runs = sorted(set(by[a]) & set(by[b]))
         if not runs or any(by[a][k].seed != by[b][k].seed for k in runs):
             raise ConfigError("tables", (b, a), "were not run on the same seeds")
-        for n in points:
+        for start, n in [(0, p) for p in points] + [tuple(w) for w in windows]:
             try:
-                xa = np.array([by[a][k].food_at(n) for k in runs])
-                xb = np.array([by[b][k].food_at(n) for k in runs])
+                xa = np.array([by[a][k].food_between(start, n) for k in runs])
+                xb = np.array([by[b][k].food_between(start, n) for k in runs])
             except ValueError as err:
-                raise ConfigError("tables", n, str(err)) from None
+                raise ConfigError("tables", [start, n] if start else n, str(err)) from None
             c = compare(xa, xb, seeds.spawn(1)[0], paired=True)
             ratio = float(xb.mean() / xa.mean()) if xa.mean() else float("nan")
             rows.append(PairRow(b, a, n, float(xb.mean()), float(xa.mean()), ratio,
                                 c.difference, *c.ci, int((xb > xa).sum()),
-                                int((xb == xa).sum()), len(runs)))  # fmt: skip
+                                int((xb == xa).sum()), len(runs), start))  # fmt: skip
     return rows
 
 

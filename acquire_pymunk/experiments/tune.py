@@ -220,12 +220,23 @@ def _describe(spec: TuneSpec) -> str:
     return repr({k: getattr(spec, k) for k in keep} | {"kind": repr(spec.kind)})
 
 
+def _without_retired(described: str) -> str:
+    """A tuning's description without the keys that left the package at their only value
+    (``agent_file.RETIRED``): a tuning written before they left is the same tuning."""
+    from acquire_pymunk.experiments.agent_file import RETIRED
+
+    for (_, key), only in RETIRED.items():
+        for shown in {repr(only), repr(only).replace("'", "\\'")}:  # the kind's repr, quoted
+            described = described.replace(f", {key}={shown}", "")
+    return described
+
+
 def _same_tuning(study: Any, spec: TuneSpec, out: Path) -> None:
     """A folder holds one tuning: a resumed one must be the same."""
     old = study.user_attrs.get("tuning")
     if old is None:
         study.set_user_attr("tuning", _describe(spec))
-    elif old != _describe(spec):
+    elif _without_retired(old) != _describe(spec):
         raise ConfigError("--out", str(out), "holds another tuning (agent, space, runs, steps, "
                           "seed or score differ); use another --out")  # fmt: skip
 

@@ -96,6 +96,7 @@ name = "two"
 folders = ["two"]
 pairs = [["primitive-tuned", "primitive"], ["eager", "primitive"]]
 at = [3000, 6000]
+windows = [[3000, 5000]]
 
 [[tables]]
 name = "summary"
@@ -118,9 +119,10 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
     assert main(["study", str(tmp_path / "study.toml"), "--dry-run"]) == 0
     assert not (tmp_path / "out").exists()
     tables = run_study(study, tmp_path / "out", LocalExecutor(1))
-    assert len(tables["two"]) == 2 + 4  # header, rule, two pairs at two checkpoints
+    assert len(tables["two"]) == 2 + 6  # header, rule, two pairs at two checkpoints, a window
     assert "| primitive-tuned | primitive | 3,000 |" in tables["two"][2]
-    assert (tmp_path / "out" / "tables" / "two.csv").read_text().count("\n") == 5
+    assert "| primitive-tuned | primitive | 3,000–5,000 |" in tables["two"][4]
+    assert (tmp_path / "out" / "tables" / "two.csv").read_text().count("\n") == 7
     assert update_page(tmp_path / "page.md", tables) == ["two"]
     page = (tmp_path / "page.md").read_text()
     assert "old" not in page and page.startswith("# A page") and page.endswith("end\n")
@@ -148,6 +150,7 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
             "unknown key",
         ),
         (lambda s: s.replace('"{agent}"', '"nosuch.toml"'), "nosuch.toml"),
+        (lambda s: s.replace("[[3000, 5000]]", "[[5000, 5000]]"), "0 <= start < end"),
         (
             lambda s: s.replace("curve_stride = 1000", 'curve_stride = 1000\ninit_from = "two"'),
             "need each other",
@@ -159,3 +162,16 @@ def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
     code = main(["study", str(tmp_path / "study.toml"), "--dry-run"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and needle in err and "study.toml" in err, err
+
+
+def test_a_tuning_written_before_a_switch_left_is_the_same_tuning():
+    """A kind's repr held the retired keys at their only values; it still names this tuning,
+    and at another value it does not."""
+    from acquire_pymunk.experiments import tune as T
+
+    new = T._describe(SPEC)
+    old = new.replace(", epsilon=", ", macro_off_policy=True, epsilon=", 1).replace(
+        ", doorway_macros=", ", doorway_initiation=\\'room\\', doorway_macros=", 1
+    )
+    assert old != new and T._without_retired(old) == new
+    assert T._without_retired(old.replace("policy=True", "policy=False")) != new
