@@ -96,13 +96,7 @@ def n_room_scenario(
     description = f"{n} rooms of {size:g} ft in a {layout}, a {door_width:g} ft door in every "
     description += "shared wall"
     if moving_food:
-        if isinstance(moving_food, bool) or not isinstance(moving_food, int) or moving_food < 0:
-            raise ScenarioError(
-                "moving_food", moving_food, "must be a whole number of steps", "n_room_scenario"
-            )
-        food = defaults["food"]
-        phases = food_schedule(names, moving_food, first=names[0])
-        defaults["food"] = FoodSpec(food.start, food.eat_radius, food.respawn, phases=phases)
+        defaults["food"] = _moving(defaults["food"], names, moving_food)
         description += f"; the food's pair of rooms changes every {moving_food:,} steps"
     return Scenario(
         name=name or f"rooms{n}_{layout}",
@@ -111,3 +105,13 @@ def n_room_scenario(
         description=description,
         **defaults,
     )
+
+
+def _moving(food: FoodSpec, names: list[str], steps: object) -> FoodSpec:
+    """``food`` on a schedule of ``steps``-step phases through pairs of rooms, from A's."""
+    if isinstance(steps, bool) or not isinstance(steps, int) or steps < 0:
+        raise ScenarioError(
+            "moving_food", steps, "must be a whole number of steps", "n_room_scenario"
+        )
+    phases = food_schedule(names, steps, first=names[0])
+    return FoodSpec(food.start, food.eat_radius, food.respawn, phases=phases)

@@ -60,3 +60,10 @@ def test_an_interpreted_run_equals_the_compiled_one():
     assert runs["interpreted"] == runs["compiled"]
     assert runs["compiled"]["doorway-paper"]["executions"] != [0, 0]  # the macros did run
     assert runs["compiled"]["doorway"]["executions"] != [0, 0]
+
+
+def test_every_registered_kind_has_a_golden_case():
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
+
+    pinned = {kind for _, kind in golden.CASES.values() if not kind.endswith(".toml")}
+    assert set(AGENT_KINDS) <= pinned, sorted(set(AGENT_KINDS) - pinned)
