@@ -123,9 +123,13 @@ def partition_runs(
 
 
 def fig2_left(
-    scenario: Scenario, results: list[RunResult], tile_fraction: float = SUBGOAL_TILE_FRACTION
+    scenario: Scenario,
+    results: list[RunResult],
+    tile_fraction: float = SUBGOAL_TILE_FRACTION,
+    agent: str = "acQuire-macros",
 ) -> Figure:
-    """The world map with, per 1 ft tile, the share of runs whose macros had it in a subgoal."""
+    """The world map with, per 1 ft tile, the share of runs whose macros had it in a subgoal
+    (``agent`` names the learner in the title)."""
     from matplotlib.patches import Circle
 
     x0, y0, x1, y1 = scenario.bounds
@@ -159,8 +163,7 @@ def fig2_left(
     )  # fmt: skip
     n_macros = sum(len(r.macro_names) for r in results)
     ax.set_title(
-        f"Where acQuire-macros put its subgoals: {scenario.name}, {len(results)} runs, "
-        f"{n_macros} macros",
+        f"Where {agent} put its subgoals: {scenario.name}, {len(results)} runs, {n_macros} macros",
         fontsize=11,
     )
     ax.set_aspect("equal")

@@ -258,6 +258,9 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     partitions = {a: partition_runs(by_agent[a], scenario) for a in discovering}
     first = by_agent[discovering[0]] if discovering else []
     save_figure_atomic(fig2_left(scenario, first), out / FIGURES[0])
+    others = {a: f"fig2_left_{a}.png" for a in discovering[1:]}  # each discovering learner's
+    for a, name in others.items():
+        save_figure_atomic(fig2_left(scenario, by_agent[a], agent=f"`{a}`"), out / name)
     right = fig2_right(
         partitions, by_agent, kinds=kinds, log_scale=log_scale, scenario_name=scenario.name
     )
@@ -295,6 +298,11 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
         "",
         f"![subgoal locations]({FIGURES[0]})",
         "",
+        *(
+            line
+            for a, name in others.items()
+            for line in (f"![{a}: subgoal locations]({name})", "")
+        ),
         f"![cumulative reward]({FIGURES[1]})",
         "",
         "Tables for pandas or R: `runs.csv` (one row per run) and `curves.csv` (agent, run, step, "

@@ -338,3 +338,18 @@ def test_an_agent_with_the_same_name_and_another_configuration_is_refused(tmp_pa
     other = with_overrides(tiny(tmp_path, agents=("primitive",)), ["alpha=0.2"])
     with pytest.raises(ConfigError, match="'primitive' ran with another configuration"):
         run_experiment(other, tmp_path, LocalExecutor(1))
+
+
+def test_each_discovering_learner_gets_its_map_of_subgoals(tmp_path):
+    from acquire_pymunk.cli import main
+
+    out = tmp_path / "two"
+    assert main(["run", "--agent", "acquire", "eigenoptions", "--runs", "1", "--steps", "3000",
+                 "--workers", "1", "--out", str(out)]) == 0  # fmt: skip
+    assert (out / "fig2_left_subgoals.png").exists() and (
+        out / "fig2_left_eigenoptions.png"
+    ).exists()
+    assert (
+        "![eigenoptions: subgoal locations](fig2_left_eigenoptions.png)"
+        in (out / "report.md").read_text()
+    )
