@@ -63,8 +63,12 @@ class ClusterGraph:
         a, b = c[:-1], c[1:]
         keep = (a != b) & (a >= 0) & (b >= 0)
         lo, hi = np.minimum(a[keep], b[keep]), np.maximum(a[keep], b[keep])
-        if len(lo):
-            self.keys = np.union1d(self.keys, lo * _SHIFT + hi)
+        new = np.unique(lo * _SHIFT + hi)
+        at = np.searchsorted(self.keys, new)
+        seen = at < len(self.keys)
+        seen[seen] = self.keys[at[seen]] == new[seen]
+        if not seen.all():  # an insert into the sorted keys: far cheaper than their union
+            self.keys = np.insert(self.keys, at[~seen], new[~seen])
 
     def edges(self) -> np.ndarray:
         """``(edges, 2)``: each edge's clusters, the smaller first."""
