@@ -14,8 +14,9 @@ import pytest
 import acquire_pymunk as ap
 from acquire_pymunk.backends import AnalyticSimulator, PymunkSimulator
 from acquire_pymunk.validate import validation_action_probabilities
+from tests.conftest import TWINS
 
-SCENARIOS = ap.bundled_scenarios()
+SCENARIOS = [n for n in ap.bundled_scenarios() if n not in TWINS]  # geometry: the twin's
 
 
 def _roll(fast, slow, scenario, steps: int, seed: int = 0) -> int:

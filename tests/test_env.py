@@ -12,7 +12,6 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-import acquire_pymunk
 import acquire_pymunk as ap
 from acquire_pymunk import ENV_ID, ConfigError, ForagingEnv
 
@@ -70,7 +69,6 @@ def test_same_seed_same_observations(backend):
         np.testing.assert_array_equal(oa, ob)
 
 
-@pytest.mark.parametrize("scenario_name", acquire_pymunk.bundled_scenarios())
 def test_backends_give_the_same_observations(scenario_name):
     a = ForagingEnv(scenario_name, backend="analytic")
     p = ForagingEnv(scenario_name, backend="pymunk")

@@ -180,3 +180,12 @@ def test_the_info_names_the_phase():
         *_, info = env.step(0)
     assert info["phase"] == 1
     assert ValidationReport.header().endswith("food")
+
+
+def test_the_moving_twins_are_their_static_worlds_but_for_the_food():
+    from tests.conftest import TWINS
+
+    for moving, static in TWINS.items():
+        a, b = load_scenario(moving), load_scenario(static)
+        assert a.food.moving and not b.food.moving
+        assert replace(a, name=b.name, description=b.description, food=b.food) == b

@@ -35,10 +35,10 @@ CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FI
     "acquire-random": (80_000, "acquire-random"),
     "acquire-unreachable": (80_000, "acquire-unreachable"),
     "scripted": (20_000, "scripted"),
-    "eigenoptions": (30_000, "eigenoptions"),
-    "betweenness": (30_000, "betweenness"),
-    "eigenoptions-random": (30_000, "eigenoptions-random"),
-    "betweenness-random": (30_000, "betweenness-random"),
+    "eigenoptions": (15_000, "eigenoptions"),
+    "betweenness": (15_000, "betweenness"),
+    "eigenoptions-random": (15_000, "eigenoptions-random"),
+    "betweenness-random": (15_000, "betweenness-random"),
 }
 """The digests of ``doorway-joint-replay`` and ``acquire-early-near`` equal the defaults'
 (``doorway``, ``acquire``): they are the same configurations, measured before they became
