@@ -63,14 +63,7 @@ def run_parser(sub, common: dict) -> None:
         "--set", action="extend", nargs="+", metavar="KEY=VALUE",
         help="learning/discovery parameters (auto.KEY: the auto filter's); each key once",
     )  # fmt: skip
-    p.add_argument(
-        "--workers", type=integer(1, MAX_WORKERS), help="local processes (default: the CPUs)"
-    )
-    p.add_argument("--scheduler", help="Dask scheduler tcp://HOST:PORT ($DASK_SCHEDULER_ADDRESS)")
-    p.add_argument(
-        "--connect-timeout", type=positive_number, default=10.0,
-        help="seconds to wait for the Dask scheduler",
-    )  # fmt: skip
+    _executor_flags(p)
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="the experiment folder")
     p.add_argument("--force", action="store_true", help="discard a different experiment in DIR")
     p.add_argument(
