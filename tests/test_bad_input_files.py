@@ -23,6 +23,7 @@ import pytest
 
 import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
+from acquire_pymunk.learning.kernels import records as R
 from tests.test_bad_input import _free_port, exit_code, files_under
 
 EVIL = (
@@ -159,7 +160,8 @@ def test_an_out_of_range_state_is_refused_before_the_compiled_step(trained, tmp_
     """The primitive agent's integer state + 1000 segfaulted ``watch`` and ``evaluate``."""
     src = trained / "agents" / "primitive-0.npz"
     with np.load(src) as z:
-        state = next(k for k in z.files if z[k].shape == (12,) and z[k].dtype == np.int64)
+        shape = (R.N_STATE_INT,)
+        state = next(k for k in z.files if z[k].shape == shape and z[k].dtype == np.int64)
 
     def plus(arrays: dict) -> None:
         arrays[state] = arrays[state] + 1000

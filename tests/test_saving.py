@@ -12,7 +12,7 @@ import acquire_pymunk as ap
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.registry import AGENT_KINDS
 
-KINDS = ["primitive", "doorway", "acquire", "acquire-paper", "scripted"]
+KINDS = ["primitive", "primitive-lambda", "doorway", "acquire", "acquire-paper", "scripted"]
 
 
 @pytest.mark.parametrize("kind", KINDS)

@@ -57,6 +57,12 @@ RETIRED: dict[tuple[str, str], object] = {
 """Keys that left the package (measured no gain), each with the value that is now its only
 behaviour: a folder's config or an agent file written before reads as it did where it holds that
 value, and is refused, naming the key, where it holds another."""
+ADDED: dict[tuple[str, str], object] = {
+    ("learning", "trace_decay"): 0.0,
+}
+"""Keys added since complete files were first written, each with the value that is the behaviour
+from before it: a file, folder or tuning written before it reads as that value (never as a
+later default)."""
 _TOP = ("agent", "description", "role", "colour")
 """The keys every complete file holds (``name`` is the file's stem unless it says otherwise)."""
 
@@ -94,7 +100,7 @@ def kind_from_mapping(
     """
     if not isinstance(data, dict):
         raise ConfigError("", data, "an agent must be a table")
-    data = _without_retired(data)
+    data = _with_added(_without_retired(data))
     unknown = sorted(set(data) - set(_KEYS))
     if unknown:
         raise ConfigError(unknown[0], data[unknown[0]], f"unknown key; known: {list(_KEYS)}")
@@ -120,6 +126,16 @@ def kind_from_mapping(
     if base is None and complete:  # every value is good: is every key there?
         _refuse_missing(data)
     return kind
+
+
+def _with_added(data: dict) -> dict:
+    """``data`` with the added keys it lacks at their value from before them (:data:`ADDED`)."""
+    out = dict(data)
+    for (part, key), before in ADDED.items():
+        table = out.get(part)
+        if isinstance(table, dict) and key not in table:
+            out[part] = {**table, key: before}
+    return out
 
 
 def _without_retired(data: dict) -> dict:

@@ -9,7 +9,7 @@ prints a kind as such a file, so a variant is a file, not code.
 >>> sorted(AGENT_KINDS)[:6]
 ['acquire', 'acquire-paper', 'acquire-random', 'acquire-unreachable', 'betweenness', 'betweenness-random']
 >>> sorted(AGENT_KINDS)[6:]
-['doorway', 'doorway-paper', 'eigenoptions', 'eigenoptions-random', 'primitive', 'scripted']
+['doorway', 'doorway-paper', 'eigenoptions', 'eigenoptions-random', 'primitive', 'primitive-lambda', 'scripted']
 >>> agent_kind("doorway").learning.macro_replay
 4
 
@@ -107,6 +107,8 @@ class AgentClass:
     """Whether its macros' subgoals are mapped to the world (``SubgoalMap``) during a run."""
     takes_macros: bool = False
     """Whether its agents can start from a trained agent's macros (``run --init-from``)."""
+    traces: bool = False
+    """Whether its kinds may learn with eligibility traces (``LearningConfig.trace_decay``)."""
 
     def __post_init__(self) -> None:
         _check_name("agent", self.name)
@@ -146,6 +148,10 @@ class AgentKind:
                 raise ConfigError(part, value, f"must be a {kind.__name__}")
             elif not wanted and value is not None:
                 raise ConfigError(part, "...", f"an agent of class {self.agent!r} has none")
+        if self.learning is not None and self.learning.trace_decay and not cls.traces:
+            raise ConfigError("learning.trace_decay", self.learning.trace_decay,
+                              f"an agent of class {self.agent!r} has macros; eligibility "
+                              "traces are for class 'primitive'")  # fmt: skip
         object.__setattr__(self, "role", AgentRole(self.role or cls.role))
         check_text("description", self.description)
         _check_colour(self.colour)
@@ -256,7 +262,7 @@ register_agent_class(AgentClass("acquire", build_acquire, discovers=True,
                                 takes_macros=True))  # fmt: skip
 register_agent_class(AgentClass("doorway", build_doorway, records_subgoals=True,
                                 takes_macros=True))  # fmt: skip
-register_agent_class(AgentClass("primitive", build_primitive))
+register_agent_class(AgentClass("primitive", build_primitive, traces=True))
 register_agent_class(AgentClass("scripted", build_scripted, learns=False,
                                 role=AgentRole.REFERENCE))  # fmt: skip
 
@@ -297,5 +303,10 @@ register_agent(AgentKind("doorway-paper", "doorway",
                          "hand-coded doorway macros, the paper's configuration", _PAPER,
                          colour="#8ab17d"))  # fmt: skip
 register_agent(AgentKind("primitive", "primitive", "primitive actions only", colour="#264653"))
+register_agent(AgentKind(
+    "primitive-lambda", "primitive",
+    "primitive actions only, Watkins's Q(λ) with replacing traces (Sutton 1996), λ = 0.9",
+    LearningConfig(trace_decay=0.9), colour="#577590",
+))  # fmt: skip
 register_agent(AgentKind("scripted", "scripted", "scripted forager (no learning)",
                          colour="#6c757d"))  # fmt: skip

@@ -220,12 +220,13 @@ def _describe(spec: TuneSpec) -> str:
     return repr({k: getattr(spec, k) for k in keep} | {"kind": repr(spec.kind)})
 
 
-def _without_retired(described: str) -> str:
-    """A tuning's description without the keys that left the package at their only value
-    (``agent_file.RETIRED``): a tuning written before they left is the same tuning."""
-    from acquire_pymunk.experiments.agent_file import RETIRED
+def _comparable(described: str) -> str:
+    """A tuning's description without the keys that left the package at their only value, or
+    came into it at their value from before (``agent_file.RETIRED``, ``ADDED``): a tuning
+    written before either is the same tuning."""
+    from acquire_pymunk.experiments.agent_file import ADDED, RETIRED
 
-    for (_, key), only in RETIRED.items():
+    for (_, key), only in (*RETIRED.items(), *ADDED.items()):
         for shown in {repr(only), repr(only).replace("'", "\\'")}:  # the kind's repr, quoted
             described = described.replace(f", {key}={shown}", "")
     return described
@@ -236,7 +237,7 @@ def _same_tuning(study: Any, spec: TuneSpec, out: Path) -> None:
     old = study.user_attrs.get("tuning")
     if old is None:
         study.set_user_attr("tuning", _describe(spec))
-    elif _without_retired(old) != _describe(spec):
+    elif _comparable(old) != _comparable(_describe(spec)):
         raise ConfigError("--out", str(out), "holds another tuning (agent, space, runs, steps, "
                           "seed or score differ); use another --out")  # fmt: skip
 

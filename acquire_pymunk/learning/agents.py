@@ -72,6 +72,10 @@ class MacroQAgent:
         macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
     """
 
+    traces: bool = False
+    """Whether the class may learn with eligibility traces (``LearningConfig.trace_decay``):
+    only a learner without macros, whose values are all primitives'."""
+
     def __init__(
         self,
         scenario: Scenario,
@@ -85,6 +89,9 @@ class MacroQAgent:
         macro_capacity: int | None = None,
     ) -> None:
         cfg = self.config = config or LearningConfig()
+        if cfg.trace_decay and not self.traces:
+            raise ConfigError("trace_decay", cfg.trace_decay, f"{type(self).__name__} has "
+                              "macros; eligibility traces are for the primitive learner")  # fmt: skip
         self.names = tuple(names)
         self.n_primitives = n_primitives
         capacity = len(subgoals) if macro_capacity is None else macro_capacity
@@ -133,29 +140,34 @@ class MacroQAgent:
         return {}
 
     def _new_workspace(self, capacity: int) -> R.Workspace:
-        """The step's buffers, and the replay memory (kept across rebinds)."""
+        """The step's buffers, the replay memory and the eligibility traces (kept across
+        rebinds)."""
+        cfg = self.config
         n_a, n_m = self.coder.n_active, self.macro_coder.n_active
-        memory = self.config.macro_replay_memory if self.config.macro_replay else 1
+        memory = cfg.macro_replay_memory if cfg.macro_replay else 1
         return self._workspace(
-            np.zeros(n_a, dtype=np.int64), np.zeros(n_m, dtype=np.int64),
-            np.zeros(n_a, dtype=np.int64), np.zeros((memory, 2, n_m), dtype=np.int64),
-            np.zeros((memory, len(self.names))), np.zeros((memory, 2), dtype=np.int64),
+            phi=np.zeros(n_a, dtype=np.int64), phi_m=np.zeros(n_m, dtype=np.int64),
+            macro_phi=np.zeros(n_a, dtype=np.int64),
+            replay_idx=np.zeros((memory, 2, n_m), dtype=np.int64),
+            replay_obs=np.zeros((memory, len(self.names))),
+            replay_meta=np.zeros((memory, 2), dtype=np.int64),
+            trace_rows=np.zeros((cfg.trace_length, n_a + 1), dtype=np.int64),
+            trace_e=np.zeros(cfg.trace_length),
         )  # fmt: skip
 
-    def _workspace(self, phi, phi_m, macro_phi, replay_idx, replay_obs, replay_meta):
+    def _workspace(self, **kept: np.ndarray) -> R.Workspace:
         """A workspace sized for the current columns and macro slots, around the state it
-        keeps from step to step (features and replay memory)."""
+        keeps from step to step (``records.WORKSPACE_KEPT``: features, replay memory, traces)."""
         cap = max(1, self.bank._w.shape[0])
         cols = self.q._w.shape[1]
+        phi, phi_m = kept["phi"], kept["phi_m"]
         return R.Workspace(
-            phi=phi, phi_m=phi_m, macro_phi=macro_phi, phi2=np.zeros_like(phi),
-            phi2_m=np.zeros_like(phi_m), q2=np.zeros(cols),
+            phi2=np.zeros_like(phi), phi2_m=np.zeros_like(phi_m), q2=np.zeros(cols),
             qm2=np.zeros((cap, self.n_primitives)), status=np.zeros((3, cap), dtype=np.bool_),
             options=np.zeros(cols, dtype=np.int64),
             ties=np.zeros(max(cols, self.n_primitives), dtype=np.int64), choice=np.zeros(cols),
-            replay_idx=replay_idx, replay_obs=replay_obs, replay_meta=replay_meta,
             replay_status=np.zeros((2, cap), dtype=np.bool_),
-            replay_q=np.zeros((cap, self.n_primitives)),
+            replay_q=np.zeros((cap, self.n_primitives)), **kept,
         )  # fmt: skip
 
     # ---- scalar state (views of the state arrays the compiled step shares) ---------------------
@@ -275,9 +287,7 @@ class MacroQAgent:
         if self._flat is not None:
             return self._flat
         w = self._work  # fresh buffers around what is kept from step to step
-        self._work = self._workspace(
-            w.phi, w.phi_m, w.macro_phi, w.replay_idx, w.replay_obs, w.replay_meta
-        )
+        self._work = self._workspace(**{k: getattr(w, k) for k in R.WORKSPACE_KEPT})
         self._flat = self._bound()
         return self._flat
 

@@ -16,7 +16,10 @@ __all__ = ["DoorwayMacroAgent", "PrimitiveQAgent"]
 
 
 class PrimitiveQAgent(MacroQAgent):
-    """Q-learning over the same features with primitive actions only (the paper's baseline)."""
+    """Q-learning over the same features with primitive actions only (the paper's baseline),
+    or Watkins's Q(λ) with ``trace_decay`` (``kernels.traces``)."""
+
+    traces = True
 
     def __init__(
         self,
@@ -27,7 +30,8 @@ class PrimitiveQAgent(MacroQAgent):
         features: FeatureSpec | None = None,
         seed: int | np.random.SeedSequence = 0,
     ) -> None:
-        super().__init__(scenario, names, n_primitives, config, (), features, None, seed)
+        # no macros: given features, the unused macro coding need not read the world's entries
+        super().__init__(scenario, names, n_primitives, config, (), features, features, seed)
 
 
 class DoorwayMacroAgent(MacroQAgent):

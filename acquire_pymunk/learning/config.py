@@ -7,15 +7,24 @@ run). ``docs/design.md`` says why each default is what it is.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
 from acquire_pymunk._checks import check_choice, check_flag, check_integer, check_number
+from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.features import MacroFeatures, MainFeatures
 from acquire_pymunk.learning.kernels.records import Exploration, MacroValues
 from acquire_pymunk.learning.subgoals import DoorwayMacros
 
-__all__ = ["MAX_MACRO_REPLAY", "MAX_MACRO_TIMEOUT", "PAPER_LEARNING", "LearningConfig"]
+__all__ = [
+    "MAX_MACRO_REPLAY",
+    "MAX_MACRO_TIMEOUT",
+    "MAX_TRACE_LENGTH",
+    "PAPER_LEARNING",
+    "TRACE_CUTOFF",
+    "LearningConfig",
+]
 
 MAX_MACRO_TIMEOUT = 1_000_000
 """Most primitive steps a macro may run (the step counters are 64-bit integers in kernels)."""
@@ -24,6 +33,10 @@ MAX_MACRO_REPLAY = 16
 stream keeps enough draws buffered for one step (``rng.MARGIN``)."""
 MAX_REPLAY_MEMORY = 10_000_000
 """Most transitions the replay memory may hold."""
+TRACE_CUTOFF = 1e-3
+"""An eligibility trace is dropped once it would fall below this (``trace_length``)."""
+MAX_TRACE_LENGTH = 10_000
+"""Most steps an eligibility trace may last (each step updates every live one)."""
 
 
 @dataclass(frozen=True)
@@ -99,6 +112,19 @@ class LearningConfig:
     paper's ε-greedy), or the primitives only (``primitives``: a macro starts only as the greedy
     choice, since a random macro commits the robot for up to ``macro_timeout`` steps, a random
     primitive for one)."""
+    trace_decay: float = 0.0
+    """λ of Watkins's Q(λ) with replacing traces for the primitives' main values
+    (``kernels.traces``; only for a learner without macros, the ``primitive`` class). 0 (the
+    default, and the paper's): one-step Q-learning."""
+
+    @property
+    def trace_length(self) -> int:
+        """Steps an eligibility trace lasts: until ``(γλ)^steps`` would fall below
+        ``TRACE_CUTOFF`` (1 without traces)."""
+        decay = self.gamma * self.trace_decay
+        if decay <= 0.0:
+            return 1
+        return max(1, math.ceil(math.log(TRACE_CUTOFF) / math.log(decay)))
 
     def __post_init__(self) -> None:
         for name in ("alpha", "macro_alpha"):
@@ -119,6 +145,11 @@ class LearningConfig:
         check_choice("main_features", self.main_features, MainFeatures)
         check_choice("macro_features", self.macro_features, MacroFeatures)
         check_choice("exploration", self.exploration, Exploration)
+        check_number("trace_decay", self.trace_decay, 0.0, 1.0, high_open=True)
+        if self.trace_length > MAX_TRACE_LENGTH:
+            raise ConfigError("trace_decay", self.trace_decay, f"with gamma = {self.gamma} its "
+                              f"traces last {self.trace_length:,} steps; at most "
+                              f"{MAX_TRACE_LENGTH:,}")  # fmt: skip
 
 
 PAPER_LEARNING: dict[str, Any] = {

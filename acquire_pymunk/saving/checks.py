@@ -272,7 +272,8 @@ def _state(a: Any, where: str) -> None:
         R.I_AGE: (0, a.config.macro_timeout + 1), R.I_NCOL: (ncol, ncol + 1),
         R.I_CLUSTER: (-1, clusters), R.I_NCLUSTERS: (0, clusters + 1),  # bound: k-means
         R.I_FORCE: (-1, ncol), R.I_END: (-1, cap), R.I_REACHED: (0, 2), R.I_START: (-1, cap),
-        R.I_REPLAY_N: (0, 2**62),
+        R.I_REPLAY_N: (0, 2**62), R.I_TRACE_HEAD: (0, a.config.trace_length),
+        R.I_TRACE_N: (0, a.config.trace_length + 1),
     }  # fmt: skip
     for slot, (low, high) in limits.items():
         _need(low <= si[slot] < high, f"{where}._state.ints[{slot}]", f"{si[slot]} is not in "
@@ -281,12 +282,13 @@ def _state(a: Any, where: str) -> None:
 
 def _workspace(a: Any, where: str) -> None:
     w = a._work
-    like = a._workspace(w.phi, w.phi_m, w.macro_phi, w.replay_idx, w.replay_obs, w.replay_meta)
+    like = a._workspace(**{k: getattr(w, k) for k in R.WORKSPACE_KEPT})
     memory = a.config.macro_replay_memory if a.config.macro_replay else 1
-    expect = {"phi": (a.coder.n_active,), "phi_m": (a.macro_coder.n_active,),
-              "macro_phi": (a.coder.n_active,),
+    n_a, traces = a.coder.n_active, a.config.trace_length
+    expect = {"phi": (n_a,), "phi_m": (a.macro_coder.n_active,), "macro_phi": (n_a,),
               "replay_idx": (memory, 2, a.macro_coder.n_active),
-              "replay_obs": (memory, len(a.names)), "replay_meta": (memory, 2)}  # fmt: skip
+              "replay_obs": (memory, len(a.names)), "replay_meta": (memory, 2),
+              "trace_rows": (traces, n_a + 1), "trace_e": (traces,)}  # fmt: skip
     for k in R.Workspace._fields:
         _shape(getattr(w, k), expect.get(k, getattr(like, k).shape), f"{where}._work.{k}")
     for k in ("phi", "macro_phi", "phi2"):
@@ -294,6 +296,10 @@ def _workspace(a: Any, where: str) -> None:
     for k in ("phi_m", "phi2_m", "replay_idx"):
         _within(getattr(w, k), 0, a.macro_coder.size, f"{where}._work.{k}")
     _within(w.replay_meta[:, 0], 0, a.n_primitives, f"{where}._work.replay_meta")
+    _within(w.trace_rows[:, :n_a], -1, a.coder.size, f"{where}._work.trace_rows")
+    _within(w.trace_rows[:, n_a], 0, a.n_primitives, f"{where}._work.trace_rows")
+    _need(bool(np.all((w.trace_e >= 0.0) & (w.trace_e <= 1.0))), f"{where}._work.trace_e",
+          "holds a trace outside [0, 1]")  # fmt: skip
     clusters = a.kmeans.n if hasattr(a, "kmeans") else 0
     _within(w.replay_meta[:, 1], -1, max(clusters, 1), f"{where}._work.replay_meta")
     low, high = R.observation_bounds(a._settings)

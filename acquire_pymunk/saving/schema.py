@@ -298,7 +298,7 @@ def _records() -> list[Saved]:
 
     i, f, b = Arr(I8, 1), Arr(F8, 1), Arr(B1, 2)
     work = (i, i, i, i, i, f, Arr(F8, 2), b, i, i, f, Arr(I8, 3), Arr(F8, 2), Arr(I8, 2), b,
-            Arr(F8, 2))  # fmt: skip
+            Arr(F8, 2), Arr(I8, 2), f)  # fmt: skip
     return [
         _record(R.Settings, (i, f)), _record(R.State, (i, f)),
         _record(R.MacroStats, (Arr(I8, 2), Arr(F8, 2))), _record(R.Workspace, work),

@@ -291,3 +291,16 @@ def test_a_retired_key_reads_at_its_only_value_and_is_refused_at_another(part, k
     path.write_text(base.replace(f"[{part}]\n", f"[{part}]\n{key} = {other}\n", 1))
     with pytest.raises(ConfigError, match=rf"{part}\.{key} = .*left the package"):
         read_agent_file(path)
+
+
+def test_a_file_written_before_a_key_came_reads_at_the_value_from_before_it(tmp_path):
+    """A complete file lacking an added key (``agent_file.ADDED``) is still complete: the key
+    reads as the behaviour from before it, never as a later default."""
+    from acquire_pymunk.experiments.agent_file import ADDED
+
+    base = agent_file_text(AGENT_KINDS["primitive-lambda"], variant=True)
+    path = tmp_path / "old.toml"
+    for (part, key), before in ADDED.items():
+        assert f"\n{key} = " in base
+        path.write_text("\n".join(x for x in base.split("\n") if not x.startswith(f"{key} = ")))
+        assert getattr(getattr(read_agent_file(path), part), key) == before

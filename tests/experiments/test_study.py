@@ -164,14 +164,19 @@ def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
     assert code == 2 and err.count("\n") == 1 and needle in err and "study.toml" in err, err
 
 
-def test_a_tuning_written_before_a_switch_left_is_the_same_tuning():
-    """A kind's repr held the retired keys at their only values; it still names this tuning,
-    and at another value it does not."""
+def test_a_tuning_written_before_a_switch_left_or_came_is_the_same_tuning():
+    """A kind's repr held the retired keys at their only values, and not the added ones; it
+    still names this tuning, and at another value it does not."""
     from acquire_pymunk.experiments import tune as T
 
     new = T._describe(SPEC)
-    old = new.replace(", epsilon=", ", macro_off_policy=True, epsilon=", 1).replace(
-        ", doorway_macros=", ", doorway_initiation=\\'room\\', doorway_macros=", 1
+    assert ", trace_decay=0.0" in new
+    old = (
+        new.replace(", epsilon=", ", macro_off_policy=True, epsilon=", 1)
+        .replace(", doorway_macros=", ", doorway_initiation=\\'room\\', doorway_macros=", 1)
+        .replace(", trace_decay=0.0", "")
     )
-    assert old != new and T._without_retired(old) == new
-    assert T._without_retired(old.replace("policy=True", "policy=False")) != new
+    same = T._comparable
+    assert old != new and same(old) == same(new)
+    assert same(old.replace("policy=True", "policy=False")) != same(new)
+    assert same(new.replace("trace_decay=0.0", "trace_decay=0.5")) != same(old)

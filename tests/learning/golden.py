@@ -22,6 +22,7 @@ SEED = 7
 
 CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FILES)
     "primitive": (20_000, "primitive"),
+    "primitive-lambda": (20_000, "primitive-lambda"),
     "doorway-paper": (20_000, "doorway-paper"),
     "acquire-paper": (80_000, "acquire-paper"),
     "acquire-paper-auto": (80_000, "acquire-paper"),

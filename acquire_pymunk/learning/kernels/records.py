@@ -18,6 +18,7 @@ from acquire_pymunk._checks import check_choice as switch_code
 
 __all__ = [
     "STEP_RECORDS",
+    "WORKSPACE_KEPT",
     "Clusters",
     "Coding",
     "Exploration",
@@ -57,11 +58,11 @@ MAX_ROOMS_SET = 62
 
 # Settings: written once, at construction (``settings.build_settings``)
 C_NP, C_TIMEOUT, C_OFF_POLICY, C_INTERRUPT, C_MACRO_VALUES, C_REPLAY, C_COUNT_WINS = range(7)
-C_EXPLORE = 7
-N_CONFIG_INT = 8
+C_EXPLORE, C_TRACES = 7, 8
+N_CONFIG_INT = 9
 G_STEP, G_MACRO_ALPHA, G_GAMMA, G_MACRO_GAMMA, G_EPSILON, G_MARGIN = range(6)
-G_THRESHOLD, G_INV_CELL = 6, 7
-N_CONFIG_FLOAT = 8
+G_THRESHOLD, G_INV_CELL, G_TRACE = 6, 7, 8
+N_CONFIG_FLOAT = 9
 # State: what changes step by step, and the last call's events
 I_T, I_ACTION, I_RUNNING, I_AGE, I_NCOL, I_CLUSTER, I_NCLUSTERS, I_FORCE = range(8)
 I_END, I_REACHED, I_START = 8, 9, 10
@@ -69,7 +70,9 @@ I_END, I_REACHED, I_START = 8, 9, 10
 started (or -1)."""
 I_REPLAY_N = 11
 """How many transitions the macros' replay memory has stored."""
-N_STATE_INT = 12
+I_TRACE_HEAD, I_TRACE_N = 12, 13
+"""The eligibility traces' ring (``kernels.traces``): its next entry, its live entries."""
+N_STATE_INT = 14
 F_RETURN = 0
 """The running macro's discounted return so far."""
 N_STATE_FLOAT = 1
@@ -107,10 +110,10 @@ class Settings(NamedTuple):
     ints: np.ndarray
     """Rows ``C_*``: primitives, macro timeout, 1 (off-policy macros), interruption, how macro values
     learn, transitions replayed per step, whether to count the macros' greedy wins, what ε's
-    random choice draws from."""
+    random choice draws from, whether the primitives learn with eligibility traces."""
     floats: np.ndarray
     """Rows ``G_*``: α and α_m per active feature, γ, γ_m, ε, the interruption margin, the
-    cluster threshold, the cluster grid's inverse cell size; then, from ``N_CONFIG_FLOAT``, the
+    cluster threshold, the cluster grid's inverse cell size, the traces' decay γλ; then, from ``N_CONFIG_FLOAT``, the
     lowest value of every observation entry and then the highest (``observation_bounds``): the
     step refuses an observation of another length, or with an entry outside these or not
     finite (``BAD_OBSERVATION``), before it reads anything. (One array, not two: every array
@@ -190,6 +193,17 @@ class Workspace(NamedTuple):
     replay_status: np.ndarray
     replay_q: np.ndarray
     """Buffers of a replayed transition: the macros' status in its ``s'`` and their values."""
+    trace_rows: np.ndarray
+    """The eligibility traces' ring (kept from step to step; ``kernels.traces``): ``(steps,
+    main features + 1)``, each step's active main features (-1 where a later step replaced the
+    trace) and the primitive taken ..."""
+    trace_e: np.ndarray
+    """... and ``(steps,)``, each entry's trace ``(γλ)^age``."""
+
+
+WORKSPACE_KEPT = ("phi", "phi_m", "macro_phi", "replay_idx", "replay_obs", "replay_meta",
+                  "trace_rows", "trace_e")  # fmt: skip
+"""The fields of a ``Workspace`` kept from step to step (the others are one step's buffers)."""
 
 
 class Subgoals(NamedTuple):
@@ -280,6 +294,7 @@ def build_settings(
     ints[C_REPLAY] = config.macro_replay
     ints[C_COUNT_WINS] = count_wins
     ints[C_EXPLORE] = switch_code("exploration", config.exploration, Exploration)
+    ints[C_TRACES] = config.trace_decay > 0.0
     floats[G_STEP] = config.alpha / n_active
     floats[G_MACRO_ALPHA] = config.macro_alpha  # split per macro over the tilings it reads
     floats[G_GAMMA] = config.gamma
@@ -288,6 +303,7 @@ def build_settings(
     floats[G_MARGIN] = config.interruption_margin
     floats[G_THRESHOLD] = threshold
     floats[G_INV_CELL] = inv_cell
+    floats[G_TRACE] = config.gamma * config.trace_decay
     bounds = np.asarray(bounds, dtype=np.float64)
     return Settings(ints, np.concatenate([floats, bounds[0], bounds[1]]))
 

@@ -6,12 +6,13 @@ targets use the weights as they were before this step's updates):
 1. ``_observe``: acQuire's cluster of ``s'`` (before the clusters move), every macro's status in
    ``s'``, the main values in ``s'`` and their best over the primitives and available macros;
 2. ``_learn_primitive``: ``Q(s, a) += α/n [r + γ max_b Q(s', b) − Q(s, a)]``, also while a macro
-   runs;
+   runs (with ``trace_decay``, Watkins's Q(λ): every traced ``(s, a)`` moves by that times its
+   trace, ``kernels.traces``);
 3. ``macros.intra_option_update`` (``macro_values = "intra_option"``);
 4. ``_learn_macros_own``: every macro's own values, off-policy, then their replay;
 5. ``_end_running``: the running macro's termination and, with ``smdp``, eq. 1;
 6. ``_cluster``: acQuire's k-means update, and the macros' greedy wins (the ``auto`` filter);
-7. ``choice.choose_action``.
+7. ``choice.choose_action`` (then the traces decay, or are cut after an exploratory choice).
 
 The state comes in the records of :data:`~.records.STEP_RECORDS`; events (a macro ended or
 started) are left in the state for the caller.
@@ -43,6 +44,7 @@ from acquire_pymunk.learning.kernels.records import (
     C_NP,
     C_REPLAY,
     C_TIMEOUT,
+    C_TRACES,
     F_RETURN,
     G_GAMMA,
     G_INV_CELL,
@@ -71,6 +73,7 @@ from acquire_pymunk.learning.kernels.records import (
     N_CONFIG_FLOAT,
 )
 from acquire_pymunk.learning.kernels.tiles import code_observation
+from acquire_pymunk.learning.kernels.traces import trace_after_choice, trace_learn
 from acquire_pymunk.learning.kernels.values import (
     add_to_column,
     bank_learn,
@@ -153,12 +156,17 @@ def _observe(obs, cluster_mode, settings, si, values, coding, work, subgoals, cl
 
 
 @kernel(inline="always")
-def _learn_primitive(values, phi, a, reward, gamma, step, best_next, ncol):
-    """Step 2: one-step Q-learning of the primitive taken."""
+def _learn_primitive(values, work, si, a, reward, gamma, step, best_next, traces):
+    """Step 2: Q-learning of the primitive taken: one-step, or Watkins's Q(λ) with ``traces``."""
     w, touched, column_init, _ = values
-    touch_rows(w, touched, column_init, phi, ncol)
+    phi = work.phi
+    touch_rows(w, touched, column_init, phi, si[I_NCOL])
     current = column_sum(w, phi, a)
-    add_to_column(w, phi, a, step * (reward + gamma * best_next - current))
+    delta = step * (reward + gamma * best_next - current)
+    if traces:
+        trace_learn(w, work.trace_rows, work.trace_e, si, phi, a, delta)
+    else:
+        add_to_column(w, phi, a, delta)
 
 
 @kernel(inline="always")
@@ -246,9 +254,10 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
     current, j_near, d_near, best_next, best_p = _observe(
         obs, cluster_mode, settings, si, values, coding, work, subgoals, clusters, n_m
     )
+    traces = learn and ki[C_TRACES] != 0
     if learn:
-        _learn_primitive(values, work.phi, a, reward, kf[G_GAMMA], kf[G_STEP], best_next,
-                         si[I_NCOL])  # fmt: skip
+        _learn_primitive(values, work, si, a, reward, kf[G_GAMMA], kf[G_STEP], best_next,
+                         traces)  # fmt: skip
     running = si[I_RUNNING]
     if learn and n_m and ki[C_MACRO_VALUES] != MV_SMDP:  # qm2 still holds Q_m(s, ·)
         intra_option_update(values.w, work.phi, a, reward, kf[G_GAMMA], kf[G_STEP], n_p, n_m,
@@ -268,8 +277,11 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
         si[I_CLUSTER] = current
     if not (mode & MODE_ACT):
         return -1
-    return choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
-                         n_p, n_m, si[I_RUNNING])  # fmt: skip
+    nxt = choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
+                        n_p, n_m, si[I_RUNNING])  # fmt: skip
+    if traces:  # a learner with traces has no macros: nxt is a column of q2
+        trace_after_choice(work.trace_e, si, kf, work.q2, nxt, best_p)
+    return nxt
 
 
 @kernel
