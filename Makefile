@@ -19,10 +19,12 @@ $(VENV)/.installed: pyproject.toml | $(BIN)/python
 	$(BIN)/python -m pip install --quiet -e .
 	touch $@
 
+# Two processes (the CI machine's two cores), each test file on one of them, so that a file's
+# session fixtures (trained folders, the wheel) are built once.
 test: $(VENV)/.installed-test
 	$(BIN)/ruff check .
 	$(BIN)/ruff format --check .
-	$(BIN)/python -m pytest
+	$(BIN)/python -m pytest -n 2 --dist loadfile
 
 demo: $(VENV)/.installed
 	$(BIN)/acquire-pymunk validate --rollouts 4 --steps 2000
