@@ -106,10 +106,10 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
     out = Path(args.out)
     if out.suffix.lower() not in (".png", ".gif", ".mp4"):
         raise ConfigError("--out", str(out), "must end in .png, .gif or .mp4")
+    out.parent.mkdir(parents=True, exist_ok=True)  # a bad place fails before the rollout
     env = ForagingEnv(args.scenario, backend=args.backend)
     traj = rollout(env, args.policy, args.steps, args.seed)
     title = f"{env.scenario.name}: {args.policy} policy, {args.backend}, {args.steps} steps"
-    out.parent.mkdir(parents=True, exist_ok=True)
     if out.suffix.lower() == ".png":
         save_trajectory(env, traj, out, title)
     else:

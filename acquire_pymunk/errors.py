@@ -55,9 +55,13 @@ MAX_SHOWN = 80
 
 
 def _shown(value: object) -> str:
-    """``repr(value)`` on one line, cut to :data:`MAX_SHOWN` characters."""
+    """``repr(value)`` on one line, cut to :data:`MAX_SHOWN` characters in the middle (a long
+    path keeps its file name)."""
     text = repr(value)
-    return text if len(text) <= MAX_SHOWN else f"{text[: MAX_SHOWN - 1]}…"
+    if len(text) <= MAX_SHOWN:
+        return text
+    head = (MAX_SHOWN - 1) // 3
+    return f"{text[:head]}…{text[len(text) - (MAX_SHOWN - 1 - head) :]}"
 
 
 class ScenarioError(ConfigError):

@@ -13,7 +13,8 @@ Rows:
   through Gymnasium's wrappers (target: 1.5 × the 59k steps/s it ran at before the world's step
   was compiled).
 - ``analytic / pymunk``: the same for the analytic backend, as a ratio.
-- ``primitive``: the primitive Q-learner with its env through :func:`run_agent`.
+- ``primitive``: the primitive Q-learner with its env through :func:`run_agent`; ``Q(λ)``: the
+  same with eligibility traces (λ = 0.9: a ring of 60 steps' traces updated every step).
 - ``acquire``: a fresh acQuire-macros agent (default configuration) learning for 300k steps,
   discovery included.
 - ``acquire, 20 macros``: acQuire-macros with 20 macros alive: the agent learns for a while, then
@@ -88,12 +89,14 @@ def _configs():
     return LearningConfig(), DiscoveryConfig()
 
 
-def primitive_rate(steps: int) -> tuple[float, float]:
-    """Steps/s and peak MB of the primitive learner with its env."""
+def primitive_rate(steps: int, trace_decay: float = 0.0) -> tuple[float, float]:
+    """Steps/s and peak MB of the primitive learner with its env (Q(λ) with ``trace_decay``)."""
     import acquire_pymunk as ap
+    from acquire_pymunk.learning import LearningConfig
 
     env = ap.ForagingEnv(SCENARIO, backend="pymunk")
-    agent = ap.PrimitiveQAgent(env.scenario, env.observation_names, 13)
+    config = LearningConfig(trace_decay=trace_decay)
+    agent = ap.PrimitiveQAgent(env.scenario, env.observation_names, 13, config)
     ap.run_agent(env, agent, 2_000, seed=1)  # warm-up
     t0 = time.perf_counter()
     ap.run_agent(env, agent, steps, seed=0)
@@ -307,6 +310,9 @@ def main() -> None:
     rows.append(
         Row("primitive agent + env", prim, "steps/s", 200_000, note=f"peak {prim_mb:.0f} MB")
     )
+    lam, _ = isolated(primitive_rate, agent_steps, 0.9)
+    rows.append(Row("Q(λ) agent (λ = 0.9) + env", lam, "steps/s", 200_000,
+                    note=f"{lam / prim:.2f} × the one-step learner"))  # fmt: skip
     live, macros, clusters = isolated(acquire_rate, live_steps)
     rows.append(Row(f"acquire agent + env, learning {live_steps // 1000}k steps", live,
                     "steps/s", 100_000, note=f"{macros} macros, {clusters:,} clusters"))  # fmt: skip
