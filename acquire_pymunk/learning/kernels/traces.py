@@ -61,10 +61,12 @@ def trace_learn(w, rows, e, si, phi, a, step_delta):
 
 @kernel
 def trace_after_choice(e, si, floats, q2, action, best_p):
-    """After the next choice: every trace decays by ``γλ`` if it was greedy, else all are cut."""
+    """After the next choice: every live trace decays by ``γλ`` if it was greedy, else all are
+    cut (the ring's dead entries are left as they are: a push overwrites them)."""
     if q2[action] < best_p:
         si[I_TRACE_N] = 0
         return
     decay = floats[G_TRACE]
-    for h in range(e.shape[0]):
-        e[h] *= decay
+    size, head = e.shape[0], si[I_TRACE_HEAD]
+    for back in range(1, si[I_TRACE_N] + 1):
+        e[(head - back) % size] *= decay
