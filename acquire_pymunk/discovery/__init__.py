@@ -4,6 +4,7 @@ from acquire_pymunk.discovery.acquire import AcquireMacrosAgent
 from acquire_pymunk.discovery.config import PAPER_DISCOVERY, DiscoveryConfig
 from acquire_pymunk.discovery.filters import (
     FILTERS,
+    AutoFilter,
     AutoFilterConfig,
     MacroFilter,
     chance_support,
@@ -27,6 +28,7 @@ __all__ = [
     "PAPER_DISCOVERY",
     "AcquireMacrosAgent",
     "AdaptiveKMeans",
+    "AutoFilter",
     "AutoFilterConfig",
     "ClusterSubgoal",
     "DiscoveryConfig",

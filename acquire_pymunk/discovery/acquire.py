@@ -206,7 +206,7 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         if self.peaks.push(reward):  # check-for-peak: the previous step was a peak
             self.trajectories.close()
             changed = self._discover()
-        if self.filter.prunes and self.t % self.discovery.auto.prune_every == 0:
+        if self.filter.prunes and self.t % self.filter.prune_every == 0:
             changed |= self._prune()
         return changed
 
@@ -229,7 +229,7 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         if km.version != self._grid_version:
             self._flat = None  # the centres were reallocated
         peak = self.peaks.would_peak(reward)
-        prune = self.filter.prunes and (self.t + 1) % self.discovery.auto.prune_every == 0
+        prune = self.filter.prunes and (self.t + 1) % self.filter.prune_every == 0
         slow = peak or prune
         previous = self._previous_cluster
         action = self._step(reward, obs, K.MODE_CLUSTER | (0 if slow else K.MODE_ACT))
@@ -254,7 +254,7 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
         return self._chunk
 
     def _loop_record(self) -> tuple:
-        every = self.discovery.auto.prune_every if self.filter.prunes else 0
+        every = self.filter.prune_every if self.filter.prunes else 0
         limits = np.array([1, every, self.kmeans.capacity, not self.learning], dtype=np.int64)
         t = self.trajectories
         return self.peaks.history, t.buffer, t.length, limits

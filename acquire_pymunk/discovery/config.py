@@ -6,11 +6,11 @@ The defaults are the configuration measured best (``docs/results/``); the paper'
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Literal
 
 from acquire_pymunk._checks import check_choice, check_integer, check_number
-from acquire_pymunk.discovery.filters import AutoFilterConfig, filter_named
+from acquire_pymunk.discovery.filters import filter_named
 from acquire_pymunk.discovery.subgoals import subgoal_kinds
 from acquire_pymunk.errors import ConfigError
 
@@ -85,8 +85,9 @@ class DiscoveryConfig:
     """No macro is created beyond this many."""
     filter: str = "room"
     """A filter-macro in ``filters.FILTERS``: ``paper`` (the paper's), ``auto`` (its next step:
-    support above chance, then pruning) or ``room`` (the paper's test, and at most one macro per
-    room)."""
+    support above chance, then pruning, at the thresholds of ``filters.AutoFilterConfig``),
+    ``room`` (the paper's test, and at most one macro per room), ``band`` (at most one per room
+    and band), or any registered."""
     subgoal: SubgoalKind = "approach"
     """What a discovered macro must reach (``AcquireMacrosAgent._subgoal_of``): its cluster (the
     paper's), or a heading-free band of door distance read from the cluster's centre (``approach``:
@@ -109,8 +110,6 @@ class DiscoveryConfig:
     subgoal_radius_scale: float = 0.25
     """Radius of a band subgoal in feet of door distance, as a multiple of the cluster radius
     ``√cluster_threshold`` (the paper's cluster: 1)."""
-    auto: AutoFilterConfig = field(default_factory=AutoFilterConfig)
-    """The ``auto`` filter's parameters (read only when ``filter = "auto"``)."""
     subgoal_source: SubgoalSource = "discovered"
     """Where a proposal's cluster comes from: the peak trajectories' common subsequences (the
     paper's), or, a control, ``random``: each proposal's cluster is replaced by one drawn
@@ -200,8 +199,6 @@ class DiscoveryConfig:
         check_integer("edge_steps", self.edge_steps, 0, _MAX_STEPS)
         check_number("min_support", self.min_support, 0.0, 1.0)
         check_number("peak_threshold", self.peak_threshold)
-        if not isinstance(self.auto, AutoFilterConfig):
-            raise ConfigError("auto", self.auto, "must be an AutoFilterConfig")
 
 
 PAPER_DISCOVERY: dict[str, Any] = {

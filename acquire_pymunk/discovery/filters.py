@@ -21,6 +21,10 @@ there are fewer than ``max_macros`` macros.
    proposed again. (Judging the lifetime success rate, as a first version did, dropped every macro
    within 300k steps: they all fail while untrained.)
 
+The thresholds are the filter's own (:class:`AutoFilterConfig`), not the agent's
+configuration: no study varied them. Another set of them is another filter,
+``register_filter(AutoFilter(AutoFilterConfig(prune_age=...), name="auto-late"))``.
+
 Each filter is a :class:`MacroFilter` in :data:`FILTERS`, the one registry that the config, the
 CLI's ``--filter`` choices and the agent read; another filter is one :func:`register_filter` call.
 """
@@ -66,7 +70,9 @@ class MacroFilter:
     name: ClassVar[str] = ""
     description: ClassVar[str] = ""
     prunes: ClassVar[bool] = False
-    """Whether :meth:`prune` is called (every ``auto.prune_every`` steps)."""
+    """Whether :meth:`prune` is called (every :attr:`prune_every` steps)."""
+    prune_every: int = 0
+    """Steps between calls of :meth:`prune` (when :attr:`prunes`)."""
     counts_greedy_wins: ClassVar[bool] = False
     """Whether the agent counts, per macro, the available steps at which its main value beat
     every primitive's (``AcquireMacrosAgent.greedy_wins``; it costs a little every step)."""
@@ -129,23 +135,30 @@ class BandFilter(PaperFilter):
 
 
 class AutoFilter(PaperFilter):
-    """``auto``: the paper's test, then support above chance; later, prune failing macros."""
+    """``auto``: the paper's test, then support above chance; later, prune failing macros.
 
-    name = "auto"
+    ``params`` are its thresholds; ``name`` registers another set of them under its own name.
+    """
+
     description = "the paper's next step: support above chance, then pruning"
     prunes = True
     counts_greedy_wins = True
+
+    def __init__(self, params: AutoFilterConfig | None = None, name: str = "auto") -> None:
+        self.params = AutoFilterConfig() if params is None else params
+        self.name = name  # type: ignore[misc]  # an instance's registered name
+        self.prune_every = self.params.prune_every
 
     def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
         if not super().accept(agent, proposal) or proposal.cluster in agent.banned_clusters:
             return False
         edge = agent.discovery.edge_steps
         lengths = [max(0, len(t) - 2 * edge) for t in agent.trajectories.finished]
-        need = agent.discovery.auto.min_excess_support
+        need = self.params.min_excess_support
         return excess_support(proposal, float(np.median(lengths))) >= need
 
     def prune(self, agent: AcquireMacrosAgent) -> list[tuple[int, str]]:
-        d, drop = agent.discovery.auto, []
+        d, drop = self.params, []
         for m, rec in enumerate(agent.macros):
             if agent.t - rec.created_at < d.prune_age:
                 continue  # too young to judge: its own values are still being learnt
@@ -189,19 +202,13 @@ def filter_named(name: str) -> MacroFilter:
         raise ConfigError("filter", name, f"must be one of {allowed}") from None
 
 
-register_filter(PaperFilter())
-register_filter(AutoFilter())
-register_filter(RoomFilter())
-register_filter(BandFilter())
-
-
 MAX_COUNT = 1_000_000_000
 """Upper bound of step counts and periods (they are 64-bit integers in compiled kernels)."""
 
 
 @dataclass(frozen=True)
 class AutoFilterConfig:
-    """Parameters of the ``auto`` filter (``DiscoveryConfig.auto``; the module docstring)."""
+    """Thresholds of an ``auto`` filter (:class:`AutoFilter`; the module docstring)."""
 
     min_excess_support: float = 0.3
     """Support above chance a subgoal needs."""
@@ -235,3 +242,9 @@ def chance_support(visit_share: float, length: float) -> float:
 def excess_support(proposal: MacroProposal, typical_length: float) -> float:
     """Support above chance: how much more often reward trajectories meet the region than chance."""
     return proposal.support - chance_support(proposal.visit_share, typical_length)
+
+
+register_filter(PaperFilter())
+register_filter(AutoFilter())
+register_filter(RoomFilter())
+register_filter(BandFilter())

@@ -18,9 +18,8 @@ defaults of a later version::
 
 A file that lacks a key is refused, naming the keys, unless it says ``extends = "KIND"``: then
 the registered kind's values fill the rest (and an experiment's ``config.toml`` records the
-whole result). A key whose value is unset (``macro_initial_value``: TOML has no null) is the one
-kind of key a file may leave out. The same tables describe each agent of an experiment's
-``config.toml``, which holds every key.
+whole result). The same tables describe each agent of an experiment's ``config.toml``, which
+holds every key.
 """
 
 from __future__ import annotations
@@ -53,10 +52,22 @@ RETIRED: dict[tuple[str, str], object] = {
     ("discovery", "progress_choice"): "consistent",
     ("discovery", "progress_spread"): "any",
     ("discovery", "progress_room_start"): "outside",
+    ("learning", "macro_initial_value"): None,
+    ("discovery", "auto"): {
+        "min_excess_support": 0.3,
+        "prune_every": 1000,
+        "prune_min_executions": 20,
+        "prune_min_success": 0.25,
+        "prune_age": 50_000,
+        "prune_min_greedy": 0.002,
+    },
 }
 """Keys that left the package (measured no gain), each with the value that is now its only
 behaviour: a folder's config or an agent file written before reads as it did where it holds that
-value, and is refused, naming the key, where it holds another."""
+value (a table: the values it holds), and is refused, naming the key, where it holds another.
+``macro_initial_value``'s only behaviour is unset (the primitives' initial value), which a
+file wrote by leaving it out; the ``auto`` filter's thresholds are now the filter's own
+(``filters.AutoFilterConfig``)."""
 ADDED: dict[tuple[str, str], object] = {
     ("learning", "trace_decay"): 0.0,
 }
@@ -149,12 +160,19 @@ def _without_retired(data: dict) -> dict:
         table = out.get(part)
         if not isinstance(table, dict) or key not in table:
             continue
-        if table[key] != only:
+        if not _holds_only(table[key], only):
             raise ConfigError(f"{part}.{key}", table[key], f"left the package (measured no gain; "
                               f"its only behaviour now is {only!r}): this agent needs an older "
                               "acquire_pymunk")  # fmt: skip
         out[part] = {k: v for k, v in table.items() if k != key}
     return out
+
+
+def _holds_only(value: object, only: object) -> bool:
+    """Whether a retired key's ``value`` is its ``only`` one (a table: each value it holds)."""
+    if isinstance(value, dict) and isinstance(only, dict):
+        return all(k in only and _holds_only(v, only[k]) for k, v in value.items())
+    return value == only
 
 
 def _extended(data: dict) -> AgentKind | None:
@@ -172,7 +190,7 @@ def _extended(data: dict) -> AgentKind | None:
 
 
 def _merged(base: dict | None, table: object) -> object:
-    """A file's table over its base's (nested ``auto`` too)."""
+    """A file's table over its base's (nested tables too)."""
     if not isinstance(base, dict) or not isinstance(table, dict):
         return table
     out = dict(base)
@@ -182,8 +200,7 @@ def _merged(base: dict | None, table: object) -> object:
 
 
 def missing_keys(data: dict) -> list[str]:
-    """The keys a complete agent file of ``data``'s class holds that ``data`` lacks (a key
-    whose value is unset aside)."""
+    """The keys a complete agent file of ``data``'s class holds that ``data`` lacks."""
     from acquire_pymunk.experiments.registry import agent_class
 
     missing = [k for k in _TOP if k not in data]

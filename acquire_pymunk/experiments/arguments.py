@@ -61,7 +61,7 @@ def run_parser(sub, common: dict) -> None:
     p.add_argument("--curve-stride", type=COUNT, help="steps between points of the reward curve")
     p.add_argument(
         "--set", action="extend", nargs="+", metavar="KEY=VALUE",
-        help="learning/discovery parameters (auto.KEY: the auto filter's); each key once",
+        help="learning/discovery parameters; each key once",
     )  # fmt: skip
     _executor_flags(p)
     p.add_argument("-o", "--out", required=True, metavar="DIR", help="the experiment folder")

@@ -22,7 +22,6 @@ from acquire_pymunk._checks import check_integer, check_text
 from acquire_pymunk._toml import parse_toml, toml_document
 from acquire_pymunk.backends import Backend
 from acquire_pymunk.discovery.config import DiscoveryConfig
-from acquire_pymunk.discovery.filters import AutoFilterConfig
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.agent_file import kind_from_mapping, kind_to_mapping, resolve_agent
 from acquire_pymunk.experiments.registry import AgentKind
@@ -168,13 +167,8 @@ def preset(name: str) -> ExperimentConfig:
     return ExperimentConfig(**PRESETS[name])
 
 
-def _coerce(name: str, current: object, text: str, optional: bool = False) -> object:
-    """Parse ``text`` as the type of ``current``; an ``optional`` number (a field whose default
-    is ``None``) also takes ``none``, and while unset parses as a float."""
-    if optional:
-        if text.lower() == "none":
-            return None
-        current = 0.0 if current is None else current
+def _coerce(name: str, current: object, text: str) -> object:
+    """Parse ``text`` as the type of ``current``."""
     try:
         if isinstance(current, bool):
             if text.lower() in ("true", "1", "yes"):
@@ -221,10 +215,9 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
 
 _PARTS = {
     "learning": {f.name for f in fields(LearningConfig)},
-    "discovery": {f.name for f in fields(DiscoveryConfig)} - {"auto"},
-    "auto": {f"auto.{f.name}" for f in fields(AutoFilterConfig)},
+    "discovery": {f.name for f in fields(DiscoveryConfig)},
 }
-"""Where each ``--set`` key lives: the learning, discovery or ``auto`` filter parameters."""
+"""Where each ``--set`` key lives: the learning or discovery parameters."""
 
 
 def _part_of(key: str) -> str:
@@ -237,13 +230,8 @@ def _part_of(key: str) -> str:
 
 def _override(kind: AgentKind, part: str, changes: dict[str, str]) -> AgentKind:
     """``kind`` with ``changes`` (texts) applied to one of its parts."""
-    if part == "auto":
-        auto = kind.discovery.auto  # type: ignore[union-attr]
-        values = {k[5:]: _coerce(k, getattr(auto, k[5:]), t) for k, t in changes.items()}
-        return replace(kind, discovery=replace(kind.discovery, auto=replace(auto, **values)))
     obj = getattr(kind, part)
-    optional = {f.name for f in fields(obj) if f.default is None}
-    values = {k: _coerce(k, getattr(obj, k), t, k in optional) for k, t in changes.items()}
+    values = {k: _coerce(k, getattr(obj, k), t) for k, t in changes.items()}
     return replace(kind, **{part: replace(obj, **values)})
 
 
@@ -259,17 +247,13 @@ def with_overrides(config: ExperimentConfig, items: list[str]) -> ExperimentConf
         by_part.setdefault(_part_of(key), {})[key] = text
     kinds = list(config.agents)
     for part, changes in by_part.items():
-        holder = "discovery" if part == "auto" else part
-        if not any(getattr(k, holder) is not None for k in kinds):
+        if not any(getattr(k, part) is not None for k in kinds):
             key = next(iter(changes))
-            raise ConfigError(
-                f"--set {key}", changes[key], f"no agent here has {holder} parameters"
-            )
+            raise ConfigError(f"--set {key}", changes[key], f"no agent here has {part} parameters")
         try:
-            kinds = [_override(k, part, changes) if getattr(k, holder) else k for k in kinds]
+            kinds = [_override(k, part, changes) if getattr(k, part) else k for k in kinds]
         except ConfigError as err:
             field = err.field.removeprefix("--set ")
-            field = f"auto.{field}" if part == "auto" and not field.startswith("auto.") else field
             raise ConfigError(f"--set {field}", err.value, err.problem) from None
     return replace(config, agents=tuple(kinds))
 

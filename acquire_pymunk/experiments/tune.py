@@ -24,6 +24,7 @@ import io
 import itertools
 import logging
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
@@ -227,6 +228,10 @@ def _comparable(described: str) -> str:
     from acquire_pymunk.experiments.agent_file import ADDED, RETIRED
 
     for (_, key), only in (*RETIRED.items(), *ADDED.items()):
+        if isinstance(only, dict):  # a retired table: its dataclass's repr, fields in order
+            fields = ", ".join(f"{k}={v!r}" for k, v in only.items())
+            described = re.sub(rf", {key}=\w+\({re.escape(fields)}\)", "", described)
+            continue
         for shown in {repr(only), repr(only).replace("'", "\\'")}:  # the kind's repr, quoted
             described = described.replace(f", {key}={shown}", "")
     return described

@@ -199,9 +199,8 @@ class MacroQAgent:
         return len(self.bank)
 
     def add_macro(self, subgoal: Subgoal) -> int:
-        """Add a macro: own values all zero, main values at ``macro_initial_value`` (default:
-        the primitives')."""
-        self.q.add_action(self.config.macro_initial_value)
+        """Add a macro: own values all zero, main values at the primitives' initial value."""
+        self.q.add_action()
         self._state.ints[R.I_NCOL] = self.q.n_actions
         self._flat = None
         return self.bank.add(subgoal, created_at=self.t)

@@ -52,18 +52,12 @@ class LearningConfig:
     """Probability of a uniformly random choice among primitives and available macros (among
     the primitives only with ``exploration = "primitives"``)."""
     initial_value: float = 1.0
-    """Q(s, a) before learning, for primitives (and new macros' main values, unless
-    ``macro_initial_value`` says otherwise). The paper starts
+    """Q(s, a) before learning, for primitives and new macros' main values. The paper starts
     at 0, but then a tile-coded learner stalls (one action's first positive value generalises
     everywhere and it is repeated forever: 2 food in 200k steps); 1.0 is optimistic early on (an
     untried action looks better than a tried one) yet below the value of a good policy in two_rooms
     (≈ 3). Values scale with the food rate over 1 − γ, so in worlds where food is farther away a
     lower one fits (0.3 in three_rooms and four_rooms, 0.1 in the 3 × 3 grid)."""
-    macro_initial_value: float | None = None
-    """Q(s, m) of a new macro before learning, in every state; ``None`` (the default): the
-    primitives' ``initial_value``. Apart from it, a learner whose primitives fit a world can
-    still be optimistic about its macros (so it tries them everywhere), or pessimistic (so it
-    starts one only once it has seen one pay)."""
     macro_alpha: float = 0.2
     """Effective step size of the macros' own values (the paper gives none; 0.2 learnt the
     doorway macros' policies faster than 0.05)."""
@@ -132,8 +126,6 @@ class LearningConfig:
         for name in ("gamma", "macro_gamma", "epsilon"):
             check_number(name, getattr(self, name), 0.0, 1.0)
         check_number("initial_value", self.initial_value)
-        if self.macro_initial_value is not None:
-            check_number("macro_initial_value", self.macro_initial_value)
         check_number("doorway_radius", self.doorway_radius, 0.0, low_open=True)
         check_number("interruption_margin", self.interruption_margin, 0.0)
         check_integer("macro_timeout", self.macro_timeout, 1, MAX_MACRO_TIMEOUT)

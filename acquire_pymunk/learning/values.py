@@ -91,9 +91,9 @@ class ActionValues:
         self._touch(idx)
         kv.add_to_column(self._w, idx, action, float(step))
 
-    def add_action(self, initial_value: float | None = None) -> int:
-        """Append a column whose values start at ``initial_value`` (default: the primitives')."""
-        v = self.initial_value if initial_value is None else float(initial_value)
+    def add_action(self) -> int:
+        """Append a column whose values start at the initial value."""
+        v = self.initial_value
         if self._n == self._w.shape[1]:
             grown = np.zeros((self._w.shape[0], 2 * self._n), dtype=self._w.dtype)
             rows = np.flatnonzero(self.touched)

@@ -49,7 +49,7 @@ __all__ = [
     "save_env",
 ]
 
-AGENT_FORMAT = "acquire_pymunk agent 6"
+AGENT_FORMAT = "acquire_pymunk agent 7"
 ENV_FORMAT = "acquire_pymunk env 3"
 _HEADER = "__header__"
 MAX_HEADER_BYTES = 1 << 28

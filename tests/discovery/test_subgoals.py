@@ -9,6 +9,7 @@ import acquire_pymunk as ap
 from acquire_pymunk import ConfigError
 from acquire_pymunk.discovery import (
     AcquireMacrosAgent,
+    AutoFilter,
     AutoFilterConfig,
     DiscoveryConfig,
     MacroProposal,
@@ -19,6 +20,7 @@ from acquire_pymunk.discovery import (
     near_doorway,
     paper_filter,
     propose_new_subgoal_macro,
+    register_filter,
 )
 from acquire_pymunk.discovery.acquire import _band_positions
 
@@ -207,13 +209,15 @@ def test_auto_filter_rejects_a_region_visited_everywhere_and_keeps_a_bottleneck(
 
 
 def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_again():
-    _, agent = warmed_agent(filter="auto", auto=AutoFilterConfig(prune_min_executions=10))
+    quick = AutoFilter(AutoFilterConfig(prune_min_executions=10), name="auto-test-executions")
+    register_filter(quick, replace=True)  # another set of thresholds is another filter
+    _, agent = warmed_agent(filter="auto-test-executions")
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
     record = agent.macros[0]
     record.executions, record.successes = 30, 2
     agent.recent_success[0] = 0.1  # a view of the record the compiled step keeps
     assert not agent._prune()  # too young to judge
-    agent.t = record.created_at + agent.discovery.auto.prune_age
+    agent.t = record.created_at + quick.params.prune_age
     assert agent._prune()
     assert agent.n_macros == 0 and agent.q.n_actions == 13
     assert agent.dropped[0].extra["reason"] == "seldom reaches its subgoal"
@@ -221,7 +225,7 @@ def test_auto_filter_prunes_a_macro_that_seldom_succeeds_and_never_proposes_it_a
 
 
 def test_paper_filter_never_prunes():
-    env, agent = warmed_agent(filter="paper", auto=AutoFilterConfig(prune_every=100))
+    env, agent = warmed_agent(filter="paper")
     agent.create_new_macro(MacroProposal(3, agent.kmeans.centres[3], 1.0, 0.001, 0))
     agent.macros[0].executions = 1000  # would be pruned by "auto"
     for _ in range(500):

@@ -83,11 +83,10 @@ def test_a_config_toml_round_trips_the_macro_levers(tmp_path):
 
 
 def test_overrides_are_validated():
-    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "interruption=true",
-                                              "auto.prune_age=100"])  # fmt: skip
+    cfg = with_overrides(ExperimentConfig(), ["alpha=0.1", "filter=auto", "interruption=true"])
     acquire, primitive = cfg.agent("acquire"), cfg.agent("primitive")
     assert acquire.learning.alpha == primitive.learning.alpha == 0.1  # every agent that has it
-    assert acquire.discovery.filter == "auto" and acquire.discovery.auto.prune_age == 100
+    assert acquire.discovery.filter == "auto"
     assert primitive.learning.interruption is True and primitive.discovery is None
     for bad, text in [
         (["alpah=0.1"], "unknown parameter"),
@@ -95,7 +94,8 @@ def test_overrides_are_validated():
         (["alpha=fast"], "not a valid float"),
         (["alpha=2.0"], "alpha"),
         (["k=ten"], "not a valid int"),
-        (["auto.prune_age=0"], "auto.prune_age"),
+        (["auto.prune_age=100"], "unknown parameter"),  # the auto filter's own thresholds
+        (["macro_initial_value=0.5"], "unknown parameter"),  # left: measured no gain
     ]:
         with pytest.raises(ConfigError, match=text):
             with_overrides(ExperimentConfig(), bad)
@@ -115,20 +115,6 @@ def test_cli_rejects_bad_settings_before_running(tmp_path, capsys):
 def test_config_round_trips_through_toml(tmp_path):
     cfg = with_overrides(preset("quick"), ["epsilon=0.05", "max_macros=7"])
     assert _round_trip(cfg, tmp_path) == cfg
-
-
-def test_an_optional_number_is_set_round_trips_and_can_be_unset(tmp_path):
-    cfg = with_overrides(preset("quick"), ["macro_initial_value=0.25"])
-    assert cfg.agent("acquire").learning.macro_initial_value == 0.25
-    assert _round_trip(cfg, tmp_path) == cfg
-    default = preset("quick")
-    assert default.agent("acquire").learning.macro_initial_value is None
-    (tmp_path / "default").mkdir()
-    assert _round_trip(default, tmp_path / "default") == default  # None is left out of the file
-    assert "macro_initial_value" not in (tmp_path / "default" / "config.toml").read_text()
-    assert with_overrides(cfg, ["macro_initial_value=none"]) == default  # set, then unset
-    with pytest.raises(ConfigError, match="not a valid float"):
-        with_overrides(default, ["macro_initial_value=high"])
 
 
 def test_seeds_are_spawned_from_one_root():

@@ -153,11 +153,11 @@ def test_an_agent_file_round_trips_a_kind_and_a_variant_is_a_file(tmp_path):
         path.write_text(agent_file_text(kind))
         assert read_agent_file(path) == kind
     short = tmp_path / "acquire-slow.toml"  # extends a kind: its values fill the rest
-    text = "[learning]\nalpha = 0.02\n[discovery.auto]\nprune_age = 9\n"
+    text = "[learning]\nalpha = 0.02\n[discovery]\nk = 9\n"
     short.write_text('extends = "acquire"\n' + text)
     kind = read_agent_file(short)
     assert kind.name == "acquire-slow" and kind.learning == LearningConfig(alpha=0.02)
-    assert kind.discovery.auto.prune_age == 9 and kind.agent == "acquire"
+    assert kind.discovery.k == 9 and kind.agent == "acquire"
     assert kind.description == AGENT_KINDS["acquire"].description
     assert ExperimentConfig(agents=(str(short), "primitive")).names == ("acquire-slow", "primitive")
     short.write_text('agent = "acquire"\n' + text)  # without it, a file holds every key
@@ -189,7 +189,7 @@ def test_every_agent_file_a_results_page_runs_reads_under_its_own_name(path):
     [
         ('agent = "acquire"\n[learning]\nalhpa = 0.1\n', "learning.alhpa"),
         ('agent = "acquire"\n[learning]\nalpha = 2.0\n', "learning.alpha = 2.0"),
-        ('agent = "acquire"\n[discovery.auto]\nprune_age = 0\n', "discovery.auto.prune_age"),
+        ('agent = "acquire"\n[discovery.auto]\nprune_age = 0\n', "discovery.auto"),
         ('agent = "primitive"\n[discovery]\nk = 3\n', "discovery"),
         ('agent = "acquire"\nrole = "boss"\n', "role"),
         ('agent = "acquire"\nflavour = 1\n', "flavour"),
@@ -304,3 +304,22 @@ def test_a_file_written_before_a_key_came_reads_at_the_value_from_before_it(tmp_
         assert f"\n{key} = " in base
         path.write_text("\n".join(x for x in base.split("\n") if not x.startswith(f"{key} = ")))
         assert getattr(getattr(read_agent_file(path), part), key) == before
+
+
+def test_a_retired_table_reads_where_every_value_it_holds_is_its_only_one(tmp_path):
+    """The ``auto`` filter's thresholds left the configuration (they are the filter's own): a
+    file holding them at their values reads as before, one holding another is refused."""
+    base = agent_file_text(AGENT_KINDS["acquire"], variant=True)
+    path = tmp_path / "old.toml"
+    for table in ("prune_age = 50000\nprune_every = 1000\n", "prune_min_greedy = 0.002\n"):
+        path.write_text(base + "\n[discovery.auto]\n" + table)
+        assert read_agent_file(path).discovery == AGENT_KINDS["acquire"].discovery
+    for table in ("prune_age = 9\n", "prune_age = 50000\nsomething = 1\n"):
+        path.write_text(base + "\n[discovery.auto]\n" + table)
+        with pytest.raises(ConfigError, match=r"discovery\.auto = .*left the package"):
+            read_agent_file(path)
+    path.write_text(base.replace("[learning]\n", "[learning]\nmacro_initial_value = 0.5\n", 1))
+    with pytest.raises(
+        ConfigError, match=r"learning\.macro_initial_value = 0\.5.*left the package"
+    ):
+        read_agent_file(path)

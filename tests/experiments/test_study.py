@@ -180,3 +180,20 @@ def test_a_tuning_written_before_a_switch_left_or_came_is_the_same_tuning():
     assert old != new and same(old) == same(new)
     assert same(old.replace("policy=True", "policy=False")) != same(new)
     assert same(new.replace("trace_decay=0.0", "trace_decay=0.5")) != same(old)
+
+
+def test_a_tuning_whose_kind_held_a_retired_table_is_the_same_tuning():
+    """An acQuire kind's repr held the ``auto`` filter's thresholds (a dataclass) and an unset
+    ``macro_initial_value``; at those values it is this tuning, at others it is not."""
+    from acquire_pymunk.experiments import tune as T
+
+    new = T._describe(TuneSpec("acquire", SPACE, runs=2, steps=8_000, seed=3))
+    auto = ("AutoFilterConfig(min_excess_support=0.3, prune_every=1000, prune_min_executions=20, "
+            "prune_min_success=0.25, prune_age=50000, prune_min_greedy=0.002)")  # fmt: skip
+    old = new.replace(", macro_alpha=", ", macro_initial_value=None, macro_alpha=", 1).replace(
+        ", subgoal_source=", f", auto={auto}, subgoal_source=", 1
+    )
+    same = T._comparable
+    assert old != new and same(old) == same(new)
+    assert same(old.replace("prune_age=50000", "prune_age=9")) != same(new)
+    assert same(old.replace("initial_value=None", "initial_value=0.5")) != same(new)

@@ -48,7 +48,7 @@ the defaults."""
 
 def kind_of(case: str):
     """The agent kind a case runs."""
-    from acquire_pymunk.discovery import AutoFilterConfig
+    from acquire_pymunk.discovery import AutoFilter, AutoFilterConfig, register_filter
     from acquire_pymunk.experiments import agent_kind, read_agent_file
     from acquire_pymunk.learning import PAPER_LEARNING, LearningConfig
 
@@ -58,9 +58,10 @@ def kind_of(case: str):
         # they change only the shape of its empty macro table (a test checks the rest)
         kind = replace(kind, learning=LearningConfig(**PAPER_LEARNING))
     if case == "acquire-paper-auto":  # the auto filter, made to prune within a short run
-        auto = AutoFilterConfig(prune_every=500, prune_age=5000, min_excess_support=0.0,
-                                prune_min_greedy=0.05)  # fmt: skip
-        kind = replace(kind, discovery=replace(kind.discovery, filter="auto", auto=auto))
+        quick = AutoFilterConfig(prune_every=500, prune_age=5000, min_excess_support=0.0,
+                                 prune_min_greedy=0.05)  # fmt: skip
+        register_filter(AutoFilter(quick, name="auto-quick"), replace=True)
+        kind = replace(kind, discovery=replace(kind.discovery, filter="auto-quick"))
     return kind
 
 

@@ -191,7 +191,6 @@ def test_run_agent_rejects_bad_step_counts():
         ({"epsilon": -0.1}, "epsilon"),
         ({"macro_timeout": 0}, "macro_timeout"),
         ({"initial_value": float("nan")}, "initial_value"),
-        ({"macro_initial_value": "high"}, "macro_initial_value"),
         ({"interruption": "yes"}, "interruption"),
         ({"main_features": "no_door"}, "main_features"),
     ],

@@ -80,16 +80,6 @@ def test_initial_value_is_spread_over_the_active_tilings():
     assert np.all(agent.bank.w == 0.0)  # a macro's own values start at zero
 
 
-def test_a_new_macro_can_start_at_its_own_initial_value():
-    agent = make_agent(initial_value=2.0, macro_initial_value=0.5)
-    agent.add_macro(ReachX(2))
-    # the primitives keep 2.0; the macro's main value is 0.5 in every state, touched or not
-    for x in (1, 0, 2):
-        np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(x, 0))), [2.0, 2.0, 0.5])
-    agent.add_macro(ReachX(1))  # a second one too, after the columns grew
-    np.testing.assert_allclose(agent.q.values(agent.coder.indices(s(2, 1))), [2.0, 2.0, 0.5, 0.5])
-
-
 def test_a_macro_spanning_three_steps_by_hand():
     agent = make_agent([ReachX(2)])
     agent.bank.w[0, :, 0] = 0.05  # the macro prefers primitive 0 everywhere: Q_m(s, 0) = 0.1
