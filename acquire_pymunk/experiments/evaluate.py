@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from acquire_pymunk._checks import check_flag, check_integer, check_number
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.folder import AGENTS_DIR, Folder, open_folder
 from acquire_pymunk.experiments.results import write_text_atomic
@@ -25,9 +26,11 @@ log = logging.getLogger("acquire_pymunk")
 __all__ = [
     "EVALUATION_FILE",
     "Evaluation",
+    "EvaluationSpec",
     "evaluate_folder",
     "evaluation_lines",
     "read_evaluation",
+    "run_evaluation",
 ]
 
 EVALUATION_FILE = "evaluation.csv"
@@ -54,6 +57,42 @@ class Evaluation:
     macro_runs: int
     macro_successes: int
     """Macro executions started during the evaluation, and those that reached their subgoal."""
+
+
+@dataclass(frozen=True)
+class EvaluationSpec:
+    """One evaluation of a study: a folder's saved agents run with learning off (or on), each
+    on its evaluation seed (``evaluate``), written to ``evaluation-NAME.csv`` in the folder."""
+
+    name: str
+    folder: str
+    steps: int = 100_000
+    epsilon: float = 0.0
+    learning: bool = False
+
+    def __post_init__(self) -> None:
+        check_integer("steps", self.steps, 1, 100_000_000)
+        check_number("epsilon", self.epsilon, 0.0, 1.0)
+        check_flag("learning", self.learning)
+
+    @property
+    def file(self) -> str:
+        return f"evaluation-{self.name}.csv"
+
+
+def run_evaluation(e: EvaluationSpec, folder: Path, executor=None) -> None:
+    """Run an evaluation, unless its file holds it already (the same steps, ε and learning
+    for every saved agent: a resumed study evaluates only what is missing or changed)."""
+    rows = read_evaluation(folder, e.file)
+    agents = len(list((folder / AGENTS_DIR).glob("*.npz")))
+    learnt = [
+        r for r in rows or [] if r.agent != SCRIPTED
+    ]  # the ceiling neither learns nor explores
+    if len(learnt) >= agents and all(
+        (r.steps, r.epsilon, r.learning) == (e.steps, e.epsilon, e.learning) for r in learnt
+    ):
+        return
+    evaluate_folder(folder, e.steps, e.epsilon, executor, e.learning, file=e.file)
 
 
 def evaluation_seed(root: int, k: int) -> int:
@@ -95,8 +134,10 @@ def evaluate_folder(
     epsilon: float = 0.0,
     executor=None,
     learning: bool = False,
+    file: str = EVALUATION_FILE,
 ) -> list[Evaluation]:
-    """Evaluate every saved agent of ``out_dir``; write ``evaluation.csv``; return the rows.
+    """Evaluate every saved agent of ``out_dir``; write ``file`` (``evaluation.csv``) in it;
+    return the rows.
 
     Raises:
         ConfigError: for a folder without saved agents.
@@ -118,7 +159,7 @@ def evaluate_folder(
         tasks.append((None, SCRIPTED, k, seed, folder.scenario, config.backend, steps, 0.0, False))
     executor = executor or LocalExecutor(1)
     rows = sorted(executor.map_unordered(_evaluate, tasks), key=lambda r: (r.agent, r.run))
-    _write_csv(folder.path / EVALUATION_FILE, rows)
+    _write_csv(folder.path / file, rows)
     return rows
 
 
@@ -155,10 +196,11 @@ def _write_csv(path: Path, rows: list[Evaluation]) -> None:
     write_text_atomic(path, buf.getvalue())
 
 
-def read_evaluation(out_dir: str | Path) -> list[Evaluation] | None:
-    """The rows of ``DIR/evaluation.csv``, or ``None`` without one, or with one that does not
-    read back whole (hand-edited, damaged: a warning says so; ``evaluate`` writes it again)."""
-    path = Path(out_dir) / EVALUATION_FILE
+def read_evaluation(out_dir: str | Path, file: str = EVALUATION_FILE) -> list[Evaluation] | None:
+    """The rows of ``DIR/evaluation.csv`` (or ``file``), or ``None`` without one, or with one
+    that does not read back whole (hand-edited, damaged: a warning says so; ``evaluate``
+    writes it again)."""
+    path = Path(out_dir) / file
     if not path.is_file():
         return None
     try:

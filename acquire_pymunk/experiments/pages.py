@@ -15,7 +15,7 @@ from acquire_pymunk.errors import ConfigError
 if TYPE_CHECKING:
     from acquire_pymunk.experiments.study import Study, TableSpec
 
-__all__ = ["study_tables", "summary_lines", "tuning_lines", "update_page"]
+__all__ = ["evaluation_table", "study_tables", "summary_lines", "tuning_lines", "update_page"]
 
 
 def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
@@ -43,6 +43,9 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
         w.writerows(astuple(r) for r in rows)
         write_text_atomic(out / "tables" / f"{t.name}.csv", buf.getvalue())
         doc += [f"## {t.name}", "", *tables[t.name], ""]
+    if study.evaluations:
+        tables["evaluation"] = evaluation_table(study, out)
+        doc += ["## evaluation", "", *tables["evaluation"], ""]
     if study.tunes:
         tables["tuning"] = tuning_lines(study, out)
         doc += ["## tuning", "", *tables["tuning"], ""]
@@ -83,6 +86,44 @@ def summary_lines(groups: list[tuple[str, list]], pairs: list, at: list[int]) ->
 
 def _steps(n: int) -> str:
     return f"{n // 1_000_000}M" if n % 1_000_000 == 0 else f"{n // 1000}k"
+
+
+def evaluation_table(study: Study, out: Path) -> list[str]:
+    """Food per 10k steps, mean [95 % CI] over the saved agents: an agent a row (the scripted
+    forager's ceiling first), an evaluation a column."""
+    import numpy as np
+
+    from acquire_pymunk.experiments.evaluate import SCRIPTED, read_evaluation
+    from acquire_pymunk.experiments.stats import mean_ci
+
+    columns = []
+    for e in study.evaluations:
+        rows = read_evaluation(out / "folders" / e.folder, e.file)
+        if rows is None:
+            raise ConfigError("evaluations", e.name, "has not run (run the study first)")
+        columns.append((e, rows))
+    from acquire_pymunk.experiments.folder import open_folder
+
+    seen = {r.agent for _, rows in columns for r in rows}
+    order = [
+        n for e in study.evaluations for n in open_folder(out / "folders" / e.folder).config.names
+    ]
+    agents = list(dict.fromkeys([SCRIPTED, *order, *sorted(seen)]))
+    agents = [a for a in agents if a in seen]  # the folders' order, the ceiling first
+    head = [f"ε = {e.epsilon:g}{', learning on' if e.learning else ''} ({e.name})"
+            for e, _ in columns]  # fmt: skip
+    lines = ["| agent | " + " | ".join(head) + " |", "|---|" + "---|" * len(columns)]
+    for agent in agents:
+        cells = []
+        for i, (_, rows) in enumerate(columns):
+            x = np.array([r.food_per_10k for r in rows if r.agent == agent])
+            if not len(x):
+                cells.append("–")
+                continue
+            lo, hi = mean_ci(x, np.random.SeedSequence(i))
+            cells.append(f"{x.mean():.1f} [{lo:.1f}, {hi:.1f}]")
+        lines.append(f"| `{agent}` | " + " | ".join(cells) + " |")
+    return lines
 
 
 def tuning_lines(study: Study, out: Path) -> list[str]:

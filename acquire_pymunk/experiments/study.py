@@ -34,10 +34,18 @@ A study file (TOML) declares the tunings, the experiment folders and the tables 
     at = [100000, 300000, 1000000]
     windows = []                        # [start, end] steps: the food of a window, a row each
 
+    [[evaluations]]                     # a folder's saved agents, learning off (``evaluate``)
+    name = "greedy"
+    folder = "two_rooms"                # a folder of the study with save_agents = true
+    steps = 100000
+    epsilon = 0.0
+    learning = false
+
 An agent is a registered kind, an agent file (relative to the study file) or ``tuned:NAME``,
 the ``tuned.toml`` of a tuning of the study. ``study FILE --out DIR`` runs every tuning and
 folder (``DIR/tune/NAME``, ``DIR/folders/NAME``; each resumes), then writes ``DIR/tables.md``
-and ``DIR/tables/NAME.csv``; ``--dry-run`` checks the file and lists what it would run;
+and ``DIR/tables/NAME.csv`` (with evaluations, a table ``evaluation``: an agent a row, an
+evaluation a column); ``--dry-run`` checks the file and lists what it would run;
 ``--update PAGE.md`` rewrites, in the page, each table between ``<!-- table:NAME -->`` and
 ``<!-- /table:NAME -->`` (the rest of the page is left as it is).
 """
@@ -52,6 +60,7 @@ from typing import Any
 from acquire_pymunk._checks import check_text
 from acquire_pymunk._toml import parse_toml
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.evaluate import EvaluationSpec, run_evaluation
 from acquire_pymunk.experiments.pages import study_tables, update_page
 
 __all__ = ["Study", "read_study", "run_study", "study_tables", "update_page"]
@@ -109,6 +118,7 @@ class Study:
     """``(name, TuneSpec)`` pairs."""
     folders: tuple[FolderSpec, ...]
     tables: tuple[TableSpec, ...]
+    evaluations: tuple[EvaluationSpec, ...] = ()
 
     def tune(self, name: str) -> Any:
         for n, spec in self.tunes:
@@ -180,7 +190,10 @@ def _read(path: Path) -> Study:
                     for i, raw in enumerate(_table(data, "folders", "folders")))  # fmt: skip
     tables = tuple(_table_spec(raw, f"tables[{i}]")
                    for i, raw in enumerate(_table(data, "tables", "tables")))  # fmt: skip
-    study = Study(head["name"], str(head.get("page", "")), base, tuple(tunes), folders, tables)
+    evaluations = tuple(_evaluation_spec(raw, f"evaluations[{i}]")
+                        for i, raw in enumerate(_table(data, "evaluations", "evaluations")))  # fmt: skip
+    study = Study(head["name"], str(head.get("page", "")), base, tuple(tunes), folders, tables,
+                  evaluations)  # fmt: skip
     _check(study)
     return study
 
@@ -218,6 +231,16 @@ def _table_spec(raw: dict, where: str) -> TableSpec:
     return TableSpec(**out)
 
 
+def _evaluation_spec(raw: dict, where: str) -> EvaluationSpec:
+    out = _fields(EvaluationSpec, raw, where)
+    if "folder" not in out:
+        raise ConfigError(f"{where}.folder", None, "names the folder whose agents it evaluates")
+    try:
+        return EvaluationSpec(**out)
+    except ConfigError as err:
+        raise ConfigError(f"{where}.{err.field}", err.value, err.problem) from None
+
+
 def _agent_path(agent: str, base: Path) -> str:
     """An agent file relative to the study file; a kind or a ``tuned:`` reference as it is."""
     if isinstance(agent, str) and agent.endswith(".toml") and not agent.startswith(TUNED):
@@ -235,6 +258,13 @@ def _check(study: Study) -> None:
             raise ConfigError(group, entries, "names an entry twice")
     for f in study.folders:
         folder_config(study, f, dry=True)
+    for e in study.evaluations:
+        saving = [f.name for f in study.folders if f.save_agents]
+        if e.folder not in saving:
+            raise ConfigError(f"evaluations.{e.name}.folder", e.folder, f"not a folder of the "
+                              f"study that saves its agents ({saving})")  # fmt: skip
+    if len({e.name for e in study.evaluations}) != len(study.evaluations):
+        raise ConfigError("evaluations", [e.name for e in study.evaluations], "names one twice")
     tables = [t.name for t in study.tables]
     for t in study.tables:
         missing = [n for n in t.folders if n not in names]
@@ -290,6 +320,9 @@ def plan(study: Study) -> list[str]:
     for f in study.folders:
         lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {f.scenario}, {f.runs} runs "
                      f"× {f.steps:,} steps (seed {f.seed})")  # fmt: skip
+    for e in study.evaluations:
+        lines.append(f"  evaluation {e.name}: {e.folder}'s agents, {e.steps:,} steps, "
+                     f"ε = {e.epsilon:g}, learning {'on' if e.learning else 'off'}")  # fmt: skip
     return lines
 
 
@@ -315,6 +348,8 @@ def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[s
             run_experiment(folder_config(study, f, out), folder, executor,
                            save_agents=f.save_agents)  # fmt: skip
             write_report(folder)
+    for e in study.evaluations:
+        run_evaluation(e, out / "folders" / e.folder, executor)
     return study_tables(study, out)
 
 

@@ -11,6 +11,7 @@ import pytest
 from acquire_pymunk import ConfigError
 from acquire_pymunk.cli import main
 from acquire_pymunk.experiments import read_agent_file
+from acquire_pymunk.experiments.evaluate import read_evaluation
 from acquire_pymunk.experiments.executors import LocalExecutor
 from acquire_pymunk.experiments.study import plan, read_study, run_study, update_page
 from acquire_pymunk.experiments.tune import TuneSpec, parse_space, tune
@@ -90,6 +91,19 @@ runs = 2
 steps = 6000
 seed = 11
 curve_stride = 1000
+save_agents = true
+
+[[evaluations]]
+name = "greedy"
+folder = "two"
+steps = 2000
+
+[[evaluations]]
+name = "learning"
+folder = "two"
+steps = 2000
+epsilon = 0.1
+learning = true
 
 [[tables]]
 name = "two"
@@ -130,6 +144,14 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
     assert tables["summary"][0] == "| B against A | two at 6k |"
     assert tables["summary"][2].startswith("| `eager` against `primitive` | ")
     assert "table:tuning" not in page  # a page holds the tables it shows
+    evaluation = tables["evaluation"]  # an agent a row, an evaluation a column
+    assert evaluation[0] == "| agent | ε = 0 (greedy) | ε = 0.1, learning on (learning) |"
+    assert [r.split(" | ")[0] for r in evaluation[2:]] == [
+        "| `scripted (ceiling)`", "| `primitive-tuned`", "| `primitive`", "| `eager`"]  # fmt: skip
+    csv_file = tmp_path / "out" / "folders" / "two" / "evaluation-learning.csv"
+    assert all(r.learning and r.epsilon == 0.1 for r in read_evaluation(csv_file.parent, csv_file.name)
+               if not r.agent.startswith("scripted"))  # fmt: skip
+    evaluated = csv_file.stat().st_mtime_ns
     (tmp_path / "other.md").write_text("no markers\n")
     with pytest.raises(ConfigError, match="holds no table's markers"):
         update_page(tmp_path / "other.md", tables)
@@ -138,6 +160,7 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
                  "--workers", "1"]) == 0  # fmt: skip
     after = (tmp_path / "out" / "folders" / "two" / "runs" / "primitive-0.npz").stat().st_mtime_ns
     assert before == after  # resumed: nothing run again
+    assert csv_file.stat().st_mtime_ns == evaluated  # nor evaluated again
 
 
 @pytest.mark.parametrize(
@@ -155,6 +178,8 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
             lambda s: s.replace("curve_stride = 1000", 'curve_stride = 1000\ninit_from = "two"'),
             "need each other",
         ),
+        (lambda s: s.replace("save_agents = true", ""), "saves its agents"),
+        (lambda s: s.replace("epsilon = 0.1", "epsilon = 2.0"), "evaluations[1].epsilon"),
     ],
 )
 def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
