@@ -265,7 +265,7 @@ def dask_scheduler(tmp_path_factory):
         **common,
     )
     worker = subprocess.Popen(
-        [dask, "worker", address, "--nworkers", "1", "--nthreads", "1", "--no-dashboard",
+        [dask, "worker", address, "--nworkers", "2", "--nthreads", "1", "--no-dashboard",
          "--local-directory", str(logs)],
         stderr=open(logs / "worker.log", "w"),  # noqa: SIM115
         **common,
@@ -275,7 +275,7 @@ def dask_scheduler(tmp_path_factory):
         while True:
             try:
                 with Client(address, timeout=5) as client:
-                    client.wait_for_workers(1, timeout=60)
+                    client.wait_for_workers(2, timeout=60)
                 break
             except OSError:
                 if time.monotonic() > deadline:
@@ -301,6 +301,32 @@ def test_a_tiny_experiment_on_a_real_dask_cluster(dask_scheduler, tmp_path, caps
     assert len(remote) == 4
     for r in remote:
         assert r.same_outcome(local[r.name])  # same seeds, same results, wherever they ran
+
+
+def test_a_tuning_and_a_study_on_a_real_dask_cluster_equal_their_local_runs(
+    dask_scheduler, tmp_path
+):
+    """Trials and a study's folders spread over two Dask workers give what one local process
+    gives: the same trials, the same tuned agent, the same tables."""
+    tune = ["tune", "primitive", "--space", "initial_value=0.3,1.0", "--runs", "2",
+            "--steps", "3000", "--seed", "5"]  # fmt: skip
+    assert main([*tune, "--scheduler", dask_scheduler, "--out", str(tmp_path / "t-dask")]) == 0
+    assert main([*tune, "--workers", "1", "--out", str(tmp_path / "t-local")]) == 0
+    for name in ("trials.csv", "tuned.toml"):
+        assert (tmp_path / "t-dask" / name).read_text() == (tmp_path / "t-local" / name).read_text()
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nname = "s"\n[[folders]]\nname = "f"\nagents = ["primitive", "doorway"]\n'
+        'runs = 2\nsteps = 3000\nseed = 9\ncurve_stride = 1000\n[[tables]]\nname = "t"\n'
+        'folders = ["f"]\npairs = [["doorway", "primitive"]]\nat = [3000]\n'
+    )
+    assert (
+        main(["study", str(study), "--scheduler", dask_scheduler, "-o", str(tmp_path / "sd")]) == 0
+    )
+    assert main(["study", str(study), "--workers", "1", "-o", str(tmp_path / "sl")]) == 0
+    assert (tmp_path / "sd" / "tables.md").read_text() == (
+        tmp_path / "sl" / "tables.md"
+    ).read_text()
 
 
 def test_dask_scheduler_from_the_environment(dask_scheduler, tmp_path, monkeypatch):
