@@ -92,8 +92,8 @@ class LearningConfig:
     """The macros' own tile coding (``tiles.MACRO_FEATURES``): a door tiling and a sonar tiling,
     summed (``split``, the paper's reading); one tiling over the door's distance and bearing,
     speed, turn rate and the sonar ahead (``joint``), whose learnt policies reach their subgoal
-    sooner; ``shared``, ``sides`` and ``sides_shared`` are its variants without the room or with
-    each side's doorway (``features.MACRO_FEATURES`` says which)."""
+    sooner; ``sides`` and ``sides_shared`` (for robots with side sensors) are its variants with
+    each side's doorway, the second without the room (``features.MACRO_FEATURES``)."""
     macro_replay: int = 4
     """Experience replay of the macros' own values (Lin 1992): every step, this many stored
     transitions, drawn uniformly from the last ``macro_replay_memory``, get the macros' one-step

@@ -156,15 +156,13 @@ def main_features(
     return paper_features(sensors, n_rooms, sonar_cap, see_door=kind != "doorless")
 
 
-MacroFeatures = Literal["split", "joint", "shared", "sides", "sides_shared"]
+MacroFeatures = Literal["split", "joint", "sides", "sides_shared"]
 """The macros' own tile codings (``LearningConfig.macro_features``)."""
 
 
 MACRO_FEATURES: tuple[str, ...] = get_args(MacroFeatures)
 """Their names: ``split`` (a door tiling and a sonar tiling, summed), ``joint`` (one tiling
-over the door's distance and bearing, speed, turn rate and the sonar ahead), ``shared`` (the
-``joint`` tiling without the room: a macro whose subgoal holds in every room, such as "near the
-nearest doorway", learns one policy from all of them), ``sides`` (the
+over the door's distance and bearing, speed, turn rate and the sonar ahead), ``sides`` (the
 ``joint`` tiling, and the same tiling of each side's doorway, for robots with
 ``SensorSpec.door_sides``: a macro whose subgoal is on one of those distances reads only its
 tiling) and ``sides_shared`` (the same tilings without the room: a macro whose subgoal holds in
@@ -220,8 +218,8 @@ def macro_features(
     door_vars = ("room", "door_distance", "door_bearing", "speed", "angular_velocity")
     door_res = (1, 5, 8, 2, 3)
     ahead = () if roles.ahead is None else (roles.ahead,)
-    skip = 1 if kind.endswith("shared") else 0  # the shared kinds drop the room, first
-    if kind in ("joint", "shared"):
+    skip = 1 if kind == "sides_shared" else 0  # one policy for every room: no room, first
+    if kind == "joint":
         tilings = (
             TilingSpec("door", (*door_vars[skip:], *ahead),
                        (*door_res[skip:], *(3,) * len(ahead)), 20_000),

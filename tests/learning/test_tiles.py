@@ -226,25 +226,12 @@ def test_joint_macro_features_are_one_tiling_with_the_sonar_ahead():
         LearningConfig(macro_features="both")
 
 
-def test_shared_macro_features_are_the_joint_tiling_without_the_room():
-    from acquire_pymunk.learning.features import macro_features
-    from acquire_pymunk.learning.tiles import TileCoder
+def test_the_shared_macro_tiling_left_and_is_refused_by_name():
+    """``shared`` (the joint tiling without the room) measured no gain and left the package."""
+    from acquire_pymunk.learning import LearningConfig
 
-    four = load_scenario("four_rooms")
-    joint = macro_features(four.sensors, 4, kind="joint").tilings[0]
-    shared = macro_features(four.sensors, 4, kind="shared")
-    assert [t.name for t in shared.tilings] == ["door"]
-    assert shared.tilings[0].variables == joint.variables[1:]
-    assert shared.tilings[0].resolutions == joint.resolutions[1:]
-    env = ForagingEnv(four)
-    names = env.observation_names
-    obs, _ = env.reset(seed=0)
-    other = obs.copy()
-    other[names.index("room")] = 3.0  # the same reading in another room
-    coder = TileCoder(names, shared)
-    assert np.array_equal(coder.indices(obs), coder.indices(other))
-    coder = TileCoder(names, macro_features(four.sensors, 4, kind="joint"))
-    assert not np.array_equal(coder.indices(obs), coder.indices(other))
+    with pytest.raises(ConfigError, match="macro_features"):
+        LearningConfig(macro_features="shared")
 
 
 def test_side_macro_features_are_the_joint_tiling_of_each_sides_doorway():
