@@ -222,3 +222,26 @@ def test_a_tuning_whose_kind_held_a_retired_table_is_the_same_tuning():
     assert old != new and same(old) == same(new)
     assert same(old.replace("prune_age=50000", "prune_age=9")) != same(new)
     assert same(old.replace("initial_value=None", "initial_value=0.5")) != same(new)
+
+
+def test_every_results_page_is_fed_by_a_published_study_file():
+    """Each page under docs/results holds generated tables, and one study file there has every
+    table the page shows (so ``study FILE --update PAGE`` rewrites them all)."""
+    import re
+    import tomllib
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[2] / "docs" / "results"
+    tables = {}
+    for path in sorted(results.glob("*.toml")):
+        if "study" in tomllib.loads(path.read_text()):
+            study = read_study(path)  # reads and checks every agent and scenario it names
+            assert (results / study.page).is_file(), path
+            names = {t.name for t in study.tables}
+            names |= {"tuning"} if study.tunes else set()
+            names |= {"evaluation"} if study.evaluations else set()
+            tables[path.name] = names
+    for page in sorted(results.glob("*.md")):
+        shown = set(re.findall(r"<!-- table:([\w.-]+) -->", page.read_text()))
+        assert shown, f"{page.name} holds no generated table"
+        assert any(shown <= names for names in tables.values()), (page.name, shown)
