@@ -147,7 +147,10 @@ class AutoFilter(PaperFilter):
     def __init__(self, params: AutoFilterConfig | None = None, name: str = "auto") -> None:
         self.params = AutoFilterConfig() if params is None else params
         self.name = name  # type: ignore[misc]  # an instance's registered name
-        self.prune_every = self.params.prune_every
+
+    @property
+    def prune_every(self) -> int:  # type: ignore[override]
+        return self.params.prune_every
 
     def accept(self, agent: AcquireMacrosAgent, proposal: MacroProposal) -> bool:
         if not super().accept(agent, proposal) or proposal.cluster in agent.banned_clusters:

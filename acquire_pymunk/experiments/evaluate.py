@@ -18,6 +18,7 @@ import numpy as np
 
 from acquire_pymunk._checks import check_flag, check_integer, check_number
 from acquire_pymunk.errors import ConfigError
+from acquire_pymunk.experiments.config import MAX_STEPS
 from acquire_pymunk.experiments.folder import AGENTS_DIR, Folder, open_folder
 from acquire_pymunk.experiments.results import write_text_atomic
 
@@ -71,7 +72,7 @@ class EvaluationSpec:
     learning: bool = False
 
     def __post_init__(self) -> None:
-        check_integer("steps", self.steps, 1, 100_000_000)
+        check_integer("steps", self.steps, 1, MAX_STEPS)
         check_number("epsilon", self.epsilon, 0.0, 1.0)
         check_flag("learning", self.learning)
 
@@ -85,9 +86,8 @@ def run_evaluation(e: EvaluationSpec, folder: Path, executor=None) -> None:
     for every saved agent: a resumed study evaluates only what is missing or changed)."""
     rows = read_evaluation(folder, e.file)
     agents = len(list((folder / AGENTS_DIR).glob("*.npz")))
-    learnt = [
-        r for r in rows or [] if r.agent != SCRIPTED
-    ]  # the ceiling neither learns nor explores
+    # the scripted ceiling's rows neither learn nor explore: only the agents' rows must match
+    learnt = [r for r in rows or [] if r.agent != SCRIPTED]
     if len(learnt) >= agents and all(
         (r.steps, r.epsilon, r.learning) == (e.steps, e.epsilon, e.learning) for r in learnt
     ):

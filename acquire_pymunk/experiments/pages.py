@@ -94,6 +94,7 @@ def evaluation_table(study: Study, out: Path) -> list[str]:
     import numpy as np
 
     from acquire_pymunk.experiments.evaluate import SCRIPTED, read_evaluation
+    from acquire_pymunk.experiments.folder import open_folder
     from acquire_pymunk.experiments.stats import mean_ci
 
     columns = []
@@ -102,12 +103,9 @@ def evaluation_table(study: Study, out: Path) -> list[str]:
         if rows is None:
             raise ConfigError("evaluations", e.name, "has not run (run the study first)")
         columns.append((e, rows))
-    from acquire_pymunk.experiments.folder import open_folder
-
     seen = {r.agent for _, rows in columns for r in rows}
-    order = [
-        n for e in study.evaluations for n in open_folder(out / "folders" / e.folder).config.names
-    ]
+    folders = dict.fromkeys(e.folder for e in study.evaluations)
+    order = [n for f in folders for n in open_folder(out / "folders" / f).config.names]
     agents = list(dict.fromkeys([SCRIPTED, *order, *sorted(seen)]))
     agents = [a for a in agents if a in seen]  # the folders' order, the ceiling first
     head = [f"ε = {e.epsilon:g}{', learning on' if e.learning else ''} ({e.name})"
