@@ -45,12 +45,17 @@ def carry_macros(source: Any, target: Any) -> int:
         raise ConfigError("init_from", type(source).__name__, "holds no macros to carry")
     if not hasattr(target, "add_macro"):
         raise ConfigError("init_from", type(target).__name__, "this agent has no macros to carry")
+    if not source.macros:  # nothing would carry: the run would be the fresh kind's, unsaid
+        raise ConfigError("init_from", type(source).__name__, "holds no macros to carry (it has "
+                          "found none yet)")  # fmt: skip
+    for m, rec in enumerate(source.macros):
+        if not isinstance(source.bank.subgoals[m], BandSubgoal):
+            raise ConfigError("init_from", rec.name, "only band subgoals carry to a new world")
+    _check_tilings(source.macro_coder, target.macro_coder)
     most = getattr(getattr(target, "discovery", None), "max_macros", None)
     carried = 0
     for m, rec in enumerate(source.macros):
         sg = source.bank.subgoals[m]
-        if not isinstance(sg, BandSubgoal):
-            raise ConfigError("init_from", rec.name, "only band subgoals carry to a new world")
         if most is not None and target.n_macros >= most:
             break  # acQuire's max_macros
         name = source.names[sg.value_index]
@@ -84,10 +89,7 @@ def feature_map(source, target, room: int) -> tuple[np.ndarray, np.ndarray]:
         ConfigError: where the two tile their variables differently (other than the room's count).
     """
     tgt_out, src_out = [], []
-    tilings = [t.variables for t in target.spec.tilings]
-    if tilings != [t.variables for t in source.spec.tilings]:
-        raise ConfigError("init_from", tilings, "the macros' tilings differ between the agents")
-    for i, names in enumerate(tilings):
+    for i, names in enumerate(_check_tilings(source, target)):
         keep = [j for j, n in enumerate(names) if n != "room"]
         for attr in ("_low", "_scale", "_offset", "_top"):
             if not np.array_equal(getattr(target, attr)[i][keep], getattr(source, attr)[i][keep]):
@@ -101,6 +103,18 @@ def feature_map(source, target, room: int) -> tuple[np.ndarray, np.ndarray]:
         tgt_out.append(_features(target, i, codes))
         src_out.append(_features(source, i, src_codes))
     return np.concatenate(tgt_out), np.concatenate(src_out)
+
+
+def _check_tilings(source, target) -> list[tuple[str, ...]]:
+    """The variables of each tiling, the same in ``source`` and ``target`` (TileCoders).
+
+    Raises:
+        ConfigError: where they differ.
+    """
+    tilings = [t.variables for t in target.spec.tilings]
+    if tilings != [t.variables for t in source.spec.tilings]:
+        raise ConfigError("init_from", tilings, "the macros' tilings differ between the agents")
+    return tilings
 
 
 def _features(coder, i: int, digits: np.ndarray) -> np.ndarray:

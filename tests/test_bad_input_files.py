@@ -349,6 +349,19 @@ def test_init_from_is_checked_before_anything_is_copied(case, trained, tmp_path,
     assert not out.exists()
 
 
+@pytest.mark.parametrize("agent", ["acquire", "acquire-paper"])
+def test_init_from_an_agent_that_found_no_macros_yet_is_refused(agent, tmp_path, capsys):
+    """It carried nothing and ran the fresh kind, saying only "0 carried" in the report."""
+    from acquire_pymunk.experiments.registry import AGENT_KINDS
+
+    source = ap.save_agent(AGENT_KINDS["acquire"].build(ap.ForagingEnv("two_rooms")),
+                           tmp_path / "fresh.npz")  # fmt: skip
+    out = tmp_path / "out"
+    code = exit_code(["run", "--agent", agent, *TINY, "--init-from", str(source), "--out", str(out)])
+    _one_line(capsys, code, "found none yet")
+    assert not out.exists()
+
+
 # ---- limits before any run -------------------------------------------------------------------------
 
 
