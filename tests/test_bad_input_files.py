@@ -357,7 +357,9 @@ def test_init_from_an_agent_that_found_no_macros_yet_is_refused(agent, tmp_path,
     source = ap.save_agent(AGENT_KINDS["acquire"].build(ap.ForagingEnv("two_rooms")),
                            tmp_path / "fresh.npz")  # fmt: skip
     out = tmp_path / "out"
-    code = exit_code(["run", "--agent", agent, *TINY, "--init-from", str(source), "--out", str(out)])
+    code = exit_code(
+        ["run", "--agent", agent, *TINY, "--init-from", str(source), "--out", str(out)]
+    )
     _one_line(capsys, code, "found none yet")
     assert not out.exists()
 
