@@ -14,6 +14,7 @@ import numpy as np
 
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.learning.kernels import records as R
+from acquire_pymunk.learning.kernels.support import trajectory_support
 from acquire_pymunk.learning.subgoals import SubgoalCode, _Compiled
 
 __all__ = [
@@ -57,19 +58,15 @@ def find_common_subsequences(
     recent = list(trajectories)[-k:]
     if len(recent) < k:
         return []
-    edges: set[int] = set()
-    present = []
-    for traj in recent:
-        edges.update(traj[:edge_steps].tolist())
-        edges.update(traj[len(traj) - edge_steps :].tolist() if edge_steps else [])
-        present.append(set(traj[edge_steps : max(edge_steps, len(traj) - edge_steps)].tolist()))
-    support: dict[int, int] = {}
-    for clusters in present:
-        for c in clusters - edges:
-            support[c] = support.get(c, 0) + 1
-    need = min_support * len(recent)
-    chosen = [c for c, n in support.items() if n >= need - 1e-9]
-    return sorted(chosen, key=lambda c: (-support[c], c))
+    flat = np.concatenate([np.asarray(t, dtype=np.int64) for t in recent])
+    if len(flat) and flat.min() < 0:
+        raise ConfigError("trajectories", int(flat.min()), "must be cluster ids, none negative")
+    starts = np.cumsum([0, *(len(t) for t in recent)])
+    n_ids = int(flat.max()) + 1 if len(flat) else 0
+    support, edges = np.zeros(n_ids, dtype=np.int64), np.zeros(n_ids, dtype=np.bool_)
+    trajectory_support(flat, starts, edge_steps, support, edges, np.full(n_ids, -1, np.int64))
+    chosen = np.flatnonzero((support > 0) & ~edges & (support >= min_support * k - 1e-9))
+    return chosen[np.lexsort((chosen, -support[chosen]))].tolist()
 
 
 @dataclass(frozen=True)

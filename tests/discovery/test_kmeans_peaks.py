@@ -95,3 +95,25 @@ def test_nearest_is_the_first_of_the_exact_smallest_distances():
     assert (j, d2) == (0, 2.0)
     x = np.array([0.7, 1.2, 4.1])
     assert km.nearest(x) == (3, float(np.square(km.centres[3] - x).sum()))
+
+
+def test_the_search_hint_never_changes_the_answer():
+    """The compiled step starts the search from the last step's cluster; any hint gives the
+    full scan's answer: the first of the smallest distances, within the threshold or not."""
+    from acquire_pymunk.learning.kernels import clusters as K
+
+    rng = np.random.default_rng(3)
+    km = AdaptiveKMeans(dim=8, threshold=5.0, grid_dims=np.array([7, 5, 0, 3]))
+    lattice = 3.0 * rng.integers(-1, 2, (3000, 8))  # centres 3 apart: each its own cluster
+    for x in lattice:
+        km.observe(x)
+    dims, inv_cell, head, links, q = km.grid
+    halfway = lattice[:300] + 1.5 * np.eye(8)[rng.integers(8, size=300)]  # exact ties
+    for x in np.vstack([halfway, rng.normal(0.0, 6.0, (300, 8)), km.centres[:50]]):
+        j_full, d_full = km.nearest(x)
+        for hint in (-1, 0, int(rng.integers(km.n)), j_full):
+            j, d2 = K.grid_nearest(km._centres, x, dims, inv_cell, head, links, q, 5.0, hint)
+            if d_full <= 5.0:
+                assert (j, d2) == (j_full, d_full), (x, hint)
+            else:
+                assert d2 > 5.0

@@ -8,6 +8,7 @@ These functions *are* the implementation; the Python classes (``TileCoder``, ``A
 - :mod:`.tiles`: tile coding;
 - :mod:`.values`: value sums and TD updates;
 - :mod:`.clusters`: adaptive k-means over a grid index;
+- :mod:`.support`: the trajectories each cluster appears in (find-common-subsequences);
 - :mod:`.macros`: subgoals, termination, the macros' value rules, their records, replay;
 - :mod:`.choice`: ε-greedy choice;
 - :mod:`.step`: a whole agent step (``agent_step``, ``agent_act``);

@@ -127,7 +127,7 @@ the distance it bounds."""
 
 
 @kernel
-def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold):
+def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold, hint=-1):
     """The nearest centre within ``threshold`` of ``x``, ``(j, d2)``: the first (lowest-index)
     of the smallest, as ``nearest_centre``; with none within it, some farther one or ``(-1,
     inf)`` (``x`` then founds a cluster whatever its nearest centre).
@@ -135,7 +135,9 @@ def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold):
     Every centre within the threshold lies in ``x``'s grid cell or a neighbouring one; those
     are visited, the nearest cell first, skipping a cell whose distance from ``x`` (along the
     grid's dimensions) already exceeds the best so far or the threshold, and a centre of
-    another cell whose bucket a probed cell shares."""
+    another cell whose bucket a probed cell shares. ``hint``, an existing centre (or -1), is
+    the first best so far: the last step's cluster is usually near, and every cell farther
+    than it is skipped; the answer is the same whatever the hint."""
     n_g = grid_dims.shape[0]
     base, probe, digit = q[0], q[1], q[2]
     for g in range(n_g):
@@ -143,6 +145,9 @@ def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold):
         digit[g] = 0
     best_j = -1
     best = np.inf
+    if hint >= 0:
+        best_j = hint
+        best = row_distance(centres, hint, x)
     for _ in range(3**n_g):
         bound = 0.0  # the squared distance from x to the cell, along the grid's dimensions
         for g in range(n_g):

@@ -105,14 +105,16 @@ def refuses(obs, reward, floats):
 
 
 @kernel(inline="always")
-def _nearest_cluster(obs, settings, clusters):
-    """acQuire's clustering vector of ``obs`` and its nearest centre ``(j, d2)``."""
+def _nearest_cluster(obs, settings, si, clusters):
+    """acQuire's clustering vector of ``obs`` and its nearest centre ``(j, d2)``, searched from
+    the last step's cluster."""
     c = clusters
     for k in range(c.cidx.shape[0]):
         c.vec[k] = obs[c.cidx[k]] * c.cweight[k]
     kf = settings.floats
+    hint = si[I_CLUSTER] if 0 <= si[I_CLUSTER] < si[I_NCLUSTERS] else -1
     return grid_nearest(c.centres, c.vec, c.grid_dims, kf[G_INV_CELL], c.head, c.links, c.q,
-                        kf[G_THRESHOLD])  # fmt: skip
+                        kf[G_THRESHOLD], hint)  # fmt: skip
 
 
 @kernel(inline="always")
@@ -140,7 +142,7 @@ def _observe(obs, cluster_mode, settings, si, values, coding, work, subgoals, cl
     returns ``(current, j_near, d_near, best_next, best_p)``."""
     j_near, d_near, current = -1, np.inf, -1
     if cluster_mode:
-        j_near, d_near = _nearest_cluster(obs, settings, clusters)
+        j_near, d_near = _nearest_cluster(obs, settings, si, clusters)
         current = j_near if d_near <= settings.floats[G_THRESHOLD] else -1
     status = work.status
     if n_m:
