@@ -100,8 +100,14 @@ class AdaptiveKMeans:
         self.dim = dim
         self.threshold = float(threshold)
         self.grid_dims = np.asarray(
-            range(min(4, dim)) if grid_dims is None else grid_dims, dtype=np.int64
+            range(min(K.MAX_GRID_DIMS, dim)) if grid_dims is None else grid_dims, dtype=np.int64
         )
+        n_g = len(self.grid_dims)
+        if not (
+            1 <= n_g <= K.MAX_GRID_DIMS and np.all((self.grid_dims >= 0) & (self.grid_dims < dim))
+        ):
+            raise ConfigError("grid_dims", self.grid_dims.tolist(), f"must be 1 to "
+                              f"{K.MAX_GRID_DIMS} of the vector's {dim} dimensions")  # fmt: skip
         self.inv_cell = 1.0 / (np.sqrt(self.threshold) * (1.0 + 1e-6))
         """1 / the grid's cell width (a little more than the threshold's square root)."""
         self._centres = np.zeros((capacity, dim))
@@ -110,8 +116,8 @@ class AdaptiveKMeans:
         self.version = 0
         """Counts reallocations of the arrays (compiled code that holds them notices by it)."""
         self._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-        self._links = np.full((4, capacity), -1, dtype=np.int64)
-        self._q = np.zeros((3, len(self.grid_dims)), dtype=np.int64)
+        self._links = np.full((capacity, 4), -1, dtype=np.int64)
+        self._q = np.zeros((2, len(self.grid_dims)), dtype=np.int64)
 
     @property
     def centres(self) -> np.ndarray:
@@ -172,7 +178,7 @@ class AdaptiveKMeans:
         counts = np.zeros(cap, dtype=np.int64)
         counts[:n] = self._counts[:n]
         self._centres, self._counts = centres, counts
-        self._links = np.full((4, cap), -1, dtype=np.int64)
+        self._links = np.full((cap, 4), -1, dtype=np.int64)
         self.reindex()
 
     def reindex(self) -> None:

@@ -34,7 +34,6 @@ __all__ = [
     "values",
 ]
 
-MAX_GRID_DIMS = 4
 """The cluster grid's search visits 3^d cells: more dimensions than the package uses would hang."""
 
 
@@ -133,7 +132,7 @@ def kmeans(km: Any, where: str) -> None:
     cap, dim = km._centres.shape
     _need(dim == km.dim and cap >= 1, f"{where}._centres", f"has shape {km._centres.shape}")
     _need(km.threshold > 0 and math.isfinite(km.threshold), f"{where}.threshold", "must be > 0")
-    _need(1 <= len(km.grid_dims) <= MAX_GRID_DIMS, f"{where}.grid_dims", "1 to 4 dimensions")
+    _need(1 <= len(km.grid_dims) <= K.MAX_GRID_DIMS, f"{where}.grid_dims", "1 to 4 dimensions")
     _within(km.grid_dims, 0, dim, f"{where}.grid_dims")
     _need(km.n <= cap, f"{where}.n", f"{km.n} clusters do not fit {cap}")
     _shape(km._counts, (cap,), f"{where}._counts")
@@ -141,8 +140,8 @@ def kmeans(km: Any, where: str) -> None:
     _finite(km._centres, f"{where}._centres")
     km.inv_cell = 1.0 / (np.sqrt(km.threshold) * (1.0 + 1e-6))
     km._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-    km._links = np.full((4, cap), -1, dtype=np.int64)
-    km._q = np.zeros((3, len(km.grid_dims)), dtype=np.int64)
+    km._links = np.full((cap, 4), -1, dtype=np.int64)
+    km._q = np.zeros((2, len(km.grid_dims)), dtype=np.int64)
     km.reindex()
 
 

@@ -125,8 +125,8 @@ def test_the_cluster_grid_finds_the_references_nearest_wherever_it_matters():
         km = AdaptiveKMeans(dim=8, threshold=threshold, capacity=4096)
         inv_cell = 1.0 / (np.sqrt(threshold) * (1.0 + 1e-6))
         head = np.zeros(clusters.GRID_BUCKETS, dtype=np.int64)
-        links = np.zeros((4, 4096), dtype=np.int64)
-        q = np.zeros((3, 4), dtype=np.int64)
+        links = np.zeros((4096, 4), dtype=np.int64)
+        q = np.zeros((2, 4), dtype=np.int64)
         for _ in range(3000):
             x = rng.uniform(0, 10, 8) // 0.5 * 0.5  # a lattice: many exact ties
             x[7] = 10.0 * rng.integers(2)

@@ -16,6 +16,7 @@ from acquire_pymunk.learning.kernels.tiles import MIX_A
 
 __all__ = [
     "GRID_BUCKETS",
+    "MAX_GRID_DIMS",
     "cluster_update",
     "grid_nearest",
     "grid_rebuild",
@@ -92,24 +93,24 @@ def _cell(v, grid_dims, inv_cell, q):
 @kernel
 def _link(j, key, head, links):
     b = key & _GRID_MASK_I
-    links[0, j] = head[b]
-    links[1, j] = -1
+    links[j, 0] = head[b]
+    links[j, 1] = -1
     if head[b] >= 0:
-        links[1, head[b]] = j
+        links[head[b], 1] = j
     head[b] = j
-    links[2, j] = b
-    links[3, j] = key
+    links[j, 2] = b
+    links[j, 3] = key
 
 
 @kernel
 def _unlink(j, head, links):
-    p, n = links[1, j], links[0, j]
+    p, n = links[j, 1], links[j, 0]
     if p >= 0:
-        links[0, p] = n
+        links[p, 0] = n
     else:
-        head[links[2, j]] = n
+        head[links[j, 2]] = n
     if n >= 0:
-        links[1, n] = p
+        links[n, 1] = p
 
 
 @kernel
@@ -121,9 +122,46 @@ def grid_rebuild(centres, n, grid_dims, inv_cell, head, links, q):
         _link(j, _key(_cell(centres[j], grid_dims, inv_cell, q[0])), head, links)
 
 
+MAX_GRID_DIMS = 4
+"""The grid indexes at most this many of the vector's dimensions (``grid_nearest`` nests one
+loop per dimension)."""
 SAFE = 1.0 - 1e-9
 """Lower bounds on distances are shrunk by this much, so that rounding never makes one exceed
 the distance it bounds."""
+
+
+@kernel(inline="always")
+def _side_gaps(x, grid_dims, inv_cell, g):
+    """Lower bounds on the squared distance from ``x`` to the cells below and above its own
+    along grid dimension ``g`` (infinite for a dimension the grid does not have)."""
+    if g >= grid_dims.shape[0]:
+        return np.inf, np.inf
+    t = x[grid_dims[g]] * inv_cell
+    frac = t - np.floor(t)
+    below, above = frac / inv_cell, (1.0 - frac) / inv_cell
+    return SAFE * below * below, SAFE * above * above
+
+
+@kernel(inline="always")
+def _offset(o):
+    """The cell offset of choice ``o`` along a dimension: its own (0), below (1), above (2)."""
+    return 0 if o == 0 else (-1 if o == 1 else 1)
+
+
+@kernel(inline="always")
+def _scan_cell(centres, x, head, links, cell, best, best_j):
+    """The centres of grid cell ``cell`` (skipping others sharing its bucket) against the best
+    so far: the nearer, or the lower index at the same distance."""
+    key = _key(cell)
+    j = head[key & _GRID_MASK_I]
+    while j >= 0:
+        if links[j, 3] == key:
+            d = row_distance(centres, j, x)
+            if d < best or (d == best and j < best_j):
+                best = d
+                best_j = j
+        j = links[j, 0]
+    return best, best_j
 
 
 @kernel
@@ -132,49 +170,50 @@ def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold, hin
     of the smallest, as ``nearest_centre``; with none within it, some farther one or ``(-1,
     inf)`` (``x`` then founds a cluster whatever its nearest centre).
 
-    Every centre within the threshold lies in ``x``'s grid cell or a neighbouring one; those
-    are visited, the nearest cell first, skipping a cell whose distance from ``x`` (along the
-    grid's dimensions) already exceeds the best so far or the threshold, and a centre of
-    another cell whose bucket a probed cell shares. ``hint``, an existing centre (or -1), is
+    Every centre within the threshold lies in ``x``'s grid cell or a neighbouring one (up to
+    ``MAX_GRID_DIMS`` dimensions, one nested choice each); a cell, or a whole set of cells
+    sharing an offset, is skipped when its distance from ``x`` along the grid's dimensions
+    already exceeds the best so far or the threshold. ``hint``, an existing centre (or -1), is
     the first best so far: the last step's cluster is usually near, and every cell farther
-    than it is skipped; the answer is the same whatever the hint."""
+    than it is skipped; the answer is the same whatever the hint or the order of the cells."""
     n_g = grid_dims.shape[0]
-    base, probe, digit = q[0], q[1], q[2]
+    base, cell = q[0], q[1]
     for g in range(n_g):
         base[g] = np.int64(np.floor(x[grid_dims[g]] * inv_cell))
-        digit[g] = 0
+        cell[g] = base[g]
     best_j = -1
     best = np.inf
     if hint >= 0:
         best_j = hint
         best = row_distance(centres, hint, x)
-    for _ in range(3**n_g):
-        bound = 0.0  # the squared distance from x to the cell, along the grid's dimensions
-        for g in range(n_g):
-            o = digit[g]
-            if o == 0:
-                probe[g] = base[g]
-            else:
-                t = x[grid_dims[g]] * inv_cell
-                frac = t - np.floor(t)
-                probe[g] = base[g] - 1 if o == 1 else base[g] + 1
-                gap = (frac if o == 1 else 1.0 - frac) / inv_cell
-                bound += SAFE * gap * gap
-        if bound <= threshold and bound <= best:
-            key = _key(probe)
-            j = head[key & _GRID_MASK_I]
-            while j >= 0:
-                if links[3, j] == key:
-                    d = row_distance(centres, j, x)
-                    if d < best or (d == best and j < best_j):
-                        best = d
-                        best_j = j
-                j = links[0, j]
-        for g in range(n_g):  # the next cell: count in base 3 (0, then -1, then +1)
-            digit[g] += 1
-            if digit[g] < 3:
-                break
-            digit[g] = 0
+    lo0, hi0 = _side_gaps(x, grid_dims, inv_cell, 0)
+    lo1, hi1 = _side_gaps(x, grid_dims, inv_cell, 1)
+    lo2, hi2 = _side_gaps(x, grid_dims, inv_cell, 2)
+    lo3, hi3 = _side_gaps(x, grid_dims, inv_cell, 3)
+    for o3 in range(3):
+        b3 = 0.0 if o3 == 0 else (lo3 if o3 == 1 else hi3)
+        if b3 > threshold or b3 > best:
+            continue
+        if n_g > 3:
+            cell[3] = base[3] + _offset(o3)
+        for o2 in range(3):
+            b2 = b3 + (0.0 if o2 == 0 else (lo2 if o2 == 1 else hi2))
+            if b2 > threshold or b2 > best:
+                continue
+            if n_g > 2:
+                cell[2] = base[2] + _offset(o2)
+            for o1 in range(3):
+                b1 = b2 + (0.0 if o1 == 0 else (lo1 if o1 == 1 else hi1))
+                if b1 > threshold or b1 > best:
+                    continue
+                if n_g > 1:
+                    cell[1] = base[1] + _offset(o1)
+                for o0 in range(3):
+                    b0 = b1 + (0.0 if o0 == 0 else (lo0 if o0 == 1 else hi0))
+                    if b0 > threshold or b0 > best:
+                        continue
+                    cell[0] = base[0] + _offset(o0)
+                    best, best_j = _scan_cell(centres, x, head, links, cell, best, best_j)
     return best_j, best
 
 
@@ -205,7 +244,7 @@ def cluster_update(centres, counts, n, x, j_near, d_near, threshold, grid_dims, 
         for k in range(x.shape[0]):
             centres[j_near, k] += (x[k] - centres[j_near, k]) / cnt
         key = _key(_cell(centres[j_near], grid_dims, inv_cell, q[0]))
-        if key != links[3, j_near]:  # the centre moved to another cell
+        if key != links[j_near, 3]:  # the centre moved to another cell
             _unlink(j_near, head, links)
             _link(j_near, key, head, links)
         return j_near, n
