@@ -103,7 +103,7 @@ def test_a_registered_filter_runs_from_the_command_line(tmp_path):
         assert main(argv) == 0
         run = json.loads((out / "summary.json").read_text())["runs"][0]
         assert run["macros"] == [] and f.seen > 0  # it was asked, and it said no
-        with pytest.raises(ConfigError, match="must be one of 'paper', 'auto', .*'nothing'"):
+        with pytest.raises(ConfigError, match=r"must be one of 'paper', 'auto', .*'nothing'"):
             DiscoveryConfig(filter="nope")
     finally:
         del FILTERS["nothing"]
