@@ -17,6 +17,7 @@ from acquire_pymunk.discovery.peaks import PeakDetector, TrajectoryBuffer
 from acquire_pymunk.discovery.subgoals import (
     ClusterSubgoal,
     MacroProposal,
+    appearances,
     find_common_subsequences,
     paper_filter,
     propose_new_subgoal_macro,
@@ -38,6 +39,7 @@ __all__ = [
     "SubgoalMap",
     "SubgoalSummary",
     "TrajectoryBuffer",
+    "appearances",
     "chance_support",
     "clustering_vector_indices",
     "excess_support",

@@ -46,6 +46,7 @@ from acquire_pymunk.discovery.progress import (
 from acquire_pymunk.discovery.proposals import ProposalSubgoals
 from acquire_pymunk.discovery.subgoals import (
     MacroProposal,
+    appearances,
     find_common_subsequences,
     propose_new_subgoal_macro,
 )
@@ -295,8 +296,11 @@ class AcquireMacrosAgent(ProposalSubgoals, MacroQAgent):
             found = [g for g in found if self._find_progress(g, finished)]
         if d.subgoal_source.endswith("random"):  # a control: as many, of clusters at random
             found = [self._random_cluster(g) for g in found]
+        seen_in = appearances(finished) if found else None
         proposals = [
-            propose_new_subgoal_macro(g, self.kmeans.centres, self.kmeans.counts, finished, self.t)
+            propose_new_subgoal_macro(
+                g, self.kmeans.centres, self.kmeans.counts, finished, self.t, seen_in
+            )
             for g in found
         ]
         if d.candidate_order == "nearest":

@@ -22,6 +22,7 @@ __all__ = [
     "ClusterSubgoal",
     "MacroProposal",
     "SubgoalBand",
+    "appearances",
     "find_common_subsequences",
     "paper_filter",
     "propose_new_subgoal_macro",
@@ -58,15 +59,26 @@ def find_common_subsequences(
     recent = list(trajectories)[-k:]
     if len(recent) < k:
         return []
-    flat = np.concatenate([np.asarray(t, dtype=np.int64) for t in recent])
+    support, edges = _support(recent, edge_steps)
+    chosen = np.flatnonzero((support > 0) & ~edges & (support >= min_support * k - 1e-9))
+    return chosen[np.lexsort((chosen, -support[chosen]))].tolist()
+
+
+def appearances(trajectories: Sequence[np.ndarray]) -> np.ndarray:
+    """How many of ``trajectories`` each cluster id appears in (indexed by id)."""
+    return _support(list(trajectories), 0)[0]
+
+
+def _support(recent: list, edge_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Per cluster id: the trajectories whose middle holds it, and whether it lies at an end."""
+    flat = np.concatenate([np.asarray(t, dtype=np.int64) for t in recent] or [np.zeros(0, int)])
     if len(flat) and flat.min() < 0:
         raise ConfigError("trajectories", int(flat.min()), "must be cluster ids, none negative")
     starts = np.cumsum([0, *(len(t) for t in recent)])
     n_ids = int(flat.max()) + 1 if len(flat) else 0
     support, edges = np.zeros(n_ids, dtype=np.int64), np.zeros(n_ids, dtype=np.bool_)
     trajectory_support(flat, starts, edge_steps, support, edges, np.full(n_ids, -1, np.int64))
-    chosen = np.flatnonzero((support > 0) & ~edges & (support >= min_support * k - 1e-9))
-    return chosen[np.lexsort((chosen, -support[chosen]))].tolist()
+    return support, edges
 
 
 @dataclass(frozen=True)
@@ -88,10 +100,14 @@ def propose_new_subgoal_macro(
     counts: np.ndarray,
     trajectories: Sequence[np.ndarray],
     t: int,
+    seen_in: np.ndarray | None = None,
 ) -> MacroProposal:
-    """One candidate macro for a subgoal cluster, with the statistics the filters use."""
+    """One candidate macro for a subgoal cluster, with the statistics the filters use
+    (``seen_in``: :func:`appearances` of ``trajectories``, when the caller has it)."""
     recent = list(trajectories)
-    support = sum(bool(np.any(tr == cluster)) for tr in recent) / max(1, len(recent))
+    if seen_in is None:
+        seen_in = appearances(recent)
+    support = (int(seen_in[cluster]) if cluster < len(seen_in) else 0) / max(1, len(recent))
     total = max(1, int(counts.sum()))
     return MacroProposal(
         cluster=cluster,

@@ -15,6 +15,7 @@ from acquire_pymunk.discovery import (
     MacroProposal,
     SubgoalMap,
     TrajectoryBuffer,
+    appearances,
     chance_support,
     find_common_subsequences,
     near_doorway,
@@ -96,6 +97,11 @@ def test_propose_measures_support_and_visit_share():
     p = propose_new_subgoal_macro(1, centres, counts, ts, t=42)
     assert (p.cluster, p.support, p.visit_share, p.proposed_at) == (1, 2 / 3, 0.3, 42)
     np.testing.assert_array_equal(p.centre, [2.0, 3.0])
+    assert appearances(ts).tolist() == [1, 2, 2]  # each trajectory counts a cluster once
+    for g in range(3):
+        assert propose_new_subgoal_macro(g, centres, counts, ts, 42, appearances(ts)).support == (
+            propose_new_subgoal_macro(g, centres, counts, ts, 42).support
+        )
 
 
 def test_chance_support():
