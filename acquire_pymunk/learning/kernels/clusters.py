@@ -149,6 +149,12 @@ def _offset(o):
 
 
 @kernel(inline="always")
+def _gap(o, below, above):
+    """The squared-distance bound that choice ``o`` adds (``_side_gaps``'s pair)."""
+    return 0.0 if o == 0 else (below if o == 1 else above)
+
+
+@kernel(inline="always")
 def _scan_cell(centres, x, head, links, cell, best, best_j):
     """The centres of grid cell ``cell`` (skipping others sharing its bucket) against the best
     so far: the nearer, or the lower index at the same distance."""
@@ -191,25 +197,25 @@ def grid_nearest(centres, x, grid_dims, inv_cell, head, links, q, threshold, hin
     lo2, hi2 = _side_gaps(x, grid_dims, inv_cell, 2)
     lo3, hi3 = _side_gaps(x, grid_dims, inv_cell, 3)
     for o3 in range(3):
-        b3 = 0.0 if o3 == 0 else (lo3 if o3 == 1 else hi3)
+        b3 = _gap(o3, lo3, hi3)
         if b3 > threshold or b3 > best:
             continue
         if n_g > 3:
             cell[3] = base[3] + _offset(o3)
         for o2 in range(3):
-            b2 = b3 + (0.0 if o2 == 0 else (lo2 if o2 == 1 else hi2))
+            b2 = b3 + _gap(o2, lo2, hi2)
             if b2 > threshold or b2 > best:
                 continue
             if n_g > 2:
                 cell[2] = base[2] + _offset(o2)
             for o1 in range(3):
-                b1 = b2 + (0.0 if o1 == 0 else (lo1 if o1 == 1 else hi1))
+                b1 = b2 + _gap(o1, lo1, hi1)
                 if b1 > threshold or b1 > best:
                     continue
                 if n_g > 1:
                     cell[1] = base[1] + _offset(o1)
                 for o0 in range(3):
-                    b0 = b1 + (0.0 if o0 == 0 else (lo0 if o0 == 1 else hi0))
+                    b0 = b1 + _gap(o0, lo0, hi0)
                     if b0 > threshold or b0 > best:
                         continue
                     cell[0] = base[0] + _offset(o0)
