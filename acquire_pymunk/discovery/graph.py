@@ -13,7 +13,7 @@ come from differs):
   is largest and smallest (an eigenoption for ``e`` and one for ``-e`` end there);
 - **betweenness** (Şimşek & Barto 2008, *Skill Characterization Based on Betweenness*):
   the clusters whose betweenness centrality is a local maximum (no neighbour's is higher),
-  most central first (networkx's exact Brandes algorithm).
+  most central first (Brandes's algorithm, compiled: ``kernels.brandes``).
 
 The graph is unweighted, as the papers' state-transition graphs are: an edge seen once counts as
 an edge seen a thousand times.
@@ -35,6 +35,7 @@ __all__ = [
     "DENSE",
     "FIRST_REFRESH",
     "ClusterGraph",
+    "betweenness",
     "betweenness_subgoals",
     "eigen_subgoals",
     "graph_subgoals",
@@ -148,19 +149,62 @@ def betweenness_subgoals(
     none of whose neighbours is more central, and that lies on some shortest path), most central
     first (ties by index); estimated from :data:`BETWEENNESS_SOURCES` clusters drawn by ``rng``
     where the graph has more (exact without ``rng``)."""
-    import networkx as nx
-
     e = graph.edges()
     e = e[(e < n).all(axis=1)]
-    g = nx.Graph()
-    g.add_edges_from(e.tolist())
-    k = BETWEENNESS_SOURCES if rng is not None and len(g) > BETWEENNESS_SOURCES else None
-    seed = int(rng.integers(2**31)) if k else None
-    centrality = nx.betweenness_centrality(g, k=k, seed=seed)
-    peaks = [v for v, c in centrality.items()
-             if c > 0 and all(centrality[u] <= c for u in g.neighbors(v))]  # fmt: skip
-    peaks.sort(key=lambda v: (-centrality[v], v))
-    return [int(v) for v in peaks[:count]]
+    if not len(e):
+        return []
+    nodes, centrality = betweenness(e, BETWEENNESS_SOURCES if rng is not None else None, rng)
+    c = centrality
+    lower = np.zeros(len(c), dtype=bool)  # a neighbour is more central (.at: ids repeat)
+    np.logical_or.at(lower, e[:, 0], c[e[:, 1]] > c[e[:, 0]])
+    np.logical_or.at(lower, e[:, 1], c[e[:, 0]] > c[e[:, 1]])
+    peaks = [int(v) for v in nodes if c[v] > 0 and not lower[v]]
+    peaks.sort(key=lambda v: (-c[v], v))
+    return peaks[:count]
+
+
+def betweenness(
+    edges: np.ndarray, k: int | None, rng: np.random.Generator | None
+) -> tuple[list[int], np.ndarray]:
+    """The nodes of the graph of ``edges`` (in their first edge's order) and every node's
+    normalized betweenness centrality, endpoints excluded (indexed by node), from ``k`` sources
+    drawn with a seed from ``rng`` where the graph has more than ``k`` nodes (else exact): the
+    numbers networkx's ``betweenness_centrality(G, k=k, seed=seed)`` gives for the graph built
+    from ``edges`` in order (``kernels.brandes``)."""
+    import random
+
+    from acquire_pymunk.learning.kernels.brandes import accumulate_betweenness
+
+    nodes = list(dict.fromkeys(edges.ravel().tolist()))
+    size = int(edges.max()) + 1
+    both = np.concatenate([edges, edges[:, ::-1]])  # each edge from either end
+    rank = np.concatenate([2 * np.arange(len(edges)), 2 * np.arange(len(edges)) + 1])
+    by = np.lexsort((rank, both[:, 0]))  # neighbours in the order their edges came
+    indices = both[by, 1].astype(np.int64)
+    indptr = np.zeros(size + 1, dtype=np.int64)
+    np.cumsum(np.bincount(both[:, 0], minlength=size), out=indptr[1:])
+    sampled = k is not None and rng is not None and len(nodes) > k
+    seed = int(rng.integers(2**31)) if sampled else None
+    sources = random.Random(seed).sample(nodes, k) if sampled else nodes
+    b = np.zeros(size)
+    accumulate_betweenness(indptr, indices, np.array(sources, dtype=np.int64), b, np.zeros(size),
+                           np.full(size, -1, dtype=np.int64), np.zeros(size),
+                           np.zeros(size, dtype=np.int64))  # fmt: skip
+    return nodes, _rescale(b, len(nodes), sources if sampled else None)
+
+
+def _rescale(b: np.ndarray, n: int, sampled: list[int] | None) -> np.ndarray:
+    """networkx's normalization of betweenness without endpoints: by the (s, t) pairs a path
+    through a node could join, counted from the sources (a source cannot be its own target)."""
+    big_n = n - 1
+    if big_n < 2:
+        return b
+    if sampled is None:
+        return b * (1 / (big_n * (big_n - 1)))
+    k = len(sampled)
+    scale = np.full(len(b), 1 / (k * (big_n - 1)))
+    scale[sampled] = 1 / ((k - 1) * (big_n - 1)) if k > 1 else np.nan
+    return b * scale
 
 
 def graph_subgoals(

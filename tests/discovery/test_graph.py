@@ -140,3 +140,37 @@ def test_a_damaged_graph_is_refused_in_one_line(tmp_path, edit):
     path = ap.save_agent(agent, tmp_path / "bad.npz")
     with pytest.raises(ConfigError, match="graph"):
         ap.load_agent(path)
+
+
+@pytest.mark.parametrize("sampled", [False, True])
+def test_compiled_betweenness_is_networkxs_to_the_last_bit(sampled):
+    """The same centralities as ``networkx.betweenness_centrality`` (endpoints excluded,
+    normalized; from the same sampled sources), on graphs like a run's: a grid of rooms' worth of
+    clusters with random extra edges, node ids out of order."""
+    nx = pytest.importorskip("networkx")
+    rng = np.random.default_rng(11)
+    for size in (5, 40, 300):
+        side = int(np.sqrt(size)) + 1
+        ids = rng.permutation(side * side)
+        pairs = [(ids[i], ids[i + 1]) for i in range(side * side - 1) if (i + 1) % side]
+        pairs += [(ids[i], ids[i + side]) for i in range(side * side - side)]
+        pairs += [tuple(rng.choice(side * side, 2, replace=False)) for _ in range(size // 4)]
+        g = G.ClusterGraph()
+        for a, b in pairs:
+            g.add(np.array([a, b]))
+        e = g.edges()
+        draw = np.random.default_rng(5) if sampled else None
+        nodes, ours = G.betweenness(e, G.BETWEENNESS_SOURCES if sampled else None, draw)
+        graph = nx.Graph()
+        graph.add_edges_from(e.tolist())
+        k = G.BETWEENNESS_SOURCES if sampled and len(graph) > G.BETWEENNESS_SOURCES else None
+        seed = int(np.random.default_rng(5).integers(2**31)) if k else None
+        theirs = nx.betweenness_centrality(graph, k=k, seed=seed)
+        assert nodes == list(theirs)
+        assert [float(ours[v]) for v in nodes] == list(theirs.values())  # exact, not approx
+        peaks = [v for v, c in theirs.items()
+                 if c > 0 and all(theirs[u] <= c for u in graph.neighbors(v))]  # fmt: skip
+        peaks.sort(key=lambda v: (-theirs[v], v))
+        found = G.betweenness_subgoals(g, side * side, 10**6, np.random.default_rng(5) if sampled
+                                       else None)  # fmt: skip
+        assert found == peaks
