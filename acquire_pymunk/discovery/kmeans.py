@@ -108,16 +108,12 @@ class AdaptiveKMeans:
         ):
             raise ConfigError("grid_dims", self.grid_dims.tolist(), f"must be 1 to "
                               f"{K.MAX_GRID_DIMS} of the vector's {dim} dimensions")  # fmt: skip
-        self.inv_cell = 1.0 / (np.sqrt(self.threshold) * (1.0 + 1e-6))
-        """1 / the grid's cell width (a little more than the threshold's square root)."""
         self._centres = np.zeros((capacity, dim))
         self._counts = np.zeros(capacity, dtype=np.int64)
         self.n = 0
         self.version = 0
         """Counts reallocations of the arrays (compiled code that holds them notices by it)."""
-        self._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-        self._links = np.full((capacity, 4), -1, dtype=np.int64)
-        self._q = np.zeros((2, len(self.grid_dims)), dtype=np.int64)
+        self.rebuild_index()
 
     @property
     def centres(self) -> np.ndarray:
@@ -178,7 +174,16 @@ class AdaptiveKMeans:
         counts = np.zeros(cap, dtype=np.int64)
         counts[:n] = self._counts[:n]
         self._centres, self._counts = centres, counts
-        self._links = np.full((cap, 4), -1, dtype=np.int64)
+        self.rebuild_index()
+
+    def rebuild_index(self) -> None:
+        """The grid index, derived from the threshold, the capacity and the centres: built anew
+        (at construction, growth and load) and filled with the centres."""
+        self.inv_cell = 1.0 / (np.sqrt(self.threshold) * (1.0 + 1e-6))
+        """1 / the grid's cell width (a little more than the threshold's square root)."""
+        self._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
+        self._links = np.full((len(self._centres), 4), -1, dtype=np.int64)
+        self._q = np.zeros((2, len(self.grid_dims)), dtype=np.int64)
         self.reindex()
 
     def reindex(self) -> None:

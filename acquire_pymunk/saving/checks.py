@@ -34,8 +34,6 @@ __all__ = [
     "values",
 ]
 
-"""The cluster grid's search visits 3^d cells: more dimensions than the package uses would hang."""
-
 
 def _need(ok: Any, where: str, why: str) -> None:
     if not ok:
@@ -138,11 +136,7 @@ def kmeans(km: Any, where: str) -> None:
     _shape(km._counts, (cap,), f"{where}._counts")
     _within(km._counts, 0, 2**62, f"{where}._counts")
     _finite(km._centres, f"{where}._centres")
-    km.inv_cell = 1.0 / (np.sqrt(km.threshold) * (1.0 + 1e-6))
-    km._head = np.full(K.GRID_BUCKETS, -1, dtype=np.int64)
-    km._links = np.full((cap, 4), -1, dtype=np.int64)
-    km._q = np.zeros((2, len(km.grid_dims)), dtype=np.int64)
-    km.reindex()
+    km.rebuild_index()
 
 
 def peaks(p: Any, where: str) -> None:
