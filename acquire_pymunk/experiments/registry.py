@@ -107,8 +107,6 @@ class AgentClass:
     """Whether its macros' subgoals are mapped to the world (``SubgoalMap``) during a run."""
     takes_macros: bool = False
     """Whether its agents can start from a trained agent's macros (``run --init-from``)."""
-    traces: bool = False
-    """Whether its kinds may learn with eligibility traces (``LearningConfig.trace_decay``)."""
 
     def __post_init__(self) -> None:
         _check_name("agent", self.name)
@@ -148,10 +146,6 @@ class AgentKind:
                 raise ConfigError(part, value, f"must be a {kind.__name__}")
             elif not wanted and value is not None:
                 raise ConfigError(part, "...", f"an agent of class {self.agent!r} has none")
-        if self.learning is not None and self.learning.trace_decay and not cls.traces:
-            raise ConfigError("learning.trace_decay", self.learning.trace_decay,
-                              f"an agent of class {self.agent!r} has macros; eligibility "
-                              "traces are for class 'primitive'")  # fmt: skip
         object.__setattr__(self, "role", AgentRole(self.role or cls.role))
         check_text("description", self.description)
         _check_colour(self.colour)
@@ -262,7 +256,7 @@ register_agent_class(AgentClass("acquire", build_acquire, discovers=True,
                                 takes_macros=True))  # fmt: skip
 register_agent_class(AgentClass("doorway", build_doorway, records_subgoals=True,
                                 takes_macros=True))  # fmt: skip
-register_agent_class(AgentClass("primitive", build_primitive, traces=True))
+register_agent_class(AgentClass("primitive", build_primitive))
 register_agent_class(AgentClass("scripted", build_scripted, learns=False,
                                 role=AgentRole.REFERENCE))  # fmt: skip
 

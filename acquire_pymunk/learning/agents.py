@@ -72,10 +72,6 @@ class MacroQAgent:
         macro_capacity: macros to reserve memory for (default: as many as ``subgoals``).
     """
 
-    traces: bool = False
-    """Whether the class may learn with eligibility traces (``LearningConfig.trace_decay``):
-    only a learner without macros, whose values are all primitives'."""
-
     def __init__(
         self,
         scenario: Scenario,
@@ -89,9 +85,6 @@ class MacroQAgent:
         macro_capacity: int | None = None,
     ) -> None:
         cfg = self.config = config or LearningConfig()
-        if cfg.trace_decay and not self.traces:
-            raise ConfigError("trace_decay", cfg.trace_decay, f"{type(self).__name__} has "
-                              "macros; eligibility traces are for the primitive learner")  # fmt: skip
         self.names = tuple(names)
         self.n_primitives = n_primitives
         capacity = len(subgoals) if macro_capacity is None else macro_capacity
@@ -232,6 +225,7 @@ class MacroQAgent:
         """
         obs = self._checked(obs)
         self.running_macro = -1
+        self._state.ints[R.I_TRACE_N] = 0  # an episode's start: no trace reaches back past it
         self._started = True
         return self._act(obs, R.ACT_FEATURES | R.ACT_VALUES)
 

@@ -19,8 +19,6 @@ class PrimitiveQAgent(MacroQAgent):
     """Q-learning over the same features with primitive actions only (the paper's baseline),
     or Watkins's Q(λ) with ``trace_decay`` (``kernels.traces``)."""
 
-    traces = True
-
     def __init__(
         self,
         scenario: Scenario,

@@ -108,8 +108,9 @@ class LearningConfig:
     primitive for one)."""
     trace_decay: float = 0.0
     """λ of Watkins's Q(λ) with replacing traces for the primitives' main values
-    (``kernels.traces``; only for a learner without macros, the ``primitive`` class). 0 (the
-    default, and the paper's): one-step Q-learning."""
+    (``kernels.traces``; with macros, the primitives a running macro takes are traced too, and
+    a trace lives while the primitive or the macro chosen is the greedy one). 0 (the default,
+    and the paper's): one-step Q-learning."""
 
     @property
     def trace_length(self) -> int:

@@ -12,7 +12,7 @@ targets use the weights as they were before this step's updates):
 4. ``_learn_macros_own``: every macro's own values, off-policy, then their replay;
 5. ``_end_running``: the running macro's termination and, with ``smdp``, eq. 1;
 6. ``_cluster``: acQuire's k-means update, and the macros' greedy wins (the ``auto`` filter);
-7. ``choice.choose_action`` (then the traces decay, or are cut after an exploratory choice).
+7. ``choice.choose_action`` (then the traces decay, or are cut after a choice that is not greedy).
 
 The state comes in the records of :data:`~.records.STEP_RECORDS`; events (a macro ended or
 started) are left in the state for the caller.
@@ -281,8 +281,8 @@ def agent_step(obs, reward, mode, settings, state, stream, values, coding, macro
         return -1
     nxt = choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
                         n_p, n_m, si[I_RUNNING])  # fmt: skip
-    if traces:  # a learner with traces has no macros: nxt is a column of q2
-        trace_after_choice(work.trace_e, si, kf, work.q2, nxt, best_p)
+    if traces:
+        trace_after_choice(work.trace_e, si, kf, work.q2, nxt, best_next, n_p)
     return nxt
 
 
@@ -293,7 +293,8 @@ def agent_act(obs, mode, settings, state, stream, values, coding, macro_coding, 
     ACT_VALUES``), or after discovery changed the macros (``ACT_VALUES``). Without
     ``ACT_VALUES`` it chooses from the values and the macros' status ``agent_step`` left; with
     it, both are recomputed in ``obs`` (a cluster subgoal compares with ``I_CLUSTER``, the
-    cluster after this step's k-means update)."""
+    cluster after this step's k-means update). A choice without ``ACT_FEATURES`` is the one of a
+    learning step ``agent_step`` left to it: the traces then decay or are cut as after its own."""
     if refuses(obs, 0.0, settings.floats):
         return BAD_OBSERVATION
     si, sf = state
@@ -314,5 +315,9 @@ def agent_act(obs, mode, settings, state, stream, values, coding, macro_coding, 
         if n_m:
             bank_values(bank_w, work.phi_m, subgoals.ints, n_m, work.qm2)
             macro_status(obs, si[I_CLUSTER], subgoals.ints, subgoals.floats, n_m, work.status)
-    return choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
-                         n_p, n_m, si[I_RUNNING])  # fmt: skip
+    nxt = choose_action(settings, si, sf, raw, rs, work.q2, work.qm2, work, stats, work.status[0],
+                        n_p, n_m, si[I_RUNNING])  # fmt: skip
+    if settings.ints[C_TRACES] and not mode & ACT_FEATURES:  # the choice of a learning step
+        best_next, _ = _best(work.q2, n_p, n_m, work.status[0])
+        trace_after_choice(work.trace_e, si, settings.floats, work.q2, nxt, best_next, n_p)
+    return nxt

@@ -1,5 +1,5 @@
-"""Watkins's Q(λ) with replacing traces on the main tiles (the primitive learner's
-``LearningConfig.trace_decay``; Watkins 1989; Sutton 1996; Sutton & Barto 2018, §12.10).
+"""Watkins's Q(λ) with replacing traces on the primitives' main values
+(``LearningConfig.trace_decay``; Watkins 1989; Sutton 1996; Sutton & Barto 2018, §12.10).
 
 The traces are a ring of the latest steps (``Workspace.trace_rows``, ``trace_e``): each entry is
 one step's active main features of ``s``, the primitive taken there (the last column) and its
@@ -7,7 +7,10 @@ trace ``(γλ)^age``. A feature's trace is *replaced*, not accumulated: when ``(
 feature that an older entry holds for the same action, the older one's copy is struck out (-1).
 A step's TD error ``δ = r + γ max_b Q(s', b) − Q(s, a)`` then moves every live weight by
 ``α/n · δ · e``; the traces decay by ``γλ`` after a greedy choice and are all cut after an
-exploratory one (a choice whose value is below the best: Watkins's rule). The ring holds
+exploratory one (a choice whose value is below the best: Watkins's rule). With macros the
+traced pairs are the primitives taken, also those a running macro takes (the primitives learn
+on every step), and a step is greedy when the primitive taken, or the macro running, holds the
+best value over the primitives and the available macros. The ring holds
 ``LearningConfig.trace_length`` steps, so a trace is dropped once it falls below
 ``TRACE_CUTOFF``. The state of the ring is ``I_TRACE_HEAD`` (the next entry) and ``I_TRACE_N``
 (live entries).
@@ -16,7 +19,7 @@ exploratory one (a choice whose value is below the best: Watkins's rule). The ri
 from __future__ import annotations
 
 from acquire_pymunk._compiled import kernel
-from acquire_pymunk.learning.kernels.records import G_TRACE, I_TRACE_HEAD, I_TRACE_N
+from acquire_pymunk.learning.kernels.records import G_TRACE, I_RUNNING, I_TRACE_HEAD, I_TRACE_N
 
 __all__ = ["trace_after_choice", "trace_learn"]
 
@@ -60,10 +63,16 @@ def trace_learn(w, rows, e, si, phi, a, step_delta):
 
 
 @kernel
-def trace_after_choice(e, si, floats, q2, action, best_p):
-    """After the next choice: every live trace decays by ``γλ`` if it was greedy, else all are
-    cut (the ring's dead entries are left as they are: a push overwrites them)."""
-    if q2[action] < best_p:
+def trace_after_choice(e, si, floats, q2, action, best, n_p):
+    """After the next choice: every live trace decays by ``γλ`` if the choice was greedy, else
+    all are cut (the ring's dead entries are left as they are: a push overwrites them).
+
+    Greedy is judged against the target's ``best = max_b Q(s', b)`` over the primitives and the
+    available macros: the primitive taken is the best, or the macro running from ``s'`` is (its
+    primitive is then the greedy policy's). A learner without macros has ``best`` the best
+    primitive and no macro running: Watkins's rule exactly."""
+    running = si[I_RUNNING]
+    if q2[action] < best and (running < 0 or q2[n_p + running] < best):
         si[I_TRACE_N] = 0
         return
     decay = floats[G_TRACE]
