@@ -72,10 +72,10 @@ def carry_macros(source: Any, target: Any) -> int:
 def _copy_values(source: Any, m: int, room: int, target: Any, t: int) -> None:
     """Macro ``m``'s own values, in its room's codes, into macro ``t`` of ``target``."""
     tgt_features, src_features = feature_map(source.macro_coder, target.macro_coder, room)
-    w = target.bank._w[t]
+    w = target.bank.w[t]
     total = np.zeros_like(w)
     counts = np.zeros(w.shape[0])
-    np.add.at(total, tgt_features, source.bank._w[m][src_features])
+    np.add.at(total, tgt_features, source.bank.w[m][src_features])
     np.add.at(counts, tgt_features, 1.0)
     hit = counts > 0
     w[hit] = total[hit] / counts[hit, None]

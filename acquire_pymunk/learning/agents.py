@@ -151,7 +151,7 @@ class MacroQAgent:
     def _workspace(self, **kept: np.ndarray) -> R.Workspace:
         """A workspace sized for the current columns and macro slots, around the state it
         keeps from step to step (``records.WORKSPACE_KEPT``: features, replay memory, traces)."""
-        cap = max(1, self.bank._w.shape[0])
+        cap = max(1, self.bank.capacity)
         cols = self.q._w.shape[1]
         phi, phi_m = kept["phi"], kept["phi_m"]
         return R.Workspace(
@@ -289,7 +289,7 @@ class MacroQAgent:
         again by this, its buffers kept as they were saved)."""
         return flat_records(
             self._settings, self._state, R.Stream(self._rng.raw, self._rng.state),
-            R.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._w),
+            R.Values(self.q._w, self.q.touched, self.q.column_init, self.bank._rows),
             self.coder.packed(), self.macro_coder.packed(), self._work,
             R.Subgoals(*self.bank.subgoal_codes), self.bank.stats, self._clusters(),
         )  # fmt: skip

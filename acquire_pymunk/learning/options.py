@@ -123,8 +123,10 @@ class MacroBank:
         self.n_primitives = n_primitives
         self.n_active = n_active
         self.by_entry = by_entry
-        # reserved up front: growing copies every macro's table (np.zeros maps pages lazily)
-        self._w = np.zeros((capacity, size, n_primitives))
+        # reserved up front: growing copies every macro's table (np.zeros maps pages lazily).
+        # A feature's row holds every macro's values side by side, (features, macros,
+        # primitives): a step reads one row for all macros, not one row in each macro's table
+        self._rows = np.zeros((size, capacity, n_primitives))
         self._used = 0  # slots below this may hold a removed macro's weights; above, still zero
         self.subgoals: list[Subgoal] = []
         self.records: list[MacroRecord] = []
@@ -141,6 +143,21 @@ class MacroBank:
     def w(self) -> np.ndarray:
         """The current macros' weights, ``(macros, features, primitives)`` (a view)."""
         return self._w[: len(self.subgoals)]
+
+    @property
+    def _w(self) -> np.ndarray:
+        """Every slot's weights, ``(slots, features, primitives)`` (a view of the rows; the
+        layout agent files hold)."""
+        return self._rows.transpose(1, 0, 2)
+
+    @_w.setter
+    def _w(self, w: np.ndarray) -> None:
+        self._rows = np.ascontiguousarray(np.transpose(w, (1, 0, 2)))
+
+    @property
+    def capacity(self) -> int:
+        """Macros there is memory for."""
+        return self._rows.shape[1]
 
     def __len__(self) -> int:
         return len(self.subgoals)
@@ -163,10 +180,10 @@ class MacroBank:
         c = code()
         _check_code(c)
         n = len(self.subgoals)
-        if n == len(self._w):
-            grown = np.zeros((max(1, 2 * n), self.size, self.n_primitives))
-            grown[:n] = self._w[:n]
-            self._w = grown
+        if n == self.capacity:
+            grown = np.zeros((self.size, max(1, 2 * n), self.n_primitives))
+            grown[:, :n] = self._rows[:, :n]
+            self._rows = grown
         if n == self.stats.ints.shape[1]:
             cols = 2 * n
             self.subgoal_codes = tuple(_zeros_like_grown(t, cols) for t in self.subgoal_codes)
@@ -174,8 +191,8 @@ class MacroBank:
         _write(*self.subgoal_codes, n, c, self.tilings(c))
         self.stats.ints[:, n] = 0
         self.stats.floats[R.MS_RECENT, n] = 1.0  # the benefit of the doubt
-        if n < self._used:  # zeroing a fresh slot would make all its pages resident
-            self._w[n] = 0.0
+        if n < self._used:  # a fresh slot is zero already
+            self._rows[:, n] = 0.0
         self._used = max(self._used, n + 1)
         self.subgoals.append(subgoal)
         record = MacroRecord(subgoal.name, created_at)
@@ -206,7 +223,7 @@ class MacroBank:
         """Drop a macro; return its record, detached (holding its counts)."""
         n = len(self.subgoals)
         record = self.records[index].detach()
-        self._w[index : n - 1] = self._w[index + 1 : n]
+        self._rows[:, index : n - 1] = self._rows[:, index + 1 : n]
         for table in (*self.subgoal_codes, *self.stats):
             table[:, index : n - 1] = table[:, index + 1 : n].copy()
         del self.subgoals[index]
@@ -236,4 +253,5 @@ class MacroBank:
         """``(macros, primitives)`` values in the state with active features ``idx``."""
         m = len(self.subgoals)
         idx = np.ascontiguousarray(idx, dtype=np.int64)
-        return bank_values(self._w, idx, self.subgoal_codes[0], m, np.empty((m, self.n_primitives)))
+        out = np.empty((m, self.n_primitives))
+        return bank_values(self._rows, idx, self.subgoal_codes[0], m, out)

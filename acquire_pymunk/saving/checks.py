@@ -258,7 +258,7 @@ def _state(a: Any, where: str) -> None:
     _shape(sf, (R.N_STATE_FLOAT,), f"{where}._state.floats")
     _finite(sf, f"{where}._state.floats")
     ncol, n_p = a.q._n, a.n_primitives
-    n_m, cap = ncol - n_p, max(1, a.bank._w.shape[0])
+    n_m, cap = ncol - n_p, max(1, a.bank.capacity)
     clusters = a.kmeans.n if hasattr(a, "kmeans") else 0
     limits = {
         R.I_T: (0, 2**62), R.I_ACTION: (0, n_p), R.I_RUNNING: (-1, n_m),

@@ -19,6 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import numpy as np
+
 from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.saving.specs import (
     ANY_INT,
@@ -149,6 +151,14 @@ def _record(cls: type, specs: tuple[Arr, ...]) -> Saved:
     return Saved(cls, dict(zip(cls._fields, specs, strict=True)), "record")
 
 
+def _bank_dump(b: Any) -> dict:
+    """A ``MacroBank`` without its derived tables, its weights as ``(slots, features,
+    primitives)`` (the rows it keeps side by side are its own layout, not the file's)."""
+    state = {k: x for k, x in vars(b).items() if k not in ("by_entry", "subgoal_codes", "_rows")}
+    state["_w"] = np.ascontiguousarray(b._w)
+    return state
+
+
 def _without(*names: str, flat: bool = False) -> Callable[[Any], dict]:
     """A ``dump`` leaving derived ``names`` out (rebuilt on load); with ``flat``, the compiled
     step's binding is kept only as whether there is one (``MacroQAgent._bound``)."""
@@ -274,7 +284,7 @@ def _parts() -> list[Saved]:
                           "_w": Arr(F8, 3), "_used": COUNT,
                           "subgoals": Seq("list", subgoal, 10_000),
                           "records": Seq("list", record, 10_000), "stats": Obj((R.MacroStats,))},
-              dump=_without("by_entry", "subgoal_codes"), restore=C.bank),
+              dump=_bank_dump, restore=C.bank),
         Saved(MacroRecord, {"name": NAME, "created_at": COUNT, "extra": Map(Str(64), PLAIN),
                             "_bank": Opt(Obj((MacroBank,))), "_slot": Int(-1),
                             "_own": Seq("list", PLAIN, 3)}, restore=C.record),

@@ -77,7 +77,7 @@ def test_bank_values_and_learning_by_the_stated_rule():
         reached = rng.random(5) < 0.3
         a = int(rng.integers(13))
         nxt = bank.values(idx2)
-        values.bank_learn(bank._w, idx, bank.subgoal_codes[0], a, reached, nxt, 0.2, 0.99, 0, 5)
+        values.bank_learn(bank._rows, idx, bank.subgoal_codes[0], a, reached, nxt, 0.2, 0.99, 0, 5)
         target = np.where(reached, 1.0, 0.99 * nxt.max(axis=1))  # α/n: 0.2 over 2 tilings
         w[:, idx, a] += (0.1 * (target - w[:, idx, a].sum(axis=1)))[:, None]
         np.testing.assert_array_equal(bank.w, w)
@@ -98,7 +98,7 @@ def test_a_macro_of_a_by_entry_coding_reads_and_learns_only_its_entrys_tiling():
     np.testing.assert_array_equal(q[1:], w[1:, idx, :].sum(axis=1))
     nxt = bank.values(idx2)
     reached = np.array([False, True, False])
-    values.bank_learn(bank._w, idx, bank.subgoal_codes[0], 2, reached, nxt, 0.3, 0.9, 0, 3)
+    values.bank_learn(bank._rows, idx, bank.subgoal_codes[0], 2, reached, nxt, 0.3, 0.9, 0, 3)
     target = np.where(reached, 1.0, 0.9 * nxt.max(axis=1))
     w[0, 211, 2] += 0.3 * (target[0] - w[0, 211, 2])  # one tiling: the whole step
     for m in (1, 2):
@@ -161,3 +161,26 @@ def test_the_flat_boundary_takes_every_array_of_the_records_in_order():
         ap.load_scenario("two_rooms"), ap.ForagingEnv().observation_names, 13
     )
     assert len(agent._records()) == len(fields)
+
+
+def test_a_bank_keeps_every_macro_s_values_of_a_feature_side_by_side_through_growth_and_removal():
+    """``MacroBank._rows`` is ``(features, slots, primitives)``, C-contiguous (one row read per
+    state for all macros); ``_w`` and ``w`` are its ``(slots, features, primitives)`` views, the
+    layout agent files hold, and writing ``_w`` lays a file's weights out as rows again."""
+    rng = np.random.default_rng(4)
+    bank = MacroBank(50, 3, 1, capacity=2)
+    names = "abcde"
+    for k in range(5):  # grows from 2 slots to 4, then 8
+        bank.add(BandSubgoal(names[k], 0, 0.0, 1.0))
+        bank.w[k] = rng.standard_normal((50, 3))
+    assert bank._rows.shape == (50, 8, 3) and bank._rows.flags.c_contiguous
+    kept = bank.w.copy()
+    for m in range(5):
+        np.testing.assert_array_equal(bank._rows[:, m], kept[m])
+    bank.remove(1)
+    np.testing.assert_array_equal(bank.w, kept[[0, 2, 3, 4]])
+    np.testing.assert_array_equal(bank.values(np.array([7])), kept[[0, 2, 3, 4], 7])
+    saved = np.ascontiguousarray(bank._w)
+    bank._w = saved
+    assert bank._rows.flags.c_contiguous and bank._rows.shape == (50, 8, 3)
+    np.testing.assert_array_equal(bank.w, kept[[0, 2, 3, 4]])

@@ -157,7 +157,7 @@ class Values(NamedTuple):
     column_init: np.ndarray
     """Per column, the weight an untouched row starts with."""
     bank_w: np.ndarray
-    """The macros' own values ``(macros, macro features, primitives)``."""
+    """The macros' own values ``(macro features, macros, primitives)`` (``MacroBank._rows``)."""
 
 
 class Workspace(NamedTuple):

@@ -91,7 +91,7 @@ def touch_rows(w, touched, column_init, rows, ncol):
 
 @kernel
 def bank_values(w, idx, sg_i, m, out):
-    """``w[:m, idx, :].sum(axis=1)``: the own values of macros ``0..m-1``, ``(m, primitives)``;
+    """``w[idx, :m, :].sum(axis=0)``: the own values of macros ``0..m-1``, ``(m, primitives)``;
     macro ``b`` sums only the features of the tilings it reads (``sg_i``'s rows
     ``SG_TILE_FIRST``, ``SG_TILE_LAST``: every tiling, unless the coding says otherwise)."""
     n_a = w.shape[2]
@@ -99,11 +99,11 @@ def bank_values(w, idx, sg_i, m, out):
         t0, t1 = sg_i[SG_TILE_FIRST, b], sg_i[SG_TILE_LAST, b]
         first = idx[t0]
         for a in range(n_a):
-            out[b, a] = w[b, first, a]
+            out[b, a] = w[first, b, a]
         for k in range(t0 + 1, t1):
             r = idx[k]
             for a in range(n_a):
-                out[b, a] += w[b, r, a]
+                out[b, a] += w[r, b, a]
     return out
 
 
@@ -128,7 +128,7 @@ def bank_learn(w, idx, sg_i, action, reached, values_next, alpha, gamma, first, 
             target = gamma * best
         current = 0.0
         for k in range(t0, t1):
-            current += w[b, idx[k], action]
+            current += w[idx[k], b, action]
         delta = step * (target - current)
         for k in range(t0, t1):
-            w[b, idx[k], action] += delta
+            w[idx[k], b, action] += delta
