@@ -169,5 +169,9 @@ def study_parsers(sub, common: dict) -> None:
     p.add_argument("-o", "--out", metavar="DIR", help="where its tunings and folders live")
     p.add_argument("--dry-run", action="store_true", help="check the file, list what it runs")
     p.add_argument("--update", metavar="PAGE.md", help="rewrite the page's tables from DIR")
+    p.add_argument(
+        "--only", nargs="+", metavar="TABLE",
+        help="only these tables, and the tunings and folders they need (run, listed, rewritten)",
+    )  # fmt: skip
     _executor_flags(p)
     p.set_defaults(func=commands.cmd_study)

@@ -238,6 +238,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from acquire_pymunk.experiments.study import (
+        needed_by,
         plan,
         read_study,
         run_study,
@@ -246,21 +247,23 @@ def cmd_study(args: argparse.Namespace) -> int:
     )
 
     study = read_study(args.file)
+    part = needed_by(study, args.only) if args.only else study
     if args.dry_run:
-        print("\n".join(plan(study)))
+        print("\n".join(plan(part)))
         return 0
     if not args.out:
         raise ConfigError("--out", None, "name the folder the study's tunings and folders live in")
     if args.update:
-        tables = study_tables(study, args.out)
+        tables = study_tables(part, args.out, args.only)
         names = update_page(args.update, tables)
         print(f"{args.update}: {len(names)} tables rewritten ({', '.join(names)})")
         return 0
     executor = _executor(args)
     try:
         with _stopped_by(signal.SIGTERM, signal.SIGHUP):
-            tables = run_study(study, args.out, executor)
+            tables = run_study(study, args.out, executor, args.only)
     finally:
         executor.close()
-    print(f"{len(tables)} tables in {Path(args.out) / 'tables.md'}")
+    where = Path(args.out) / ("tables" if args.only else "tables.md")
+    print(f"{len(tables)} tables in {where}")
     return 0

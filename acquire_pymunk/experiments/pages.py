@@ -18,8 +18,12 @@ if TYPE_CHECKING:
 __all__ = ["evaluation_table", "study_tables", "summary_lines", "tuning_lines", "update_page"]
 
 
-def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
-    """Write ``DIR/tables.md`` and ``DIR/tables/NAME.csv`` from the finished folders."""
+def study_tables(
+    study: Study, out_dir: str | Path, names: list[str] | None = None
+) -> dict[str, list[str]]:
+    """Write ``DIR/tables.md`` and ``DIR/tables/NAME.csv`` from the finished folders (``names``:
+    only those tables' CSV files, from the part of the study that ``needed_by`` keeps;
+    ``tables.md`` stays the whole study's)."""
     from dataclasses import astuple
 
     from acquire_pymunk.experiments.results import write_text_atomic
@@ -30,6 +34,12 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
     tables, doc = {}, [f"# {study.name}: tables", ""]
     by_name = {t.name: t for t in study.tables}
     for t in study.tables:
+        if names is not None and t.name not in names:
+            continue  # a table that a named one summarises: its folders are read there
+        if t.tunes:
+            tables[t.name] = tuning_lines(study, out, t.tunes)
+            doc += [f"## {t.name}", "", *tables[t.name], ""]
+            continue
         if t.of:
             groups = [(n, _rows(out, by_name[n].folders, t)) for n in t.of]
             tables[t.name] = summary_lines(groups, list(t.pairs), list(t.at))
@@ -43,13 +53,14 @@ def study_tables(study: Study, out_dir: str | Path) -> dict[str, list[str]]:
         w.writerows(astuple(r) for r in rows)
         write_text_atomic(out / "tables" / f"{t.name}.csv", buf.getvalue())
         doc += [f"## {t.name}", "", *tables[t.name], ""]
-    if study.evaluations:
+    if study.evaluations and (names is None or "evaluation" in names):
         tables["evaluation"] = evaluation_table(study, out)
         doc += ["## evaluation", "", *tables["evaluation"], ""]
-    if study.tunes:
+    if study.tunes and (names is None or "tuning" in names):
         tables["tuning"] = tuning_lines(study, out)
         doc += ["## tuning", "", *tables["tuning"], ""]
-    write_text_atomic(out / "tables.md", "\n".join(doc))
+    if names is None:
+        write_text_atomic(out / "tables.md", "\n".join(doc))
     return tables
 
 
@@ -124,14 +135,17 @@ def evaluation_table(study: Study, out: Path) -> list[str]:
     return lines
 
 
-def tuning_lines(study: Study, out: Path) -> list[str]:
-    """A table of every tuning: the values it chose, and their pilot score against the worst
-    point's and the default's (the point whose values are the kind's own, if the grid has it)."""
+def tuning_lines(study: Study, out: Path, names: tuple[str, ...] = ()) -> list[str]:
+    """A table of every tuning (or of those ``names``): the values it chose, and their pilot
+    score against the worst point's and the default's (the point whose values are the kind's
+    own, if the grid has it)."""
     from acquire_pymunk.experiments.tune import TRIALS_FILE
 
     lines = ["| tuning | agent | world | chosen | pilot score (CI) | worst point | the kind's own |",
              "|---|---|---|---|---|---|---|"]  # fmt: skip
     for name, spec in study.tunes:
+        if names and name not in names:
+            continue
         with (out / "tune" / name / TRIALS_FILE).open(encoding="utf-8") as f:
             rows = list(csv.DictReader(f))
         keys = spec.keys()

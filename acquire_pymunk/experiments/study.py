@@ -34,6 +34,10 @@ A study file (TOML) declares the tunings, the experiment folders and the tables 
     at = [100000, 300000, 1000000]
     windows = []                        # [start, end] steps: the food of a window, a row each
 
+    [[tables]]
+    name = "chosen"
+    tunes = ["primitive-two_rooms"]     # a table of these tunings (as the tuning table)
+
     [[evaluations]]                     # a folder's saved agents, learning off (``evaluate``)
     name = "greedy"
     folder = "two_rooms"                # a folder of the study with save_agents = true
@@ -47,7 +51,9 @@ folder (``DIR/tune/NAME``, ``DIR/folders/NAME``; each resumes), then writes ``DI
 and ``DIR/tables/NAME.csv`` (with evaluations, a table ``evaluation``: an agent a row, an
 evaluation a column); ``--dry-run`` checks the file and lists what it would run;
 ``--update PAGE.md`` rewrites, in the page, each table between ``<!-- table:NAME -->`` and
-``<!-- /table:NAME -->`` (the rest of the page is left as it is).
+``<!-- /table:NAME -->`` (the rest of the page is left as it is). ``--only TABLE …`` keeps to
+those tables and the tunings and folders they need: a long study's part runs, or is tabled,
+without the rest (``DIR/tables.md`` stays the whole study's).
 """
 
 from __future__ import annotations
@@ -63,7 +69,7 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.evaluate import EvaluationSpec, run_evaluation
 from acquire_pymunk.experiments.pages import study_tables, update_page
 
-__all__ = ["Study", "read_study", "run_study", "study_tables", "update_page"]
+__all__ = ["Study", "needed_by", "read_study", "run_study", "study_tables", "update_page"]
 
 TUNED = "tuned:"
 
@@ -94,8 +100,8 @@ class TableSpec:
     checkpoint (what a README shows)."""
 
     name: str
-    pairs: tuple[tuple[str, str], ...]
-    at: tuple[int, ...]
+    pairs: tuple[tuple[str, str], ...] = ()
+    at: tuple[int, ...] = ()
     folders: tuple[str, ...] = ()
     of: tuple[str, ...] = ()
     """Other tables of the study, each a column group (their folders, these pairs)."""
@@ -104,6 +110,9 @@ class TableSpec:
     windows: tuple[tuple[int, int], ...] = ()
     """``[start, end]`` step windows, a row each after the checkpoints: the food of those steps
     (the first 50k steps after the food moved, in a world whose food moves)."""
+    tunes: tuple[str, ...] = ()
+    """Tunings of the study: a table of them as the tuning table, with no pairs (the tunings
+    a page's section chose, tabled with it)."""
 
 
 @dataclass(frozen=True)
@@ -164,8 +173,8 @@ def read_study(path: str | Path) -> Study:
     except ConfigError as err:  # an agent or scenario file it names: both files are named
         source = f"{path}: {err.source}" if err.source and err.source != str(path) else str(path)
         raise ConfigError(err.field, err.value, err.problem, source) from None
-    except OSError as err:
-        raise ConfigError("", str(path), f"not a readable study file: {err}") from None
+    except (ValueError, OSError) as err:  # unreadable, not UTF-8, not TOML
+        raise ConfigError("", str(path), f"not a readable study file: {err}", str(path)) from None
 
 
 def _read(path: Path) -> Study:
@@ -217,6 +226,12 @@ def _fields_tune(raw: dict, where: str) -> dict:
 
 def _table_spec(raw: dict, where: str) -> TableSpec:
     out = _fields(TableSpec, raw, where)
+    if "tunes" in out:
+        tunes, rest = out["tunes"], sorted(set(out) - {"name", "tunes"})
+        if rest or not tunes or not all(isinstance(n, str) for n in tunes):
+            raise ConfigError(f"{where}.tunes", tunes, f"must be tunings' names, and the "
+                              f"table nothing else (it has {rest})")  # fmt: skip
+        return TableSpec(out["name"], tunes=tuple(tunes))
     pairs = out.get("pairs", ())
     if not all(isinstance(p, list | tuple) and len(p) == 2 for p in pairs) or not pairs:
         raise ConfigError(f"{where}.pairs", pairs, 'must be [["B", "A"], …]')
@@ -267,6 +282,11 @@ def _check(study: Study) -> None:
         raise ConfigError("evaluations", [e.name for e in study.evaluations], "names one twice")
     tables = [t.name for t in study.tables]
     for t in study.tables:
+        if t.tunes:
+            if [n for n in t.tunes if n not in study.tune_names]:
+                raise ConfigError(f"tables.{t.name}.tunes", list(t.tunes), f"not tunings of the "
+                                  f"study ({study.tune_names})")  # fmt: skip
+            continue
         missing = [n for n in t.folders if n not in names]
         if missing or not (t.folders or t.of) or (t.folders and t.of):
             raise ConfigError(f"tables.{t.name}.folders", list(t.folders), f"not folders of the "
@@ -326,9 +346,11 @@ def plan(study: Study) -> list[str]:
     return lines
 
 
-def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[str, list[str]]:
+def run_study(
+    study: Study, out_dir: str | Path, executor: Any = None, names: list[str] | None = None
+) -> dict[str, list[str]]:
     """Run every tuning and folder, each after what it needs (each resumes), then write the
-    tables; the tables' Markdown lines by name."""
+    tables; the tables' Markdown lines by name (``names``: only what those tables need)."""
     from dataclasses import replace
 
     from acquire_pymunk.experiments.report import write_report
@@ -336,6 +358,8 @@ def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[s
     from acquire_pymunk.experiments.tune import tune
 
     out = Path(out_dir)
+    if names is not None:
+        study = needed_by(study, names)
     folders = {f.name: f for f in study.folders}
     for kind, name in _order(study):
         if kind == "tune":
@@ -350,14 +374,46 @@ def run_study(study: Study, out_dir: str | Path, executor: Any = None) -> dict[s
             write_report(folder)
     for e in study.evaluations:
         run_evaluation(e, out / "folders" / e.folder, executor)
-    return study_tables(study, out)
+    return study_tables(study, out, names)
 
 
-def _order(study: Study) -> list[tuple[str, str]]:
+def needed_by(study: Study, names: list[str]) -> Study:
+    """The part of ``study`` that its tables ``names`` need: those tables and the tables they
+    summarise, their folders, and every tuning and folder those run after (``tuning`` and
+    ``evaluation`` name the study's tuning and evaluation tables: every tuning, every
+    evaluation). A long study's finished part is tabled, or run alone, without the rest.
+
+    Raises:
+        ConfigError: for a name that is no table of the study.
+    """
+    from dataclasses import replace
+
+    known = [t.name for t in study.tables] + ["tuning"] * bool(study.tunes) + [
+        "evaluation"] * bool(study.evaluations)  # fmt: skip
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        raise ConfigError("--only", unknown, f"not tables of the study ({known})")
+    by_name = {t.name: t for t in study.tables}
+    tables = set(names) | {o for n in names if n in by_name for o in by_name[n].of}
+    wanted = {("folder", f) for n in tables if n in by_name for f in by_name[n].folders}
+    evaluations = study.evaluations if "evaluation" in names else ()
+    wanted |= {("folder", e.folder) for e in evaluations}
+    wanted |= {("tune", n) for n in study.tune_names} if "tuning" in names else set()
+    wanted |= {("tune", n) for t in tables if t in by_name for n in by_name[t].tunes}
+    keep = set(_order(study, wanted))
+    return replace(
+        study, tables=tuple(t for t in study.tables if t.name in tables),
+        tunes=tuple((n, s) for n, s in study.tunes if ("tune", n) in keep),
+        folders=tuple(f for f in study.folders if ("folder", f.name) in keep),
+        evaluations=evaluations,
+    )  # fmt: skip
+
+
+def _order(study: Study, only: set | None = None) -> list[tuple[str, str]]:
     """Tunings and folders in an order that runs each after what it needs (a tuning after the
     folder it carries macros from, a folder after its tunings and the folder it carries from),
     folder by folder as declared, so that each folder is finished as soon as it can be; tunings
-    no folder needs come last."""
+    no folder needs come last (``only``: those items and what they need)."""
     names = {f.name: f for f in study.folders}
 
     def needs(item: tuple[str, str]) -> list[tuple[str, str]]:
@@ -383,5 +439,6 @@ def _order(study: Study) -> list[tuple[str, str]]:
 
     for item in [("folder", f.name) for f in study.folders] + [("tune", n) for n in
                                                               study.tune_names]:  # fmt: skip
-        visit(item, ())
+        if only is None or item in only:
+            visit(item, ())
     return order

@@ -13,7 +13,7 @@ from acquire_pymunk.cli import main
 from acquire_pymunk.experiments import read_agent_file
 from acquire_pymunk.experiments.evaluate import read_evaluation
 from acquire_pymunk.experiments.executors import LocalExecutor
-from acquire_pymunk.experiments.study import plan, read_study, run_study, update_page
+from acquire_pymunk.experiments.study import needed_by, plan, read_study, run_study, update_page
 from acquire_pymunk.experiments.tune import TuneSpec, parse_space, tune
 
 SPACE = parse_space(["initial_value=0.3,1.0", "gamma=0.99,0.995"])
@@ -180,6 +180,9 @@ def test_a_small_study_runs_end_to_end_and_rewrites_its_page(tmp_path, capsys):
         ),
         (lambda s: s.replace("save_agents = true", ""), "saves its agents"),
         (lambda s: s.replace("epsilon = 0.1", "epsilon = 2.0"), "evaluations[1].epsilon"),
+        (lambda s: s + '\n[study]\nname = "again"\n', "not valid TOML"),
+        (lambda s: s + '[[tables]]\nname = "t"\ntunes = ["nope"]\n', "not tunings of the"),
+        (lambda s: s + '[[tables]]\nname = "t"\ntunes = ["prim"]\nat = [1]\n', "nothing else"),
     ],
 )
 def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
@@ -187,6 +190,73 @@ def test_a_bad_study_file_is_one_line_naming_it(edit, needle, tmp_path, capsys):
     code = main(["study", str(tmp_path / "study.toml"), "--dry-run"])
     err = capsys.readouterr().err
     assert code == 2 and err.count("\n") == 1 and needle in err and "study.toml" in err, err
+
+
+ALONE = """
+[[folders]]
+name = "alone"
+agents = ["primitive"]
+runs = 1
+steps = 3000
+seed = 12
+curve_stride = 1000
+
+[[tables]]
+name = "alone"
+folders = ["alone"]
+pairs = [["primitive", "primitive"]]
+at = [3000]
+
+[[tables]]
+name = "chosen"
+tunes = ["prim"]
+"""
+
+
+def test_only_a_table_s_part_of_a_study_is_kept_with_what_it_runs_after(tmp_path):
+    (tmp_path / "study.toml").write_text(STUDY.format(agent="doorway") + ALONE)
+    study = read_study(tmp_path / "study.toml")
+    two = needed_by(study, ["two"])
+    assert [f.name for f in two.folders] == ["two"] and two.tune_names == ["prim"]
+    assert [t.name for t in two.tables] == ["two"] and two.evaluations == ()
+    summary = needed_by(study, ["summary"])  # a summary keeps the tables it reads
+    assert [t.name for t in summary.tables] == ["two", "summary"]
+    tuning = needed_by(study, ["tuning"])
+    assert tuning.tune_names == ["prim"] and tuning.folders == () and tuning.tables == ()
+    alone = needed_by(study, ["alone"])
+    assert [f.name for f in alone.folders] == ["alone"] and alone.tunes == ()
+    chosen = needed_by(study, ["chosen"])  # a table of tunings runs them, and no folder
+    assert chosen.tune_names == ["prim"] and chosen.folders == ()
+    with pytest.raises(ConfigError, match="not tables of the study") as err:
+        needed_by(study, ["alone", "nope"])
+    assert err.value.field == "--only" and err.value.value == ["nope"]
+
+
+def test_only_runs_and_rewrites_the_tables_named_and_nothing_else(tmp_path, capsys):
+    (tmp_path / "study.toml").write_text(STUDY.format(agent="doorway") + ALONE)
+    page = "<!-- table:alone -->\nold\n<!-- /table:alone -->\n<!-- table:tuning -->\nkept\n" \
+           "<!-- /table:tuning -->\n"  # fmt: skip
+    (tmp_path / "page.md").write_text(page)
+    args = ["study", str(tmp_path / "study.toml"), "-o", str(tmp_path / "out"), "--only", "alone"]
+    assert main([*args, "--dry-run"]) == 0
+    assert "folder alone" in capsys.readouterr().out and not (tmp_path / "out").exists()
+    assert main([*args, "--workers", "1"]) == 0
+    assert sorted(p.name for p in (tmp_path / "out" / "folders").iterdir()) == ["alone"]
+    assert not (tmp_path / "out" / "tune").exists()  # the other table's tuning never ran
+    assert not (tmp_path / "out" / "tables.md").exists()  # the whole study's, not a part's
+    assert (tmp_path / "out" / "tables" / "alone.csv").exists()
+    tables = run_study(read_study(tmp_path / "study.toml"), tmp_path / "out", LocalExecutor(1),
+                       ["chosen"])  # fmt: skip
+    assert list(tables) == ["chosen"] and len(tables["chosen"]) == 3  # header, rule, its row
+    assert tables["chosen"][2].startswith("| prim | primitive | two_rooms | initial_value = ")
+    assert not (tmp_path / "out" / "folders" / "two").exists()
+    assert main([*args, "--update", str(tmp_path / "page.md")]) == 0
+    text = (tmp_path / "page.md").read_text()
+    assert "old" not in text and "| primitive | primitive | 3,000 |" in text and "kept" in text
+    code = main(["study", str(tmp_path / "study.toml"), "-o", str(tmp_path / "out"), "--update",
+                 str(tmp_path / "page.md")])  # fmt: skip
+    err = capsys.readouterr().err  # the whole study's tables need the folders that never ran
+    assert code == 2 and err.count("\n") == 1, err
 
 
 def test_a_tuning_written_before_a_switch_left_or_came_is_the_same_tuning():
