@@ -477,6 +477,15 @@ def _listening(port: int) -> None:
         time.sleep(0.1)
 
 
+def _joined(address: str) -> None:
+    """Wait until a worker has joined the scheduler (on a busy machine a worker takes longer
+    than the run's connect timeout to start, which is not what the test is about)."""
+    from distributed import Client
+
+    with Client(address, timeout=60) as client:
+        client.wait_for_workers(1, timeout=60)
+
+
 @pytest.mark.parametrize("lose", ["worker", "scheduler"])
 def test_losing_the_cluster_mid_run_is_one_line_within_the_timeout(lose, tmp_path):
     dask, port = _dask(), _free_port()
@@ -489,6 +498,7 @@ def test_losing_the_cluster_mid_run_is_one_line_within_the_timeout(lose, tmp_pat
                                "--no-dashboard"], **quiet)  # fmt: skip
     run = None
     try:
+        _joined(address)
         run = subprocess.Popen(
             [sys.executable, "-m", "acquire_pymunk.cli", "run", "--agent", "primitive",
              "--runs", "2", "--steps", "20000000", "--curve-stride", "1000", "--scheduler",
