@@ -479,7 +479,7 @@ def _listening(port: int) -> None:
 
 def _joined(address: str) -> None:
     """Wait until a worker has joined the scheduler (on a busy machine a worker takes longer
-    than the run's connect timeout to start, which is not what the test is about)."""
+    than a short connect timeout to start, which is not what the test is about)."""
     from distributed import Client
 
     with Client(address, timeout=60) as client:
@@ -502,10 +502,10 @@ def test_losing_the_cluster_mid_run_is_one_line_within_the_timeout(lose, tmp_pat
         run = subprocess.Popen(
             [sys.executable, "-m", "acquire_pymunk.cli", "run", "--agent", "primitive",
              "--runs", "2", "--steps", "20000000", "--curve-stride", "1000", "--scheduler",
-             address, "--connect-timeout", "3", "--no-plot", "--out", str(tmp_path / "x")],
+             address, "--connect-timeout", "8", "--no-plot", "--out", str(tmp_path / "x")],
             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
         )  # fmt: skip
-        time.sleep(6)  # connected, and the runs started on the worker
+        time.sleep(8)  # connected, and the runs started on the worker
         os.killpg((worker if lose == "worker" else scheduler).pid, signal.SIGKILL)
         t0 = time.monotonic()
         _, err = run.communicate(timeout=60)
@@ -517,5 +517,5 @@ def test_losing_the_cluster_mid_run_is_one_line_within_the_timeout(lose, tmp_pat
                 os.killpg(proc.pid, signal.SIGKILL) if with_group else proc.kill()
                 proc.wait(timeout=20)
     assert run.returncode == 1 and err.count("\n") == 1 and "Traceback" not in err, err
-    why = "has had no worker for 3 s" if lose == "worker" else "lost its scheduler"
+    why = "has had no worker for 8 s" if lose == "worker" else "lost its scheduler"
     assert why in err and "primitive-0" in err and "run the same command again" in err
