@@ -42,10 +42,24 @@ or a band of door distance in ``subgoals.SUBGOAL_BANDS`` (``approach``, ``region
 CandidateOrder = Literal["support", "nearest"]
 """The orders in which a peak's candidates meet the filter (``DiscoveryConfig.candidate_order``)."""
 SubgoalSource = Literal[
-    "discovered", "random", "eigen", "eigen-random", "betweenness", "betweenness-random"
+    "discovered",
+    "random",
+    "eigen",
+    "eigen-random",
+    "betweenness",
+    "betweenness-random",
+    "louvain",
+    "louvain-random",
 ]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
-GRAPH_SOURCES = ("eigen", "eigen-random", "betweenness", "betweenness-random")
+GRAPH_SOURCES = (
+    "eigen",
+    "eigen-random",
+    "betweenness",
+    "betweenness-random",
+    "louvain",
+    "louvain-random",
+)
 """The sources that choose subgoals on the graph of visited clusters (``discovery.graph``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""

@@ -2,7 +2,7 @@
 
 The clusters acQuire keeps are the states of a learned, discrete model of the world; an edge
 joins two clusters when one step's observation fell in one and the next step's in the other.
-On that graph two of the field's reward-free option-discovery methods choose subgoals, which
+On that graph three of the field's reward-free option-discovery methods choose subgoals, which
 the same macro learner then pursues exactly as it pursues acQuire's (only where the subgoals
 come from differs):
 
@@ -13,7 +13,12 @@ come from differs):
   is largest and smallest (an eigenoption for ``e`` and one for ``-e`` end there);
 - **betweenness** (Şimşek & Barto 2008, *Skill Characterization Based on Betweenness*):
   the clusters whose betweenness centrality is a local maximum (no neighbour's is higher),
-  most central first (Brandes's algorithm, compiled: ``kernels.brandes``).
+  most central first (Brandes's algorithm, compiled: ``kernels.brandes``);
+- **Louvain skills** (Evans & Şimşek 2023, *Creating Multi-Level Skill Hierarchies in
+  Reinforcement Learning*): Louvain's hierarchy of communities (Blondel et al. 2008), and a skill
+  from each community to each neighbouring one, coarsest level first. The macro learner pursues
+  one cluster per macro, so the skill from community A to B ends at the cluster of B that A's
+  transitions enter most often (its entrance from A).
 
 The graph is unweighted, as the papers' state-transition graphs are: an edge seen once counts as
 an edge seen a thousand times.
@@ -24,6 +29,10 @@ an edge seen a thousand times.
 [[0, 1], [1, 2], [2, 3], [3, 4]]
 >>> eigen_subgoals(g, 5, 2), betweenness_subgoals(g, 5, 2)  # its two ends; its middle
 ([4, 0], [2])
+>>> g = ClusterGraph()  # two triangles, 0-1-2 and 3-4-5, joined by the edge 2-3
+>>> g.add(np.array([0, 1, 2, 0, -1, 3, 4, 5, 3, -1, 2, 3]))
+>>> louvain_subgoals(g, 6, 4, np.random.default_rng(0))  # each triangle's entrance
+[3, 2]
 """
 
 from __future__ import annotations
@@ -39,6 +48,8 @@ __all__ = [
     "betweenness_subgoals",
     "eigen_subgoals",
     "graph_subgoals",
+    "louvain_levels",
+    "louvain_subgoals",
 ]
 
 FIRST_REFRESH = 10_000
@@ -210,7 +221,7 @@ def _rescale(b: np.ndarray, n: int, sampled: list[int] | None) -> np.ndarray:
 def graph_subgoals(
     graph: ClusterGraph, source: str, n: int, count: int, t: int, rng: np.random.Generator
 ) -> list[int]:
-    """The subgoals ``source`` (``eigen…`` or ``betweenness…``) chooses at step ``t`` of a run
+    """The subgoals ``source`` (``eigen…``, ``betweenness…`` or ``louvain…``) chooses at step ``t`` of a run
     whose k-means holds ``n`` clusters: none unless a refresh is due (``FIRST_REFRESH``, then
     each doubling of the step count), which it records."""
     if t < max(FIRST_REFRESH, 2 * graph.refreshed_at):
@@ -218,4 +229,98 @@ def graph_subgoals(
     graph.refreshed_at = t
     if source.startswith("eigen"):
         return eigen_subgoals(graph, n, count)
+    if source.startswith("louvain"):
+        return louvain_subgoals(graph, n, count, rng)
     return betweenness_subgoals(graph, n, count, rng)
+
+
+def louvain_subgoals(
+    graph: ClusterGraph, n: int, count: int, rng: np.random.Generator
+) -> list[int]:
+    """Up to ``count`` subgoal clusters of Louvain skills on the graph's largest component: for
+    each level of :func:`louvain_levels`, coarsest first, and each ordered pair ``(A, B)`` of its
+    neighbouring communities, most edges between them first (ties by ``A``, then ``B``), the
+    cluster of ``B`` with the most edges from ``A`` (ties: the smallest)."""
+    w = graph.adjacency(n)
+    nodes = _component(w)
+    if len(nodes) < 3:
+        return []
+    w = w[nodes][:, nodes].tocoo()
+    a, b = w.row.astype(np.int64), w.col.astype(np.int64)
+    found: list[int] = []
+    for label in reversed(louvain_levels(w.tocsr(), rng)):
+        for entrance in _entrances(a, b, label):
+            if int(nodes[entrance]) not in found:
+                found.append(int(nodes[entrance]))
+    return found[:count]
+
+
+def _entrances(a: np.ndarray, b: np.ndarray, label: np.ndarray) -> list[int]:
+    """Each ordered pair of neighbouring communities' entrance (see :func:`louvain_subgoals`),
+    from the edges ``a[i] → b[i]`` (both directions of each) and every node's community."""
+    cross = label[a] != label[b]
+    size, nodes = int(label.max()) + 1, len(label)
+    pair = label[a[cross]] * size + label[b[cross]]  # (from A, into B)
+    if not len(pair):
+        return []
+    key, count = np.unique(pair * nodes + b[cross], return_counts=True)
+    best: dict[int, tuple[int, int]] = {}  # pair: (edges into the cluster, the cluster)
+    for k, c in zip(key.tolist(), count.tolist(), strict=True):
+        p, v = divmod(k, nodes)
+        if p not in best or c > best[p][0]:  # keys ascend: ties keep the smaller cluster
+            best[p] = (c, v)
+    edges = np.bincount(pair, minlength=size * size)  # each direction has every edge once
+    cut = {p: int(edges[p]) for p in best}
+    order = sorted(best, key=lambda p: (-cut[p], divmod(p, size)))
+    return [best[p][1] for p in order]
+
+
+def louvain_levels(w, rng: np.random.Generator) -> list[np.ndarray]:
+    """Louvain's partitions of the graph of symmetric integer adjacency ``w`` (CSR): each level's
+    community of every node (numbered from 0), finest first, each level the communities of the
+    one before merged by modularity's local moves (Blondel et al. 2008; resolution 1). Nodes are
+    visited in an order drawn from ``rng``; gains are compared exactly, in integers."""
+    import scipy.sparse as sp
+
+    w = sp.csr_matrix(w, dtype=np.int64)
+    of = np.arange(w.shape[0])
+    levels: list[np.ndarray] = []
+    while True:
+        community = _local_moves(w, rng)
+        _, community = np.unique(community, return_inverse=True)
+        if community.max() + 1 == w.shape[0]:  # no node moved: the hierarchy is complete
+            return levels
+        of = community[of]
+        levels.append(of)
+        member = sp.csr_matrix(
+            (np.ones(len(community), dtype=np.int64), (np.arange(len(community)), community))
+        )
+        w = (member.T @ w @ member).tocsr()
+
+
+def _local_moves(w, rng: np.random.Generator) -> np.ndarray:
+    """Louvain's first phase: move nodes, one at a time, to the neighbouring community that
+    raises modularity most, until none does; every node's community."""
+    indptr, indices, data = w.indptr, w.indices.tolist(), w.data.tolist()
+    degree = np.asarray(w.sum(axis=1)).ravel().astype(np.int64).tolist()
+    total = list(degree)  # each community's sum of degrees
+    twice = sum(degree)  # 2m
+    community = list(range(w.shape[0]))
+    order = rng.permutation(w.shape[0]).tolist()
+    moved = True
+    while moved:
+        moved = False
+        for i in order:
+            k, own = degree[i], community[i]
+            total[own] -= k
+            links: dict[int, int] = {own: 0}
+            for at in range(indptr[i], indptr[i + 1]):
+                j = indices[at]
+                if j != i:
+                    links[community[j]] = links.get(community[j], 0) + data[at]
+            # the gain of joining c, times 2m²: links · 2m − total(c) · k (exact in integers)
+            best = max(links, key=lambda c: (links[c] * twice - total[c] * k, c == own))
+            total[best] += k
+            if best != own:
+                community[i], moved = best, True
+    return np.array(community, dtype=np.int64)

@@ -281,6 +281,8 @@ _PEERS = {  # the field's graph methods on the same macro learner (discovery.gra
                      "visited clusters", "#3a86ff"),
     "betweenness": ("betweenness", "subgoals at local maxima of betweenness (Şimşek & Barto "
                     "2008) on the graph of visited clusters", "#8338ec"),
+    "louvain": ("louvain", "subgoals where Louvain's communities meet (Louvain skills, Evans & "
+                "Şimşek 2023) on the graph of visited clusters", "#fb5607"),
 }  # fmt: skip
 for _name, (_source, _what, _colour) in _PEERS.items():
     _peer = DiscoveryConfig(subgoal_source=_source, candidate_order="support")

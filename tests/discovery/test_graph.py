@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import json
 
 import numpy as np
@@ -174,3 +175,79 @@ def test_compiled_betweenness_is_networkxs_to_the_last_bit(sampled):
         found = G.betweenness_subgoals(g, side * side, 10**6, np.random.default_rng(5) if sampled
                                        else None)  # fmt: skip
         assert found == peaks
+
+
+def _ring_of_cliques(cliques: int, size: int) -> G.ClusterGraph:
+    """``cliques`` cliques of ``size`` clusters, clique i's last joined to clique i+1's first."""
+    edges = [(c * size + a, c * size + b) for c in range(cliques)
+             for a in range(size) for b in range(a + 1, size)]  # fmt: skip
+    edges += [(c * size + size - 1, ((c + 1) % cliques) * size) for c in range(cliques)]
+    return _graph(edges)
+
+
+def _modularity(w, label) -> float:
+    """Newman's modularity of a partition of the graph of adjacency ``w`` (resolution 1)."""
+    w = w.toarray().astype(float)
+    k, two_m = w.sum(axis=1), w.sum()
+    same = label[:, None] == label[None, :]
+    return float(((w - np.outer(k, k) / two_m) * same).sum() / two_m)
+
+
+def test_louvain_finds_a_ring_of_cliques_and_coarsens_level_by_level():
+    cliques, size = 8, 6
+    g = _ring_of_cliques(cliques, size)
+    w = g.adjacency(cliques * size)
+    levels = G.louvain_levels(w, np.random.default_rng(3))
+    first = levels[0]  # the cliques
+    assert np.bincount(first).tolist() == [size] * cliques
+    assert all(len(set(first[c * size : (c + 1) * size])) == 1 for c in range(cliques))
+    counts = [int(label.max()) + 1 for label in levels]
+    assert counts == sorted(counts, reverse=True) and len(set(counts)) == len(counts)
+    scores = [_modularity(w, label) for label in levels]
+    assert scores == sorted(scores)  # each level's merges raise modularity
+    for fine, coarse in itertools.pairwise(levels):  # a coarser level only merges communities
+        assert all(len(set(coarse[fine == c])) == 1 for c in range(int(fine.max()) + 1))
+
+
+def test_louvain_subgoals_are_the_entrances_between_communities():
+    """Two rooms and a door: the first skills end at the ends of the one edge the rooms'
+    communities share, each the entrance of the other's room."""
+    g, n = _two_rooms_and_a_door(5)
+    found = G.louvain_subgoals(g, n, 4, np.random.default_rng(0))
+    door, first_room, second_room = n - 1, 0, 5  # the door's neighbours: 0 and 5
+    assert len(found) == 2 and set(found) < {door, first_room, second_room}
+    assert G.louvain_subgoals(_graph([(0, 1)]), 2, 4, np.random.default_rng(0)) == []
+
+
+def test_louvain_is_as_good_as_networkxs_on_graphs_like_a_runs():
+    """Its communities' modularity within 2 % of ``networkx.community.louvain_communities``'s,
+    on grids of clusters with random extra edges (the same algorithm; node orders differ)."""
+    nx = pytest.importorskip("networkx")
+    rng = np.random.default_rng(11)
+    for side in (6, 20):
+        ids = rng.permutation(side * side)
+        pairs = [(ids[i], ids[i + 1]) for i in range(side * side - 1) if (i + 1) % side]
+        pairs += [(ids[i], ids[i + side]) for i in range(side * side - side)]
+        pairs += [tuple(rng.choice(side * side, 2, replace=False)) for _ in range(side)]
+        g = _graph(pairs)
+        w = g.adjacency(side * side)
+        ours = G.louvain_levels(w, np.random.default_rng(2))[-1]
+        graph = nx.Graph(g.edges().tolist())
+        theirs = nx.community.modularity(graph, nx.community.louvain_communities(graph, seed=2))
+        mine = nx.community.modularity(graph, [set(np.flatnonzero(ours == c).tolist())
+                                               for c in range(int(ours.max()) + 1)])  # fmt: skip
+        assert mine == pytest.approx(_modularity(w, ours), abs=1e-12)
+        assert mine >= 0.98 * theirs
+
+
+def test_a_louvain_peer_runs_saves_and_continues(tmp_path):
+    env = ap.ForagingEnv("two_rooms")
+    whole = ap.run_agent(env, AGENT_KINDS["louvain"].build(env), 24_000, 1)
+    env = ap.ForagingEnv("two_rooms")
+    agent = AGENT_KINDS["louvain"].build(env)
+    first = ap.run_agent(env, agent, 12_000, 1)
+    assert agent.graph.refreshed_at >= G.FIRST_REFRESH and len(agent.macros) > 0
+    back = ap.load_agent(ap.save_agent(agent, tmp_path / "louvain.npz"))
+    env = ap.load_env(ap.save_env(env, tmp_path / "env.npz"))
+    second = ap.run_agent(env, back, 12_000, resume=True)
+    np.testing.assert_array_equal(whole.rewards, np.concatenate([first.rewards, second.rewards]))

@@ -40,6 +40,8 @@ CASES = {  # name: (steps, a registered kind or an agent file's stem in AGENT_FI
     "betweenness": (15_000, "betweenness"),
     "eigenoptions-random": (15_000, "eigenoptions-random"),
     "betweenness-random": (15_000, "betweenness-random"),
+    "louvain": (15_000, "louvain"),
+    "louvain-random": (15_000, "louvain-random"),
 }
 """The digests of ``doorway-joint-replay`` and ``acquire-early-near`` equal the defaults'
 (``doorway``, ``acquire``): they are the same configurations, measured before they became
