@@ -256,7 +256,8 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.update:
         tables = study_tables(part, args.out, args.only)
         names = update_page(args.update, tables)
-        print(f"{args.update}: {len(names)} tables rewritten ({', '.join(names)})")
+        print(f"{args.update}: {len(names)} table{'' if len(names) == 1 else 's'} rewritten "
+              f"({', '.join(names)})")  # fmt: skip
         return 0
     executor = _executor(args)
     try:
@@ -265,5 +266,5 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         executor.close()
     where = Path(args.out) / ("tables" if args.only else "tables.md")
-    print(f"{len(tables)} tables in {where}")
+    print(f"{len(tables)} table{'' if len(tables) == 1 else 's'} in {where}")
     return 0

@@ -329,10 +329,16 @@ def _scenario(name: str, base: Path) -> str:
     return str(base / name) if name.endswith(".toml") else name
 
 
+def _count(items, noun: str) -> str:
+    """``1 table``, ``2 tables``."""
+    return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
+
+
 def plan(study: Study) -> list[str]:
     """What ``run_study`` would run, a line each."""
-    lines = [f"study {study.name}: {len(study.tunes)} tunings, {len(study.folders)} folders, "
-             f"{len(study.tables)} tables"]  # fmt: skip
+    counts = (_count(study.tunes, "tuning"), _count(study.folders, "folder"),
+              _count(study.tables, "table"))  # fmt: skip
+    lines = [f"study {study.name}: {', '.join(counts)}"]
     for name, spec in study.tunes:
         n = spec.trials or len(spec.points())
         lines.append(f"  tune {name}: {spec.kind.name} in {spec.scenario}, {n} trials × "

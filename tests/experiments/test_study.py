@@ -239,7 +239,9 @@ def test_only_runs_and_rewrites_the_tables_named_and_nothing_else(tmp_path, caps
     (tmp_path / "page.md").write_text(page)
     args = ["study", str(tmp_path / "study.toml"), "-o", str(tmp_path / "out"), "--only", "alone"]
     assert main([*args, "--dry-run"]) == 0
-    assert "folder alone" in capsys.readouterr().out and not (tmp_path / "out").exists()
+    listed = capsys.readouterr().out
+    assert "0 tunings, 1 folder, 1 table\n" in listed and "folder alone" in listed
+    assert not (tmp_path / "out").exists()
     assert main([*args, "--workers", "1"]) == 0
     assert sorted(p.name for p in (tmp_path / "out" / "folders").iterdir()) == ["alone"]
     assert not (tmp_path / "out" / "tune").exists()  # the other table's tuning never ran
