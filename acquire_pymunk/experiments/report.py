@@ -241,6 +241,11 @@ def _carried_lines(folder: Folder, by_agent: dict[str, list[RunResult]]) -> list
     ]
 
 
+def _peer(kind) -> bool:
+    """Whether a discovering kind takes its subgoals from elsewhere than acQuire's reward peaks."""
+    return kind.discovery is not None and kind.discovery.subgoal_source != "discovered"
+
+
 def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     """Write the figures, ``report.md``, ``summary.json``, ``runs.csv`` and ``curves.csv``."""
     from acquire_pymunk.experiments.figures import fig2_left, fig2_right, partition_runs
@@ -257,7 +262,9 @@ def write_report(out_dir: str | Path, *, log_scale: bool = False) -> Path:
     discovering = [a for a in by_agent if kinds[a].role is AgentRole.DISCOVERS]
     partitions = {a: partition_runs(by_agent[a], scenario) for a in discovering}
     first = by_agent[discovering[0]] if discovering else []
-    save_figure_atomic(fig2_left(scenario, first), out / FIGURES[0])
+    # a peer's map is titled with its name; acQuire's (subgoals from reward peaks) as the paper's
+    named = {"agent": f"`{discovering[0]}`"} if discovering and _peer(kinds[discovering[0]]) else {}
+    save_figure_atomic(fig2_left(scenario, first, **named), out / FIGURES[0])
     others = {a: f"fig2_left_{a}.png" for a in discovering[1:]}  # each discovering learner's
     for a, name in others.items():
         save_figure_atomic(fig2_left(scenario, by_agent[a], agent=f"`{a}`"), out / name)

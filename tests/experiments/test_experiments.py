@@ -365,3 +365,17 @@ def test_each_discovering_learner_gets_its_map_of_subgoals(tmp_path):
         "![eigenoptions: subgoal locations](fig2_left_eigenoptions.png)"
         in (out / "report.md").read_text()
     )
+
+
+def test_a_peers_map_of_subgoals_is_titled_with_its_name(tmp_path, monkeypatch):
+    """acQuire's map keeps the paper's title; a graph peer's, first or not, names the peer."""
+    from acquire_pymunk.cli import main
+    from acquire_pymunk.experiments import figures
+
+    titled, draw = [], figures.fig2_left
+    monkeypatch.setattr(figures, "fig2_left", lambda *a, **k: titled.append(k.get("agent"))
+                        or draw(*a, **k))  # fmt: skip
+    for agents in (["eigenoptions", "acquire"], ["acquire", "louvain"]):
+        assert main(["run", "--agent", *agents, "--runs", "1", "--steps", "2000", "--workers",
+                     "1", "--out", str(tmp_path / agents[0])]) == 0  # fmt: skip
+    assert titled == ["`eigenoptions`", "`acquire`", None, "`louvain`"]
