@@ -130,12 +130,13 @@ class DiscoveryConfig:
     uniformly from the clusters visited so far (from a stream of its own), so that macros come
     as many, of the same kind and at the same steps as discovered ones. The field's graph
     methods on the graph of visited clusters (``discovery.graph``), reward-free: ``eigen``
-    (eigenoptions' subgoals, the extremes of the Laplacian's first eigenvectors) or
-    ``betweenness`` (local maxima of betweenness centrality), up to ``max_macros`` of them,
+    (eigenoptions' subgoals, the extremes of the Laplacian's first eigenvectors),
+    ``betweenness`` (local maxima of betweenness centrality) or ``louvain`` (Louvain skills'
+    ends, the entrances between neighbouring communities), up to ``max_macros`` of them,
     chosen at the first peak after 10,000 steps and again each time the step count has doubled
-    (the graph grows fastest early), in their own order of rank; ``eigen-random`` and
-    ``betweenness-random`` are their controls (as many, at the same steps, of visited clusters
-    at random)."""
+    (the graph grows fastest early), in their own order of rank; ``eigen-random``,
+    ``betweenness-random`` and ``louvain-random`` are their controls (as many, at the same
+    steps, of visited clusters at random)."""
     clustering: Clustering = "paper"
     """The entries clustered: the sonars, door distance and bearing, and the room (``paper``),
     and with ``sides`` also the distance to each side's doorway (``SensorSpec.door_sides``), so
