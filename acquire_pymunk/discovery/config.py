@@ -7,7 +7,7 @@ The defaults are the configuration measured best (``docs/results/``); the paper'
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 from acquire_pymunk._checks import check_choice, check_integer, check_number
 from acquire_pymunk.discovery.filters import filter_named
@@ -52,14 +52,7 @@ SubgoalSource = Literal[
     "louvain-random",
 ]
 """Where a proposal's cluster comes from (``DiscoveryConfig.subgoal_source``)."""
-GRAPH_SOURCES = (
-    "eigen",
-    "eigen-random",
-    "betweenness",
-    "betweenness-random",
-    "louvain",
-    "louvain-random",
-)
+GRAPH_SOURCES = tuple(s for s in get_args(SubgoalSource) if s not in ("discovered", "random"))
 """The sources that choose subgoals on the graph of visited clusters (``discovery.graph``)."""
 ProgressToward = Literal["next", "exit"]
 """What a ``progress`` direction points to (``DiscoveryConfig.progress_toward``)."""

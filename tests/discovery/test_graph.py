@@ -86,12 +86,14 @@ def test_a_peer_and_its_control_make_macros_at_the_same_steps():
     assert steps_a[0] == steps_b[0] and goals_a != goals_b
 
 
-def test_a_saved_peer_continues_and_an_older_file_without_a_graph_loads(tmp_path):
+@pytest.mark.parametrize("peer", ["betweenness", "louvain"])
+def test_a_saved_peer_continues_and_an_older_file_without_a_graph_loads(tmp_path, peer):
     env = ap.ForagingEnv("two_rooms")
-    whole = ap.run_agent(env, AGENT_KINDS["betweenness"].build(env), 24_000, 1)
+    whole = ap.run_agent(env, AGENT_KINDS[peer].build(env), 24_000, 1)
     env = ap.ForagingEnv("two_rooms")
-    agent = AGENT_KINDS["betweenness"].build(env)
+    agent = AGENT_KINDS[peer].build(env)
     first = ap.run_agent(env, agent, 12_000, 1)
+    assert len(agent.macros) > 0  # its first refresh made macros
     back = ap.load_agent(ap.save_agent(agent, tmp_path / "peer.npz"))
     np.testing.assert_array_equal(back.graph.keys, agent.graph.keys)
     assert back.graph.refreshed_at == agent.graph.refreshed_at >= G.FIRST_REFRESH
@@ -238,16 +240,3 @@ def test_louvain_is_as_good_as_networkxs_on_graphs_like_a_runs():
                                                for c in range(int(ours.max()) + 1)])  # fmt: skip
         assert mine == pytest.approx(_modularity(w, ours), abs=1e-12)
         assert mine >= 0.98 * theirs
-
-
-def test_a_louvain_peer_runs_saves_and_continues(tmp_path):
-    env = ap.ForagingEnv("two_rooms")
-    whole = ap.run_agent(env, AGENT_KINDS["louvain"].build(env), 24_000, 1)
-    env = ap.ForagingEnv("two_rooms")
-    agent = AGENT_KINDS["louvain"].build(env)
-    first = ap.run_agent(env, agent, 12_000, 1)
-    assert agent.graph.refreshed_at >= G.FIRST_REFRESH and len(agent.macros) > 0
-    back = ap.load_agent(ap.save_agent(agent, tmp_path / "louvain.npz"))
-    env = ap.load_env(ap.save_env(env, tmp_path / "env.npz"))
-    second = ap.run_agent(env, back, 12_000, resume=True)
-    np.testing.assert_array_equal(whole.rewards, np.concatenate([first.rewards, second.rewards]))
