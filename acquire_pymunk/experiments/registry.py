@@ -8,8 +8,10 @@ prints a kind as such a file, so a variant is a file, not code.
 
 >>> sorted(AGENT_KINDS)[:6]
 ['acquire', 'acquire-paper', 'acquire-random', 'acquire-unreachable', 'betweenness', 'betweenness-random']
->>> sorted(AGENT_KINDS)[6:]
-['doorway', 'doorway-paper', 'eigenoptions', 'eigenoptions-random', 'primitive', 'primitive-lambda', 'scripted']
+>>> sorted(AGENT_KINDS)[6:11]
+['doorway', 'doorway-paper', 'eigenoptions', 'eigenoptions-random', 'louvain']
+>>> sorted(AGENT_KINDS)[11:]
+['louvain-random', 'primitive', 'primitive-lambda', 'scripted']
 >>> agent_kind("doorway").learning.macro_replay
 4
 
