@@ -221,9 +221,9 @@ def _rescale(b: np.ndarray, n: int, sampled: list[int] | None) -> np.ndarray:
 def graph_subgoals(
     graph: ClusterGraph, source: str, n: int, count: int, t: int, rng: np.random.Generator
 ) -> list[int]:
-    """The subgoals ``source`` (``eigen…``, ``betweenness…`` or ``louvain…``) chooses at step ``t`` of a run
-    whose k-means holds ``n`` clusters: none unless a refresh is due (``FIRST_REFRESH``, then
-    each doubling of the step count), which it records."""
+    """The subgoals ``source`` (``eigen…``, ``betweenness…`` or ``louvain…``) chooses at step
+    ``t`` of a run whose k-means holds ``n`` clusters: none unless a refresh is due
+    (``FIRST_REFRESH``, then each doubling of the step count), which it records."""
     if t < max(FIRST_REFRESH, 2 * graph.refreshed_at):
         return []
     graph.refreshed_at = t
@@ -252,6 +252,8 @@ def louvain_subgoals(
         for entrance in _entrances(a, b, label):
             if int(nodes[entrance]) not in found:
                 found.append(int(nodes[entrance]))
+        if len(found) >= count:  # the finer levels' skills would be cut off
+            break
     return found[:count]
 
 
@@ -265,12 +267,12 @@ def _entrances(a: np.ndarray, b: np.ndarray, label: np.ndarray) -> list[int]:
         return []
     key, count = np.unique(pair * nodes + b[cross], return_counts=True)
     best: dict[int, tuple[int, int]] = {}  # pair: (edges into the cluster, the cluster)
+    cut: dict[int, int] = {}  # pair: the edges between its communities
     for k, c in zip(key.tolist(), count.tolist(), strict=True):
         p, v = divmod(k, nodes)
+        cut[p] = cut.get(p, 0) + c
         if p not in best or c > best[p][0]:  # keys ascend: ties keep the smaller cluster
             best[p] = (c, v)
-    edges = np.bincount(pair, minlength=size * size)  # each direction has every edge once
-    cut = {p: int(edges[p]) for p in best}
     order = sorted(best, key=lambda p: (-cut[p], divmod(p, size)))
     return [best[p][1] for p in order]
 

@@ -238,6 +238,7 @@ def cmd_tune(args: argparse.Namespace) -> int:
 
 def cmd_study(args: argparse.Namespace) -> int:
     from acquire_pymunk.experiments.study import (
+        count_of,
         needed_by,
         plan,
         read_study,
@@ -256,8 +257,7 @@ def cmd_study(args: argparse.Namespace) -> int:
     if args.update:
         tables = study_tables(part, args.out, args.only)
         names = update_page(args.update, tables)
-        print(f"{args.update}: {len(names)} table{'' if len(names) == 1 else 's'} rewritten "
-              f"({', '.join(names)})")  # fmt: skip
+        print(f"{args.update}: {count_of(names, 'table')} rewritten ({', '.join(names)})")
         return 0
     executor = _executor(args)
     try:
@@ -266,5 +266,5 @@ def cmd_study(args: argparse.Namespace) -> int:
     finally:
         executor.close()
     where = Path(args.out) / ("tables" if args.only else "tables.md")
-    print(f"{len(tables)} table{'' if len(tables) == 1 else 's'} in {where}")
+    print(f"{count_of(tables, 'table')} in {where}")
     return 0

@@ -69,7 +69,15 @@ from acquire_pymunk.errors import ConfigError
 from acquire_pymunk.experiments.evaluate import EvaluationSpec, run_evaluation
 from acquire_pymunk.experiments.pages import study_tables, update_page
 
-__all__ = ["Study", "needed_by", "read_study", "run_study", "study_tables", "update_page"]
+__all__ = [
+    "Study",
+    "count_of",
+    "needed_by",
+    "read_study",
+    "run_study",
+    "study_tables",
+    "update_page",
+]
 
 TUNED = "tuned:"
 
@@ -329,15 +337,15 @@ def _scenario(name: str, base: Path) -> str:
     return str(base / name) if name.endswith(".toml") else name
 
 
-def _count(items, noun: str) -> str:
-    """``1 table``, ``2 tables``."""
+def count_of(items, noun: str) -> str:
+    """``1 table``, ``2 tables``: how many ``items``, the noun in the singular for one."""
     return f"{len(items)} {noun}{'' if len(items) == 1 else 's'}"
 
 
 def plan(study: Study) -> list[str]:
     """What ``run_study`` would run, a line each."""
-    counts = (_count(study.tunes, "tuning"), _count(study.folders, "folder"),
-              _count(study.tables, "table"))  # fmt: skip
+    counts = (count_of(study.tunes, "tuning"), count_of(study.folders, "folder"),
+              count_of(study.tables, "table"))  # fmt: skip
     lines = [f"study {study.name}: {', '.join(counts)}"]
     for name, spec in study.tunes:
         n = spec.trials or len(spec.points())
