@@ -4,7 +4,8 @@
 
 Each configuration runs in a fresh process, so its peak resident memory (``ru_maxrss``) is its own.
 A 1,000-step warm-up (which loads or compiles the kernels) precedes the timed run. The named rows
-are registered agent kinds; the "n macros" rows are Macro Q-learning (the default configuration)
+are registered agent kinds (the graph peers choose subgoals at 10k steps and each doubling after:
+give them ``--steps 1000000`` for a whole run's cost); the "n macros" rows are Macro Q-learning (the default configuration)
 with n doorway-style subgoals of different radii: the cost of the macros' off-policy updates and
 their replay grows with n.
 """
@@ -51,7 +52,8 @@ def main() -> None:
     args = parser.parse_args()
     configs = [
         ("scripted", 0), ("primitive", 0), ("doorway", 0), ("doorway-paper", 0),
-        ("acquire", 0), ("acquire-paper", 0), ("macros", 0), ("macros", 5), ("macros", 20),
+        ("acquire", 0), ("acquire-paper", 0), ("eigenoptions", 0), ("betweenness", 0),
+        ("louvain", 0), ("macros", 0), ("macros", 5), ("macros", 20),
     ]  # fmt: skip
     print(f"two_rooms, {args.backend} backend, {args.steps} steps each, one process per row")
     print(f"{'agent':<20} {'steps/s':>9} {'peak MB':>8}")
