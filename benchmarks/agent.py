@@ -4,10 +4,10 @@
 
 Each configuration runs in a fresh process, so its peak resident memory (``ru_maxrss``) is its own.
 A 1,000-step warm-up (which loads or compiles the kernels) precedes the timed run. The named rows
-are registered agent kinds (the graph peers choose subgoals at 10k steps and each doubling after:
-give them ``--steps 1000000`` for a whole run's cost); the "n macros" rows are Macro Q-learning (the default configuration)
-with n doorway-style subgoals of different radii: the cost of the macros' off-policy updates and
-their replay grows with n.
+are registered agent kinds (the graph peers choose subgoals at 10k steps and at each doubling
+after: give them ``--steps 1000000`` for a whole run's cost); the "n macros" rows are Macro
+Q-learning (the default configuration) with n doorway-style subgoals of different radii: the cost
+of the macros' off-policy updates and their replay grows with n.
 """
 
 from __future__ import annotations
