@@ -352,7 +352,8 @@ def plan(study: Study) -> list[str]:
         lines.append(f"  tune {name}: {spec.kind.name} in {spec.scenario}, {n} trials × "
                      f"{spec.runs} runs × {spec.steps:,} steps (seed {spec.seed})")  # fmt: skip
     for f in study.folders:
-        lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {f.scenario}, {f.runs} runs "
+        scenario = _scenario(f.scenario, study.base)  # as its tunings show theirs: the file run
+        lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {scenario}, {f.runs} runs "
                      f"× {f.steps:,} steps (seed {f.seed})")  # fmt: skip
     for e in study.evaluations:
         lines.append(f"  evaluation {e.name}: {e.folder}'s agents, {e.steps:,} steps, "

@@ -317,3 +317,12 @@ def test_every_results_page_is_fed_by_a_published_study_file():
         shown = set(re.findall(r"<!-- table:([\w.-]+) -->", page.read_text()))
         assert shown, f"{page.name} holds no generated table"
         assert any(shown <= names for names in tables.values()), (page.name, shown)
+
+
+def test_a_plan_names_the_one_scenario_file_its_tunings_and_folders_run():
+    from pathlib import Path
+
+    results = Path(__file__).resolve().parents[2] / "docs" / "results"
+    lines = [line for line in plan(read_study(results / "fair.toml")) if "nine_rooms:" in line]
+    assert {line.split(":")[0].split()[0] for line in lines} == {"tune", "folder"}
+    assert all(f" in {results / 'scenarios' / 'nine_rooms.toml'}, " in line for line in lines)
