@@ -88,6 +88,7 @@ class FolderSpec:
 
     name: str
     scenario: str = "two_rooms"
+    """A bundled name, or a scenario file (read as the path from the study file's folder)."""
     agents: tuple[str, ...] = ()
     runs: int = 30
     steps: int = 1_000_000
@@ -203,7 +204,7 @@ def _read(path: Path) -> Study:
         if "scenario" in raw:
             raw["scenario"] = _scenario(raw["scenario"], base)
         tunes.append((name, TuneSpec(agent, parse_space(items), **raw)))
-    folders = tuple(FolderSpec(**_fields(FolderSpec, raw, f"folders[{i}]"))
+    folders = tuple(_folder_spec(raw, f"folders[{i}]", base)
                     for i, raw in enumerate(_table(data, "folders", "folders")))  # fmt: skip
     tables = tuple(_table_spec(raw, f"tables[{i}]")
                    for i, raw in enumerate(_table(data, "tables", "tables")))  # fmt: skip
@@ -213,6 +214,13 @@ def _read(path: Path) -> Study:
                   evaluations)  # fmt: skip
     _check(study)
     return study
+
+
+def _folder_spec(raw: dict, where: str, base: Path) -> FolderSpec:
+    out = _fields(FolderSpec, raw, where)
+    if "scenario" in out:  # a file is the study's, as a tuning's is: resolved once, here
+        out["scenario"] = _scenario(out["scenario"], base)
+    return FolderSpec(**out)
 
 
 def _fields_tune(raw: dict, where: str) -> dict:
@@ -326,7 +334,7 @@ def folder_config(study: Study, f: FolderSpec, out: Path | None = None, dry: boo
     if init and out is not None and init in [x.name for x in study.folders]:
         init = str(out / "folders" / init)
     config = ExperimentConfig(
-        scenario=_scenario(f.scenario, study.base), backend=f.backend, agents=tuple(agents),
+        scenario=f.scenario, backend=f.backend, agents=tuple(agents),
         runs=f.runs, steps=f.steps, seed=f.seed, curve_stride=f.curve_stride, init_from=init,
         init_agent=f.init_agent,
     )  # fmt: skip
@@ -334,7 +342,7 @@ def folder_config(study: Study, f: FolderSpec, out: Path | None = None, dry: boo
 
 
 def _scenario(name: str, base: Path) -> str:
-    return str(base / name) if name.endswith(".toml") else name
+    return str(base / name) if isinstance(name, str) and name.endswith(".toml") else name
 
 
 def count_of(items, noun: str) -> str:
@@ -352,8 +360,7 @@ def plan(study: Study) -> list[str]:
         lines.append(f"  tune {name}: {spec.kind.name} in {spec.scenario}, {n} trials × "
                      f"{spec.runs} runs × {spec.steps:,} steps (seed {spec.seed})")  # fmt: skip
     for f in study.folders:
-        scenario = _scenario(f.scenario, study.base)  # as its tunings show theirs: the file run
-        lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {scenario}, {f.runs} runs "
+        lines.append(f"  folder {f.name}: {', '.join(f.agents)} in {f.scenario}, {f.runs} runs "
                      f"× {f.steps:,} steps (seed {f.seed})")  # fmt: skip
     for e in study.evaluations:
         lines.append(f"  evaluation {e.name}: {e.folder}'s agents, {e.steps:,} steps, "
